@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(wrinkle VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Lightweight wrinkle synthesis for 3D facial modeling and animation")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(FeatureSummary)
+include(GNUInstallDirs)
+
+option(BUILD_SHARED_LIBS "Build libwrinkle as a shared library" ON)
+option(WRINKLE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(WRINKLE_BUILD_TOOLS "Build the command-line tools" ON)
+option(WRINKLE_BUILD_EXAMPLES "Build the example programs" ON)
+option(WRINKLE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(WRINKLE_WITH_OPENNI2 "Build the OpenNI2 capture backend when OpenNI2 is found" ON)
+option(WRINKLE_WITH_DLIB "Use dlib for 68-point face landmarks" ON)
+option(WRINKLE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(WRINKLE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+include(WrinkleDependencies)
+
+add_subdirectory(libwrinkle)
+if(WRINKLE_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(WRINKLE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(WRINKLE_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+feature_summary(WHAT ALL)

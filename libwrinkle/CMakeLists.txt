@@ -1,0 +1,55 @@
+# The library: one target, one stage per module (see README "Modules").
+# Sources are globbed so that each module's files can be added without touching
+# this file; CONFIGURE_DEPENDS re-globs on every build.
+file(GLOB_RECURSE WRINKLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE WRINKLE_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/wrinkle/*.hpp)
+
+# The dlib and OpenNI2 backends compile only when found.
+if(NOT WRINKLE_HAVE_DLIB)
+  list(FILTER WRINKLE_SOURCES EXCLUDE REGEX ".*/dlib_[a-z_]*\\.cpp$")
+endif()
+if(NOT WRINKLE_HAVE_OPENNI2)
+  list(FILTER WRINKLE_SOURCES EXCLUDE REGEX ".*/openni2_[a-z_]*\\.cpp$")
+endif()
+
+configure_file(config.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/wrinkle/config.hpp @ONLY)
+
+add_library(wrinkle ${WRINKLE_SOURCES})
+add_library(wrinkle::wrinkle ALIAS wrinkle)
+set_target_properties(wrinkle PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                                         POSITION_INDEPENDENT_CODE ON EXPORT_NAME wrinkle)
+target_include_directories(wrinkle
+  PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(wrinkle PUBLIC cxx_std_17)
+# Eigen, OpenCV and nlohmann-json appear in public headers; everything else stays private.
+target_link_libraries(wrinkle
+  PUBLIC  Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE nanoflann::nanoflann Ceres::ceres OpenEXR::OpenEXR OpenMeshCore OpenMeshTools TinyGLTF::TinyGLTF)
+target_include_directories(wrinkle SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+if(WRINKLE_HAVE_DLIB)
+  target_link_libraries(wrinkle PRIVATE dlib::dlib)
+endif()
+if(WRINKLE_HAVE_OPENNI2)
+  target_include_directories(wrinkle PRIVATE ${OPENNI2_INCLUDE_DIR})
+  target_link_libraries(wrinkle PRIVATE ${OPENNI2_LIBRARY})
+endif()
+wrinkle_set_warnings(wrinkle)
+
+# --- install + package config so that find_package(wrinkle CONFIG) works -----
+include(CMakePackageConfigHelpers)
+install(TARGETS wrinkle EXPORT wrinkleTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/wrinkle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/wrinkle/config.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wrinkle)
+set(WRINKLE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/wrinkle)
+install(EXPORT wrinkleTargets NAMESPACE wrinkle:: DESTINATION ${WRINKLE_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/wrinkleConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/wrinkleConfig.cmake INSTALL_DESTINATION ${WRINKLE_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wrinkleConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wrinkleConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/wrinkleConfigVersion.cmake
+        DESTINATION ${WRINKLE_CMAKE_DIR})

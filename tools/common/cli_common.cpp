@@ -1,0 +1,84 @@
+#include "cli_common.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "wrinkle/error.hpp"
+
+namespace wrinkle::cli {
+
+int runTool(const std::string& tool, const std::function<int()>& body) {
+    try {
+        return body();
+    } catch (const CLI::ParseError& e) {
+        // --help and --version are ParseErrors with exit code 0.
+        if (e.get_exit_code() == 0) return 0;
+        std::cerr << tool << ": error: " << e.what() << "\n(run '" << tool << " --help' for usage)\n";
+        return kExitBadInput;
+    } catch (const InvalidInputError& e) {
+        std::cerr << tool << ": error: " << e.what() << "\n";
+        return kExitBadInput;
+    } catch (const IoError& e) {
+        std::cerr << tool << ": error: " << e.what() << "\n";
+        return kExitIo;
+    } catch (const SolverError& e) {
+        std::cerr << tool << ": error: " << e.what() << "\n";
+        return kExitSolver;
+    } catch (const std::exception& e) {
+        std::cerr << tool << ": error: " << e.what() << "\n";
+        return kExitFailure;
+    }
+}
+
+bool stdoutIsTerminal() { return ::isatty(STDOUT_FILENO) == 1; }
+
+ProgressCallback terminalProgress() {
+    if (!stdoutIsTerminal() || ::isatty(STDERR_FILENO) != 1) return {};
+    return [](const std::string& stage, double fraction) {
+        const int width = 30;
+        const int filled = static_cast<int>(std::clamp(fraction, 0.0, 1.0) * width + 0.5);
+        std::string bar(filled, '#');
+        bar.resize(width, '.');
+        std::fprintf(stderr, "\r%-24.24s [%s] %3d%%", stage.c_str(), bar.c_str(),
+                     static_cast<int>(fraction * 100 + 0.5));
+        if (fraction >= 1.0) std::fprintf(stderr, "\n");
+        std::fflush(stderr);
+    };
+}
+
+std::vector<double> parseNumberList(const std::string& text, const std::string& flag) {
+    std::vector<double> out;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        if (item.empty()) continue;
+        try {
+            size_t used = 0;
+            out.push_back(std::stod(item, &used));
+            if (used != item.size()) throw std::invalid_argument(item);
+        } catch (const std::exception&) {
+            throw InvalidInputError(flag + ": '" + item + "' is not a number");
+        }
+    }
+    if (out.empty()) throw InvalidInputError(flag + ": expected a comma-separated list of numbers");
+    return out;
+}
+
+namespace {
+std::atomic<bool> gInterrupted{false};
+extern "C" void onSignal(int) { gInterrupted.store(true); }
+}  // namespace
+
+void installInterruptHandler() {
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+}
+bool interrupted() { return gInterrupted.load(); }
+
+}  // namespace wrinkle::cli

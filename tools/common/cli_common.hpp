@@ -1,0 +1,33 @@
+// CLI plumbing shared by the tools: error -> exit code mapping, a terminal
+// progress bar, and flag helpers. No algorithms here.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "wrinkle/progress.hpp"
+
+namespace wrinkle::cli {
+
+/// Runs `body` (parse + work) and maps libwrinkle errors to documented exit
+/// codes (wrinkle::ExitCode), printing "tool: error: message" on stderr.
+int runTool(const std::string& tool, const std::function<int()>& body);
+
+/// A progress callback that draws a one-line bar on stderr when both stdout and
+/// stderr are terminals, and does nothing otherwise (quiet in scripts and logs).
+ProgressCallback terminalProgress();
+
+/// True when stdout is a terminal.
+bool stdoutIsTerminal();
+
+/// Parses "a,b,c" numbers (e.g. --rotations 0,30,60); throws InvalidInputError naming the flag.
+std::vector<double> parseNumberList(const std::string& text, const std::string& flag);
+
+/// Installs SIGINT/SIGTERM handlers that set a flag instead of killing the
+/// process, so batch loops can stop between items; interrupted() reads it.
+void installInterruptHandler();
+bool interrupted();
+
+}  // namespace wrinkle::cli
