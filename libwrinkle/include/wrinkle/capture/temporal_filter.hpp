@@ -1,0 +1,43 @@
+/// \file capture/temporal_filter.hpp
+/// Temporal depth smoothing: a weighted average over the last k depth frames
+/// (paper 4.1, k = 5 by default), invalid pixels excluded, with a motion gate so
+/// that a moving head does not leave ghosts, plus optional bilateral filtering.
+#pragma once
+
+#include <deque>
+#include <opencv2/core.hpp>
+
+namespace wrinkle {
+
+/// Options of TemporalDepthFilter. Defaults: the paper's k = 5.
+struct TemporalFilterOptions {
+    int frames = 5;             ///< k: frames averaged (1 = no temporal smoothing)
+    double decay = 1.0;         ///< weight of a frame `a` frames old = decay^a (1 = plain average)
+    double maxDeviation = 0.006;///< m; older samples further than this from the newest are excluded (motion gate; <= 0 = off)
+    bool fillHoles = false;     ///< true: a pixel invalid in the newest frame takes the average of older valid samples
+    double bilateralSigmaSpace = 0.0;  ///< px; > 0 runs a bilateral filter on the result (cv::bilateralFilter)
+    double bilateralSigmaDepth = 0.005;///< m; range sigma of the bilateral filter
+};
+
+/// Keeps the last k frames and returns their average for each new one.
+class TemporalDepthFilter {
+public:
+    /// Throws InvalidInputError for frames < 1, decay <= 0.
+    explicit TemporalDepthFilter(const TemporalFilterOptions& options = {});
+
+    /// Adds `depth` (CV_32F metres, 0 = invalid; copied) and returns the smoothed
+    /// newest frame. Only pixels inside `roi` are averaged (empty = all); outside it
+    /// the result is the newest frame. A frame of another size restarts the history.
+    cv::Mat push(const cv::Mat& depth, const cv::Rect& roi = cv::Rect());
+
+    /// Forgets the history (e.g. after a dropped stream or a re-initialization).
+    void reset() { history_.clear(); }
+    int size() const { return static_cast<int>(history_.size()); }
+    const TemporalFilterOptions& options() const { return opt_; }
+
+private:
+    TemporalFilterOptions opt_;
+    std::deque<cv::Mat> history_;  // newest first
+};
+
+}  // namespace wrinkle
