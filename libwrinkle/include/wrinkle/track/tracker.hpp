@@ -1,0 +1,115 @@
+/// \file track/tracker.hpp
+/// Real-time facial performance capture (paper 4.1, Eq. 2 and 3): per RGB-D frame,
+/// temporal depth smoothing (k = 5), rigid head pose by projective point-to-plane
+/// ICP warm-started from the last pose, a one-euro pose filter, and blendshape
+/// weights 0 <= alpha <= 1 by NNLS on projective point-to-plane correspondences
+/// (+ optional 2D landmarks) with a temporal smoothness term; E = N + sum alpha_i B_i.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+#include "wrinkle/capture/frame.hpp"
+#include "wrinkle/capture/temporal_filter.hpp"
+#include "wrinkle/registration/rigid_icp.hpp"
+#include "wrinkle/rig.hpp"
+#include "wrinkle/track/pose_filter.hpp"
+
+namespace wrinkle {
+
+/// Status bits of a tracked frame (TrackResult::status).
+enum TrackStatus : unsigned {
+    kTrackOk = 0,               ///< tracked normally
+    kTrackInitialized = 1u << 0,///< (re-)initialized from a face crop this frame
+    kTrackNoDepth = 1u << 1,    ///< dropped or corrupt frame
+    kTrackNoFace = 1u << 2,     ///< no head found in the depth image
+    kTrackTooFewPixels = 1u << 3,///< too few valid depth pixels around the face
+    kTrackIcpDiverged = 1u << 4,///< rigid ICP failed (rmse, correspondences or pose jump)
+    kTrackHeld = 1u << 5,       ///< output is the last good state (any failure above)
+};
+
+/// "ok", or '+'-joined names: "init", "no-depth", "no-face", "few-pixels", "icp-diverged", "held".
+std::string trackStatusString(unsigned status);
+
+/// Options of Tracker. Distances in metres unless noted; weights are unitless.
+struct TrackerOptions {
+    TemporalFilterOptions smoothing;   ///< k = 5 frames (paper); motion-gated
+    ProjectiveIcpOptions icp;          ///< per-frame rigid ICP (warm start)
+    ProjectiveIcpOptions initIcp = [] {
+        ProjectiveIcpOptions o;
+        o.iterations = {10, 10, 15};
+        o.maxDistance = 0.03;
+        return o;
+    }();                               ///< ICP used for (re-)initialization
+    PoseFilterOptions poseFilter;      ///< one-euro filter of the output pose
+    int samples = 2000;                ///< rig vertices sampled for the weight fit
+    int rigidSamples = 800;            ///< rig rigid vertices sampled for ICP (all samples when the rig has none)
+    int fitIterations = 2;             ///< correspondence <-> NNLS rounds per frame
+    double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
+    double smoothness = 0.05;          ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
+    double regularization = 0.002;     ///< lambda_r, mm^2: ||alpha||^2
+    double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
+    double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
+    double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
+    bool predictMotion = true;         ///< constant-velocity prediction of the ICP start
+    int roiMarginPx = 24;              ///< margin around the projected face for the work region
+    int minValidPixels = 1500;         ///< fewer valid pixels in the face region = flagged
+    double maxIcpRmse = 0.004;         ///< m; larger = diverged
+    double minInlierFraction = 0.3;    ///< of the rigid samples; fewer = diverged
+    double maxPoseJump = 0.05;         ///< m per frame beyond the prediction = diverged
+    double maxPoseJumpDeg = 20.0;      ///< degrees per frame beyond the prediction = diverged
+    /// Orientation used to (re-)initialize: rig frame (x left of the subject, y up,
+    /// z out of the face) -> camera (x right, y down, z forward) = 180 deg about x.
+    Eigen::Matrix3d initialRotation = Eigen::Vector3d(1, -1, -1).asDiagonal();
+    double metresPerUnit = 0.0;        ///< 0 = from rig.neutral.units
+    bool reconstruct = true;           ///< fill TrackResult::vertices (E, rig units, rig frame)
+};
+
+/// Per-stage wall times of one frame, milliseconds.
+struct TrackTimings {
+    double smoothing = 0, icp = 0, correspondences = 0, nnls = 0, reconstruction = 0, total = 0;
+};
+
+/// What track() returns for one frame.
+struct TrackResult {
+    Eigen::VectorXd weights;      ///< alpha, rig.numShapes()
+    Pose pose = Pose::Identity(); ///< filtered head pose: x_camera = pose * (metresPerUnit * x_rig)
+    Pose rawPose = Pose::Identity(); ///< unfiltered ICP pose
+    unsigned status = kTrackOk;   ///< TrackStatus bits
+    bool tracked = false;         ///< weights and pose come from this frame (status has no failure bit)
+    TrackTimings timings;
+    ProjectiveIcpResult icp;      ///< the rigid stage's diagnostics
+    double fitRmse = 0.0;         ///< m, point-to-plane residual of the weight fit (inliers)
+    int fitCorrespondences = 0;
+    int nnlsSolves = 0;
+    Eigen::MatrixX3d vertices;    ///< E = N + sum alpha_i B_i (rig units, rig frame) when options.reconstruct
+    std::string report() const;   ///< one line
+};
+
+/// Built once from a rig (precomputes samples and a packed delta matrix), then
+/// fed frames in order. Not thread-safe; one tracker per stream.
+class Tracker {
+public:
+    /// Throws InvalidInputError for an invalid rig, unknown units (and
+    /// metresPerUnit 0) or bad options.
+    explicit Tracker(const Rig& rig, const TrackerOptions& options = {});
+    ~Tracker();
+    Tracker(const Tracker&) = delete;
+    Tracker& operator=(const Tracker&) = delete;
+
+    /// Tracks one frame; never throws for a bad frame (flags it and holds the last
+    /// good state instead). Before the first good frame weights are 0.
+    TrackResult track(const Frame& frame);
+    /// Forgets all temporal state: the next frame re-initializes.
+    void reset();
+    const Rig& rig() const;
+    const TrackerOptions& options() const;
+    double metresPerUnit() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wrinkle
