@@ -1,5 +1,6 @@
 #include "wrinkle/face_mesh.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 #include "wrinkle/error.hpp"

@@ -1,0 +1,179 @@
+// File formats: OBJ/PLY/OFF meshes, PNG/JPG, 16-bit depth PNG, EXR with named
+// channels, JSON manifests, atomic writes, and rejection of bad files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "test_support.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/atomic_file.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
+
+using namespace wrinkle;
+namespace fs = std::filesystem;
+
+namespace {
+FaceMesh texturedMesh() {
+    FaceMesh m;
+    m.vertices.resize(4, 3);
+    m.vertices << 0.1, 0.2, 0.3, 1.0 / 3.0, 0, 0, 1, 1e-7, 0, 0, 1, -2.5;
+    m.triangles.resize(2, 3);
+    m.triangles << 0, 1, 2, 0, 2, 3;
+    m.uvs.resize(5, 2);
+    m.uvs << 0, 0, 1, 0, 1, 1, 0, 1, 0.123456789, 0.5;
+    m.uvTriangles.resize(2, 3);
+    m.uvTriangles << 0, 1, 2, 4, 2, 3;  // a seam: vertex 0 has two UVs
+    return m;
+}
+void writeText(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+std::string errorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+}  // namespace
+
+class IoTest : public ::testing::Test {
+protected:
+    void SetUp() override { dir = wrinkle::test::tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name()); }
+    void TearDown() override { fs::remove_all(dir); }
+    fs::path dir;
+};
+
+TEST_F(IoTest, ObjRoundTripIsExactWithPerCornerUvs) {
+    const FaceMesh m = texturedMesh();
+    const std::string p = (dir / "m.obj").string();
+    writeMesh(p, m);
+    const FaceMesh r = readMesh(p, "cm");
+    EXPECT_EQ(r.units, "cm");
+    EXPECT_EQ(r.vertices, m.vertices);
+    EXPECT_EQ(r.triangles, m.triangles);
+    EXPECT_EQ(r.uvs, m.uvs);
+    EXPECT_EQ(r.uvTriangles, m.uvTriangles);
+}
+
+TEST_F(IoTest, ObjQuadsAreTriangulatedAndNegativeIndicesResolved) {
+    writeText(dir / "q.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+                             "f 1/1/1 2/2/1 3/3/1 4/4/1\nf -4/-4 -2/-2 -1/-1\n");
+    const FaceMesh r = readMesh((dir / "q.obj").string());
+    EXPECT_EQ(r.numTriangles(), 3);
+    EXPECT_TRUE(r.hasUvs());
+    EXPECT_EQ(r.triangles(2, 2), 3);
+}
+
+TEST_F(IoTest, PlyAndOffRoundTripPositions) {
+    const FaceMesh m = texturedMesh();
+    for (const char* ext : {".ply", ".off"}) {
+        const std::string p = (dir / (std::string("m") + ext)).string();
+        writeMesh(p, m);
+        const FaceMesh r = readMesh(p);
+        ASSERT_EQ(r.numVertices(), 4) << ext;
+        EXPECT_EQ(r.triangles, m.triangles) << ext;
+        EXPECT_LT((r.vertices - m.vertices).cwiseAbs().maxCoeff(), 1e-6) << ext;
+    }
+}
+
+TEST_F(IoTest, BadMeshesGiveTypedErrorsNamingTheFile) {
+    const std::string missing = (dir / "none.obj").string();
+    EXPECT_NE(errorOf([&] { readMesh(missing); }).find("none.obj"), std::string::npos);
+    EXPECT_THROW(readMesh(missing), IoError);
+    writeText(dir / "empty.obj", "# nothing\n");
+    EXPECT_THROW(readMesh((dir / "empty.obj").string()), InvalidInputError);
+    writeText(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    EXPECT_NE(errorOf([&] { readMesh((dir / "range.obj").string()); }).find("line 4"), std::string::npos);
+    writeText(dir / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+    EXPECT_THROW(readMesh((dir / "nan.obj").string()), InvalidInputError);
+    writeText(dir / "trunc.obj", "v 0 0 0\nv 1 0\n");
+    EXPECT_THROW(readMesh((dir / "trunc.obj").string()), InvalidInputError);
+    writeText(dir / "trunc.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n");
+    EXPECT_THROW(readMesh((dir / "trunc.ply").string()), Error);
+    writeText(dir / "m.stl", "solid\n");
+    EXPECT_THROW(readMesh((dir / "m.stl").string()), InvalidInputError);
+}
+
+TEST_F(IoTest, ExrRoundTripIsExactWithNamedChannels) {
+    cv::Mat h(7, 11, CV_32F), gx(7, 11, CV_32F);
+    cv::randu(h, -1.0, 1.0);
+    cv::randn(gx, 0.0, 3.0);
+    h.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();  // invalid marker survives
+    ExrImage img;
+    img.add("h", h);
+    img.add("gx", gx);
+    const std::string p = (dir / "e.exr").string();
+    writeExr(p, img);
+    const ExrImage r = readExr(p, {"h", "gx"});
+    EXPECT_EQ(r.width(), 11);
+    EXPECT_EQ(r.height(), 7);
+    EXPECT_EQ(cv::norm(r.channel("gx"), gx, cv::NORM_INF), 0.0);
+    EXPECT_TRUE(std::isnan(r.channel("h").at<float>(3, 4)));
+    EXPECT_EQ(r.channel("h").at<float>(6, 10), h.at<float>(6, 10));
+    EXPECT_THROW(readExr(p, {"gy"}), InvalidInputError);
+    writeText(dir / "bad.exr", "not an exr");
+    EXPECT_THROW(readExr((dir / "bad.exr").string()), IoError);
+}
+
+TEST_F(IoTest, ColorAndDepthImages) {
+    cv::Mat bgr(5, 6, CV_8UC3, cv::Scalar(10, 20, 30));
+    writeImage((dir / "c.png").string(), bgr);
+    EXPECT_EQ(cv::norm(readColorImage((dir / "c.png").string()), bgr, cv::NORM_INF), 0.0);
+    cv::Mat rgba(5, 6, CV_16UC4, cv::Scalar(257 * 10, 257 * 20, 257 * 30, 65535));
+    cv::imwrite((dir / "c16.png").string(), rgba);
+    const cv::Mat r = readColorImage((dir / "c16.png").string());
+    EXPECT_EQ(r.type(), CV_8UC3);
+    EXPECT_EQ(r.at<cv::Vec3b>(0, 0), cv::Vec3b(10, 20, 30));
+    cv::Mat depth(4, 4, CV_32F, cv::Scalar(0.75f));
+    depth.at<float>(1, 1) = 0;
+    writeDepthPng((dir / "d.png").string(), depth, 0.2);  // TUM: 5000 units per metre
+    const cv::Mat d = readDepthPng((dir / "d.png").string(), 0.2);
+    EXPECT_NEAR(d.at<float>(0, 0), 0.75f, 1e-6);
+    EXPECT_EQ(d.at<float>(1, 1), 0.0f);
+    EXPECT_THROW(readDepthPng((dir / "c.png").string()), InvalidInputError);  // 8-bit colour is not depth
+    writeText(dir / "t.png", "\x89PNG\r\n\x1a\n truncated");
+    EXPECT_THROW(readColorImage((dir / "t.png").string()), IoError);
+    EXPECT_THROW(readColorImage((dir / "missing.png").string()), IoError);
+}
+
+TEST_F(IoTest, JsonManifests) {
+    nlohmann::json j = {{"name", "set"}, {"n", 3}};
+    j["provenance"] = provenance("io_test");
+    writeJson((dir / "m.json").string(), j);
+    const auto r = readJson((dir / "m.json").string());
+    EXPECT_EQ(r["n"], 3);
+    EXPECT_NO_THROW(requireKeys(r, {"name", "n"}, "m.json"));
+    EXPECT_THROW(requireKeys(r, {"missing"}, "m.json"), InvalidInputError);
+    writeText(dir / "bad.json", "{\"a\": [1, 2,");
+    EXPECT_NE(errorOf([&] { readJson((dir / "bad.json").string()); }).find("bad.json"), std::string::npos);
+}
+
+TEST_F(IoTest, FailedWriteLeavesNoPartialFile) {
+    const std::string p = (dir / "out.obj").string();
+    EXPECT_THROW(writeAtomically(p,
+                                 [](const std::string& tmp) {
+                                     std::ofstream(tmp) << "partial";
+                                     throw IoError("simulated disk full");
+                                 }),
+                 IoError);
+    EXPECT_FALSE(fs::exists(p));
+    EXPECT_TRUE(fs::is_empty(dir));
+    EXPECT_THROW(writeMesh((dir / "no_such_dir" / "m.obj").string(), texturedMesh()), IoError);
+}
+
+TEST(RealData, LeePerrySmithAndIctMeshCounts) {
+    WRINKLE_REQUIRE_DATA("leeperrysmith");
+    const FaceMesh lps = readMesh(data + "/leeperrysmith/LeePerrySmith.obj");
+    EXPECT_EQ(lps.numVertices(), 8844);
+    EXPECT_EQ(lps.numTriangles(), 2 * 8842);  // quads, triangulated
+    EXPECT_TRUE(lps.hasUvs());
+    if (!fs::is_directory(data + "/ict-facekit")) GTEST_SKIP() << "ict-facekit absent";
+    const FaceMesh ict = readMesh(data + "/ict-facekit/generic_neutral_mesh.obj", "cm");
+    EXPECT_EQ(ict.numVertices(), 9409);
+    EXPECT_EQ(ict.numTriangles(), 2 * 9230);
+    EXPECT_TRUE(ict.hasUvs());
+}
