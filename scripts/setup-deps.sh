@@ -22,6 +22,14 @@ PACKAGES=(
   libblas-dev liblapack-dev
 )
 
+# Optional groups: --fuzz adds clang's libFuzzer runtime (scripts/fuzz.sh).
+for arg in "$@"; do
+  case "$arg" in
+    --fuzz) PACKAGES+=(clang libclang-rt-14-dev) ;;
+    *) echo "setup-deps: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# The demo (README command 1): runs the pipeline on the built-in face with the
+# CLIs, writes results and previews to OUT, and a static OUT/index.html with the
+# pictures and the figures measured in this run.
+# Usage: scripts/demo.sh BUILD_DIR OUT_DIR   (WRINKLE_DATA_DIR=... adds real-data stages)
+set -euo pipefail
+build=${1:?build folder}
+out=${2:?output folder}
+tools="$build/tools"
+mkdir -p "$out"
+rm -f "$out/stages.tsv"
+data=${WRINKLE_DATA_DIR:-}
+if [ -z "$data" ] && [ -d "$(dirname "$0")/../../shared/data" ]; then
+  data=$(cd "$(dirname "$0")/../../shared/data" && pwd)
+fi
+
+# stage NAME DESCRIPTION COMMAND...: runs, times, logs; a failed stage is reported, not fatal.
+failed=0
+stage() {
+  local name=$1 desc=$2; shift 2
+  local log="$out/$name.log" t0 t1 status
+  printf '%-22s %s ... ' "$name" "$desc"
+  t0=$(date +%s.%N)
+  set +e
+  "$@" >"$log" 2>&1
+  status=$?
+  set -e
+  t1=$(date +%s.%N)
+  local secs
+  secs=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b-a}')
+  if [ $status -eq 0 ]; then echo "ok (${secs} s)"; else echo "FAILED (exit $status, see $log)"; failed=1; fi
+  printf '%s\t%s\t%s\t%s\n' "$name" "$desc" "$secs" "$status" >>"$out/stages.tsv"
+}
+
+stage face "built-in face rig + preview" "$tools/facelab" face --rig builtin --expression smile --out "$out/face"
+if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
+  WRINKLE_DATA_DIR=$data stage ict "ICT-FaceKit rig + preview" "$tools/facelab" face --rig ict --expression mouthSmile_L --out "$out/ict"
+fi
+
+# ---- index.html --------------------------------------------------------------
+{
+  echo '<!doctype html><html><head><meta charset="utf-8"><title>libwrinkle demo</title>'
+  echo '<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%;border:1px solid #ccc}td,th{padding:4px 10px;text-align:left}</style></head><body>'
+  echo "<h1>libwrinkle demo</h1><p>Run on $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores.</p>"
+  echo '<h2>Stages</h2><table><tr><th>stage</th><th>what</th><th>seconds</th><th>status</th></tr>'
+  while IFS=$'\t' read -r n d s st; do
+    [ "$st" = 0 ] && st=ok || st="failed ($st)"
+    echo "<tr><td>$n</td><td>$d</td><td>$s</td><td>$st</td></tr>"
+  done <"$out/stages.tsv"
+  echo '</table>'
+  for f in "$out"/*.txt; do
+    [ -f "$f" ] || continue
+    echo "<h2>$(basename "$f" .txt)</h2><pre>$(sed 's/&/\&amp;/g; s/</\&lt;/g' "$f")</pre>"
+  done
+  echo '<h2>Pictures</h2>'
+  find "$out" -name '*.png' -path '*preview*' | sort | while read -r p; do
+    rel=${p#"$out"/}
+    echo "<h3>$rel</h3><img src=\"$rel\" alt=\"$rel\">"
+  done
+  echo '<p>Credits: ICT Face Model (c) 2020 USC ICT, MIT; Lee Perry-Smith head scan, CC BY 3.0 (triplegangers.com).</p></body></html>'
+} >"$out/index.html.tmp"
+mv "$out/index.html.tmp" "$out/index.html"
+echo "demo: results in $out (open $out/index.html)"
+exit $failed

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, AddressSanitizer + UBSan) and runs each
+# for a bounded time. Usage: scripts/fuzz.sh [seconds-per-target, default 120]
+# Crashes land in out/fuzz/<target>/crash-*; turn each into a regression test
+# (tests/bad_input_test.cpp) once fixed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${1:-120}
+bash scripts/setup-deps.sh --fuzz
+mkdir -p build-fuzz
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DWRINKLE_BUILD_FUZZERS=ON -DWRINKLE_SANITIZE=ON -DWRINKLE_BUILD_TESTS=OFF -DWRINKLE_BUILD_TOOLS=OFF \
+  -DWRINKLE_BUILD_EXAMPLES=OFF >build-fuzz.configure.log
+targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum)
+cmake --build build-fuzz --target "${targets[@]}"
+out=out/fuzz
+mkdir -p "$out"
+# Seed corpora made by the project itself.
+seed() { mkdir -p "$out/$1/corpus"; }
+seed fuzz_mesh; printf '\x00v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n' > "$out/fuzz_mesh/corpus/tri.obj"
+printf '\x01ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > "$out/fuzz_mesh/corpus/tri.ply"
+printf '\x02OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > "$out/fuzz_mesh/corpus/tri.off"
+seed fuzz_json; printf '{"fx":525,"fy":525,"cx":319.5,"cy":239.5,"width":640,"height":480,"rotation":[1,0,0,0,1,0,0,0,1],"translation":[0,0,0]}' > "$out/fuzz_json/corpus/cam.json"
+seed fuzz_tum; printf '# depth\n0.0 depth/0.png\n0.033 depth/1.png\n\xff# rgb\n0.001 rgb/0.png\n0.034 rgb/1.png\n' > "$out/fuzz_tum/corpus/pair.txt"
+seed fuzz_exr; seed fuzz_depth_png
+python3 - "$out" <<'PY' || true
+import struct, sys, zlib
+out = sys.argv[1]
+def png(w, h, bitdepth, ctype, raw):
+    def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, bitdepth, ctype, 0, 0, 0)) + \
+        chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+open(out + "/fuzz_depth_png/corpus/d16.png", "wb").write(png(2, 2, 16, 0, b"\x00\x10\x00\x20\x00" + b"\x00\x30\x00\x40"))
+PY
+[ -f "$out/fuzz_exr/corpus/seed.exr" ] || printf 'v/1\x01' > "$out/fuzz_exr/corpus/seed.exr"
+for t in "${targets[@]}"; do
+  echo "== $t: ${secs}s"
+  mkdir -p "$out/$t/artifacts"
+  ASAN_OPTIONS=detect_leaks=0 ./build-fuzz/tests/fuzz/$t "$out/$t/corpus" -max_total_time="$secs" -timeout=10 \
+    -rss_limit_mb=2048 -max_len=65536 -artifact_prefix="$out/$t/artifacts/" -print_final_stats=1 \
+    2>"$out/$t/log.txt" || echo "$t: FOUND A PROBLEM, see $out/$t/log.txt"
+  grep -E "stat::number_of_executed_units|Done [0-9]+ runs" "$out/$t/log.txt" | tail -1
+done
