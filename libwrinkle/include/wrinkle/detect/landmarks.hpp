@@ -1,0 +1,106 @@
+/// \file detect/landmarks.hpp
+/// 68-point facial landmarks (iBUG 300-W / Multi-PIE order) behind one interface,
+/// used to mask facial features before wrinkle detection (paper section 3.2,
+/// "feature points detection in [23]"). Two sources: dlib's HOG face detector +
+/// shape_predictor_68_face_landmarks.dat for photos, and the projected landmark
+/// vertices of a fitted face mesh seen by a known camera (capture path, renders).
+#pragma once
+
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/camera.hpp"
+#include "wrinkle/face_mesh.hpp"
+
+namespace wrinkle {
+
+/// Number of landmarks in the iBUG 68-point markup.
+constexpr int kNumFaceLandmarks = 68;
+
+/// 68 landmarks of one face in pixel coordinates, or none with a reason.
+/// Index ranges: jaw 0-16, brows 17-21 / 22-26, nose 27-35, eyes 36-41 / 42-47,
+/// outer lips 48-59, inner lips 60-67 (the image's left side first).
+struct FaceLandmarks {
+    std::vector<cv::Point2f> points;  ///< 68 points (x right, y down, pixels), or empty
+    cv::Rect2f faceBox;               ///< the detector's face box (pixels); landmark box for meshes
+    int facesFound = 0;               ///< faces the detector saw (the largest one is used)
+    std::string source;               ///< "dlib", "mesh", "json" or "" (none)
+    std::string reason;               ///< why `points` is empty (e.g. "no face found")
+    double seconds = 0.0;             ///< wall time of detect()
+
+    bool found() const { return static_cast<int>(points.size()) == kNumFaceLandmarks; }
+    /// Width of the landmarks' bounding box in pixels (0 when not found): the face
+    /// size that relative margins refer to.
+    double faceWidth() const;
+    /// One line: "dlib: 68 landmarks, face 412x430 at (120,80), 0.05 s" or the reason.
+    std::string report() const;
+};
+
+/// A source of 68 landmarks for an image. detect() never throws for "no face":
+/// it returns FaceLandmarks with found() == false and a reason.
+class LandmarkDetector {
+public:
+    virtual ~LandmarkDetector() = default;
+    /// `image`: CV_8UC1/3/4 (BGR), any size. Throws InvalidInputError for an empty
+    /// image or unsupported pixel type.
+    virtual FaceLandmarks detect(const cv::Mat& image) = 0;
+};
+
+/// Default model path (Debian libdlib-data).
+std::string defaultLandmarkModelPath();
+
+struct DlibLandmarkOptions {
+    std::string modelPath = defaultLandmarkModelPath();  ///< shape_predictor_68_face_landmarks.dat
+    int maxDetectSide = 1000;  ///< the HOG detector runs on a copy scaled so its longer side is at most this (px; 0 = full size)
+    int upsampleSmall = 1;     ///< pyramid up-steps tried when no face is found in an image whose longer side < 800 px
+};
+
+/// dlib's HOG frontal face detector + 68-point shape predictor. The model (about
+/// 100 MB, ~1 s) is loaded once in the constructor; detect() can be called many times.
+/// Throws IoError naming the file when the model is missing or unreadable, and
+/// wrinkle::Error when libwrinkle was built without dlib (WRINKLE_HAVE_DLIB == 0).
+class DlibLandmarkDetector : public LandmarkDetector {
+public:
+    explicit DlibLandmarkDetector(const DlibLandmarkOptions& options = {});
+    ~DlibLandmarkDetector() override;
+    DlibLandmarkDetector(const DlibLandmarkDetector&) = delete;
+    DlibLandmarkDetector& operator=(const DlibLandmarkDetector&) = delete;
+    FaceLandmarks detect(const cv::Mat& image) override;
+    /// Seconds the model took to load.
+    double loadSeconds() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+/// Projects mesh vertices `landmarkVertices` (68 indices, e.g. Rig::landmarkVertices)
+/// with `camera` (mesh units must match the camera's translation units).
+/// Returns found() == false with a reason when a landmark lies behind the camera.
+/// Throws InvalidInputError when there are not 68 indices or one is out of range.
+FaceLandmarks projectMeshLandmarks(const Eigen::MatrixX3d& vertices, const std::vector<int>& landmarkVertices,
+                                   const Camera& camera);
+
+/// Landmarks of a fitted mesh seen by a known camera; detect() ignores the pixels
+/// (it checks only that the image has the camera's size, when the camera has one).
+class MeshLandmarkDetector : public LandmarkDetector {
+public:
+    MeshLandmarkDetector(FaceMesh mesh, std::vector<int> landmarkVertices, Camera camera);
+    FaceLandmarks detect(const cv::Mat& image) override;
+
+private:
+    FaceMesh mesh_;
+    std::vector<int> landmarkVertices_;
+    Camera camera_;
+};
+
+/// JSON: {"points": [[x,y] x 68], "face_box": [x,y,w,h], "source": ...}.
+nlohmann::json toJson(const FaceLandmarks& landmarks);
+/// Accepts the form above or a bare array of 68 [x,y] pairs; throws
+/// InvalidInputError naming `what` when it is not 68 finite points.
+FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what = "landmarks");
+
+}  // namespace wrinkle

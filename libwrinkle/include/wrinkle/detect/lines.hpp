@@ -1,0 +1,36 @@
+/// \file detect/lines.hpp
+/// Edge points traced into lines by 8-adjacency, and lines clustered into line
+/// sets by spatial adjacency (paper section 3.2).
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+namespace wrinkle {
+
+/// One traced line: a connected set of edge pixels.
+struct EdgeLine {
+    std::vector<cv::Point> points;  ///< pixels of the line (8-connected)
+    cv::Rect box;                   ///< bounding box of `points`
+    double meanStrength = 0;        ///< mean edge strength (|g(p+1)-g(p-1)|) over the points
+    double orientationDeg = 0;      ///< principal direction, degrees in [0, 180) (0 = horizontal, 90 = vertical)
+    double extent = 0;              ///< length along the principal direction (px)
+    std::string removedBy;          ///< "" when kept; else "short", "outside-face", "excluded", "brows", "eyes", "nose", "mouth"
+
+    int length() const { return static_cast<int>(points.size()); }
+};
+
+/// Traces the nonzero pixels of `edges` (CV_8U) into 8-connected lines;
+/// `strength` (CV_32F, optional) fills meanStrength. Lines are ordered by their
+/// first pixel in raster order.
+std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength = cv::Mat());
+
+/// Fills box, meanStrength, orientationDeg and extent of `line` from its points.
+void updateLineStatistics(EdgeLine& line, const cv::Mat& strength = cv::Mat());
+
+/// Groups lines whose pixels come within `distance` px of each other (single
+/// linkage). Returns one set id per line, ids 0..n-1 in order of first appearance.
+std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size imageSize, double distance);
+
+}  // namespace wrinkle

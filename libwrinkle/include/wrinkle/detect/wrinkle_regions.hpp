@@ -1,0 +1,82 @@
+/// \file detect/wrinkle_regions.hpp
+/// Salient wrinkle region detection (paper section 3.2): edge points -> lines ->
+/// short and facial-feature lines removed -> line sets by spatial adjacency ->
+/// bounding boxes = wrinkle regions, plus user rectangles; and the "wrinkle
+/// neighbourhood" mask that synthesis keeps heights in (paper 3.3: 5 px).
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/detect/edge_points.hpp"
+#include "wrinkle/detect/feature_mask.hpp"
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/detect/lines.hpp"
+#include "wrinkle/progress.hpp"
+
+namespace wrinkle {
+
+struct DetectOptions {
+    EdgePointOptions edges;        ///< epsilon (scale-relative by default), smoothing
+    FeatureMaskOptions features;   ///< facial feature polygons and margins
+    /// Lines with fewer pixels are dropped. <= 0: max(minLineLengthFloor, minLineLengthFace * face width).
+    int minLineLength = 0;
+    double minLineLengthFace = 0.06;  ///< relative minimum line length (fraction of face width)
+    int minLineLengthFloor = 8;       ///< px
+    /// Lines closer than this are one line set. <= 0: clusterDistanceFace * face width (at least 4 px).
+    double clusterDistance = 0;
+    double clusterDistanceFace = 0.05;
+    /// Margin added around each line set's bounding box (px). < 0: regionMarginFace * face width.
+    double regionMargin = -1;
+    double regionMarginFace = 0.015;
+    int neighbourhood = 5;        ///< wrinkle neighbourhood: kept lines dilated by this radius (px; paper 3.3: 5)
+    bool restrictToFace = true;   ///< search only inside the landmarks' face area
+    std::vector<cv::Rect> userBoxes;  ///< user rectangles (px): added as regions; their lines are kept even on features
+    bool fillUserBoxes = false;   ///< true: a user box is all wrinkle neighbourhood; false: only its lines, dilated
+    cv::Mat excludeMask;          ///< CV_8U, same size as the image, nonzero = never a wrinkle (optional)
+};
+
+/// One wrinkle region: a line set's box (or a user box) and its lines' statistics.
+struct WrinkleRegion {
+    cv::Rect box;                 ///< pixels, clipped to the image
+    std::string source;           ///< "auto" or "user"
+    int lines = 0;                ///< number of kept lines in the box's set
+    int pixels = 0;               ///< total edge pixels of those lines
+    double meanStrength = 0;      ///< mean |g(p+1)-g(p-1)| over those pixels
+    double orientationDeg = 0;    ///< length-weighted mean line direction, degrees in [0, 180)
+    double longestLine = 0;       ///< extent of the longest line (px)
+};
+
+struct DetectResult {
+    std::vector<WrinkleRegion> regions;   ///< auto regions (largest first), then user boxes
+    cv::Mat wrinkleMask;                  ///< CV_8U 255/0: kept lines dilated by `neighbourhood` (+ filled user boxes)
+    std::vector<EdgeLine> keptLines;      ///< lines that form regions
+    std::vector<EdgeLine> removedLines;   ///< with removedBy set (a line clipped by a feature mask appears in both lists)
+    EdgePointResult edges;                ///< edge points, epsilon used, gradient spread
+    FaceLandmarks landmarks;              ///< as given
+    FeatureMasks features;                ///< empty when there were no landmarks
+    cv::Size imageSize;
+    int minLineLengthUsed = 0;
+    double clusterDistanceUsed = 0, regionMarginUsed = 0;
+    std::string reason;                   ///< why there are no automatic regions ("" when there are)
+    double seconds = 0;                   ///< wall time of the detection (landmarks excluded)
+
+    /// One line: "7 regions (6 auto, 1 user), 23 lines kept, 41 removed (...), eps 0.012 ..."
+    std::string report() const;
+};
+
+/// Detects wrinkle regions in `image` (CV_8U/16U/32F, 1/3/4 channels, BGR) using
+/// `landmarks` for the face area and feature removal. Without landmarks
+/// (found() == false) no automatic regions are made (reason says why) and only
+/// user boxes are returned. An image smaller than 3x3 or without edge points
+/// gives an empty result with a reason. Throws InvalidInputError for an empty
+/// image, an unsupported type, a bad option or an exclude mask of the wrong size.
+DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& landmarks,
+                                  const DetectOptions& options = {}, const ProgressCallback& progress = {});
+
+/// Convenience: runs `detector` on `image` first (its time is in result.landmarks.seconds).
+DetectResult detectWrinkleRegions(const cv::Mat& image, LandmarkDetector& detector,
+                                  const DetectOptions& options = {}, const ProgressCallback& progress = {});
+
+}  // namespace wrinkle

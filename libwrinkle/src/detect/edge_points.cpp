@@ -1,0 +1,189 @@
+// Paper 3.2 edge points: sign change of the gradient across p, with a threshold.
+#include "wrinkle/detect/edge_points.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <vector>
+
+#include "wrinkle/error.hpp"
+
+namespace wrinkle {
+
+std::string EdgePointResult::report() const {
+    std::ostringstream s;
+    s << count << " edge points (" << strongCount << " strong), epsilon " << epsilon << " (gradient spread " << spread << ")";
+    return s.str();
+}
+
+cv::Mat luminance(const cv::Mat& image) {
+    if (image.empty()) throw InvalidInputError("luminance: empty image");
+    const int depth = image.depth(), ch = image.channels();
+    if (ch != 1 && ch != 3 && ch != 4)
+        throw InvalidInputError("luminance: unsupported channel count " + std::to_string(ch) + " (need 1, 3 or 4)");
+    double scale = 1.0;
+    if (depth == CV_8U) scale = 1.0 / 255.0;
+    else if (depth == CV_16U) scale = 1.0 / 65535.0;
+    else if (depth == CV_32F) scale = 1.0;
+    else throw InvalidInputError("luminance: unsupported pixel depth (need 8-bit, 16-bit or 32-bit float)");
+    if (depth == CV_8U && ch >= 3) {
+        // One pass for the common case (8-bit BGR / BGRA).
+        cv::Mat lum(image.size(), CV_32F);
+        const float wb = static_cast<float>(0.114 / 255.0), wg = static_cast<float>(0.587 / 255.0),
+                    wr = static_cast<float>(0.299 / 255.0);
+        for (int y = 0; y < image.rows; ++y) {
+            const uchar* p = image.ptr<uchar>(y);
+            float* o = lum.ptr<float>(y);
+            for (int x = 0; x < image.cols; ++x, p += ch) o[x] = wb * p[0] + wg * p[1] + wr * p[2];
+        }
+        return lum;
+    }
+    cv::Mat f;
+    image.convertTo(f, CV_MAKETYPE(CV_32F, ch), scale);
+    if (depth == CV_32F && !cv::checkRange(f)) throw InvalidInputError("luminance: image has NaN or infinite pixels");
+    cv::Mat lum;
+    if (ch == 1) {
+        lum = f;
+    } else {
+        std::vector<cv::Mat> planes;
+        cv::split(f, planes);  // B, G, R (, A)
+        lum = 0.114f * planes[0] + 0.587f * planes[1] + 0.299f * planes[2];
+    }
+    return lum;
+}
+
+namespace {
+
+// 1.4826 * median(|v - median(v)|), on at most ~1M samples.
+double robustSpread(std::vector<float>& v) {
+    if (v.empty()) return 0.0;
+    auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    const float med = *mid;
+    for (float& x : v) x = std::fabs(x - med);
+    std::nth_element(v.begin(), mid, v.end());
+    return 1.4826 * static_cast<double>(*mid);
+}
+
+}  // namespace
+
+EdgePointResult detectEdgePoints(const cv::Mat& lum, const EdgePointOptions& options, const cv::Mat& roi) {
+    if (lum.empty() || lum.type() != CV_32FC1) throw InvalidInputError("detectEdgePoints: luminance must be a non-empty CV_32FC1 image");
+    if (!roi.empty() && (roi.size() != lum.size() || roi.type() != CV_8UC1))
+        throw InvalidInputError("detectEdgePoints: region of interest must be CV_8UC1 of the image's size");
+    if (!std::isfinite(options.epsilon) || !(options.epsilonSpreadFactor > 0) || !(options.smoothSigma >= 0) ||
+        !(options.epsilonFloor >= 0))
+        throw InvalidInputError("detectEdgePoints: epsilon, epsilonSpreadFactor, epsilonFloor and smoothSigma must be finite, factor > 0");
+    EdgePointResult r;
+    const int W = lum.cols, H = lum.rows;
+    r.edges = cv::Mat::zeros(lum.size(), CV_8U);
+    r.strength = cv::Mat::zeros(lum.size(), CV_32F);
+    if (W < 3 || H < 3) {
+        r.epsilon = options.epsilon > 0 ? options.epsilon : options.epsilonFloor;
+        return r;
+    }
+    cv::Mat L = lum;
+    if (options.smoothSigma > 0) cv::GaussianBlur(lum, L, cv::Size(0, 0), options.smoothSigma, options.smoothSigma, cv::BORDER_REPLICATE);
+
+    // Central-difference gradients; 0 on the border rows/columns.
+    cv::Mat gx = cv::Mat::zeros(L.size(), CV_32F), gy = cv::Mat::zeros(L.size(), CV_32F);
+    for (int y = 0; y < H; ++y) {
+        const float* l = L.ptr<float>(y);
+        float* ox = gx.ptr<float>(y);
+        for (int x = 1; x + 1 < W; ++x) ox[x] = 0.5f * (l[x + 1] - l[x - 1]);
+    }
+    for (int y = 1; y + 1 < H; ++y) {
+        const float* up = L.ptr<float>(y - 1);
+        const float* dn = L.ptr<float>(y + 1);
+        float* oy = gy.ptr<float>(y);
+        for (int x = 0; x < W; ++x) oy[x] = 0.5f * (dn[x] - up[x]);
+    }
+
+    // Gradient spread inside the ROI (both components pooled), subsampled to ~1M values.
+    {
+        const long long total = static_cast<long long>(W) * H;
+        const int step = static_cast<int>(std::max<long long>(1, total / 500000));
+        std::vector<float> samples;
+        samples.reserve(static_cast<size_t>(2 * total / step + 2));
+        long long k = 0;
+        for (int y = 1; y + 1 < H; ++y) {
+            const uchar* m = roi.empty() ? nullptr : roi.ptr<uchar>(y);
+            const float* a = gx.ptr<float>(y);
+            const float* b = gy.ptr<float>(y);
+            for (int x = 1; x + 1 < W; ++x, ++k) {
+                if (k % step) continue;
+                if (m && !m[x]) continue;
+                samples.push_back(a[x]);
+                samples.push_back(b[x]);
+            }
+        }
+        r.spread = robustSpread(samples);
+    }
+    r.epsilon = options.epsilon > 0 ? options.epsilon
+                                    : std::max(options.epsilonFloor, options.epsilonSpreadFactor * r.spread);
+    if (!(options.hysteresis > 0 && options.hysteresis <= 1))
+        throw InvalidInputError("detectEdgePoints: hysteresis must be in (0, 1]");
+    const float eps = static_cast<float>(r.epsilon * options.hysteresis);
+    const float strong = static_cast<float>(r.epsilon);
+
+    for (int y = 1; y + 1 < H; ++y) {
+        const float* a = gx.ptr<float>(y);
+        const float* up = gy.ptr<float>(y - 1);
+        const float* dn = gy.ptr<float>(y + 1);
+        const uchar* m = roi.empty() ? nullptr : roi.ptr<uchar>(y);
+        uchar* e = r.edges.ptr<uchar>(y);
+        float* s = r.strength.ptr<float>(y);
+        for (int x = 1; x + 1 < W; ++x) {
+            if (m && !m[x]) continue;
+            float best = 0.f;
+            uchar code = 0;
+            // x rule: gradients at (x-1, y) and (x+1, y); both are interior only when 2 <= x <= W-3.
+            if (x >= 2 && x + 2 < W) {
+                const float g1 = a[x - 1], g2 = a[x + 1];
+                const float d = std::fabs(g2 - g1);
+                if (g1 * g2 < 0.f && d > eps) { code |= 1; best = d; }
+            }
+            if (y >= 2 && y + 2 < H) {
+                const float g1 = up[x], g2 = dn[x];
+                const float d = std::fabs(g2 - g1);
+                if (g1 * g2 < 0.f && d > eps) { code |= 2; best = std::max(best, d); }
+            }
+            if (code) {
+                e[x] = code;
+                s[x] = best;
+                ++r.count;
+                if (best > strong) ++r.strongCount;
+            }
+        }
+    }
+    if (options.hysteresis < 1 && r.count > r.strongCount) {
+        // Keep weak points only in 8-connected groups that contain a strong point.
+        cv::Mat labels;
+        const int n = cv::connectedComponents(r.edges != 0, labels, 8, CV_32S);
+        std::vector<uchar> hasStrong(static_cast<size_t>(n), 0);
+        for (int y = 0; y < H; ++y) {
+            const int* l = labels.ptr<int>(y);
+            const float* s = r.strength.ptr<float>(y);
+            for (int x = 0; x < W; ++x)
+                if (l[x] > 0 && s[x] > strong) hasStrong[static_cast<size_t>(l[x])] = 1;
+        }
+        r.count = 0;
+        for (int y = 0; y < H; ++y) {
+            const int* l = labels.ptr<int>(y);
+            uchar* e = r.edges.ptr<uchar>(y);
+            float* s = r.strength.ptr<float>(y);
+            for (int x = 0; x < W; ++x) {
+                if (l[x] > 0 && !hasStrong[static_cast<size_t>(l[x])]) {
+                    e[x] = 0;
+                    s[x] = 0.f;
+                } else if (e[x]) {
+                    ++r.count;
+                }
+            }
+        }
+    }
+    return r;
+}
+
+}  // namespace wrinkle

@@ -1,0 +1,143 @@
+// Landmark sources shared code: mesh projection, JSON, and the no-dlib fallback.
+#include "wrinkle/detect/landmarks.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "wrinkle/config.hpp"
+#include "wrinkle/error.hpp"
+
+namespace wrinkle {
+
+double FaceLandmarks::faceWidth() const {
+    if (!found()) return 0.0;
+    float lo = points[0].x, hi = points[0].x;
+    for (const auto& p : points) {
+        lo = std::min(lo, p.x);
+        hi = std::max(hi, p.x);
+    }
+    return static_cast<double>(hi - lo);
+}
+
+std::string FaceLandmarks::report() const {
+    std::ostringstream s;
+    s << (source.empty() ? "landmarks" : source) << ": ";
+    if (!found()) {
+        s << "none (" << (reason.empty() ? "not run" : reason) << ")";
+    } else {
+        s << points.size() << " landmarks, face " << cvRound(faceBox.width) << "x" << cvRound(faceBox.height) << " at ("
+          << cvRound(faceBox.x) << "," << cvRound(faceBox.y) << ")";
+        if (facesFound > 1) s << " (largest of " << facesFound << " faces)";
+    }
+    s.precision(3);
+    s << ", " << seconds << " s";
+    return s.str();
+}
+
+std::string defaultLandmarkModelPath() { return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"; }
+
+FaceLandmarks projectMeshLandmarks(const Eigen::MatrixX3d& vertices, const std::vector<int>& idx, const Camera& camera) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (static_cast<int>(idx.size()) != kNumFaceLandmarks)
+        throw InvalidInputError("projectMeshLandmarks: need " + std::to_string(kNumFaceLandmarks) + " landmark vertices, got " +
+                                std::to_string(idx.size()));
+    FaceLandmarks lm;
+    lm.source = "mesh";
+    std::vector<cv::Point2f> pts;
+    for (int i : idx) {
+        if (i < 0 || i >= vertices.rows())
+            throw InvalidInputError("projectMeshLandmarks: landmark vertex " + std::to_string(i) + " out of range (mesh has " +
+                                    std::to_string(vertices.rows()) + " vertices)");
+        Eigen::Vector2d px;
+        if (!camera.projectWorld(vertices.row(i).transpose(), px) || !px.allFinite()) {
+            lm.reason = "landmark vertex " + std::to_string(i) + " is behind the camera";
+            return lm;
+        }
+        pts.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+    }
+    lm.points = pts;
+    lm.faceBox = cv::boundingRect(pts);
+    lm.facesFound = 1;
+    lm.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return lm;
+}
+
+MeshLandmarkDetector::MeshLandmarkDetector(FaceMesh mesh, std::vector<int> landmarkVertices, Camera camera)
+    : mesh_(std::move(mesh)), landmarkVertices_(std::move(landmarkVertices)), camera_(camera) {
+    mesh_.validate("MeshLandmarkDetector mesh");
+    if (static_cast<int>(landmarkVertices_.size()) != kNumFaceLandmarks)
+        throw InvalidInputError("MeshLandmarkDetector: need 68 landmark vertices, got " + std::to_string(landmarkVertices_.size()));
+}
+
+FaceLandmarks MeshLandmarkDetector::detect(const cv::Mat& image) {
+    if (image.empty()) throw InvalidInputError("MeshLandmarkDetector: empty image");
+    const auto& k = camera_.intrinsics;
+    if (k.width > 0 && k.height > 0 && (image.cols != k.width || image.rows != k.height)) {
+        FaceLandmarks lm;
+        lm.source = "mesh";
+        lm.reason = "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) + " but the camera is " +
+                    std::to_string(k.width) + "x" + std::to_string(k.height);
+        return lm;
+    }
+    return projectMeshLandmarks(mesh_.vertices, landmarkVertices_, camera_);
+}
+
+nlohmann::json toJson(const FaceLandmarks& lm) {
+    nlohmann::json j;
+    j["source"] = lm.source;
+    j["faces_found"] = lm.facesFound;
+    if (!lm.found()) {
+        j["points"] = nlohmann::json::array();
+        j["reason"] = lm.reason;
+        return j;
+    }
+    nlohmann::json pts = nlohmann::json::array();
+    for (const auto& p : lm.points) pts.push_back({p.x, p.y});
+    j["points"] = pts;
+    j["face_box"] = {lm.faceBox.x, lm.faceBox.y, lm.faceBox.width, lm.faceBox.height};
+    return j;
+}
+
+FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what) {
+    const nlohmann::json* pts = &j;
+    if (j.is_object()) {
+        if (!j.contains("points")) throw InvalidInputError(what + ": missing key 'points'");
+        pts = &j["points"];
+    }
+    if (!pts->is_array() || pts->size() != static_cast<size_t>(kNumFaceLandmarks))
+        throw InvalidInputError(what + ": expected 68 [x, y] points");
+    FaceLandmarks lm;
+    lm.source = "json";
+    for (const auto& p : *pts) {
+        if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
+            throw InvalidInputError(what + ": every point must be [x, y] numbers");
+        const double x = p[0].get<double>(), y = p[1].get<double>();
+        if (!std::isfinite(x) || !std::isfinite(y)) throw InvalidInputError(what + ": non-finite point");
+        lm.points.emplace_back(static_cast<float>(x), static_cast<float>(y));
+    }
+    lm.faceBox = cv::boundingRect(lm.points);
+    if (j.is_object() && j.contains("face_box") && j["face_box"].is_array() && j["face_box"].size() == 4) {
+        const auto& b = j["face_box"];
+        lm.faceBox = cv::Rect2f(b[0].get<float>(), b[1].get<float>(), b[2].get<float>(), b[3].get<float>());
+    }
+    lm.facesFound = 1;
+    return lm;
+}
+
+#if !WRINKLE_HAVE_DLIB
+// Built without dlib (dlib_landmarks.cpp is excluded by CMake): a clear error.
+struct DlibLandmarkDetector::Impl {};
+DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions&) {
+    throw Error("DlibLandmarkDetector: libwrinkle was built without dlib (install libdlib-dev and reconfigure); "
+                "give landmarks from a fitted mesh or a JSON file instead");
+}
+DlibLandmarkDetector::~DlibLandmarkDetector() = default;
+FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat&) { throw Error("DlibLandmarkDetector: built without dlib"); }
+double DlibLandmarkDetector::loadSeconds() const { return 0.0; }
+#endif
+
+}  // namespace wrinkle

@@ -1,0 +1,98 @@
+// wrinkle-synth detect: salient wrinkle regions in a face photo (paper 3.2).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/detect/regions_io.hpp"
+#include "wrinkle/detect/wrinkle_regions.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/atomic_file.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
+
+namespace wrinkle::cli {
+
+namespace {
+
+struct DetectFlags {
+    std::string image, out, model = defaultLandmarkModelPath(), landmarksJson, boxesJson, excludeMask;
+    std::vector<std::string> boxes;
+    DetectOptions options;
+    bool wholeImage = false;
+};
+
+int runDetect(const DetectFlags& f) {
+    const cv::Mat image = readColorImage(f.image);
+    DetectOptions o = f.options;
+    o.restrictToFace = !f.wholeImage;
+    for (const auto& b : f.boxes) o.userBoxes.push_back(parseBox(b, "--box"));
+    if (!f.boxesJson.empty())
+        for (const auto& b : readUserBoxes(f.boxesJson)) o.userBoxes.push_back(b);
+    if (!f.excludeMask.empty()) {
+        if (!std::filesystem::is_regular_file(f.excludeMask)) throw IoError(fileMessage(f.excludeMask, "exclude mask not found"));
+        o.excludeMask = cv::imread(f.excludeMask, cv::IMREAD_GRAYSCALE);
+        if (o.excludeMask.empty()) throw IoError(fileMessage(f.excludeMask, "not a readable image"));
+        if (o.excludeMask.size() != image.size())
+            throw InvalidInputError(fileMessage(f.excludeMask, "exclude mask size differs from the image's"));
+    }
+    FaceLandmarks lm;
+    double loadSeconds = 0;
+    if (!f.landmarksJson.empty()) {
+        lm = landmarksFromJson(readJson(f.landmarksJson), f.landmarksJson);
+    } else {
+        DlibLandmarkOptions lo;
+        lo.modelPath = f.model;
+        DlibLandmarkDetector detector(lo);
+        loadSeconds = detector.loadSeconds();
+        lm = detector.detect(image);
+    }
+    const DetectResult r = detectWrinkleRegions(image, lm, o, terminalProgress());
+    ensureDirectory(f.out);
+    const std::string dir = f.out + "/";
+    writeRegionsJson(dir + "regions.json", r, "wrinkle-synth detect");
+    writeImage(dir + "wrinkle_mask.png", r.wrinkleMask);
+    writeImage(dir + "overlay.png", drawDetectOverlay(image, r));
+    writeJson(dir + "landmarks.json", toJson(r.landmarks));
+    std::cout << r.landmarks.report();
+    if (loadSeconds > 0) std::cout << " (model load " << loadSeconds << " s)";
+    std::cout << "\n" << r.report() << "\n";
+    for (const auto& g : r.regions)
+        std::cout << "  " << g.source << " region " << g.box.x << "," << g.box.y << "," << g.box.width << "," << g.box.height
+                  << ": " << g.lines << " lines, " << g.pixels << " px, orientation " << static_cast<int>(g.orientationDeg)
+                  << " deg\n";
+    std::cout << "wrote " << dir << "{regions.json, wrinkle_mask.png, overlay.png, landmarks.json}\n";
+    return kExitOk;
+}
+
+}  // namespace
+
+void addDetectCommand(CLI::App& app, int& exitCode) {
+    auto f = std::make_shared<DetectFlags>();
+    CLI::App* sub = app.add_subcommand("detect", "Find salient wrinkle regions in a face photo (paper section 3.2)");
+    sub->add_option("--image,image", f->image, "face photo (PNG/JPG)")->required();
+    sub->add_option("--out,-o", f->out, "output folder: regions.json, wrinkle_mask.png, overlay.png, landmarks.json")->required();
+    sub->add_option("--landmarks-model", f->model, "dlib 68-point shape predictor")->capture_default_str();
+    sub->add_option("--landmarks", f->landmarksJson, "68 landmarks as JSON ({\"points\": [[x,y],...]}) instead of dlib");
+    sub->add_option("--eps", f->options.edges.epsilon,
+                    "fixed edge threshold on |g(p+1)-g(p-1)| (luminance 0..1 per px); 0 = scale-relative")->capture_default_str();
+    sub->add_option("--eps-factor", f->options.edges.epsilonSpreadFactor,
+                    "scale-relative epsilon = factor x 1.4826 MAD of the face's gradients")->capture_default_str();
+    sub->add_option("--smooth", f->options.edges.smoothSigma, "Gaussian smoothing of the luminance (sigma, px)")->capture_default_str();
+    sub->add_option("--min-length", f->options.minLineLength, "drop lines shorter than this (px); 0 = relative to the face width")->capture_default_str();
+    sub->add_option("--cluster-distance", f->options.clusterDistance, "line-set distance (px); 0 = relative to the face width")->capture_default_str();
+    sub->add_option("--region-margin", f->options.regionMargin, "margin around line-set boxes (px); <0 = relative")->capture_default_str();
+    sub->add_option("--neighbourhood", f->options.neighbourhood, "wrinkle neighbourhood radius of the mask (px)")->capture_default_str();
+    sub->add_option("--feature-margin", f->options.features.margin, "growth of brow/nose polygons (fraction of face width)")->capture_default_str();
+    sub->add_option("--box", f->boxes, "user wrinkle region x,y,w,h (px; repeatable)");
+    sub->add_option("--boxes", f->boxesJson, "user wrinkle regions from JSON (a regions.json works)");
+    sub->add_option("--exclude-mask", f->excludeMask, "8-bit image, nonzero = never a wrinkle");
+    sub->add_flag("--fill-user-boxes", f->options.fillUserBoxes, "a user box is wrinkle neighbourhood as a whole");
+    sub->add_flag("--whole-image", f->wholeImage, "search the whole image, not only the landmarks' face area");
+    sub->callback([f, &exitCode] { exitCode = runDetect(*f); });
+}
+
+}  // namespace wrinkle::cli
