@@ -9,6 +9,8 @@
 #include "wrinkle/error.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/synthesize.hpp"
+#include "bench/synth_skin_cases.hpp"
 
 using namespace wrinkle;
 
@@ -82,4 +84,113 @@ TEST(Gradient, SobelScaleIsPerPixelDerivative) {
     bgr.colRange(0, 4).setTo(cv::Scalar(0, 0, 0));
     const cv::Mat gi = gradientFromImage(bgr);
     EXPECT_NEAR(gi.at<cv::Vec2f>(4, 4)[0], 0.5f, 1e-5);  // (1 - 0) / 2 at the edge
+}
+
+namespace {
+
+struct SmallCase {
+    ExemplarSet set;
+    cv::Mat truth, gradient;
+};
+
+// A 48x48 shaded photo against three 40x40 texture exemplars (same light).
+SmallCase smallCase(unsigned seed = 5) {
+    SmallCase c;
+    skin::Light light;
+    c.set = skin::makeExemplarSet(40, 0.25, 11, light, 3);
+    skin::CaseOptions o;
+    o.size = 48;
+    o.furrows = 4;
+    o.seed = seed;
+    c.truth = skin::makeHeight(o);
+    c.gradient = gradientFromImage(skin::shade(c.truth, 0.25, light, {0.5, 0.6, 0.8}, 0.8));
+    return c;
+}
+
+}  // namespace
+
+TEST(Synthesize, FastEngineMatchesExactDistances) {
+    const SmallCase c = smallCase();
+    SynthOptions o;
+    o.pyramidLevels = 1;
+    o.emIterations = 0;  // the gradient-only pass: the same search problem for both engines
+    o.engine = NnEngine::Exact;
+    const SynthResult exact = synthesize(c.gradient, {}, c.set, o);
+    o.engine = NnEngine::PatchMatch;
+    const SynthResult fast = synthesize(c.gradient, {}, c.set, o);
+    ASSERT_GT(exact.meanPatchDistance, 0);
+    EXPECT_GE(fast.meanPatchDistance, exact.meanPatchDistance * 0.999);  // exact is a lower bound
+    EXPECT_LE(fast.meanPatchDistance, exact.meanPatchDistance * 1.10);
+}
+
+TEST(Synthesize, FastEngineFinalEnergyWithinFivePercent) {
+    const SmallCase c = smallCase(6);
+    SynthOptions o;
+    o.pyramidLevels = 1;
+    o.emIterations = 2;
+    o.engine = NnEngine::Exact;
+    const SynthResult exact = synthesize(c.gradient, {}, c.set, o);
+    o.engine = NnEngine::PatchMatch;
+    const SynthResult fast = synthesize(c.gradient, {}, c.set, o);
+    ASSERT_FALSE(exact.energy.empty());
+    EXPECT_NEAR(fast.energy.back() / exact.energy.back(), 1.0, 0.05);
+    EXPECT_GT(skin::score(fast.height, exact.height).correlation, 0.8);
+}
+
+TEST(Synthesize, OwnGradientReproducesExemplarHeight) {
+    const SmallCase c = smallCase();
+    const Exemplar& e = c.set.exemplars[1];
+    cv::Mat g;
+    cv::merge(std::vector<cv::Mat>{e.gx, e.gy}, g);
+    SynthOptions o;
+    o.restoreSpread = false;
+    const SynthResult r = synthesize(g, {}, c.set, o);
+    EXPECT_GE(skin::score(r.height, e.h).correlation, 0.99);
+}
+
+TEST(Synthesize, DeterministicForSeedAndIndependentOfThreads) {
+    const SmallCase c = smallCase();
+    SynthOptions o;
+    o.threads = 1;
+    const SynthResult a = synthesize(c.gradient, {}, c.set, o);
+    const SynthResult b = synthesize(c.gradient, {}, c.set, o);
+    o.threads = 3;
+    const SynthResult t3 = synthesize(c.gradient, {}, c.set, o);
+    EXPECT_EQ(cv::norm(a.height, b.height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(a.height, t3.height, cv::NORM_INF), 0.0);
+    o.seed = 2;
+    const SynthResult d = synthesize(c.gradient, {}, c.set, o);
+    EXPECT_GT(cv::norm(a.height, d.height, cv::NORM_INF), 0.0);
+}
+
+TEST(Synthesize, MaskLimitsTheWork) {
+    const SmallCase c = smallCase();
+    cv::Mat mask = cv::Mat::zeros(c.gradient.size(), CV_8U);
+    mask(cv::Rect(10, 12, 20, 16)).setTo(255);
+    const SynthResult r = synthesize(c.gradient, mask, c.set);
+    cv::Mat outside;
+    cv::bitwise_not(mask, outside);
+    EXPECT_EQ(cv::countNonZero(r.height != 0 & outside), 0);
+    EXPECT_GT(cv::countNonZero(r.height != 0 & mask), 20 * 16 / 2);
+    EXPECT_EQ(r.matchExemplar.at<int>(0, 0), -1);
+    EXPECT_GE(r.matchExemplar.at<int>(20, 20), 0);
+    EXPECT_LT(r.windows, 48 * 48);
+    const SynthResult none = synthesize(c.gradient, cv::Mat::zeros(c.gradient.size(), CV_8U), c.set);
+    EXPECT_EQ(cv::countNonZero(none.height), 0);
+}
+
+TEST(Synthesize, BadInputErrors) {
+    const SmallCase c = smallCase();
+    EXPECT_THROW(synthesize(c.gradient, {}, ExemplarSet{}), InvalidInputError);
+    EXPECT_THROW(synthesize(c.gradient, cv::Mat::zeros(10, 10, CV_8U), c.set), InvalidInputError);
+    EXPECT_THROW(synthesize(cv::Mat::zeros(10, 10, CV_32F), {}, c.set), InvalidInputError);
+    cv::Mat nan = c.gradient.clone();
+    nan.at<cv::Vec2f>(3, 3)[1] = NAN;
+    EXPECT_THROW(synthesize(nan, {}, c.set), InvalidInputError);
+    SynthOptions o;
+    o.patchSize = 4;
+    EXPECT_THROW(synthesize(c.gradient, {}, c.set, o), InvalidInputError);
+    ExemplarSet tiny;
+    tiny.exemplars.push_back(makeExemplar(3, 1, "tiny"));
+    EXPECT_THROW(synthesize(c.gradient, {}, tiny), InvalidInputError);
 }

@@ -1,0 +1,95 @@
+/// \file synth/synthesize.hpp
+/// Gradient-domain texture optimization (paper 3.3, Eq. 1): synthesize a height
+/// image H_s (mm) for an input gradient image G_f from an exemplar set, so that
+/// local gradient windows match G_f and local height windows match the exemplars:
+///   E = sum_p |g_p - g'_p|^2 + lambda |h_p - h_q|^2   over w x w windows.
+/// EM as in Kwatra et al. 2005 with the paper's changes: the gradient channels are
+/// fixed to G_f in every M-step; the first pass matches gradients only (the
+/// initialisation from G_f); the E-step averages the overlapping matched height
+/// windows. Coarse-to-fine pyramid with warm starts; only pixels inside the mask
+/// (plus the window support) are synthesized, the rest is 0 and costs nothing.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/progress.hpp"
+#include "wrinkle/synth/exemplar_set.hpp"
+
+namespace wrinkle {
+
+/// Nearest-neighbour engine of the M-step.
+enum class NnEngine {
+    Exact,      ///< brute force over every exemplar window (the test oracle; slow)
+    PatchMatch  ///< propagation + random search + k-NN enrichment (default)
+};
+
+struct SynthOptions {
+    int patchSize = 5;            ///< w, window side in pixels (odd, >= 3)
+    double lambda = 10.0;         ///< weight of the height term (heights in mm), paper value
+    int emIterations = 2;         ///< EM iterations per level after the gradient-only pass
+    int pyramidLevels = 2;        ///< 1 = single scale; each level halves the size
+    NnEngine engine = NnEngine::PatchMatch;
+    int threads = 2;              ///< worker threads (results do not depend on it)
+    unsigned seed = 1;            ///< seed of the PatchMatch generators
+    bool normalizeContrast = true;///< scale G_f so its 1.4826*MAD spread equals the exemplars' (FINDINGS: exposure)
+    bool robustVoting = false;    ///< E-step weights |d|^-0.6 (Kwatra r = 0.8) instead of a plain average
+    bool restoreSpread = true;    ///< rescale H_s so its spread equals the matched window centres' (undo averaging blur)
+    double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
+    double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
+    // PatchMatch engine
+    int pmIterationsFirst = 4;    ///< PatchMatch sweeps of the gradient-only pass at the coarsest level
+    int pmIterationsLevel = 2;    ///< sweeps of the first M-step at a finer level (warm start)
+    int pmIterationsEm = 1;       ///< sweeps per later M-step (warm start from the previous one)
+    int enrichmentK = 4;          ///< k nearest exemplar windows per exemplar window (0 = off)
+    int randomCandidates = 1;     ///< uniformly random candidates over all exemplars per pixel per sweep
+    int searchSteps = 5;          ///< random-search radii per sweep (max side, halved each step)
+    bool cacheKnn = true;         ///< keep the k-NN tables in the set's folder (cache_knn_*.bin)
+
+    /// Throws InvalidInputError naming the bad field.
+    void validate() const;
+};
+
+/// Per-pixel match: exemplar id (-1 = not synthesized) and window centre in it.
+struct SynthResult {
+    cv::Mat height;               ///< CV_32F, input size, mm; 0 outside the mask
+    cv::Mat matchExemplar;        ///< CV_32S exemplar index of each pixel's window, -1 outside
+    cv::Mat matchPosition;        ///< CV_32SC2 (x, y) window centre in that exemplar (finest level)
+    std::vector<double> energy;   ///< Eq. 1 energy after every M-step (all levels, coarse first), per window
+    std::vector<int> energyLevel; ///< pyramid level of each energy entry (0 = finest)
+    double contrastScale = 1.0;   ///< factor applied to G_f by contrast normalization (finest level)
+    double spreadScale = 1.0;     ///< factor applied by restoreSpread
+    long long windows = 0;        ///< synthesized windows at the finest level
+    double meanPatchDistance = 0; ///< mean final window distance (Eq. 1 terms) at the finest level
+    double timePrepare = 0, timeKnn = 0, timeSearch = 0, timeVote = 0, timeTotal = 0;  ///< seconds
+    std::string engine;           ///< "exact" or "patchmatch"
+
+    std::string report() const;
+};
+
+/// Synthesizes H_s for `gradientXY` (CV_32FC2 gx, gy, e.g. gradientFromImage) where
+/// `mask` (CV_8U, nonzero = synthesize; empty = everywhere) is set.
+/// Throws InvalidInputError on an empty/invalid set, wrong types, size mismatch or NaN.
+SynthResult synthesize(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& exemplars,
+                       const SynthOptions& options = {}, const ProgressCallback& progress = {});
+
+/// Reusable synthesizer: prepares the exemplar pyramid and k-NN tables once and
+/// runs many inputs (e.g. one photo per expression) against them.
+class Synthesizer {
+public:
+    Synthesizer(const ExemplarSet& exemplars, const SynthOptions& options = {});
+    ~Synthesizer();
+    Synthesizer(const Synthesizer&) = delete;
+    Synthesizer& operator=(const Synthesizer&) = delete;
+
+    SynthResult run(const cv::Mat& gradientXY, const cv::Mat& mask, const ProgressCallback& progress = {});
+    const SynthOptions& options() const;
+    double preparationSeconds() const;  ///< pyramid + k-NN tables (or cache load)
+
+    struct Impl;
+private:
+    Impl* impl_;
+};
+
+}  // namespace wrinkle

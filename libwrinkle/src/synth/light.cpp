@@ -1,0 +1,203 @@
+// Light estimation and relit exemplars (see synth/light.hpp).
+#include "wrinkle/synth/light.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "wrinkle/error.hpp"
+#include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/synthesize.hpp"
+
+namespace wrinkle {
+
+Light lightFromAngles(double azimuthDeg, double elevationDeg, double ambient) {
+    const double az = azimuthDeg * CV_PI / 180.0, el = elevationDeg * CV_PI / 180.0;
+    Light l;
+    l.direction = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    l.ambient = ambient;
+    return l;
+}
+
+std::string LightEstimate::report() const {
+    std::ostringstream s;
+    s.precision(3);
+    const Eigen::Vector3d& d = light.direction;
+    s << "light (" << method << "): azimuth " << std::atan2(d.y(), d.x()) * 180 / CV_PI << " deg, elevation "
+      << std::asin(std::clamp(d.z(), -1.0, 1.0)) * 180 / CV_PI << " deg, ambient " << light.ambient << ", residual "
+      << residual << " over " << samples;
+    return s.str();
+}
+
+cv::Mat shadeHeight(const cv::Mat& heightMm, double mmPerPixel, const Light& light) {
+    if (heightMm.empty() || heightMm.type() != CV_32FC1) throw InvalidInputError("shadeHeight: need a CV_32F height image");
+    if (!(mmPerPixel > 0)) throw InvalidInputError("shadeHeight: mmPerPixel must be > 0");
+    const Eigen::Vector3d l = light.direction.normalized();
+    cv::Mat gx, gy, out(heightMm.size(), CV_32F);
+    sobelGradient(heightMm, gx, gy);
+    const float inv = float(1.0 / mmPerPixel), amb = float(light.ambient);
+    for (int y = 0; y < out.rows; ++y)
+        for (int x = 0; x < out.cols; ++x) {
+            const float sx = gx.at<float>(y, x) * inv, sy = gy.at<float>(y, x) * inv;
+            const float d = (-sx * float(l.x()) - sy * float(l.y()) + float(l.z())) / std::sqrt(sx * sx + sy * sy + 1.f);
+            out.at<float>(y, x) = amb + (1.f - amb) * std::max(0.f, d);
+        }
+    return out;
+}
+
+Exemplar relightExemplar(const Exemplar& e, const Light& light) {
+    Exemplar r = e;
+    sobelGradient(shadeHeight(e.h, e.mmPerPixel, light), r.gx, r.gy);
+    r.name = e.name + "_relit";
+    r.meta["relit"] = {{"direction", {light.direction.x(), light.direction.y(), light.direction.z()}},
+                       {"ambient", light.ambient}};
+    return r;
+}
+
+ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light) {
+    ExemplarSet out;
+    out.lambdaHint = set.lambdaHint;
+    out.meta = set.meta;
+    for (const Exemplar& e : set.exemplars) out.exemplars.push_back(relightExemplar(e, light));
+    return out;
+}
+
+LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask) {
+    if (normals.empty() || normals.type() != CV_32FC3) throw InvalidInputError("estimateLightFromNormals: normals must be CV_32FC3");
+    if (image.size() != normals.size()) throw InvalidInputError("estimateLightFromNormals: image and normals differ in size");
+    if (!mask.empty() && (mask.size() != normals.size() || mask.type() != CV_8UC1))
+        throw InvalidInputError("estimateLightFromNormals: mask must be CV_8U of the normals' size");
+    cv::Mat lum;
+    if (image.type() == CV_32FC1) lum = image;
+    else {
+        cv::Mat f;
+        image.convertTo(f, CV_32F, image.depth() == CV_8U ? 1.0 / 255.0 : 1.0);
+        if (f.channels() == 3) cv::cvtColor(f, lum, cv::COLOR_BGR2GRAY);
+        else if (f.channels() == 1) lum = f;
+        else throw InvalidInputError("estimateLightFromNormals: image must have 1 or 3 channels");
+    }
+    Eigen::Vector4d c = Eigen::Vector4d::Zero();
+    LightEstimate est;
+    est.method = "normals";
+    for (int pass = 0; pass < 3; ++pass) {
+        Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+        Eigen::Vector4d b = Eigen::Vector4d::Zero();
+        long long n = 0;
+        for (int y = 0; y < lum.rows; ++y)
+            for (int x = 0; x < lum.cols; ++x) {
+                if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
+                const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+                const float I = lum.at<float>(y, x);
+                if (!std::isfinite(I) || !std::isfinite(nv[0]) || cv::norm(nv) < 0.5) continue;
+                const Eigen::Vector4d a(1.0, nv[0], nv[1], nv[2]);
+                if (pass > 0 && c.tail<3>().dot(a.tail<3>()) < 0.05 * c.tail<3>().norm()) continue;  // attached shadow
+                A += a * a.transpose();
+                b += a * double(I);
+                ++n;
+            }
+        if (n < 16) throw InvalidInputError("estimateLightFromNormals: fewer than 16 usable pixels");
+        c = A.ldlt().solve(b);
+        est.samples = n;
+    }
+    const double g = c.tail<3>().norm();
+    if (!(g > 1e-9)) throw InvalidInputError("estimateLightFromNormals: image shading does not depend on the normals");
+    est.light.direction = c.tail<3>() / g;
+    est.light.ambient = std::clamp(c[0] / (c[0] + g), 0.0, 0.95);
+    double se = 0;
+    long long n = 0;
+    for (int y = 0; y < lum.rows; ++y)
+        for (int x = 0; x < lum.cols; ++x) {
+            if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
+            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+            if (cv::norm(nv) < 0.5) continue;
+            const double pred = c[0] + std::max(0.0, c[1] * nv[0] + c[2] * nv[1] + c[3] * nv[2]);
+            se += (pred - lum.at<float>(y, x)) * (pred - lum.at<float>(y, x));
+            ++n;
+        }
+    est.residual = n ? std::sqrt(se / double(n)) : 0.0;
+    return est;
+}
+
+namespace {
+
+double spreadOf(const ExemplarSet& s) {
+    std::vector<float> v;
+    for (const Exemplar& e : s.exemplars)
+        for (int i = 0; i < int(e.gx.total()); i += 3) {
+            v.push_back(e.gx.at<float>(i));
+            v.push_back(e.gy.at<float>(i));
+        }
+    auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    const float med = *mid;
+    for (float& x : v) x = std::fabs(x - med);
+    std::nth_element(v.begin(), mid, v.end());
+    return 1.4826 * double(*mid);
+}
+
+}  // namespace
+
+LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& set,
+                                         const LightSearchOptions& o) {
+    set.validate("estimateLightFromGradients: exemplar set");
+    if (gradientXY.empty() || gradientXY.type() != CV_32FC2)
+        throw InvalidInputError("estimateLightFromGradients: input gradient must be CV_32FC2");
+    if (!(o.azimuthStepDeg > 0) || o.elevationsDeg.empty() || o.maxSide < 32)
+        throw InvalidInputError("estimateLightFromGradients: bad search options");
+    // downsample the input and the exemplars by the same factor
+    const int side = std::max(gradientXY.cols, gradientXY.rows);
+    const double f = std::min(1.0, double(o.maxSide) / side);
+    cv::Mat g = gradientXY, m = mask;
+    if (f < 1) {
+        cv::resize(gradientXY, g, cv::Size(), f, f, cv::INTER_AREA);
+        if (!mask.empty()) cv::resize(mask, m, g.size(), 0, 0, cv::INTER_NEAREST);
+    }
+    ExemplarSet small;
+    for (const Exemplar& e : set.exemplars) {
+        Exemplar s;
+        s.name = e.name;
+        s.mmPerPixel = e.mmPerPixel / f;
+        cv::resize(e.h, s.h, cv::Size(), f, f, cv::INTER_AREA);
+        if (!e.mask.empty()) cv::resize(e.validMask(), s.mask, s.h.size(), 0, 0, cv::INTER_NEAREST);
+        s.gx = cv::Mat::zeros(s.h.size(), CV_32F);
+        s.gy = s.gx.clone();
+        small.exemplars.push_back(s);
+    }
+    SynthOptions so;
+    so.pyramidLevels = 1;
+    so.emIterations = 0;
+    so.enrichmentK = 0;
+    so.pmIterationsFirst = 4;
+    so.threads = o.threads;
+    so.seed = o.seed;
+    so.restoreSpread = false;
+    auto evaluate = [&](double az, double el) {
+        const ExemplarSet relit = relightExemplarSet(small, lightFromAngles(az, el, o.ambient));
+        const double s = spreadOf(relit);
+        const SynthResult r = synthesize(g, m, relit, so);
+        return std::make_pair(r.meanPatchDistance / std::max(1e-12, s * s), r.windows);
+    };
+    double bestE = 1e300, bestAz = 0, bestEl = o.elevationsDeg.front();
+    long long windows = 0;
+    for (double el : o.elevationsDeg)
+        for (double az = -180; az < 180 - 1e-9; az += o.azimuthStepDeg) {
+            const auto [e, n] = evaluate(az, el);
+            windows = n;
+            if (e < bestE) { bestE = e; bestAz = az; bestEl = el; }
+        }
+    for (double step = o.azimuthStepDeg / 2; step >= 4.9; step /= 2)
+        for (double az : {bestAz - step, bestAz + step}) {
+            const double e = evaluate(az, bestEl).first;
+            if (e < bestE) { bestE = e; bestAz = az; }
+        }
+    LightEstimate est;
+    est.method = "gradients";
+    est.light = lightFromAngles(std::remainder(bestAz, 360.0), bestEl, o.ambient);
+    est.residual = bestE;
+    est.samples = windows;
+    return est;
+}
+
+}  // namespace wrinkle

@@ -1,0 +1,418 @@
+// Gradient-domain texture optimization, paper 3.3 Eq. 1 (EM after Kwatra et al.
+// 2005 with the paper's changes), coarse to fine over a pyramid.
+#include "wrinkle/synth/synthesize.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "synth/detail_patches.hpp"
+#include "wrinkle/error.hpp"
+
+namespace wrinkle {
+
+using namespace synth_detail;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// 1.4826 * MAD of the values (at most ~1M samples, strided).
+double robustSpread(std::vector<float> v) {
+    if (v.size() < 2) return 0.0;
+    auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    const float med = *mid;
+    for (float& x : v) x = std::fabs(x - med);
+    std::nth_element(v.begin(), mid, v.end());
+    return 1.4826 * double(*mid);
+}
+
+// Resize a plane by 0.5^level with area averaging.
+cv::Mat downsample(const cv::Mat& m, int level) {
+    if (level == 0) return m.clone();
+    const double f = std::ldexp(1.0, -level);
+    cv::Mat out;
+    cv::resize(m, out, cv::Size(std::max(1, int(std::lround(m.cols * f))), std::max(1, int(std::lround(m.rows * f)))),
+               0, 0, cv::INTER_AREA);
+    return out;
+}
+
+struct Level {
+    TargetLevel t;
+    std::vector<Match> nnf;
+    std::vector<float> dist;
+    cv::Mat mask;  // unpadded CV_8U
+    double contrast = 1;
+};
+
+}  // namespace
+
+void SynthOptions::validate() const {
+    auto bad = [](const std::string& m) { throw InvalidInputError("SynthOptions: " + m); };
+    if (patchSize < 3 || patchSize % 2 == 0 || patchSize > 15) bad("patchSize must be odd in [3, 15]");
+    if (!(lambda >= 0) || !std::isfinite(lambda)) bad("lambda must be finite and >= 0");
+    if (emIterations < 0 || emIterations > 100) bad("emIterations must be in [0, 100]");
+    if (pyramidLevels < 1 || pyramidLevels > 6) bad("pyramidLevels must be in [1, 6]");
+    if (threads < 1 || threads > 256) bad("threads must be in [1, 256]");
+    if (!(inputMmPerPixel >= 0) || !std::isfinite(inputMmPerPixel)) bad("inputMmPerPixel must be >= 0");
+    if (pmIterationsFirst < 1 || pmIterationsLevel < 1 || pmIterationsEm < 1) bad("PatchMatch sweeps must be >= 1");
+    if (enrichmentK < 0 || enrichmentK > 16) bad("enrichmentK must be in [0, 16]");
+    if (randomCandidates < 0 || searchSteps < 0) bad("randomCandidates and searchSteps must be >= 0");
+    if (!(stopTolerance >= 0)) bad("stopTolerance must be >= 0");
+}
+
+std::string SynthResult::report() const {
+    std::ostringstream s;
+    s.precision(3);
+    s << "synth (" << engine << "): " << windows << " windows, energy " << (energy.empty() ? 0.0 : energy.back())
+      << " per window after " << energy.size() << " M-steps, contrast x" << contrastScale << ", spread x"
+      << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
+      << timeVote << "; k-NN tables " << timeKnn << ")";
+    return s.str();
+}
+
+struct Synthesizer::Impl {
+    SynthOptions opt;
+    double exMm = 0.25;
+    std::vector<PatchLibrary> libs;  // 0 = finest
+    double prepSeconds = 0;
+};
+
+Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : impl_(new Impl) {
+    std::unique_ptr<Impl> guard(impl_);
+    const auto t0 = Clock::now();
+    options.validate();
+    set.validate("synthesize: exemplar set");
+    Impl& I = *impl_;
+    I.opt = options;
+    I.exMm = set.exemplars.front().mmPerPixel;
+    const int w = options.patchSize;
+    for (int level = 0; level < options.pyramidLevels; ++level) {
+        PatchLibrary lib;
+        lib.w = w;
+        lib.r = w / 2;
+        lib.sqrtLambda = float(std::sqrt(options.lambda));
+        std::vector<float> samples;
+        for (const Exemplar& ex : set.exemplars) {
+            cv::Mat gx = ex.gx, gy = ex.gy, h = ex.h, valid;
+            ex.validMask().convertTo(valid, CV_32F, 1.0 / 255.0);
+            const double pitch = ex.mmPerPixel / I.exMm;  // resample to the set's common pitch
+            double f = std::ldexp(1.0, -level) * pitch;
+            if (std::fabs(f - 1.0) > 1e-6) {
+                const cv::Size sz(std::max(1, int(std::lround(h.cols * f))), std::max(1, int(std::lround(h.rows * f))));
+                const int interp = f < 1 ? cv::INTER_AREA : cv::INTER_LINEAR;
+                cv::resize(gx, gx, sz, 0, 0, interp);
+                cv::resize(gy, gy, sz, 0, 0, interp);
+                cv::resize(h, h, sz, 0, 0, interp);
+                cv::resize(valid, valid, sz, 0, 0, interp);
+                gx = gx / f;  // derivative per (larger) pixel
+                gy = gy / f;
+            }
+            cv::Mat v8;
+            cv::compare(valid, 0.999, v8, cv::CMP_GE);
+            addExemplar(lib, gx, gy, h, v8);
+            const int stride = std::max(1, int(gx.total() / 200000));
+            for (int i = 0; i < int(gx.total()); i += stride)
+                if (v8.data[i]) {
+                    samples.push_back(gx.at<float>(i));
+                    samples.push_back(gy.at<float>(i));
+                }
+        }
+        if (lib.cum.back() == 0) {
+            if (level == 0) throw InvalidInputError("synthesize: no exemplar has a valid " + std::to_string(w) + "x" +
+                                                    std::to_string(w) + " window");
+            break;  // exemplars too small for this level: fewer levels
+        }
+        lib.gradientSpread = robustSpread(std::move(samples));
+        I.libs.push_back(std::move(lib));
+    }
+    if (options.engine == NnEngine::PatchMatch && options.enrichmentK > 0) {
+        for (size_t level = 0; level < I.libs.size(); ++level) {
+            std::string cache;
+            if (options.cacheKnn && !set.folder.empty() && std::filesystem::is_directory(set.folder)) {
+                char name[96];
+                std::snprintf(name, sizeof name, "cache_knn_%016llx_k%d.bin",
+                              static_cast<unsigned long long>(libraryHash(I.libs[level])), options.enrichmentK);
+                cache = (std::filesystem::path(set.folder) / name).string();
+            }
+            buildKnn(I.libs[level], options.enrichmentK, options.threads, mixSeed(options.seed, level, 0xC0FFEE), cache);
+        }
+    }
+    I.prepSeconds = since(t0);
+    guard.release();
+}
+
+Synthesizer::~Synthesizer() { delete impl_; }
+const SynthOptions& Synthesizer::options() const { return impl_->opt; }
+double Synthesizer::preparationSeconds() const { return impl_->prepSeconds; }
+
+namespace {
+
+// Builds the target of one level (window centres near the mask, full windows only).
+void buildTarget(Level& L, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask, const PatchLibrary& lib,
+                 bool normalize) {
+    TargetLevel& t = L.t;
+    t.W = gx.cols; t.H = gx.rows; t.r = lib.r;
+    L.mask = mask;
+    cv::Mat centresMask;
+    cv::dilate(mask, centresMask, cv::Mat::ones(2 * t.r + 1, 2 * t.r + 1, CV_8U));
+    // a masked pixel near the border is covered by the nearest interior window
+    cv::Mat inner = cv::Mat::zeros(mask.size(), CV_8U);
+    if (t.W > 2 * t.r && t.H > 2 * t.r) inner(cv::Rect(t.r, t.r, t.W - 2 * t.r, t.H - 2 * t.r)).setTo(255);
+    cv::Mat border;
+    cv::bitwise_and(centresMask, ~inner, border);
+    cv::bitwise_and(centresMask, inner, centresMask);
+    for (int y = 0; y < t.H; ++y)
+        for (int x = 0; x < t.W; ++x)
+            if (border.at<uchar>(y, x))
+                centresMask.at<uchar>(std::clamp(y, t.r, t.H - 1 - t.r), std::clamp(x, t.r, t.W - 1 - t.r)) = 255;
+    t.centres.clear();
+    t.rowStart.assign(size_t(t.H) + 1, 0);
+    t.centreAt.assign(size_t(t.W) * t.H, -1);
+    std::vector<float> samples;
+    for (int y = 0; y < t.H; ++y) {
+        t.rowStart[y] = int(t.centres.size());
+        for (int x = 0; x < t.W; ++x) {
+            if (centresMask.at<uchar>(y, x)) {
+                t.centreAt[size_t(y) * t.W + x] = int(t.centres.size());
+                t.centres.push_back(y * t.W + x);
+            }
+            if (mask.at<uchar>(y, x)) {
+                samples.push_back(gx.at<float>(y, x));
+                samples.push_back(gy.at<float>(y, x));
+            }
+        }
+    }
+    t.rowStart[t.H] = int(t.centres.size());
+    L.contrast = 1.0;
+    if (normalize) {
+        const double s = robustSpread(std::move(samples));
+        if (s > 1e-12 && lib.gradientSpread > 0) L.contrast = lib.gradientSpread / s;
+    }
+    t.data.assign(size_t(t.W) * t.H * kChannels, 0.f);
+    const float c = float(L.contrast);
+    for (int y = 0; y < t.H; ++y)
+        for (int x = 0; x < t.W; ++x) {
+            float* d = &t.data[(size_t(y) * t.W + x) * kChannels];
+            d[0] = c * gx.at<float>(y, x);
+            d[1] = c * gy.at<float>(y, x);
+        }
+}
+
+// E-step: each pixel's height = (weighted) average of the matched windows covering it.
+cv::Mat vote(const PatchLibrary& lib, Level& L, bool robust, int threads) {
+    TargetLevel& t = L.t;
+    cv::Mat H(t.H, t.W, CV_32F, cv::Scalar(0));
+    const int r = lib.r;
+    parallelFor(t.H, threads, [&](int Y) {
+        float* row = H.ptr<float>(Y);
+        for (int X = 0; X < t.W; ++X) {
+            double sum = 0, wsum = 0;
+            for (int oy = -r; oy <= r; ++oy) {
+                const int cy = Y - oy;
+                if (cy < 0 || cy >= t.H) continue;
+                for (int ox = -r; ox <= r; ++ox) {
+                    const int cx = X - ox;
+                    if (cx < 0 || cx >= t.W) continue;
+                    const int j = t.centreAt[size_t(cy) * t.W + cx];
+                    if (j < 0) continue;
+                    const Match& m = L.nnf[j];
+                    const double wt = robust ? std::pow(double(L.dist[j]) + 1e-6, -0.6) : 1.0;
+                    sum += wt * lib.ex[m.e].h.at<float>(m.y + oy, m.x + ox);
+                    wsum += wt;
+                }
+            }
+            row[X] = wsum > 0 ? float(sum / wsum) : 0.f;
+            t.data[(size_t(Y) * t.W + X) * kChannels + 2] = lib.sqrtLambda * row[X];
+        }
+    });
+    return H;
+}
+
+void setHeight(const PatchLibrary& lib, TargetLevel& t, const cv::Mat& H) {
+    for (int Y = 0; Y < t.H; ++Y)
+        for (int X = 0; X < t.W; ++X)
+            t.data[(size_t(Y) * t.W + X) * kChannels + 2] = lib.sqrtLambda * H.at<float>(Y, X);
+}
+
+double meanOf(const std::vector<float>& d) {
+    return d.empty() ? 0.0 : std::accumulate(d.begin(), d.end(), 0.0) / double(d.size());
+}
+
+}  // namespace
+
+SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const ProgressCallback& progress) {
+    const auto t0 = Clock::now();
+    const Impl& I = *impl_;
+    const SynthOptions& o = I.opt;
+    if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");
+    if (gradientXY.type() != CV_32FC2) throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
+    if (gradientXY.cols < o.patchSize || gradientXY.rows < o.patchSize)
+        throw InvalidInputError("synthesize: input smaller than one " + std::to_string(o.patchSize) + "x" +
+                                std::to_string(o.patchSize) + " window");
+    if (!cv::checkRange(gradientXY)) throw InvalidInputError("synthesize: input gradient has NaN or infinite values");
+    if (!maskIn.empty() && (maskIn.type() != CV_8UC1 || maskIn.size() != gradientXY.size()))
+        throw InvalidInputError("synthesize: mask must be CV_8U of the gradient's size (" +
+                                std::to_string(gradientXY.cols) + "x" + std::to_string(gradientXY.rows) + ")");
+    SynthResult R;
+    R.engine = o.engine == NnEngine::Exact ? "exact" : "patchmatch";
+    R.timeKnn = I.prepSeconds;
+    cv::Mat mask;
+    if (maskIn.empty()) mask = cv::Mat(gradientXY.size(), CV_8U, cv::Scalar(255));
+    else cv::compare(maskIn, 0, mask, cv::CMP_NE);
+    R.height = cv::Mat::zeros(gradientXY.size(), CV_32F);
+    R.matchExemplar = cv::Mat(gradientXY.size(), CV_32S, cv::Scalar(-1));
+    R.matchPosition = cv::Mat::zeros(gradientXY.size(), CV_32SC2);
+    if (cv::countNonZero(mask) == 0) { R.timeTotal = since(t0); return R; }
+
+    // scale: resample the input to the exemplars' pitch
+    std::vector<cv::Mat> g(2);
+    cv::split(gradientXY, g);
+    cv::Mat work = mask;
+    const double s = o.inputMmPerPixel > 0 ? o.inputMmPerPixel / I.exMm : 1.0;
+    const bool resampled = std::fabs(s - 1.0) > 0.01;
+    if (resampled) {
+        const cv::Size sz(std::max(1, int(std::lround(gradientXY.cols * s))), std::max(1, int(std::lround(gradientXY.rows * s))));
+        for (auto& p : g) { cv::resize(p, p, sz, 0, 0, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR); p /= s; }
+        cv::resize(mask, work, sz, 0, 0, cv::INTER_NEAREST);
+    }
+    int levels = int(I.libs.size());
+    while (levels > 1 && std::min(g[0].cols, g[0].rows) * std::ldexp(1.0, -(levels - 1)) < 8 * o.patchSize) --levels;
+
+    const bool exact = o.engine == NnEngine::Exact;
+    const int totalSteps = std::max(1, levels * (o.emIterations + 1));
+    int step = 0;
+    std::vector<Level> L(levels);
+    cv::Mat Hprev;  // coarser level's unpadded height
+    for (int l = levels - 1; l >= 0; --l) {
+        const auto tp = Clock::now();
+        const PatchLibrary& lib = I.libs[l];
+        Level& lv = L[l];
+        cv::Mat gx = downsample(g[0], l) * std::ldexp(1.0, l), gy = downsample(g[1], l) * std::ldexp(1.0, l);
+        cv::Mat m8 = work;
+        if (l > 0) {
+            cv::Mat mf;
+            work.convertTo(mf, CV_32F, 1.0 / 255.0);
+            mf = downsample(mf, l);
+            cv::compare(mf, 0.0, m8, cv::CMP_GT);
+        }
+        buildTarget(lv, gx, gy, m8, lib, o.normalizeContrast);
+        const TargetLevel& t = lv.t;
+        SearchParams sp;
+        sp.searchSteps = o.searchSteps;
+        sp.randomCandidates = o.randomCandidates;
+        sp.enrichment = o.enrichmentK > 0;
+        sp.threads = o.threads;
+        const bool coarsest = l == levels - 1;
+        if (coarsest) {
+            randomInit(lib, t, lv.nnf, mixSeed(o.seed, l, 1), o.threads);
+        } else {
+            // warm start from the coarser level: matches x2 and the upsampled height
+            const Level& c = L[l + 1];
+            lv.nnf.assign(t.centres.size(), Match{});
+            Rng rng(mixSeed(o.seed, l, 2));
+            for (size_t i = 0; i < t.centres.size(); ++i) {
+                const int x = t.centres[i] % t.W, y = t.centres[i] / t.W;
+                const int cx = std::clamp(x / 2, c.t.r, c.t.W - 1 - c.t.r), cy = std::clamp(y / 2, c.t.r, c.t.H - 1 - c.t.r);
+                const int j = c.t.centreAt[size_t(cy) * c.t.W + cx];
+                Match m;
+                if (j >= 0) {
+                    m = c.nnf[j];
+                    m.x = int16_t(std::clamp(2 * m.x + (x & 1), 0, lib.ex[m.e].W - 1));
+                    m.y = int16_t(std::clamp(2 * m.y + (y & 1), 0, lib.ex[m.e].H - 1));
+                }
+                if (j < 0 || !lib.ex[m.e].isValid(m.x, m.y)) m = lib.randomCentre(rng);
+                lv.nnf[i] = m;
+            }
+            cv::Mat up;
+            cv::resize(Hprev, up, cv::Size(t.W, t.H), 0, 0, cv::INTER_LINEAR);
+            setHeight(lib, lv.t, up);
+        }
+        R.timePrepare += since(tp);
+
+        cv::Mat H;
+        double prevEnergy = -1;
+        const int iterations = o.emIterations + (coarsest ? 1 : 0);
+        for (int it = 0; it < iterations; ++it) {
+            const bool useH = !(coarsest && it == 0);  // the paper's initialisation: gradients only
+            const auto ts = Clock::now();
+            if (exact) {
+                exactSearch(lib, t, lv.nnf, lv.dist, useH, o.threads);
+            } else {
+                computeDistances(lib, t, lv.nnf, lv.dist, useH, o.threads);
+                sp.useHeight = useH;
+                sp.sweeps = (coarsest && it == 0) ? o.pmIterationsFirst : (it == 0 ? o.pmIterationsLevel : o.pmIterationsEm);
+                sp.seed = mixSeed(o.seed, l, it, 3);
+                patchMatchSearch(lib, t, lv.nnf, lv.dist, sp);
+            }
+            R.timeSearch += since(ts);
+            const double e = meanOf(lv.dist);
+            R.energy.push_back(e);
+            R.energyLevel.push_back(l);
+            const auto tv = Clock::now();
+            H = vote(lib, lv, o.robustVoting, o.threads);
+            R.timeVote += since(tv);
+            reportProgress(progress, "synth", double(++step) / totalSteps);
+            if (useH && prevEnergy > 0 && std::fabs(prevEnergy - e) <= o.stopTolerance * prevEnergy) break;
+            if (useH) prevEnergy = e;
+        }
+        Hprev = H;
+    }
+
+    // finest level: outputs
+    const Level& f = L[0];
+    const PatchLibrary& lib = I.libs[0];
+    cv::Mat H = Hprev;
+    cv::Mat ex(H.size(), CV_32S, cv::Scalar(-1)), pos(H.size(), CV_32SC2, cv::Scalar(0, 0));
+    std::vector<float> centreVals, synthVals;
+    for (size_t i = 0; i < f.t.centres.size(); ++i) {
+        const int x = f.t.centres[i] % f.t.W, y = f.t.centres[i] / f.t.W;
+        const Match& m = f.nnf[i];
+        ex.at<int>(y, x) = m.e;
+        pos.at<cv::Vec2i>(y, x) = cv::Vec2i(m.x, m.y);
+        if (f.mask.at<uchar>(y, x)) {
+            centreVals.push_back(lib.ex[m.e].h.at<float>(m.y, m.x));
+            synthVals.push_back(H.at<float>(y, x));
+        }
+    }
+    R.windows = (long long)f.t.centres.size();
+    R.meanPatchDistance = meanOf(f.dist);
+    R.contrastScale = f.contrast;
+    if (o.restoreSpread && synthVals.size() > 1) {
+        auto sd = [](const std::vector<float>& v) {
+            double m = 0, q = 0;
+            for (float x : v) m += x;
+            m /= double(v.size());
+            for (float x : v) q += (x - m) * (x - m);
+            return std::sqrt(q / double(v.size()));
+        };
+        const double a = sd(centreVals), b = sd(synthVals);
+        if (b > 1e-9 && a > 0) R.spreadScale = std::clamp(a / b, 1.0, 3.0);
+        H *= R.spreadScale;
+    }
+    if (resampled) {
+        cv::resize(H, H, gradientXY.size(), 0, 0, cv::INTER_LINEAR);
+        cv::resize(ex, ex, gradientXY.size(), 0, 0, cv::INTER_NEAREST);
+        cv::resize(pos, pos, gradientXY.size(), 0, 0, cv::INTER_NEAREST);
+    }
+    H.copyTo(R.height, mask);
+    ex.copyTo(R.matchExemplar, mask);
+    pos.copyTo(R.matchPosition, mask);
+    R.timeTotal = since(t0);
+    return R;
+}
+
+SynthResult synthesize(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& exemplars,
+                       const SynthOptions& options, const ProgressCallback& progress) {
+    Synthesizer s(exemplars, options);
+    return s.run(gradientXY, mask, progress);
+}
+
+}  // namespace wrinkle

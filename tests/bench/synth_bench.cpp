@@ -1,0 +1,193 @@
+// Synthesis benchmark (issue 6): quality on synthetic wrinkled skin with hidden
+// truth, and speed of the PatchMatch engine against the exact engine measured in
+// the same run. Usage: synth_bench [--quick] [--threads N] [--set-dir DIR]
+//   --quick    2 quality cases instead of 4, smaller exact comparison
+//   --set-dir  where the exemplar sets are written (k-NN cache lives there)
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench/synth_skin_cases.hpp"
+#include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/synthesize.hpp"
+
+using namespace wrinkle;
+
+namespace {
+
+double peakRssMb() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;
+}
+
+struct Case {
+    std::string name;
+    skin::CaseOptions o;
+    cv::Vec3d tone;
+    double exposure;
+};
+
+std::vector<Case> cases(bool quick) {
+    std::vector<Case> c;
+    auto add = [&](const std::string& n, double orient, double jitter, unsigned seed, cv::Vec3d tone, double exposure) {
+        Case k;
+        k.name = n;
+        k.o.size = 512;
+        k.o.furrows = 24;
+        k.o.orientationDeg = orient;
+        k.o.jitterDeg = jitter;
+        k.o.seed = seed;
+        k.tone = tone;
+        k.exposure = exposure;
+        c.push_back(k);
+    };
+    add("forehead", 0, 15, 101, {0.55, 0.66, 0.86}, 1.0);
+    add("mixed", 0, 90, 102, {0.35, 0.48, 0.70}, 0.8);
+    if (!quick) {
+        add("oblique", 45, 20, 103, {0.60, 0.70, 0.90}, 1.1);
+        add("forehead2", 10, 20, 104, {0.45, 0.55, 0.75}, 0.7);
+    }
+    return c;
+}
+
+struct Row {
+    double corr = 0, rmse = 0, spread = 0, seconds = 0;
+    int n = 0;
+    void add(const skin::Score& s, double t) { corr += s.correlation; rmse += s.rmse; spread += s.spreadRatio; seconds += t; ++n; }
+    void print(const char* label) const {
+        std::printf("  %-46s corr %.3f  RMSE %.3f mm  spread %.2f  (%.2f s/case)\n", label, corr / n, rmse / n, spread / n, seconds / n);
+    }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    bool quick = false;
+    int threads = 2;
+    std::string setDir = (std::filesystem::temp_directory_path() / "wrinkle_synth_bench").string();
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--quick")) quick = true;
+        else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--set-dir") && i + 1 < argc) setDir = argv[++i];
+    }
+    const double mm = 0.25;
+    skin::Light texLight;  // exemplar texture light: from the top-left, 45 deg up
+    texLight.azimuthDeg = -120;
+    SynthOptions opt;
+    opt.threads = threads;
+
+    std::printf("synth_bench: 512x512 targets at %.2f mm/px, 6 exemplars of 256x256 (rotations 0..150), %d threads\n", mm, threads);
+    ExemplarSet texSet = skin::makeExemplarSet(256, mm, 7, texLight, 6);
+    texSet.save(setDir + "/texture");
+    texSet = ExemplarSet::load(setDir + "/texture");
+
+    // --- quality -------------------------------------------------------------
+    Row same, diffTex, diffRelitEst, diffRelitTrue, grad;
+    double azErr = 0;
+    ExemplarSet heightSet = texSet;  // G_e = gradient of H_e, for height-gradient inputs
+    for (auto& e : heightSet.exemplars) sobelGradient(e.h, e.gx, e.gy);
+    heightSet.folder.clear();
+    Synthesizer texSynth(texSet, opt), heightSynth(heightSet, opt);
+    std::printf("prepare (pyramid + k-NN tables, first run computes and caches): texture set %.2f s\n", texSynth.preparationSeconds());
+    for (const Case& c : cases(quick)) {
+        const cv::Mat truth = skin::makeHeight(c.o);
+        const cv::Mat photo = skin::shade(truth, mm, texLight, c.tone, c.exposure);
+        SynthResult r = texSynth.run(gradientFromImage(photo), {});
+        same.add(skin::score(r.height, truth), r.timeTotal);
+        r = heightSynth.run(gradientFromHeight(truth), {});
+        grad.add(skin::score(r.height, truth), r.timeTotal);
+        // 60 degrees between the texture light and the photo light
+        skin::Light photoLight = texLight;
+        photoLight.azimuthDeg += 60;
+        const cv::Mat g60 = gradientFromImage(skin::shade(truth, mm, photoLight, c.tone, c.exposure));
+        r = texSynth.run(g60, {});
+        diffTex.add(skin::score(r.height, truth), r.timeTotal);
+        const auto tl = std::chrono::steady_clock::now();
+        const LightEstimate est = estimateLightFromGradients(g60, {}, texSet);
+        const double tEst = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
+        const ExemplarSet relit = relightExemplarSet(texSet, est.light);
+        r = synthesize(g60, {}, relit, opt);
+        diffRelitEst.add(skin::score(r.height, truth), r.timeTotal + tEst);
+        double az = std::atan2(est.light.direction.y(), est.light.direction.x()) * 180 / CV_PI - photoLight.azimuthDeg;
+        az = std::fabs(std::remainder(az, 360.0));
+        azErr += az;
+        Light trueLight = lightFromAngles(photoLight.azimuthDeg, photoLight.elevationDeg, photoLight.ambient);
+        r = synthesize(g60, {}, relightExemplarSet(texSet, trueLight), opt);
+        diffRelitTrue.add(skin::score(r.height, truth), r.timeTotal);
+        std::printf("  case %-10s done (light estimate: %s, azimuth error %.0f deg, %.2f s)\n", c.name.c_str(),
+                    est.report().c_str(), az, tEst);
+    }
+    std::printf("quality (mean over %d cases, height vs hidden truth):\n", same.n);
+    same.print("same light, texture exemplars (target >= 0.82)");
+    diffTex.print("60 deg light difference, texture exemplars");
+    diffRelitEst.print("60 deg, relit exemplars, estimated light (>= 0.75)");
+    diffRelitTrue.print("60 deg, relit exemplars, true light");
+    grad.print("height-gradient input (>= 0.95)");
+    std::printf("  mean light azimuth error %.1f deg\n", azErr / same.n);
+
+    // --- speed ---------------------------------------------------------------
+    {
+        skin::CaseOptions o;
+        o.size = 512;
+        o.furrows = 24;
+        o.seed = 201;
+        const cv::Mat truth = skin::makeHeight(o);
+        const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
+        texSynth.run(g, {});  // warm-up
+        double best = 1e9;
+        SynthResult r;
+        for (int i = 0; i < 3; ++i) {
+            r = texSynth.run(g, {});
+            best = std::min(best, r.timeTotal);
+        }
+        std::printf("speed 512x512 vs 6x256x256: %.3f s (best of 3; target <= 0.5)  %s\n", best, r.report().c_str());
+        // 640x480 face-sized image, 30 %% of the pixels in the mask
+        cv::Mat face(480, 640, CV_32FC2, cv::Scalar(0, 0)), mask(480, 640, CV_8U, cv::Scalar(0));
+        const cv::Mat big = skin::shade(skin::makeHeight([] { skin::CaseOptions q; q.size = 640; q.furrows = 30; q.seed = 9; return q; }()), mm, texLight);
+        gradientFromImage(big)(cv::Rect(0, 0, 640, 480)).copyTo(face);
+        cv::rectangle(mask, cv::Rect(120, 40, 400, 110), 255, cv::FILLED);   // forehead
+        cv::rectangle(mask, cv::Rect(40, 200, 130, 120), 255, cv::FILLED);   // crow's feet
+        cv::rectangle(mask, cv::Rect(470, 200, 130, 120), 255, cv::FILLED);
+        cv::rectangle(mask, cv::Rect(250, 330, 140, 60), 255, cv::FILLED);   // nasolabial
+        const double frac = cv::countNonZero(mask) / double(mask.total());
+        best = 1e9;
+        for (int i = 0; i < 3; ++i) best = std::min(best, texSynth.run(face, mask).timeTotal);
+        std::printf("speed 640x480 with %.0f %% masked: %.3f s (best of 3; target <= 0.3)\n", 100 * frac, best);
+    }
+    {
+        // exact vs fast on a downsized case, same options otherwise
+        const int n = quick ? 64 : 96, es = 64;
+        ExemplarSet small = skin::makeExemplarSet(es, mm, 7, texLight, 6);
+        skin::CaseOptions o;
+        o.size = n;
+        o.furrows = 6;
+        o.seed = 301;
+        const cv::Mat truth = skin::makeHeight(o);
+        const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
+        SynthOptions so = opt;
+        so.pyramidLevels = 1;
+        so.engine = NnEngine::Exact;
+        const SynthResult ex = synthesize(g, {}, small, so);
+        so.engine = NnEngine::PatchMatch;
+        Synthesizer fast(small, so);
+        const SynthResult pm = fast.run(g, {});
+        so.emIterations = 0;
+        so.engine = NnEngine::Exact;
+        const SynthResult ex0 = synthesize(g, {}, small, so);
+        so.engine = NnEngine::PatchMatch;
+        const SynthResult pm0 = synthesize(g, {}, small, so);
+        std::printf("exact vs patchmatch, %dx%d vs 6x%dx%d, 1 level: exact %.2f s, patchmatch %.3f s (+ k-NN tables %.3f s): "
+                    "speed-up x%.0f; gradient-pass distance ratio %.3f; final energy ratio %.3f; corr exact %.3f fast %.3f\n",
+                    n, n, es, es, ex.timeTotal, pm.timeTotal, fast.preparationSeconds(), ex.timeTotal / pm.timeTotal,
+                    pm0.meanPatchDistance / ex0.meanPatchDistance, pm.energy.back() / ex.energy.back(),
+                    skin::score(ex.height, truth).correlation, skin::score(pm.height, truth).correlation);
+    }
+    std::printf("peak memory (getrusage maxrss): %.0f MB\n", peakRssMb());
+    return 0;
+}
