@@ -55,7 +55,7 @@ struct ExemplarExtractOptions {
     std::vector<ExemplarCrop> crops;  ///< empty = one automatic forehead crop (landmarks, else wrinkle energy)
     double autoCropWidthMm = 60.0, autoCropHeightMm = 25.0;  ///< size of the automatic crop
     double targetMmPerPixel = 0.0;  ///< exemplar pitch; 0 = the crop's native pitch (anisotropy removed)
-    double smoothScaleMm = 6.0;     ///< route 4: smoothing scale (wrinkles are narrower, faces broader)
+    double smoothScaleMm = 3.0;     ///< route 4: smoothing scale (wrinkles are narrower, faces broader)
     NonrigidRegistrationOptions registration;  ///< route 3
     DisplacementMapOptions displacement;       ///< route 1
     double lambdaHint = 10.0;       ///< paper's lambda, stored in the manifest

@@ -32,9 +32,10 @@ struct NonrigidRegistrationOptions {
     int clusters = 150;              ///< number of rigid clusters (fewer = stiffer; wrinkles need >= a few cm each)
     double normalVariation = 10.0;   ///< clustering metric: an edge costs length * (1 + normalVariation * angle between
                                      ///< its vertex normals, rad), so clusters are smaller where the surface bends
-    double smoothness = 1.0;         ///< weight of the neighbouring-cluster consistency term
+    double smoothness = 0.001;       ///< weight of the neighbouring-cluster consistency term (per pair, relative
+                                     ///< to the per-vertex data term); larger = stiffer, 1 hardly bends at all
     double landmarkWeight = 10.0;    ///< weight of the landmark term (when landmarks are given)
-    int iterations = 30;             ///< max Gauss-Newton iterations
+    int iterations = 50;             ///< max Gauss-Newton iterations
     double tolerance = 1e-7;         ///< stop when the relative energy decrease is below this
     bool sharedConnectivity = true;  ///< true: target vertex i corresponds to source vertex i (paper 3.1);
                                      ///< false: closest point on the target, recomputed every iteration
