@@ -1,0 +1,107 @@
+/// \file pipeline/wrinkle_synth_pipeline.hpp
+/// The offline wrinkle stage for one photo (paper section 3, Fig. 2): salient
+/// wrinkle regions (3.2) -> gradient-domain synthesis of a height image (3.3,
+/// Eq. 1) -> wrinkle geometry on the face mesh (3.3, last paragraph). This is
+/// what `wrinkle-synth run` calls; every stage keeps its own Options.
+///
+/// Light (beyond the paper, FINDINGS.md): the exemplars' gradients must be shaded
+/// like the photo. With a camera, the photo's light is estimated once from the
+/// rendered mesh normals (camera frame), then expressed in each region's local
+/// surface frame, and the exemplars are relit from their own heights per region.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/detect/wrinkle_regions.hpp"
+#include "wrinkle/displace/wrinkle_displacement.hpp"
+#include "wrinkle/progress.hpp"
+#include "wrinkle/synth/exemplar_set.hpp"
+#include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/synthesize.hpp"
+
+namespace wrinkle {
+
+/// How the exemplars' gradient channels are matched to the photo's light.
+enum class LightMode {
+    Exemplar,   ///< use the exemplars' stored gradients as they are (texture light, paper)
+    Global,     ///< one light for the whole photo: from mesh normals (camera) or the gradients (UV)
+    PerRegion,  ///< camera only: the global light turned into each region's surface frame (default)
+};
+/// "exemplar", "global", "per-region"; parseLightMode throws InvalidInputError on other text.
+std::string toString(LightMode mode);
+LightMode parseLightMode(const std::string& text);
+
+/// One job's inputs.
+struct WrinkleSynthInput {
+    cv::Mat image;                   ///< CV_8UC3 BGR photo (camera) or texture-space photo (UV)
+    FaceMesh mesh;                   ///< the wrinkle-free face mesh (units known or set in displace.mmPerUnit)
+    ImageMapping mapping;            ///< camera (photo pixels) or UV (texture space)
+    ExemplarSet exemplars;           ///< H_e, G_e pairs (paper 3.1)
+    FaceLandmarks landmarks;         ///< optional 68 landmarks in the image; else from landmarkVertices; else dlib
+    std::vector<int> landmarkVertices;  ///< optional 68 iBUG mesh vertices (projected or read through the UVs)
+    std::string name;                ///< for messages (e.g. the photo's file name)
+};
+
+struct WrinkleSynthOptions {
+    DetectOptions detect;            ///< regions (paper 3.2); detect.neighbourhood is set from displace.neighbourhoodPx
+    SynthOptions synth;              ///< synthesis (paper 3.3, Eq. 1); inputMmPerPixel 0 = measured from the mesh
+    DisplaceOptions displace;        ///< geometry (paper 3.3 end)
+    LightMode light = LightMode::PerRegion;
+    std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
+};
+
+/// Per region: the light used and the synthesis report.
+struct RegionSynthesis {
+    cv::Rect box;                    ///< synthesized rectangle (region grown by the neighbourhood), px
+    Light light;                     ///< light the exemplars were relit with (region frame)
+    bool relit = false;
+    double seconds = 0;
+    std::string report;              ///< SynthResult::report()
+};
+
+struct WrinkleSynthResult {
+    DetectResult detect;             ///< regions, wrinkle mask, landmarks
+    cv::Mat heightMm;                ///< CV_32F image-size H_s, mm, 0 outside the wrinkle neighbourhood
+    cv::Mat lineMask;                ///< CV_8U kept wrinkle line pixels (+ filled user boxes)
+    LightEstimate light;             ///< the photo's light (camera frame or image frame); method "" when not estimated
+    std::vector<RegionSynthesis> regions;
+    DisplaceResult displace;
+    double mmPerPixel = 0;           ///< skin pitch of the photo used for synthesis
+    double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDisplace = 0, seconds = 0;
+    /// Several lines: one per stage, then "total ... s".
+    std::string report() const;
+};
+
+/// Runs detect -> synthesize -> displace. Throws InvalidInputError on an empty
+/// image, an image whose size differs from the camera's, a mesh without UVs in UV
+/// mode, an empty exemplar set or bad options; IoError when the dlib model is needed
+/// and missing. A photo without wrinkle regions gives the unchanged (refined-free) mesh.
+WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& input, const WrinkleSynthOptions& options = {},
+                                   const ProgressCallback& progress = {});
+
+/// An approximate camera for a photo of a face and a mesh of (about) that face:
+/// perspective-n-point (OpenCV solvePnP) of the mesh's 68 landmark vertices onto
+/// the photo's 68 landmarks, with the focal length `focalPx` (0 = 1.2 x the longer
+/// image side, a portrait lens). Starts from a frontal pose (mesh y up, face
+/// toward +z). `metresPerUnit` as in render(). Throws InvalidInputError when the
+/// landmarks are not 68 or not found. `rmsPx` (optional) gets the reprojection RMS.
+Camera fitCameraToLandmarks(const FaceMesh& mesh, const std::vector<int>& landmarkVertices,
+                            const FaceLandmarks& landmarks, cv::Size imageSize, double metresPerUnit,
+                            double focalPx = 0.0, double* rmsPx = nullptr);
+
+/// Which files saveWrinkleSynthOutputs writes.
+struct WrinkleSynthOutputOptions {
+    std::string meshFormat = "obj";  ///< "obj" (keeps UVs) or "ply"
+    bool preview = false;            ///< preview.png: mesh before / after, same light (+ camera view with the photo)
+};
+
+/// Writes into `folder` (created): wrinkled.{obj|ply}, height.exr (channels h, mask),
+/// regions.json, overlay.png, report.json and, when asked, preview.png. All files are
+/// first written to a staging folder inside `folder` and moved into place only when
+/// every one succeeded, so a failure leaves no partial outputs. Returns the file names.
+std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& result, const WrinkleSynthInput& input,
+                                                 const std::string& folder, const WrinkleSynthOutputOptions& options = {});
+
+}  // namespace wrinkle

@@ -1,0 +1,301 @@
+#include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <tuple>
+
+#include "wrinkle/error.hpp"
+#include "wrinkle/exemplar/height_bake.hpp"
+#include "wrinkle/geometry/uv_raster.hpp"
+#include "wrinkle/render/renderer.hpp"
+#include "wrinkle/synth/gradient.hpp"
+
+namespace wrinkle {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+/// Landmarks from the mesh's landmark vertices read through its UVs (texture-space photos).
+FaceLandmarks uvLandmarks(const FaceMesh& mesh, const std::vector<int>& idx, cv::Size size) {
+    FaceLandmarks lm;
+    lm.source = "mesh";
+    std::vector<Eigen::Vector2d> uv(mesh.numVertices(), Eigen::Vector2d(NAN, NAN));
+    for (int f = 0; f < mesh.numTriangles(); ++f)
+        for (int k = 0; k < 3; ++k)
+            if (!std::isfinite(uv[mesh.triangles(f, k)].x())) uv[mesh.triangles(f, k)] = mesh.uvs.row(mesh.uvTriangles(f, k)).transpose();
+    for (int i : idx) {
+        if (i < 0 || i >= mesh.numVertices()) throw InvalidInputError("landmark vertex " + std::to_string(i) + " out of range");
+        if (!std::isfinite(uv[i].x())) {
+            lm.reason = "landmark vertex " + std::to_string(i) + " has no UV";
+            lm.points.clear();
+            return lm;
+        }
+        const Eigen::Vector2d p = uvToTexel(uv[i], size.width, size.height);
+        lm.points.emplace_back(float(p.x()), float(p.y()));
+    }
+    lm.faceBox = cv::boundingRect(lm.points);
+    lm.facesFound = 1;
+    return lm;
+}
+
+/// Surface frame of a region as seen from the camera: x, y = image axes projected on the
+/// tangent plane, z = mean normal toward the camera (the synth module's frame).
+Eigen::Matrix3d regionFrame(const Eigen::Vector3d& meanNormal) {
+    Eigen::Vector3d n = meanNormal.normalized();
+    if (!n.allFinite()) n = Eigen::Vector3d(0, 0, -1);
+    Eigen::Vector3d ex = Eigen::Vector3d::UnitX() - n.x() * n;
+    if (ex.norm() < 1e-6) ex = Eigen::Vector3d::UnitY() - n.y() * n;
+    ex.normalize();
+    Eigen::Vector3d ey = Eigen::Vector3d::UnitY() - n.y() * n - ex.y() * ex;
+    ey.normalize();
+    Eigen::Matrix3d F;
+    F.row(0) = ex.transpose();
+    F.row(1) = ey.transpose();
+    F.row(2) = n.transpose();
+    return F;
+}
+
+Light toRegionLight(const Light& cameraLight, const Eigen::Matrix3d& frame) {
+    Light l = cameraLight;
+    l.direction = (frame * cameraLight.direction).normalized();
+    if (l.direction.z() < 0.05) {  // light behind the region's surface: keep it just above the horizon
+        l.direction.z() = 0.05;
+        l.direction.normalize();
+    }
+    return l;
+}
+
+}  // namespace
+
+std::string toString(LightMode m) {
+    switch (m) {
+        case LightMode::Exemplar: return "exemplar";
+        case LightMode::Global: return "global";
+        case LightMode::PerRegion: return "per-region";
+    }
+    return "?";
+}
+
+LightMode parseLightMode(const std::string& t) {
+    if (t == "exemplar") return LightMode::Exemplar;
+    if (t == "global") return LightMode::Global;
+    if (t == "per-region" || t == "region") return LightMode::PerRegion;
+    throw InvalidInputError("light mode must be exemplar, global or per-region, got '" + t + "'");
+}
+
+std::string WrinkleSynthResult::report() const {
+    std::ostringstream s;
+    s.precision(3);
+    s << "landmarks: " << detect.landmarks.report() << "\n";
+    s << "detect: " << detect.report() << "\n";
+    if (!light.method.empty()) s << "light: " << light.report() << "\n";
+    s << "synth: " << regions.size() << " region(s), pitch " << mmPerPixel << " mm/px, " << secondsSynth << " s\n";
+    for (const auto& r : regions)
+        s << "  region " << r.box.x << "," << r.box.y << "," << r.box.width << "," << r.box.height << ": " << r.report << "\n";
+    s << displace.report() << "\n";
+    s << "total " << seconds << " s (landmarks " << secondsLandmarks << ", detect " << secondsDetect << ", light "
+      << secondsLight << ", synth " << secondsSynth << ", displace " << secondsDisplace << ")";
+    return s.str();
+}
+
+WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSynthOptions& opt,
+                                   const ProgressCallback& progress) {
+    const auto t0 = Clock::now();
+    const std::string what = in.name.empty() ? std::string("wrinkle-synth") : in.name;
+    if (in.image.empty()) throw InvalidInputError(what + ": empty image");
+    in.mesh.validate(what + ": mesh");
+    opt.displace.validate();
+    opt.synth.validate();
+    in.exemplars.validate(what + ": exemplar set");
+    cv::Mat image = in.image;
+    if (image.type() == CV_8UC1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+    if (image.type() != CV_8UC3) throw InvalidInputError(what + ": image must be 8-bit grey or BGR");
+    const cv::Size size = image.size();
+    const bool camera = in.mapping.space == HeightSpace::Image;
+    if (camera) {
+        const auto& k = in.mapping.camera.intrinsics;
+        if (k.width != size.width || k.height != size.height)
+            throw InvalidInputError(what + ": image is " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                                    " but the camera is " + std::to_string(k.width) + "x" + std::to_string(k.height));
+    } else if (!in.mesh.hasUvs()) {
+        throw InvalidInputError(what + ": the mesh has no UVs; texture-space (--uv) input needs them");
+    }
+    const double mmPerUnit = opt.displace.mmPerUnit > 0 ? opt.displace.mmPerUnit : millimetresPerUnit(in.mesh.units);
+    const double mpu = mmPerUnit / 1000.0;
+    WrinkleSynthResult res;
+
+    // landmarks
+    reportProgress(progress, "landmarks", 0.0);
+    auto t = Clock::now();
+    FaceLandmarks lm = in.landmarks;
+    if (!lm.found() && !in.landmarkVertices.empty()) {
+        if (camera) lm = projectMeshLandmarks(in.mesh.vertices * mpu, in.landmarkVertices, in.mapping.camera);
+        else lm = uvLandmarks(in.mesh, in.landmarkVertices, size);
+    } else if (!lm.found()) {
+        DlibLandmarkOptions lo;
+        if (!opt.landmarkModel.empty()) lo.modelPath = opt.landmarkModel;
+        DlibLandmarkDetector det(lo);
+        lm = det.detect(image);
+    }
+    res.secondsLandmarks = since(t);
+
+    // detection (paper 3.2)
+    reportProgress(progress, "detect", 0.1);
+    t = Clock::now();
+    DetectOptions dopt = opt.detect;
+    dopt.neighbourhood = opt.displace.neighbourhoodPx;
+    res.detect = detectWrinkleRegions(image, lm, dopt);
+    res.lineMask = cv::Mat::zeros(size, CV_8U);
+    for (const auto& l : res.detect.keptLines)
+        for (const auto& p : l.points)
+            if (p.x >= 0 && p.y >= 0 && p.x < size.width && p.y < size.height) res.lineMask.at<uchar>(p) = 255;
+    if (dopt.fillUserBoxes)
+        for (const auto& g : res.detect.regions)
+            if (g.source == "user") res.lineMask(g.box & cv::Rect(0, 0, size.width, size.height)).setTo(255);
+    res.secondsDetect = since(t);
+    const cv::Mat hood = res.detect.wrinkleMask.empty() ? cv::Mat::zeros(size, CV_8U) : res.detect.wrinkleMask;
+    res.heightMm = cv::Mat::zeros(size, CV_32F);
+
+    if (cv::countNonZero(hood) > 0) {
+        // pitch of the photo on the skin and the light
+        reportProgress(progress, "light", 0.2);
+        t = Clock::now();
+        RenderResult view;
+        std::vector<double> pitches;
+        if (camera) {
+            RenderOptions ro;
+            ro.metresPerUnit = mpu;
+            ro.specular = 0;
+            view = render(in.mesh, in.mapping.camera, ro);
+            const double f = std::sqrt(in.mapping.camera.intrinsics.fx * in.mapping.camera.intrinsics.fy);
+            for (int y = 0; y < size.height; ++y)
+                for (int x = 0; x < size.width; ++x)
+                    if (hood.at<uchar>(y, x) && view.depth.at<float>(y, x) > 0)
+                        pitches.push_back(1000.0 * view.depth.at<float>(y, x) / f);
+        } else {
+            const UvRaster raster = rasterizeUv(in.mesh, size.width, size.height);
+            const TexelPitch tp = texelPitch(in.mesh, raster, mmPerUnit);
+            for (int y = 0; y < size.height; ++y)
+                for (int x = 0; x < size.width; ++x) {
+                    if (!hood.at<uchar>(y, x)) continue;
+                    const double a = tp.alongX.at<float>(y, x), b = tp.alongY.at<float>(y, x);
+                    if (std::isfinite(a) && std::isfinite(b) && a > 0 && b > 0) pitches.push_back(std::sqrt(a * b));
+                }
+        }
+        res.mmPerPixel = median(pitches);
+        SynthOptions sopt = opt.synth;
+        if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
+
+        const cv::Mat gradient = gradientFromImage(image);
+        LightMode mode = opt.light;
+        if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
+        Light cameraLight;
+        if (mode != LightMode::Exemplar) {
+            if (camera) {
+                cv::Mat faceMask = view.mask.clone();
+                if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
+                if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
+                res.light = estimateLightFromNormals(view.normals, image, faceMask);
+                cameraLight = res.light.light;
+            } else {
+                LightSearchOptions lso;
+                lso.threads = sopt.threads;
+                res.light = estimateLightFromGradients(gradient, hood, in.exemplars, lso);
+            }
+        }
+        res.secondsLight = since(t);
+
+        // synthesis (paper 3.3, Eq. 1), one run per region with its own light
+        t = Clock::now();
+        struct Job { cv::Rect box; Light light; bool relit; };
+        std::vector<Job> jobs;
+        const cv::Rect whole(0, 0, size.width, size.height);
+        const Eigen::Matrix3d frontal = regionFrame(Eigen::Vector3d(0, 0, -1));
+        if (mode == LightMode::PerRegion) {
+            const int grow = opt.displace.neighbourhoodPx + 2;
+            for (const auto& g : res.detect.regions) {
+                const cv::Rect box = cv::Rect(g.box.x - grow, g.box.y - grow, g.box.width + 2 * grow, g.box.height + 2 * grow) & whole;
+                Eigen::Vector3d n = Eigen::Vector3d::Zero();
+                for (int y = box.y; y < box.y + box.height; ++y)
+                    for (int x = box.x; x < box.x + box.width; ++x) {
+                        const cv::Vec3f v = view.normals.at<cv::Vec3f>(y, x);
+                        if (view.depth.at<float>(y, x) > 0) n += Eigen::Vector3d(v[0], v[1], v[2]);
+                    }
+                const Eigen::Matrix3d F = n.norm() > 0 ? regionFrame(n) : frontal;
+                jobs.push_back({box, toRegionLight(cameraLight, F), true});
+            }
+        } else {
+            Light l = res.light.light;
+            if (camera && mode == LightMode::Global) l = toRegionLight(cameraLight, frontal);
+            jobs.push_back({cv::boundingRect(hood), l, mode != LightMode::Exemplar});
+        }
+        // relit exemplar sets are shared by regions with nearly the same light (5 deg bins)
+        std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
+        std::unique_ptr<Synthesizer> plain;
+        std::vector<ExemplarSet> keep;
+        cv::Mat assigned = cv::Mat::zeros(size, CV_8U);
+        for (size_t i = 0; i < jobs.size(); ++i) {
+            const auto& j = jobs[i];
+            if (j.box.empty()) continue;
+            cv::Mat m = hood(j.box) & ~assigned(j.box);
+            if (cv::countNonZero(m) == 0) continue;
+            assigned(j.box) |= m;
+            Synthesizer* syn = nullptr;
+            if (!j.relit) {
+                if (!plain) plain = std::make_unique<Synthesizer>(in.exemplars, sopt);
+                syn = plain.get();
+            } else {
+                const double az = std::atan2(j.light.direction.y(), j.light.direction.x()) * 180.0 / M_PI;
+                const double el = std::asin(std::clamp(j.light.direction.z(), -1.0, 1.0)) * 180.0 / M_PI;
+                const auto key = std::make_tuple(int(std::lround(az / 5.0)), int(std::lround(el / 5.0)),
+                                                 int(std::lround(j.light.ambient * 20)));
+                auto& slot = synths[key];
+                if (!slot) {
+                    SynthOptions so = sopt;
+                    so.cacheKnn = false;
+                    slot = std::make_unique<Synthesizer>(relightExemplarSet(in.exemplars, j.light), so);
+                }
+                syn = slot.get();
+            }
+            reportProgress(progress, "synthesize", 0.3 + 0.5 * double(i) / double(jobs.size()));
+            const auto tr = Clock::now();
+            const SynthResult sr = syn->run(gradient(j.box).clone(), m);
+            cv::Mat hRoi = res.heightMm(j.box);
+            sr.height.copyTo(hRoi, m);
+            RegionSynthesis rs;
+            rs.box = j.box;
+            rs.light = j.light;
+            rs.relit = j.relit;
+            rs.seconds = since(tr);
+            rs.report = sr.report();
+            res.regions.push_back(rs);
+        }
+        res.heightMm.setTo(0, hood == 0);
+        res.secondsSynth = since(t);
+    }
+
+    // geometry (paper 3.3, last paragraph)
+    reportProgress(progress, "displace", 0.85);
+    t = Clock::now();
+    DisplaceOptions dsp = opt.displace;
+    dsp.mmPerUnit = mmPerUnit;
+    res.displace = displaceWrinkles(in.mesh, res.heightMm, res.lineMask, in.mapping, dsp);
+    res.secondsDisplace = since(t);
+    res.seconds = since(t0);
+    reportProgress(progress, "done", 1.0);
+    return res;
+}
+
+}  // namespace wrinkle
