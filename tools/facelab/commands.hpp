@@ -14,4 +14,8 @@ namespace wrinkle::cli {
 Rig loadRigSpec(const std::string& spec);
 
 void addFaceCommand(CLI::App& app, int& exitCode);      // cmd_face.cpp: write a rig (OBJs + manifest) + preview
+void addWrinklesCommand(CLI::App& app, int& exitCode);  // cmd_wrinkles.cpp: UV wrinkle height field + ground truth
+void addPatchCommand(CLI::App& app, int& exitCode);     // cmd_patch.cpp: flat skin patch (height, gradient, photo)
+void addCaptureCommand(CLI::App& app, int& exitCode);   // cmd_capture.cpp: one RGB-D frame, TUM sequences, scan sets
+void addPreviewCommand(CLI::App& app, int& exitCode);   // cmd_preview.cpp: preview PNG of any mesh file
 }  // namespace wrinkle::cli

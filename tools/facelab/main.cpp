@@ -12,6 +12,10 @@ int main(int argc, char** argv) {
         app.require_subcommand(1);
         int exitCode = 0;
         wrinkle::cli::addFaceCommand(app, exitCode);
+        wrinkle::cli::addWrinklesCommand(app, exitCode);
+        wrinkle::cli::addPatchCommand(app, exitCode);
+        wrinkle::cli::addCaptureCommand(app, exitCode);
+        wrinkle::cli::addPreviewCommand(app, exitCode);
         app.parse(argc, argv);
         return exitCode;
     });

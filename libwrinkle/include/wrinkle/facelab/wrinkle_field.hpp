@@ -23,9 +23,10 @@ enum class WrinkleFamily { Forehead, CrowsFeet, Frown, Nasolabial, Patch };
 /// "forehead", "crowsFeet", "frown", "nasolabial", "patch".
 std::string toString(WrinkleFamily family);
 
-/// One furrow. Cross-section: h(d) = -depthMm * exp(-0.5 * |d / sigma|^sharpness)
-/// with sigma = widthMm / 2.355 (widthMm = full width at half depth, for sharpness 2),
-/// depth tapering smoothly to 0 over the last 20 % of the length at both ends.
+/// One furrow. Cross-section at distance d (mm) from the centre line:
+/// h(d) = -depthMm * exp(-0.5 * |d / sigma|^sharpness), sigma chosen so that widthMm
+/// is the full width at half depth; the depth tapers smoothly to 0 over the first
+/// and last 20 % of the length.
 struct Wrinkle {
     WrinkleFamily family = WrinkleFamily::Patch;
     std::vector<Eigen::Vector2d> polyline;  ///< centre line in image pixels (x right, y down)
@@ -55,6 +56,8 @@ struct WrinkleRegion {
 
 struct WrinkleField {
     cv::Mat heightMm;                   ///< CV_32F, size x size, row 0 = v 1; wrinkles + pores
+    std::vector<cv::Mat> familyHeightMm;///< 4 CV_32F layers (Forehead, CrowsFeet, Frown, Nasolabial); sum + pores = heightMm
+    cv::Mat poresMm;                    ///< CV_32F pore noise layer
     cv::Mat mask;                       ///< CV_8U 255 where a furrow is deeper than 10 % of its depth
     std::vector<Wrinkle> wrinkles;
     std::vector<WrinkleRegion> regions;
