@@ -9,6 +9,7 @@
 #include "wrinkle/error.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/light.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 #include "bench/synth_skin_cases.hpp"
 
@@ -112,6 +113,7 @@ SmallCase smallCase(unsigned seed = 5) {
 TEST(Synthesize, FastEngineMatchesExactDistances) {
     const SmallCase c = smallCase();
     SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
     o.pyramidLevels = 1;
     o.emIterations = 0;  // the gradient-only pass: the same search problem for both engines
     o.engine = NnEngine::Exact;
@@ -126,6 +128,7 @@ TEST(Synthesize, FastEngineMatchesExactDistances) {
 TEST(Synthesize, FastEngineFinalEnergyWithinFivePercent) {
     const SmallCase c = smallCase(6);
     SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
     o.pyramidLevels = 1;
     o.emIterations = 2;
     o.engine = NnEngine::Exact;
@@ -143,14 +146,25 @@ TEST(Synthesize, OwnGradientReproducesExemplarHeight) {
     cv::Mat g;
     cv::merge(std::vector<cv::Mat>{e.gx, e.gy}, g);
     SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
     o.restoreSpread = false;
     const SynthResult r = synthesize(g, {}, c.set, o);
     EXPECT_GE(skin::score(r.height, e.h).correlation, 0.99);
+    // the same with relit exemplars: a photo of the exemplar's own height under a known light
+    const Light light = lightFromAngles(-60, 45);
+    const cv::Mat photo = gradientFromImage(shadeHeight(e.h, e.mmPerPixel, light));
+    o.exemplarGradients = ExemplarGradients::Relit;
+    o.hasLight = true;
+    o.light = light;
+    const SynthResult rr = synthesize(photo, {}, c.set, o);
+    EXPECT_TRUE(rr.relit);
+    EXPECT_GE(skin::score(rr.height, e.h).correlation, 0.99);
 }
 
 TEST(Synthesize, DeterministicForSeedAndIndependentOfThreads) {
     const SmallCase c = smallCase();
     SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
     o.threads = 1;
     const SynthResult a = synthesize(c.gradient, {}, c.set, o);
     const SynthResult b = synthesize(c.gradient, {}, c.set, o);
@@ -193,4 +207,52 @@ TEST(Synthesize, BadInputErrors) {
     ExemplarSet tiny;
     tiny.exemplars.push_back(makeExemplar(3, 1, "tiny"));
     EXPECT_THROW(synthesize(c.gradient, {}, tiny), InvalidInputError);
+}
+
+TEST(Light, NormalsLeastSquaresRecoversTheLight) {
+    // a hemisphere of normals shaded with a known light (attached shadows included)
+    const Light truth = lightFromAngles(-120, 40, 0.3);
+    cv::Mat normals(64, 64, CV_32FC3), lum(64, 64, CV_32F);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const double u = (x - 31.5) / 32, v = (y - 31.5) / 32, z2 = 1 - u * u - v * v;
+            const Eigen::Vector3d n = z2 > 0.05 ? Eigen::Vector3d(u, v, std::sqrt(z2)) : Eigen::Vector3d(0, 0, 0);
+            normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(n.x()), float(n.y()), float(n.z()));
+            lum.at<float>(y, x) = float(0.8 * (truth.ambient + (1 - truth.ambient) * std::max(0.0, n.dot(truth.direction))));
+        }
+    const LightEstimate e = estimateLightFromNormals(normals, lum);
+    EXPECT_GT(e.light.direction.dot(truth.direction), std::cos(2 * CV_PI / 180));
+    EXPECT_NEAR(e.light.ambient, truth.ambient, 0.03);
+    EXPECT_THROW(estimateLightFromNormals(normals, cv::Mat(3, 3, CV_32F)), InvalidInputError);
+}
+
+TEST(Light, GradientSearchFindsTheAzimuth) {
+    skin::Light tex;
+    const ExemplarSet set = skin::makeExemplarSet(64, 0.25, 11, tex, 3);
+    skin::CaseOptions o;
+    o.size = 96;
+    o.furrows = 8;
+    o.jitterDeg = 90;
+    o.seed = 8;
+    const cv::Mat h = skin::makeHeight(o);
+    for (double az : {-60.0, 150.0}) {
+        skin::Light l;
+        l.azimuthDeg = az;
+        const LightEstimate e = estimateLightFromGradients(gradientFromImage(skin::shade(h, 0.25, l)), {}, set);
+        const double found = std::atan2(e.light.direction.y(), e.light.direction.x()) * 180 / CV_PI;
+        EXPECT_LE(std::fabs(std::remainder(found - az, 360.0)), 30.0) << e.report();
+    }
+}
+
+TEST(Light, RelitExemplarGradientIsShadedHeightGradient) {
+    const Exemplar e = makeExemplar(24, 9, "e");
+    const Light l = lightFromAngles(0, 90, 0.2);  // light straight above: shading symmetric in the slope
+    const Exemplar r = relightExemplar(e, l);
+    EXPECT_EQ(r.name, "e_relit");
+    cv::Mat gx, gy;
+    sobelGradient(shadeHeight(e.h, e.mmPerPixel, l), gx, gy);
+    EXPECT_EQ(cv::norm(r.gx, gx, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(r.h, e.h, cv::NORM_INF), 0.0);
+    const cv::Mat flat = shadeHeight(cv::Mat::zeros(8, 8, CV_32F), 0.25, l);
+    EXPECT_NEAR(flat.at<float>(4, 4), 1.0f, 1e-6);  // facing the light: ambient + diffuse = 1
 }

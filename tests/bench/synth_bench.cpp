@@ -79,8 +79,10 @@ int main(int argc, char** argv) {
     const double mm = 0.25;
     skin::Light texLight;  // exemplar texture light: from the top-left, 45 deg up
     texLight.azimuthDeg = -120;
-    SynthOptions opt;
+    SynthOptions opt;  // library defaults, with an explicit exemplar-gradient mode per row
     opt.threads = threads;
+    SynthOptions texOpt = opt;
+    texOpt.exemplarGradients = ExemplarGradients::Texture;
 
     std::printf("synth_bench: 512x512 targets at %.2f mm/px, 6 exemplars of 256x256 (rotations 0..150), %d threads\n", mm, threads);
     ExemplarSet texSet = skin::makeExemplarSet(256, mm, 7, texLight, 6);
@@ -88,18 +90,20 @@ int main(int argc, char** argv) {
     texSet = ExemplarSet::load(setDir + "/texture");
 
     // --- quality -------------------------------------------------------------
-    Row same, diffTex, diffRelitEst, diffRelitTrue, grad;
+    Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad;
     double azErr = 0;
     ExemplarSet heightSet = texSet;  // G_e = gradient of H_e, for height-gradient inputs
     for (auto& e : heightSet.exemplars) sobelGradient(e.h, e.gx, e.gy);
     heightSet.folder.clear();
-    Synthesizer texSynth(texSet, opt), heightSynth(heightSet, opt);
+    Synthesizer texSynth(texSet, texOpt), heightSynth(heightSet, texOpt);
     std::printf("prepare (pyramid + k-NN tables, first run computes and caches): texture set %.2f s\n", texSynth.preparationSeconds());
     for (const Case& c : cases(quick)) {
         const cv::Mat truth = skin::makeHeight(c.o);
         const cv::Mat photo = skin::shade(truth, mm, texLight, c.tone, c.exposure);
         SynthResult r = texSynth.run(gradientFromImage(photo), {});
         same.add(skin::score(r.height, truth), r.timeTotal);
+        r = synthesize(gradientFromImage(photo), {}, texSet, opt);  // default: relit, light estimated
+        sameRelitEst.add(skin::score(r.height, truth), r.timeTotal);
         r = heightSynth.run(gradientFromHeight(truth), {});
         grad.add(skin::score(r.height, truth), r.timeTotal);
         // 60 degrees between the texture light and the photo light
@@ -108,23 +112,25 @@ int main(int argc, char** argv) {
         const cv::Mat g60 = gradientFromImage(skin::shade(truth, mm, photoLight, c.tone, c.exposure));
         r = texSynth.run(g60, {});
         diffTex.add(skin::score(r.height, truth), r.timeTotal);
-        const auto tl = std::chrono::steady_clock::now();
-        const LightEstimate est = estimateLightFromGradients(g60, {}, texSet);
-        const double tEst = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
-        const ExemplarSet relit = relightExemplarSet(texSet, est.light);
-        r = synthesize(g60, {}, relit, opt);
-        diffRelitEst.add(skin::score(r.height, truth), r.timeTotal + tEst);
+        r = synthesize(g60, {}, texSet, opt);  // default: relit, light estimated from the gradients
+        diffRelitEst.add(skin::score(r.height, truth), r.timeTotal);
+        const LightEstimate est = r.light;
+        const double tEst = r.timeLight;
         double az = std::atan2(est.light.direction.y(), est.light.direction.x()) * 180 / CV_PI - photoLight.azimuthDeg;
         az = std::fabs(std::remainder(az, 360.0));
         azErr += az;
         Light trueLight = lightFromAngles(photoLight.azimuthDeg, photoLight.elevationDeg, photoLight.ambient);
-        r = synthesize(g60, {}, relightExemplarSet(texSet, trueLight), opt);
+        SynthOptions given = opt;
+        given.hasLight = true;
+        given.light = trueLight;
+        r = synthesize(g60, {}, texSet, given);
         diffRelitTrue.add(skin::score(r.height, truth), r.timeTotal);
-        std::printf("  case %-10s done (light estimate: %s, azimuth error %.0f deg, %.2f s)\n", c.name.c_str(),
+        std::printf("  case %-10s done (60 deg: %s, azimuth error %.0f deg, %.2f s)\n", c.name.c_str(),
                     est.report().c_str(), az, tEst);
     }
     std::printf("quality (mean over %d cases, height vs hidden truth):\n", same.n);
     same.print("same light, texture exemplars (target >= 0.82)");
+    sameRelitEst.print("same light, relit exemplars, estimated light");
     diffTex.print("60 deg light difference, texture exemplars");
     diffRelitEst.print("60 deg, relit exemplars, estimated light (>= 0.75)");
     diffRelitTrue.print("60 deg, relit exemplars, true light");
@@ -170,7 +176,7 @@ int main(int argc, char** argv) {
         o.seed = 301;
         const cv::Mat truth = skin::makeHeight(o);
         const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
-        SynthOptions so = opt;
+        SynthOptions so = texOpt;
         so.pyramidLevels = 1;
         so.engine = NnEngine::Exact;
         const SynthResult ex = synthesize(g, {}, small, so);

@@ -111,6 +111,7 @@ struct SearchParams {
     int searchSteps = 5;
     int randomCandidates = 1;
     bool enrichment = true;
+    bool bothSides = true;  ///< also propagate from the next pixel / row (previous sweep's value)
     int threads = 1;
     uint64_t seed = 1;
 };

@@ -146,33 +146,36 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
         throw InvalidInputError("estimateLightFromGradients: input gradient must be CV_32FC2");
     if (!(o.azimuthStepDeg > 0) || o.elevationsDeg.empty() || o.maxSide < 32)
         throw InvalidInputError("estimateLightFromGradients: bad search options");
-    // downsample the input and the exemplars by the same factor
-    const int side = std::max(gradientXY.cols, gradientXY.rows);
-    const double f = std::min(1.0, double(o.maxSide) / side);
-    cv::Mat g = gradientXY, m = mask;
-    if (f < 1) {
-        cv::resize(gradientXY, g, cv::Size(), f, f, cv::INTER_AREA);
-        if (!mask.empty()) cv::resize(mask, m, g.size(), 0, 0, cv::INTER_NEAREST);
+    // a full-resolution crop of at most maxSide^2 where the masked gradient energy is largest
+    // (downsampling would blur the 2-8 px furrows that carry the light's signature)
+    cv::Mat energy;
+    {
+        std::vector<cv::Mat> p;
+        cv::split(gradientXY, p);
+        energy = p[0].mul(p[0]) + p[1].mul(p[1]);
+        if (!mask.empty()) energy.setTo(0, mask == 0);
     }
-    ExemplarSet small;
-    for (const Exemplar& e : set.exemplars) {
-        Exemplar s;
-        s.name = e.name;
-        s.mmPerPixel = e.mmPerPixel / f;
-        cv::resize(e.h, s.h, cv::Size(), f, f, cv::INTER_AREA);
-        if (!e.mask.empty()) cv::resize(e.validMask(), s.mask, s.h.size(), 0, 0, cv::INTER_NEAREST);
-        s.gx = cv::Mat::zeros(s.h.size(), CV_32F);
-        s.gy = s.gx.clone();
-        small.exemplars.push_back(s);
-    }
+    const int cw = std::min(gradientXY.cols, o.maxSide), ch = std::min(gradientXY.rows, o.maxSide);
+    cv::Rect best(0, 0, cw, ch);
+    double bestSum = -1;
+    for (int y = 0; y + ch <= gradientXY.rows; y += std::max(1, ch / 4))
+        for (int x = 0; x + cw <= gradientXY.cols; x += std::max(1, cw / 4)) {
+            const double sum = cv::sum(energy(cv::Rect(x, y, cw, ch)))[0];
+            if (sum > bestSum) { bestSum = sum; best = cv::Rect(x, y, cw, ch); }
+        }
+    const cv::Mat g = gradientXY(best).clone();
+    const cv::Mat m = mask.empty() ? cv::Mat() : mask(best).clone();
+    ExemplarSet small;  // every other exemplar (rotations 0, 60, 120 of six) keeps the search cheap
+    for (int i = 0; i < set.size(); i += set.size() > 3 ? 2 : 1) small.exemplars.push_back(set.exemplars[i]);
     SynthOptions so;
     so.pyramidLevels = 1;
     so.emIterations = 0;
     so.enrichmentK = 0;
-    so.pmIterationsFirst = 4;
+    so.pmIterationsFirst = 3;
     so.threads = o.threads;
     so.seed = o.seed;
     so.restoreSpread = false;
+    so.exemplarGradients = ExemplarGradients::Texture;  // the candidate set is already relit
     auto evaluate = [&](double az, double el) {
         const ExemplarSet relit = relightExemplarSet(small, lightFromAngles(az, el, o.ambient));
         const double s = spreadOf(relit);

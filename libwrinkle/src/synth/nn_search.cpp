@@ -123,23 +123,27 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                         const float d = windowDistance(tw, ts, lib.window(m), lib.stride(m.e), lib.w, hw, bd);
                         if (d < bd) { bd = d; best = m; }
                     };
-                    // propagation from the previous pixel in the row and the previous row
-                    const int nx = x - dir;
-                    if (nx >= 0 && nx < t.W) {
-                        const int j = t.centreAt[size_t(y) * t.W + nx];
-                        if (j >= 0) {
-                            Match m = nnf[j];
-                            m.x = int16_t(m.x + dir);
-                            if (lib.ex[m.e].isValid(m.x, m.y)) tryMatch(m);
+                    // propagation from the four neighbours (the previous ones first); reads
+                    // across the band boundary use the sweep's snapshot (determinism)
+                    for (int side = 0; side < (p.bothSides ? 2 : 1); ++side) {
+                        const int d = side == 0 ? dir : -dir;
+                        const int nx = x - d;
+                        if (nx >= 0 && nx < t.W) {
+                            const int j = t.centreAt[size_t(y) * t.W + nx];
+                            if (j >= 0) {
+                                Match m = nnf[j];
+                                m.x = int16_t(m.x + d);
+                                if (lib.ex[m.e].isValid(m.x, m.y)) tryMatch(m);
+                            }
                         }
-                    }
-                    const int ny = y - dir;
-                    if (ny >= 0 && ny < t.H) {
-                        const int j = t.centreAt[size_t(ny) * t.W + x];
-                        if (j >= 0) {
-                            Match m = (ny >= y0 && ny < y1) ? nnf[j] : snapshot[j];
-                            m.y = int16_t(m.y + dir);
-                            if (lib.ex[m.e].isValid(m.x, m.y)) tryMatch(m);
+                        const int ny = y - d;
+                        if (ny >= 0 && ny < t.H) {
+                            const int j = t.centreAt[size_t(ny) * t.W + x];
+                            if (j >= 0) {
+                                Match m = (ny >= y0 && ny < y1) ? nnf[j] : snapshot[j];
+                                m.y = int16_t(m.y + d);
+                                if (lib.ex[m.e].isValid(m.x, m.y)) tryMatch(m);
+                            }
                         }
                     }
                     // enrichment: the k exemplar windows most similar to the current match

@@ -62,7 +62,7 @@ uint64_t libraryHash(const PatchLibrary& lib) {
 namespace {
 
 constexpr uint32_t kMagic = 0x4E4E4B57;  // "WKNN"
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 
 bool loadCache(PatchLibrary& lib, int k, uint64_t hash, const std::string& file) {
     std::ifstream in(file, std::ios::binary);
@@ -120,7 +120,7 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
     for (int e = 0; e < E; ++e)
         for (int y0 = 0; y0 < lib.ex[e].H; y0 += kBandRows) tasks.emplace_back(e, y0);
 
-    const int sweeps = 4;
+    const int sweeps = 2;  // + the random initialisation; enough for enrichment candidates
     for (int sweep = 0; sweep <= sweeps; ++sweep) {
         const std::vector<std::vector<Match>> snap = tab;
         const bool fwd = sweep % 2 == 0;
@@ -165,9 +165,9 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
                         const Match* nb = &(own ? tab : snap)[e][(size_t(y - dir) * L.W + x) * k];
                         for (int q = 0; q < k; ++q) { Match m = nb[q]; m.y = int16_t(m.y + dir); tryMatch(m); }
                     }
-                    // neighbours of neighbours (previous sweep's lists)
-                    Match cur[16];
-                    const int kc = std::min(k, 16);
+                    // neighbours of the two best neighbours (previous sweep's lists)
+                    Match cur[2];
+                    const int kc = std::min(k, 2);
                     std::copy(list, list + kc, cur);
                     for (int q = 0; q < kc; ++q) {
                         if (cur[q].e < 0) continue;

@@ -7,12 +7,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "synth/detail_patches.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/synth/gradient.hpp"
 
 namespace wrinkle {
 
@@ -75,24 +77,29 @@ std::string SynthResult::report() const {
       << " per window after " << energy.size() << " M-steps, contrast x" << contrastScale << ", spread x"
       << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
       << timeVote << "; k-NN tables " << timeKnn << ")";
+    if (relit) s << "; relit, " << light.report() << " (" << timeLight << " s)";
     return s.str();
 }
 
 struct Synthesizer::Impl {
     SynthOptions opt;
+    ExemplarSet set;                 // the caller's set (shallow copies of the planes)
     double exMm = 0.25;
-    std::vector<PatchLibrary> libs;  // 0 = finest
+    std::vector<PatchLibrary> libs;  // 0 = finest, for the prepared light
+    bool prepared = false;
+    Light preparedLight;
+    enum GradModel { kTexture, kHeight, kRelit };
+    GradModel gradModel = kTexture;  // how the prepared exemplar gradients relate to their heights
     double prepSeconds = 0;
+
+    void prepare(const ExemplarSet& s);
+    void prepareFor(const Light* light);
 };
 
-Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : impl_(new Impl) {
-    std::unique_ptr<Impl> guard(impl_);
+void Synthesizer::Impl::prepare(const ExemplarSet& set) {
     const auto t0 = Clock::now();
-    options.validate();
-    set.validate("synthesize: exemplar set");
-    Impl& I = *impl_;
-    I.opt = options;
-    I.exMm = set.exemplars.front().mmPerPixel;
+    const SynthOptions& options = opt;
+    libs.clear();
     const int w = options.patchSize;
     for (int level = 0; level < options.pyramidLevels; ++level) {
         PatchLibrary lib;
@@ -103,7 +110,7 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
         for (const Exemplar& ex : set.exemplars) {
             cv::Mat gx = ex.gx, gy = ex.gy, h = ex.h, valid;
             ex.validMask().convertTo(valid, CV_32F, 1.0 / 255.0);
-            const double pitch = ex.mmPerPixel / I.exMm;  // resample to the set's common pitch
+            const double pitch = ex.mmPerPixel / exMm;  // resample to the set's common pitch
             double f = std::ldexp(1.0, -level) * pitch;
             if (std::fabs(f - 1.0) > 1e-6) {
                 const cv::Size sz(std::max(1, int(std::lround(h.cols * f))), std::max(1, int(std::lround(h.rows * f))));
@@ -131,21 +138,57 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
             break;  // exemplars too small for this level: fewer levels
         }
         lib.gradientSpread = robustSpread(std::move(samples));
-        I.libs.push_back(std::move(lib));
+        libs.push_back(std::move(lib));
     }
     if (options.engine == NnEngine::PatchMatch && options.enrichmentK > 0) {
-        for (size_t level = 0; level < I.libs.size(); ++level) {
+        for (size_t level = 0; level < libs.size(); ++level) {
             std::string cache;
             if (options.cacheKnn && !set.folder.empty() && std::filesystem::is_directory(set.folder)) {
                 char name[96];
                 std::snprintf(name, sizeof name, "cache_knn_%016llx_k%d.bin",
-                              static_cast<unsigned long long>(libraryHash(I.libs[level])), options.enrichmentK);
+                              static_cast<unsigned long long>(libraryHash(libs[level])), options.enrichmentK);
                 cache = (std::filesystem::path(set.folder) / name).string();
             }
-            buildKnn(I.libs[level], options.enrichmentK, options.threads, mixSeed(options.seed, level, 0xC0FFEE), cache);
+            buildKnn(libs[level], options.enrichmentK, options.threads, mixSeed(options.seed, level, 0xC0FFEE), cache);
         }
     }
-    I.prepSeconds = since(t0);
+    prepared = true;
+    prepSeconds = since(t0);
+}
+
+void Synthesizer::Impl::prepareFor(const Light* light) {
+    if (!light) {
+        if (!prepared) {
+            prepare(set);
+            // height-gradient exemplars (G_e = Sobel(H_e)) have a known operator
+            const Exemplar& e = set.exemplars.front();
+            cv::Mat sx, sy;
+            sobelGradient(e.h, sx, sy);
+            const double c = sx.dot(e.gx) + sy.dot(e.gy);
+            const double n = std::sqrt((sx.dot(sx) + sy.dot(sy)) * (e.gx.dot(e.gx) + e.gy.dot(e.gy)));
+            gradModel = n > 0 && c / n > 0.99 ? kHeight : kTexture;
+        }
+        return;
+    }
+    if (prepared && (preparedLight.direction - light->direction).norm() < 1e-9 && preparedLight.ambient == light->ambient)
+        return;
+    ExemplarSet relit = relightExemplarSet(set, *light);
+    relit.folder = set.folder;  // k-NN tables of relit sets are cached beside the set too (by content hash)
+    prepare(relit);
+    preparedLight = *light;
+    gradModel = kRelit;
+}
+
+Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : impl_(new Impl) {
+    std::unique_ptr<Impl> guard(impl_);
+    options.validate();
+    set.validate("synthesize: exemplar set");
+    Impl& I = *impl_;
+    I.opt = options;
+    I.set = set;
+    I.exMm = set.exemplars.front().mmPerPixel;
+    if (options.exemplarGradients == ExemplarGradients::Texture) I.prepareFor(nullptr);
+    else if (options.hasLight) I.prepareFor(&options.light);
     guard.release();
 }
 
@@ -250,7 +293,7 @@ double meanOf(const std::vector<float>& d) {
 
 SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const ProgressCallback& progress) {
     const auto t0 = Clock::now();
-    const Impl& I = *impl_;
+    Impl& I = *impl_;
     const SynthOptions& o = I.opt;
     if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");
     if (gradientXY.type() != CV_32FC2) throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
@@ -263,7 +306,6 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
                                 std::to_string(gradientXY.cols) + "x" + std::to_string(gradientXY.rows) + ")");
     SynthResult R;
     R.engine = o.engine == NnEngine::Exact ? "exact" : "patchmatch";
-    R.timeKnn = I.prepSeconds;
     cv::Mat mask;
     if (maskIn.empty()) mask = cv::Mat(gradientXY.size(), CV_8U, cv::Scalar(255));
     else cv::compare(maskIn, 0, mask, cv::CMP_NE);
@@ -271,6 +313,23 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
     R.matchExemplar = cv::Mat(gradientXY.size(), CV_32S, cv::Scalar(-1));
     R.matchPosition = cv::Mat::zeros(gradientXY.size(), CV_32SC2);
     if (cv::countNonZero(mask) == 0) { R.timeTotal = since(t0); return R; }
+    if (o.exemplarGradients == ExemplarGradients::Relit) {
+        const auto tl = Clock::now();
+        R.relit = true;
+        if (o.hasLight) {
+            R.light.light = o.light;
+            R.light.method = "given";
+        } else {
+            LightSearchOptions ls = o.lightSearch;
+            ls.threads = o.threads;
+            R.light = estimateLightFromGradients(gradientXY, maskIn, I.set, ls);
+        }
+        I.prepareFor(&R.light.light);
+        R.timeLight = since(tl);
+    } else {
+        I.prepareFor(nullptr);
+    }
+    R.timeKnn = I.prepSeconds;
 
     // scale: resample the input to the exemplars' pitch
     std::vector<cv::Mat> g(2);
@@ -368,34 +427,41 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
 
     // finest level: outputs
     const Level& f = L[0];
-    const PatchLibrary& lib = I.libs[0];
     cv::Mat H = Hprev;
     cv::Mat ex(H.size(), CV_32S, cv::Scalar(-1)), pos(H.size(), CV_32SC2, cv::Scalar(0, 0));
-    std::vector<float> centreVals, synthVals;
     for (size_t i = 0; i < f.t.centres.size(); ++i) {
         const int x = f.t.centres[i] % f.t.W, y = f.t.centres[i] / f.t.W;
         const Match& m = f.nnf[i];
         ex.at<int>(y, x) = m.e;
         pos.at<cv::Vec2i>(y, x) = cv::Vec2i(m.x, m.y);
-        if (f.mask.at<uchar>(y, x)) {
-            centreVals.push_back(lib.ex[m.e].h.at<float>(m.y, m.x));
-            synthVals.push_back(H.at<float>(y, x));
-        }
     }
     R.windows = (long long)f.t.centres.size();
     R.meanPatchDistance = meanOf(f.dist);
     R.contrastScale = f.contrast;
-    if (o.restoreSpread && synthVals.size() > 1) {
-        auto sd = [](const std::vector<float>& v) {
-            double m = 0, q = 0;
-            for (float x : v) m += x;
-            m /= double(v.size());
-            for (float x : v) q += (x - m) * (x - m);
-            return std::sqrt(q / double(v.size()));
-        };
-        const double a = sd(centreVals), b = sd(synthVals);
-        if (b > 1e-9 && a > 0) R.spreadScale = std::clamp(a / b, 1.0, 3.0);
-        H *= R.spreadScale;
+    if (o.restoreSpread && I.gradModel != Impl::kTexture) {
+        // Gain: the least-squares factor s making the exemplars' gradient operator applied
+        // to s*H_s match the (contrast-normalized) input, over the mask. The operator is
+        // known for relit sets (shade + Sobel) and height-gradient sets (Sobel); it
+        // corrects the flattening of EM (FINDINGS: spread 0.75-0.95 of the truth).
+        double gain = 1.0;
+        for (int it = 0; it < (I.gradModel == Impl::kRelit ? 3 : 1); ++it) {
+            cv::Mat sx, sy;
+            const cv::Mat Hs = H * gain;
+            if (I.gradModel == Impl::kRelit) sobelGradient(shadeHeight(Hs, I.exMm, I.preparedLight), sx, sy);
+            else sobelGradient(Hs, sx, sy);
+            double num = 0, den = 0;
+            for (int y = 0; y < H.rows; ++y)
+                for (int x = 0; x < H.cols; ++x)
+                    if (f.mask.at<uchar>(y, x)) {
+                        const double a = sx.at<float>(y, x), b = sy.at<float>(y, x);
+                        num += a * f.contrast * g[0].at<float>(y, x) + b * f.contrast * g[1].at<float>(y, x);
+                        den += a * a + b * b;
+                    }
+            if (!(den > 0) || !(num > 0)) break;
+            gain = std::clamp(gain * num / den, 0.5, 3.0);
+        }
+        R.spreadScale = gain;
+        H *= gain;
     }
     if (resampled) {
         cv::resize(H, H, gradientXY.size(), 0, 0, cv::INTER_LINEAR);
@@ -407,6 +473,20 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
     pos.copyTo(R.matchPosition, mask);
     R.timeTotal = since(t0);
     return R;
+}
+
+cv::Mat heightPreview(const cv::Mat& heightMm, double mmPerPixel) {
+    if (heightMm.empty() || heightMm.type() != CV_32FC1) throw InvalidInputError("heightPreview: need a CV_32F height image");
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(heightMm, &lo, &hi);
+    const double range = std::max({std::fabs(lo), std::fabs(hi), 1e-6});
+    cv::Mat u8, colour, shaded, grey, out;
+    heightMm.convertTo(u8, CV_8U, 127.5 / range, 127.5);
+    cv::applyColorMap(u8, colour, cv::COLORMAP_TURBO);
+    shadeHeight(heightMm, mmPerPixel, lightFromAngles(-135, 45, 0.3)).convertTo(grey, CV_8U, 255.0);
+    cv::cvtColor(grey, shaded, cv::COLOR_GRAY2BGR);
+    cv::hconcat(colour, shaded, out);
+    return out;
 }
 
 SynthResult synthesize(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& exemplars,

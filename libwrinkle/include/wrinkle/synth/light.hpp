@@ -54,18 +54,19 @@ ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light);
 LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask = {});
 
 struct LightSearchOptions {
-    double azimuthStepDeg = 20;                   ///< coarse azimuth grid step (all 360 deg)
+    double azimuthStepDeg = 30;                   ///< coarse azimuth grid step (all 360 deg), refined to 1/4 of it
     std::vector<double> elevationsDeg{35, 60};    ///< elevations tried
     double ambient = 0.35;                        ///< ambient share of the relit exemplars
-    int maxSide = 192;                            ///< target and exemplars are downsampled to about this side
+    int maxSide = 128;                            ///< side of the full-resolution input crop that is searched
     int threads = 2;
     unsigned seed = 1;
 };
 
 /// Light from the photo's gradients alone (no mesh): analysis by synthesis. For each
-/// candidate light, relights (downsampled) exemplars and measures how well their
+/// candidate light, relights exemplars (every other one when more than 3) and measures how well their
 /// windows explain the input's (gradient-only nearest-neighbour energy, contrast
-/// normalized); returns the best, refined around it in azimuth.
+/// normalized) on the crop of the input with the most masked gradient energy;
+/// returns the best, refined around it in azimuth. Throws InvalidInputError on bad input.
 LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& set,
                                          const LightSearchOptions& options = {});
 

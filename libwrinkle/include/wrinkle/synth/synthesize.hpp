@@ -16,6 +16,7 @@
 
 #include "wrinkle/progress.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
+#include "wrinkle/synth/light.hpp"
 
 namespace wrinkle {
 
@@ -25,27 +26,39 @@ enum class NnEngine {
     PatchMatch  ///< propagation + random search + k-NN enrichment (default)
 };
 
+/// Which gradients the exemplar windows are matched with.
+enum class ExemplarGradients {
+    Texture,  ///< the set's own gx, gy (Sobel of the scan's texture; the paper)
+    Relit     ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
+};
+
 struct SynthOptions {
     int patchSize = 5;            ///< w, window side in pixels (odd, >= 3)
     double lambda = 10.0;         ///< weight of the height term (heights in mm), paper value
-    int emIterations = 2;         ///< EM iterations per level after the gradient-only pass
+    int emIterations = 1;         ///< EM iterations per level (after the gradient-only pass at the coarsest)
     int pyramidLevels = 2;        ///< 1 = single scale; each level halves the size
     NnEngine engine = NnEngine::PatchMatch;
     int threads = 2;              ///< worker threads (results do not depend on it)
     unsigned seed = 1;            ///< seed of the PatchMatch generators
     bool normalizeContrast = true;///< scale G_f so its 1.4826*MAD spread equals the exemplars' (FINDINGS: exposure)
     bool robustVoting = false;    ///< E-step weights |d|^-0.6 (Kwatra r = 0.8) instead of a plain average
-    bool restoreSpread = true;    ///< rescale H_s so its spread equals the matched window centres' (undo averaging blur)
+    bool restoreSpread = true;    ///< rescale H_s by the least-squares gain making its relit / height gradient match
+                                  ///< the normalized input (undoes EM flattening; no effect with Texture gradients)
     double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
     double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
     // PatchMatch engine
     int pmIterationsFirst = 4;    ///< PatchMatch sweeps of the gradient-only pass at the coarsest level
-    int pmIterationsLevel = 2;    ///< sweeps of the first M-step at a finer level (warm start)
-    int pmIterationsEm = 1;       ///< sweeps per later M-step (warm start from the previous one)
+    int pmIterationsLevel = 1;    ///< sweeps of the first M-step at a finer level (warm start)
+    int pmIterationsEm = 2;       ///< sweeps per later M-step (warm start from the previous one)
     int enrichmentK = 4;          ///< k nearest exemplar windows per exemplar window (0 = off)
     int randomCandidates = 1;     ///< uniformly random candidates over all exemplars per pixel per sweep
     int searchSteps = 5;          ///< random-search radii per sweep (max side, halved each step)
     bool cacheKnn = true;         ///< keep the k-NN tables in the set's folder (cache_knn_*.bin)
+    // Light (beyond the paper; default chosen by tests/bench/synth_bench, see README)
+    ExemplarGradients exemplarGradients = ExemplarGradients::Relit;
+    bool hasLight = false;        ///< Relit: use `light`; false = estimateLightFromGradients on each input
+    Light light;                  ///< the photo's light when hasLight (e.g. estimateLightFromNormals)
+    LightSearchOptions lightSearch;  ///< used when the light is estimated from the input
 
     /// Throws InvalidInputError naming the bad field.
     void validate() const;
@@ -59,11 +72,14 @@ struct SynthResult {
     std::vector<double> energy;   ///< Eq. 1 energy after every M-step (all levels, coarse first), per window
     std::vector<int> energyLevel; ///< pyramid level of each energy entry (0 = finest)
     double contrastScale = 1.0;   ///< factor applied to G_f by contrast normalization (finest level)
-    double spreadScale = 1.0;     ///< factor applied by restoreSpread
+    double spreadScale = 1.0;     ///< gain applied by restoreSpread
     long long windows = 0;        ///< synthesized windows at the finest level
     double meanPatchDistance = 0; ///< mean final window distance (Eq. 1 terms) at the finest level
     double timePrepare = 0, timeKnn = 0, timeSearch = 0, timeVote = 0, timeTotal = 0;  ///< seconds
     std::string engine;           ///< "exact" or "patchmatch"
+    bool relit = false;           ///< exemplar gradients were relit under `light`
+    LightEstimate light;          ///< the light used (method "given" or "gradients") when relit
+    double timeLight = 0;         ///< seconds spent estimating the light and relighting
 
     std::string report() const;
 };
@@ -73,6 +89,10 @@ struct SynthResult {
 /// Throws InvalidInputError on an empty/invalid set, wrong types, size mismatch or NaN.
 SynthResult synthesize(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& exemplars,
                        const SynthOptions& options = {}, const ProgressCallback& progress = {});
+
+/// 8-bit BGR preview of a height image (mm): a colour map (turbo; 0 mm = mid, range
+/// +-max|h|) beside the height shaded from the top-left, side by side (2W x H).
+cv::Mat heightPreview(const cv::Mat& heightMm, double mmPerPixel = 0.25);
 
 /// Reusable synthesizer: prepares the exemplar pyramid and k-NN tables once and
 /// runs many inputs (e.g. one photo per expression) against them.
@@ -85,7 +105,9 @@ public:
 
     SynthResult run(const cv::Mat& gradientXY, const cv::Mat& mask, const ProgressCallback& progress = {});
     const SynthOptions& options() const;
-    double preparationSeconds() const;  ///< pyramid + k-NN tables (or cache load)
+    /// Pyramid + k-NN tables (or cache load) of the last preparation; with
+    /// Relit and no given light, preparation is redone when the estimated light changes.
+    double preparationSeconds() const;
 
     struct Impl;
 private:

@@ -1,0 +1,122 @@
+// wrinkle-synth synth: height image from a gradient image or photo (paper 3.3, Eq. 1).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
+#include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/synthesize.hpp"
+
+namespace wrinkle::cli {
+
+namespace {
+
+struct SynthFlags {
+    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "relit", light;
+    SynthOptions options;
+    bool noNormalize = false, noRestoreSpread = false;
+};
+
+cv::Mat readInputGradient(const std::string& path) {
+    if (!std::filesystem::is_regular_file(path)) throw IoError(fileMessage(path, "input not found"));
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".exr") {
+        const ExrImage img = readExr(path, {"gx", "gy"});
+        cv::Mat g;
+        cv::merge(std::vector<cv::Mat>{img.channel("gx"), img.channel("gy")}, g);
+        if (!cv::checkRange(g)) throw InvalidInputError(fileMessage(path, "gradient has NaN or infinite values"));
+        return g;
+    }
+    return gradientFromImage(readColorImage(path));
+}
+
+int runSynth(SynthFlags f) {
+    SynthOptions o = f.options;
+    o.normalizeContrast = !f.noNormalize;
+    o.restoreSpread = !f.noRestoreSpread;
+    if (f.engine == "exact") o.engine = NnEngine::Exact;
+    else if (f.engine == "patchmatch") o.engine = NnEngine::PatchMatch;
+    else throw InvalidInputError("--engine must be 'exact' or 'patchmatch'");
+    if (f.gradients == "texture") o.exemplarGradients = ExemplarGradients::Texture;
+    else if (f.gradients == "relit") o.exemplarGradients = ExemplarGradients::Relit;
+    else throw InvalidInputError("--gradients must be 'texture' or 'relit'");
+    if (!f.light.empty()) {
+        const std::vector<double> v = parseNumberList(f.light, "--light");
+        if (v.size() < 2 || v.size() > 3) throw InvalidInputError("--light takes AZIMUTH,ELEVATION[,AMBIENT] in degrees");
+        o.hasLight = true;
+        o.light = lightFromAngles(v[0], v[1], v.size() > 2 ? v[2] : 0.35);
+    }
+    const cv::Mat g = readInputGradient(f.input);
+    cv::Mat mask;
+    if (!f.mask.empty()) {
+        if (!std::filesystem::is_regular_file(f.mask)) throw IoError(fileMessage(f.mask, "mask not found"));
+        mask = cv::imread(f.mask, cv::IMREAD_GRAYSCALE);
+        if (mask.empty()) throw IoError(fileMessage(f.mask, "not a readable image"));
+        if (mask.size() != g.size()) throw InvalidInputError(fileMessage(f.mask, "mask size differs from the input's"));
+    }
+    const ExemplarSet set = ExemplarSet::load(f.exemplars);
+    const SynthResult r = synthesize(g, mask, set, o, terminalProgress());
+    ExrImage out;
+    out.add("h", r.height);
+    writeExr(f.out, out);
+    std::cout << r.report() << "\nwrote " << f.out;
+    if (!f.preview.empty()) {
+        writeImage(f.preview, heightPreview(r.height, set.exemplars.front().mmPerPixel));
+        std::cout << ", " << f.preview;
+    }
+    if (!f.report.empty()) {
+        nlohmann::json j = {{"provenance", provenance("wrinkle-synth synth")},
+                            {"input", f.input}, {"mask", f.mask}, {"exemplars", f.exemplars},
+                            {"engine", r.engine}, {"windows", r.windows}, {"energy", r.energy},
+                            {"energyLevel", r.energyLevel}, {"contrastScale", r.contrastScale},
+                            {"spreadScale", r.spreadScale}, {"relit", r.relit},
+                            {"seconds", {{"total", r.timeTotal}, {"prepare", r.timePrepare}, {"search", r.timeSearch},
+                                         {"vote", r.timeVote}, {"knn", r.timeKnn}, {"light", r.timeLight}}}};
+        if (r.relit) {
+            const auto& d = r.light.light.direction;
+            j["light"] = {{"method", r.light.method}, {"direction", {d.x(), d.y(), d.z()}}, {"ambient", r.light.light.ambient}};
+        }
+        writeJson(f.report, j);
+        std::cout << ", " << f.report;
+    }
+    std::cout << "\n";
+    return kExitOk;
+}
+
+}  // namespace
+
+void addSynthCommand(CLI::App& app, int& exitCode) {
+    auto f = std::make_shared<SynthFlags>();
+    CLI::App* sub = app.add_subcommand("synth", "Synthesize a wrinkle height image from a gradient image or photo (paper 3.3, Eq. 1)");
+    sub->add_option("--input,input", f->input, "gradient EXR (channels gx, gy) or an RGB photo (PNG/JPG: Sobel of its luminance)")->required();
+    sub->add_option("--exemplars,-e", f->exemplars, "exemplar set folder (manifest.json + EXRs, from wrinkle-extract)")->required();
+    sub->add_option("--out,-o", f->out, "output height EXR (channel h, millimetres; 0 outside the mask)")->required();
+    sub->add_option("--mask,-m", f->mask, "PNG, nonzero = synthesize (default: the whole image)");
+    sub->add_option("--preview", f->preview, "preview PNG: height colour map beside its shaded relief");
+    sub->add_option("--report", f->report, "JSON with energies, timings and the light used");
+    sub->add_option("--patch-size", f->options.patchSize, "window side w in pixels (odd)")->capture_default_str();
+    sub->add_option("--lambda", f->options.lambda, "weight of the height term of Eq. 1 (heights in mm)")->capture_default_str();
+    sub->add_option("--em-iterations", f->options.emIterations, "EM iterations per pyramid level")->capture_default_str();
+    sub->add_option("--levels", f->options.pyramidLevels, "pyramid levels (1 = single scale)")->capture_default_str();
+    sub->add_option("--engine", f->engine, "nearest-neighbour engine: patchmatch or exact (slow oracle)")->capture_default_str();
+    sub->add_option("--threads,-j", f->options.threads, "worker threads (results do not depend on it)")->capture_default_str();
+    sub->add_option("--seed", f->options.seed, "PatchMatch seed")->capture_default_str();
+    sub->add_option("--mm-per-pixel", f->options.inputMmPerPixel, "input pitch in mm/px; 0 = same as the exemplars")->capture_default_str();
+    sub->add_option("--gradients", f->gradients,
+                    "exemplar gradients: relit (shade exemplar heights under the photo's light) or texture (the set's own, the paper)")
+        ->capture_default_str();
+    sub->add_option("--light", f->light, "photo light AZIMUTH,ELEVATION[,AMBIENT] (deg; azimuth -90 = from the top) "
+                                         "for --gradients relit; default: estimated from the input");
+    sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
+    sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
+    sub->add_flag("--robust-voting", f->options.robustVoting, "E-step weights |d|^-0.6 (Kwatra r = 0.8)");
+    sub->callback([f, &exitCode] { exitCode = runSynth(*f); });
+}
+
+}  // namespace wrinkle::cli
