@@ -1,5 +1,6 @@
 #include "wrinkle/track/pose_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace wrinkle {
@@ -23,11 +24,36 @@ Pose PoseFilter::filter(const Pose& raw, double t) {
         dt_.setZero();
         q_ = q;
         w_ = 0;
+        omega_.setZero();
         return raw;
     }
     double dt = t - lastT_;
     if (!(dt > 1e-6)) dt = 1.0 / 30.0;
     lastT_ = t;
+    if (opt_.kind == PoseFilterOptions::Kind::DoubleExponential) {
+        const double a = std::clamp(opt_.levelGain, 1e-3, 1.0), b = std::clamp(opt_.trendGain, 0.0, 1.0);
+        // Translation: level t_, trend dt_ (m/s).
+        const Eigen::Vector3d predicted = t_ + dt_ * dt;
+        const Eigen::Vector3d level = a * raw.translation() + (1 - a) * predicted;
+        dt_ = b * (level - t_) / dt + (1 - b) * dt_;
+        t_ = level;
+        // Rotation: the same in the tangent space at the previous level.
+        const Eigen::Quaterniond qp = (q_ * Eigen::Quaterniond(Eigen::AngleAxisd(omega_.norm() * dt,
+                                           omega_.norm() > 0 ? Eigen::Vector3d(omega_.normalized()) : Eigen::Vector3d::UnitX())))
+                                          .normalized();
+        Eigen::Quaterniond dq = qp.conjugate() * q;
+        if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
+        const Eigen::AngleAxisd e(dq);
+        const Eigen::Quaterniond ql =
+            (qp * Eigen::Quaterniond(Eigen::AngleAxisd(a * e.angle(), e.axis()))).normalized();
+        const Eigen::AngleAxisd step(q_.conjugate() * ql);
+        omega_ = b * (step.axis() * step.angle() / dt) + (1 - b) * omega_;
+        q_ = ql;
+        Pose out = Pose::Identity();
+        out.linear() = q_.toRotationMatrix();
+        out.translation() = t_;
+        return out;
+    }
     // Translation: speed estimate, adaptive cutoff, exponential step.
     const Eigen::Vector3d speed = (raw.translation() - t_) / dt;
     const double ad = alpha(opt_.derivativeCutoff, dt);

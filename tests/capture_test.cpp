@@ -1,0 +1,248 @@
+// Frame sources (TUM folders with missing/unmatched/corrupt frames, image
+// sequences, the factory, OpenNI2 "no device"), depth -> points, temporal
+// filter, face crop.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "synthetic_depth.hpp"
+#include "test_support.hpp"
+#include "wrinkle/capture/depth_points.hpp"
+#include "wrinkle/capture/face_crop.hpp"
+#include "wrinkle/capture/frame_sources.hpp"
+#include "wrinkle/capture/temporal_filter.hpp"
+#include "wrinkle/config.hpp"
+#include "wrinkle/error.hpp"
+
+using namespace wrinkle;
+namespace fs = std::filesystem;
+
+namespace {
+
+cv::Mat depth16(int w, int h, double metres, double perMetre) {
+    return cv::Mat(h, w, CV_16U, cv::Scalar(static_cast<int>(metres * perMetre)));
+}
+
+// A TUM folder: depth at 30 Hz, rgb offset by 5 ms; depth 3 missing on disk, depth 5 corrupt,
+// rgb for depth 7 absent from rgb.txt (unmatched), rgb 8 of the wrong size.
+fs::path makeTum() {
+    const fs::path d = test::tempDir("tum");
+    fs::create_directories(d / "rgb");
+    fs::create_directories(d / "depth");
+    std::ofstream rgbTxt(d / "rgb.txt"), depthTxt(d / "depth.txt");
+    rgbTxt << "# color images\n# file: 'x'\n# timestamp filename\n";
+    depthTxt << "# depth maps\n";
+    for (int i = 0; i < 10; ++i) {
+        const double t = 100.0 + i / 30.0;
+        char dn[64], rn[64];
+        std::snprintf(dn, sizeof dn, "depth/%.6f.png", t);
+        std::snprintf(rn, sizeof rn, "rgb/%.6f.png", t + 0.005);
+        depthTxt << std::fixed << t << " " << dn << "\n";
+        if (i != 7) rgbTxt << std::fixed << t + 0.005 << " " << rn << "\n";
+        if (i != 3 && i != 5) cv::imwrite((d / dn).string(), depth16(32, 24, 0.5 + 0.1 * i, 5000));
+        if (i == 5) std::ofstream(d / dn) << "not a png";
+        cv::imwrite((d / rn).string(), cv::Mat(i == 8 ? 12 : 24, i == 8 ? 16 : 32, CV_8UC3, cv::Scalar(10, 20, 30)));
+    }
+    Intrinsics k;
+    k.width = 32, k.height = 24, k.fx = k.fy = 30, k.cx = 15.5, k.cy = 11.5;
+    std::ofstream(d / "intrinsics.json") << toJson(k).dump();
+    return d;
+}
+
+}  // namespace
+
+TEST(TumSource, AssociatesAndReportsBadFrames) {
+    const fs::path d = makeTum();
+    auto src = openSource("tum:" + d.string());
+    EXPECT_EQ(src->size(), 10);
+    std::vector<Frame> frames;
+    Frame f;
+    while (src->next(f)) frames.push_back(f);
+    ASSERT_EQ(frames.size(), 10u);
+    EXPECT_TRUE(frames[0].ok());
+    EXPECT_EQ(frames[0].rgb.size(), cv::Size(32, 24));
+    EXPECT_NEAR(frames[2].depth.at<float>(5, 5), 0.7, 1e-4);  // 5000 per metre
+    EXPECT_NEAR(frames[2].timestamp, 100.0 + 2 / 30.0, 1e-6);
+    EXPECT_EQ(frames[2].intrinsics.fx, 30);                    // from intrinsics.json
+    EXPECT_EQ(frames[3].status, FrameStatus::kDropped);
+    EXPECT_NE(frames[3].message.find("missing"), std::string::npos);
+    EXPECT_EQ(frames[5].status, FrameStatus::kCorrupt);
+    EXPECT_TRUE(frames[7].ok());  // depth only: its rgb is not listed
+    EXPECT_TRUE(frames[7].rgb.empty());
+    EXPECT_EQ(frames[8].status, FrameStatus::kCorrupt);  // rgb/depth size mismatch
+    EXPECT_NE(frames[8].message.find("sizes differ"), std::string::npos);
+    const SourceStats& s = src->stats();
+    EXPECT_EQ(s.delivered, 10);
+    EXPECT_EQ(s.dropped, 1);
+    EXPECT_EQ(s.corrupt, 2);
+    EXPECT_EQ(s.unmatched, 1);
+    EXPECT_EQ(s.noRgb, 1);
+    EXPECT_EQ(s.problems.size(), 3u);
+}
+
+TEST(TumSource, ToleranceAndRequireRgb) {
+    const fs::path d = makeTum();
+    TumOptions o;
+    o.maxTimeDifference = 0.001;  // rgb is 5 ms off: nothing matches
+    o.requireRgb = true;
+    auto src = openTumFolder(d.string(), o);
+    Frame f;
+    int dropped = 0;
+    while (src->next(f)) dropped += f.status == FrameStatus::kDropped;
+    EXPECT_EQ(dropped, 10);
+    EXPECT_EQ(src->stats().unmatched, 10);
+}
+
+TEST(TumSource, OneToOneClosestPairs) {
+    // Two depth frames compete for one rgb frame: the closer one gets it.
+    const fs::path d = test::tempDir("tum_pairs");
+    fs::create_directories(d / "depth");
+    fs::create_directories(d / "rgb");
+    std::ofstream(d / "depth.txt") << "1.000 depth/a.png\n1.010 depth/b.png\n";
+    std::ofstream(d / "rgb.txt") << "1.008 rgb/a.png\n";
+    cv::imwrite((d / "depth/a.png").string(), depth16(640, 480, 1.0, 5000));
+    cv::imwrite((d / "depth/b.png").string(), depth16(640, 480, 1.0, 5000));
+    cv::imwrite((d / "rgb/a.png").string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar(1, 2, 3)));
+    auto src = openTumFolder(d.string());
+    Frame a, b;
+    ASSERT_TRUE(src->next(a));
+    ASSERT_TRUE(src->next(b));
+    EXPECT_TRUE(a.rgb.empty());
+    EXPECT_FALSE(b.rgb.empty());
+    EXPECT_FALSE(src->next(a));
+}
+
+TEST(TumSource, BadFoldersThrowClearErrors) {
+    EXPECT_THROW(openSource("tum:/nonexistent/folder"), IoError);
+    const fs::path d = test::tempDir("tum_bad");
+    EXPECT_THROW(openTumFolder(d.string()), IoError);  // no depth.txt
+    std::ofstream(d / "depth.txt") << "garbage line without timestamp\n";
+    try {
+        openTumFolder(d.string());
+        FAIL();
+    } catch (const InvalidInputError& e) {
+        EXPECT_NE(std::string(e.what()).find("line 1"), std::string::npos);
+    }
+    EXPECT_THROW(openSource("bogus:x"), InvalidInputError);
+    EXPECT_THROW(openSource(""), InvalidInputError);
+}
+
+TEST(ImageSequence, ReadsNumberedFilesWithGaps) {
+    const fs::path d = test::tempDir("imgseq");
+    fs::create_directories(d / "depth");
+    for (int i : {0, 1, 3}) {
+        char n[64];
+        std::snprintf(n, sizeof n, "depth/%06d.png", i);
+        cv::imwrite((d / n).string(), depth16(640, 480, 0.8, 1000));
+    }
+    auto src = openSource("images:" + d.string());
+    EXPECT_EQ(src->size(), 4);
+    Frame f;
+    std::vector<FrameStatus> st;
+    while (src->next(f)) st.push_back(f.status);
+    ASSERT_EQ(st.size(), 4u);
+    EXPECT_EQ(st[2], FrameStatus::kDropped);
+    EXPECT_EQ(st[3], FrameStatus::kOk);
+}
+
+TEST(Registry, CustomSchemes) {
+    struct One : FrameSource {
+        bool done = false;
+        bool next(Frame& f) override {
+            if (done) return false;
+            done = true;
+            f = Frame{};
+            f.depth = cv::Mat(480, 640, CV_32F, cv::Scalar(1.0f));
+            count(f);
+            return true;
+        }
+        std::string describe() const override { return "one"; }
+    };
+    registerSourceScheme("one", [](const std::string&) { return std::make_unique<One>(); });
+    auto s = openSource("one:");
+    Frame f;
+    EXPECT_TRUE(s->next(f));
+    EXPECT_FALSE(s->next(f));
+}
+
+TEST(OpenNI2, NoDeviceIsACleanError) {
+    EXPECT_EQ(openni2Available(), WRINKLE_HAVE_OPENNI2 == 1);
+    try {
+        auto s = openSource("openni2");
+        // A machine with a sensor (or a dummy device) opens: it must then deliver frames.
+        Frame f;
+        EXPECT_TRUE(s->next(f));
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("no device"), std::string::npos) << e.what();
+    } catch (const InvalidInputError& e) {
+        EXPECT_FALSE(openni2Available()) << e.what();
+    }
+    EXPECT_THROW(openSource("oni:/nonexistent.oni"), IoError);
+    if (openni2Available()) {
+        const fs::path d = test::tempDir("oni");
+        std::ofstream(d / "bad.oni") << "this is not a recording";
+        EXPECT_THROW(openSource("oni:" + (d / "bad.oni").string()), IoError);
+    }
+}
+
+TEST(DepthPoints, PlaneNormalsAndInvalidPixels) {
+    const Intrinsics k = Intrinsics::kinect();
+    test::AnalyticScene plane;
+    plane.planeNormal = Eigen::Vector3d(0.3, 0, -1).normalized();
+    plane.planeOffset = -0.8 * std::abs(plane.planeNormal.z());
+    cv::Mat d = plane.render(k);
+    d(cv::Rect(100, 100, 20, 20)).setTo(0);
+    const PointCloud c = depthToPoints(d, k);
+    EXPECT_EQ(c.size(), 640 * 480 - 20 * 20);  // holes have one-sided normals, only hole pixels vanish
+    double worst = 0;
+    for (int i = 0; i < c.size(); ++i) {
+        worst = std::max(worst, (c.normals.row(i).transpose() - plane.planeNormal).norm());
+        EXPECT_NEAR(plane.planeNormal.dot(c.points.row(i).transpose()), plane.planeOffset, 1e-5);
+    }
+    EXPECT_LT(worst, 1e-3);
+    EXPECT_THROW(depthToPoints(d, Intrinsics::kinect().scaled(0.5)), InvalidInputError);
+    const cv::Mat half = downsampleDepth(d);
+    EXPECT_EQ(half.size(), cv::Size(320, 240));
+    EXPECT_EQ(half.at<float>(55, 55), 0.0f);  // fully inside the hole
+}
+
+TEST(TemporalFilter, AveragesValidSamplesAndGatesMotion) {
+    TemporalDepthFilter filt;  // k = 5
+    cv::Mat out;
+    for (int i = 0; i < 5; ++i) {
+        cv::Mat d(4, 4, CV_32F, cv::Scalar(1.0f + 0.001f * i));
+        d.at<float>(0, 0) = i == 2 ? 0.0f : d.at<float>(0, 0);   // one invalid sample
+        d.at<float>(1, 1) = i == 4 ? 1.5f : 1.0f;                // a jump (motion) in the newest frame
+        d.at<float>(2, 2) = i == 4 ? 0.0f : 1.0f;                // invalid now
+        out = filt.push(d);
+    }
+    EXPECT_NEAR(out.at<float>(3, 3), 1.002f, 1e-6);                            // mean of 1.000..1.004
+    EXPECT_NEAR(out.at<float>(0, 0), (1.0f + 1.001f + 1.003f + 1.004f) / 4, 1e-6);
+    EXPECT_FLOAT_EQ(out.at<float>(1, 1), 1.5f);                                // old samples gated out
+    EXPECT_FLOAT_EQ(out.at<float>(2, 2), 0.0f);                                // no ghost from history
+    EXPECT_EQ(filt.size(), 5);
+    TemporalFilterOptions o;
+    o.fillHoles = true;
+    TemporalDepthFilter fill(o);
+    fill.push(cv::Mat(2, 2, CV_32F, cv::Scalar(2.0f)));
+    const cv::Mat r = fill.push(cv::Mat(2, 2, CV_32F, cv::Scalar(0.0f)));
+    EXPECT_FLOAT_EQ(r.at<float>(0, 0), 2.0f);
+    EXPECT_THROW(TemporalDepthFilter(TemporalFilterOptions{0}), InvalidInputError);
+}
+
+TEST(FaceCrop, FindsTheHeadInFrontOfAWall) {
+    const Intrinsics k = Intrinsics::kinect();
+    const test::AnalyticScene s = test::AnalyticScene::faceLike();
+    const cv::Mat d = s.render(k);
+    const FaceCropResult c = cropFace(d, k);
+    ASSERT_TRUE(c.found) << c.report();
+    EXPECT_NEAR(c.nearestDepth, 0.635, 0.003);  // nose sphere tip
+    // The head (centre at the optical axis) is inside the box, the wall is not in the mask.
+    EXPECT_TRUE(c.box.contains(cv::Point(320, 240)));
+    EXPECT_EQ(c.mask.at<unsigned char>(5, 5), 0);
+    const cv::Mat empty(480, 640, CV_32F, cv::Scalar(0));
+    EXPECT_FALSE(cropFace(empty, k).found);
+}

@@ -1,0 +1,189 @@
+// face-track: real-time facial performance capture from an RGB-D stream (paper 4.1).
+//   face-track run --rig RIG --source tum:DIR|images:DIR|oni:FILE|openni2 --out DIR
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "commands.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/capture/frame_sources.hpp"
+#include "wrinkle/config.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/io/atomic_file.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/render/renderer.hpp"
+#include "wrinkle/track/tracker.hpp"
+
+namespace {
+
+using namespace wrinkle;
+
+// "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
+Rig loadRig(const std::string& spec) {
+    if (spec == "builtin") return builtinFace();
+    if (spec == "ict" || spec.rfind("ict:", 0) == 0) {
+        std::string dir = spec.size() > 4 ? spec.substr(4) : std::string();
+        if (dir.empty()) {
+            const char* env = std::getenv("WRINKLE_DATA_DIR");
+            dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
+        }
+        return loadIctRig(dir);
+    }
+    const std::filesystem::path p(spec);
+    if (p.extension() == ".gltf" || p.extension() == ".glb") return importGltfRig(spec);
+    return readRigFolder(spec);
+}
+
+struct RunArgs {
+    std::string rig = "builtin", source, out;
+    bool obj = false, preview = false, gltf = true, noFilter = false;
+    long long maxFrames = -1;
+    int smoothingFrames = 5, fitIterations = 2, samples = 2000;
+    double upperBound = 1.0, smoothness = 0.05, landmarkWeight = 0.0;
+};
+
+std::string csvHeader(const Rig& rig) {
+    std::string h = "frame,timestamp,tx,ty,tz,qw,qx,qy,qz";
+    for (const auto& n : rig.names) h += "," + n;
+    return h + ",status";
+}
+
+cv::Mat previewImage(const Frame& f, const Rig& rig, const TrackResult& r, double metresPerUnit) {
+    const cv::Size size(f.intrinsics.width, f.intrinsics.height);
+    cv::Mat left;
+    if (!f.rgb.empty()) left = f.rgb.clone();
+    else if (!f.depth.empty()) f.depth.convertTo(left, CV_8U, 255.0 / 2.0), cv::cvtColor(left, left, cv::COLOR_GRAY2BGR);
+    else left = cv::Mat(size, CV_8UC3, cv::Scalar(40, 0, 0));
+    Camera cam;
+    cam.intrinsics = f.intrinsics;
+    cam.worldToCamera = r.pose;
+    RenderOptions ro;
+    ro.metresPerUnit = metresPerUnit;
+    cv::Mat right = r.vertices.rows() == rig.numVertices() ? render(rig.neutral, r.vertices, cam, ro).rgb
+                                                           : cv::Mat(size, CV_8UC3, cv::Scalar(0, 0, 0));
+    cv::putText(right, trackStatusString(r.status), {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
+                r.tracked ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2);
+    cv::Mat both;
+    cv::hconcat(left, right, both);
+    return both;
+}
+
+int runCommand(const RunArgs& a) {
+    const Rig rig = loadRig(a.rig);
+    TrackerOptions opt;
+    opt.smoothing.frames = a.smoothingFrames;
+    opt.fitIterations = a.fitIterations;
+    opt.samples = a.samples;
+    opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
+    opt.smoothness = a.smoothness;
+    opt.landmarkWeight = a.landmarkWeight;
+    opt.poseFilter.enabled = !a.noFilter;
+    opt.reconstruct = a.obj || a.preview;
+    Tracker tracker(rig, opt);
+    auto source = openSource(a.source);
+    ensureDirectory(a.out);
+    if (a.obj) ensureDirectory(a.out + "/meshes");
+    if (a.preview) ensureDirectory(a.out + "/preview");
+    cli::installInterruptHandler();
+
+    std::ostringstream csv;
+    csv << csvHeader(rig) << "\n" << std::setprecision(9);
+    RigAnimation anim;
+    long long frames = 0, flagged = 0;
+    TrackTimings sum;
+    const bool tty = cli::stdoutIsTerminal();
+    const auto t0 = std::chrono::steady_clock::now();
+    Frame f;
+    while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
+        const TrackResult r = tracker.track(f);
+        ++frames;
+        if (!r.tracked) ++flagged;
+        sum.total += r.timings.total;
+        const Eigen::Quaterniond q(r.pose.linear());
+        const Eigen::Vector3d t = r.pose.translation();
+        csv << f.index << "," << f.timestamp << "," << t.x() << "," << t.y() << "," << t.z() << "," << q.w() << ","
+            << q.x() << "," << q.y() << "," << q.z();
+        for (int i = 0; i < r.weights.size(); ++i) csv << "," << r.weights[i];
+        csv << "," << trackStatusString(r.status) << "\n";
+        if (anim.times.empty() || f.timestamp > anim.times.back()) {
+            anim.times.push_back(f.timestamp);
+            anim.weights.push_back(r.weights);
+            anim.headPoses.push_back(r.pose);
+        }
+        char name[64];
+        std::snprintf(name, sizeof name, "%06lld", f.index);
+        if (a.obj) {
+            FaceMesh m = rig.neutral;
+            m.vertices = r.vertices;
+            m.normals.resize(0, 3);
+            writeMesh(a.out + "/meshes/" + name + ".obj", m);
+        }
+        if (a.preview) writeImage(a.out + "/preview/" + name + ".png", previewImage(f, rig, r, tracker.metresPerUnit()));
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (tty)
+            std::fprintf(stderr, "\rframe %lld  %.1f fps (tracker %.2f ms/frame)  flagged %lld  %-24s", frames,
+                         frames / std::max(1e-9, wall), sum.total / frames, flagged, trackStatusString(r.status).c_str());
+    }
+    if (tty) std::fprintf(stderr, "\n");
+    writeAtomically(a.out + "/tracking.csv", [&](const std::string& tmp) {
+        std::ofstream o(tmp);
+        o << csv.str();
+        if (!o) throw IoError(fileMessage(tmp, "cannot write"));
+    });
+    std::string gltfNote;
+    if (a.gltf && anim.times.size() >= 1) {
+        const auto g = exportGltf(a.out + "/animation.gltf", rig, GltfExportOptions{}, &anim);
+        gltfNote = ", " + g.report();
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged
+              << " flagged, tracker " << (frames ? sum.total / frames : 0.0) << " ms/frame, " << frames / std::max(1e-9, wall)
+              << " fps overall; source: " << source->stats().report() << gltfNote << "\nwrote " << a.out
+              << "/tracking.csv\n";
+    if (frames == 0) throw InvalidInputError("source '" + a.source + "' delivered no frames");
+    return cli::interrupted() ? kExitInterrupted : kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return wrinkle::cli::runTool("face-track", [&] {
+        CLI::App app{"face-track: real-time facial performance capture from RGB-D (Li et al. 2014, section 4.1)"};
+        app.set_version_flag("--version", WRINKLE_VERSION_STRING);
+        app.require_subcommand(1);
+        RunArgs a;
+        int exitCode = 0;
+        auto* run = app.add_subcommand("run", "track a stream: per-frame weights + pose CSV, glTF animation, meshes");
+        run->add_option("--rig", a.rig, "rig: builtin, ict[:DIR], a rig folder (manifest.json) or .gltf/.glb")
+            ->capture_default_str();
+        run->add_option("--source", a.source, "tum:DIR | images:DIR | oni:FILE | openni2[:URI]")->required();
+        run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, meshes/, preview/)")->required();
+        run->add_flag("--obj", a.obj, "write the tracked mesh E of every frame as meshes/NNNNNN.obj");
+        run->add_flag("--preview", a.preview, "write preview/NNNNNN.png: input beside the rendered tracked face");
+        run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf");
+        run->add_option("--frames", a.maxFrames, "stop after this many frames (-1 = all)");
+        run->add_option("--smoothing-frames", a.smoothingFrames, "k of the temporal depth average")->capture_default_str();
+        run->add_option("--fit-iterations", a.fitIterations, "correspondence/NNLS rounds per frame")->capture_default_str();
+        run->add_option("--samples", a.samples, "rig vertices sampled for the weight fit")->capture_default_str();
+        run->add_option("--upper-bound", a.upperBound, "weights <= this (0 = unbounded)")->capture_default_str();
+        run->add_option("--smoothness", a.smoothness, "temporal weight smoothness (mm^2)")->capture_default_str();
+        run->add_option("--landmark-weight", a.landmarkWeight, "2D landmark term weight (needs frame landmarks)");
+        run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
+        run->callback([&] { exitCode = runCommand(a); });
+        wrinkle::cli::addBuildRigCommand(app, exitCode);
+        wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)
+        app.parse(argc, argv);
+        return exitCode;
+    });
+}
