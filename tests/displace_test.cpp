@@ -144,7 +144,12 @@ TEST(Displace, SmoothingIsRestrictedFeatheredAndReported) {
     noisy += noise;
     DisplaceOptions o;
     o.smoothing.iterations = 3;
+    const DisplaceResult r0 = displaceWrinkles(m, noisy, mask, ImageMapping::throughCamera(camera200()), o);
+    EXPECT_EQ(r0.maxOutsideMm, 0.0);  // default: restricted, nothing outside moves
+    EXPECT_LT(r0.roughnessAfterMm, 0.7 * r0.roughnessBeforeMm);
+    o.featherRings = 2;
     const DisplaceResult r = displaceWrinkles(m, noisy, mask, ImageMapping::throughCamera(camera200()), o);
+    EXPECT_GT(r.maxOutsideMm, 0.0);
     EXPECT_GT(r.smoothMaxChangeMm, 0.0);
     EXPECT_LT(r.roughnessAfterMm, 0.7 * r.roughnessBeforeMm);
     // feathering moves only the rings next to the neighbourhood, and by little

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
         int exitCode = 0;
         wrinkle::cli::addDetectCommand(app, exitCode);
         wrinkle::cli::addSynthCommand(app, exitCode);
+        wrinkle::cli::addRunCommand(app, exitCode);
         app.parse(argc, argv);
         return exitCode;
     });

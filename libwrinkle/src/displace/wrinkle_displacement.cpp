@@ -303,19 +303,58 @@ DisplaceResult displaceWrinkles(const FaceMesh& input, const cv::Mat& heightMm, 
     r.roughnessBeforeMm = shapeRoughness(nb, along, r.inNeighbourhood);
     Eigen::MatrixX3d finalV = cur.vertices + offset;
     if (o.smoothing.iterations > 0 && r.displacedVertices > 0) {
-        const Eigen::VectorXd w = featherWeights(cur.triangles, nv, r.inNeighbourhood, o.featherRings);
-        if (o.smoothTarget == SmoothTarget::Displacement) {
-            const LaplacianSmoothResult s = laplacianSmooth(cur.vertices, cur.triangles, offset, o.smoothing, w);
-            finalV = cur.vertices + s.values;
-            r.smoothMaxChangeMm = s.maxChange * r.mmPerUnit;
-            r.smoothMeanChangeMm = s.meanChange * r.mmPerUnit;
-        } else {
-            const LaplacianSmoothResult s =
-                laplacianSmooth(finalV, cur.triangles, Eigen::MatrixXd(finalV), o.smoothing, w);
-            finalV = s.values;
-            r.smoothMaxChangeMm = s.maxChange * r.mmPerUnit;
-            r.smoothMeanChangeMm = s.meanChange * r.mmPerUnit;
+        // feathered weights (as featherWeights()), then smoothing on the submesh of the
+        // faces around weighted vertices only: same answer, cost independent of the mesh size
+        const auto ring = ringDistance(nb, r.inNeighbourhood, o.featherRings);
+        std::vector<int> subIndex(nv, -1), subVertex;
+        for (int v = 0; v < nv; ++v)
+            if (ring[v] <= o.featherRings) {
+                subIndex[v] = int(subVertex.size());
+                subVertex.push_back(v);
+            }
+        const int nsel = int(subVertex.size());
+        std::vector<Eigen::Vector3i> subTris;
+        for (int f = 0; f < cur.numTriangles(); ++f) {
+            const Eigen::Vector3i t = cur.triangles.row(f);
+            if (subIndex[t[0]] < 0 && subIndex[t[1]] < 0 && subIndex[t[2]] < 0) continue;
+            for (int k = 0; k < 3; ++k)
+                if (subIndex[t[k]] < 0) {
+                    subIndex[t[k]] = int(subVertex.size());
+                    subVertex.push_back(t[k]);  // fixed one-ring vertex (weight 0)
+                }
+            subTris.emplace_back(subIndex[t[0]], subIndex[t[1]], subIndex[t[2]]);
         }
+        const int ns = int(subVertex.size());
+        Eigen::MatrixX3d sv(ns, 3);
+        Eigen::MatrixX3i st(int(subTris.size()), 3);
+        Eigen::MatrixXd sf(ns, 3);
+        Eigen::VectorXd sw = Eigen::VectorXd::Zero(ns);
+        for (int i = 0; i < ns; ++i) {
+            const int v = subVertex[i];
+            sv.row(i) = cur.vertices.row(v);
+            if (o.smoothTarget == SmoothTarget::Displacement) sf.row(i) = offset.row(v);
+            else sf.row(i) = finalV.row(v);
+            if (i < nsel) sw[i] = 1.0 - double(ring[v]) / double(o.featherRings + 1);
+        }
+        for (int f = 0; f < st.rows(); ++f) st.row(f) = subTris[f].transpose();
+        // mesh boundary vertices stay fixed as in the full mesh (fixBoundary)
+        LaplacianSmoothOptions so = o.smoothing;
+        if (so.fixBoundary) {
+            const auto fullBoundary = boundaryVertices(cur.triangles, nv);
+            for (int i = 0; i < nsel; ++i)
+                if (fullBoundary[subVertex[i]]) sw[i] = 0;
+            so.fixBoundary = false;  // the submesh's own rim is the weight-0 ring
+        }
+        const LaplacianSmoothResult s =
+            laplacianSmooth(o.smoothTarget == SmoothTarget::Displacement ? sv : Eigen::MatrixX3d(sf), st, sf, so, sw);
+        for (int i = 0; i < nsel; ++i) {
+            const int v = subVertex[i];
+            finalV.row(v) = o.smoothTarget == SmoothTarget::Displacement
+                                ? Eigen::RowVector3d(cur.vertices.row(v) + s.values.row(i))
+                                : Eigen::RowVector3d(s.values.row(i));
+        }
+        r.smoothMaxChangeMm = s.maxChange * r.mmPerUnit;
+        r.smoothMeanChangeMm = s.meanChange * r.mmPerUnit;
     }
     r.displacementMm = Eigen::VectorXd::Zero(nv);
     for (int v = 0; v < nv; ++v) {

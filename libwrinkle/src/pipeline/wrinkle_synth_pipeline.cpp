@@ -241,7 +241,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             if (camera && mode == LightMode::Global) l = toRegionLight(cameraLight, frontal);
             jobs.push_back({cv::boundingRect(hood), l, mode != LightMode::Exemplar});
         }
-        // relit exemplar sets are shared by regions with nearly the same light (5 deg bins)
+        // relit exemplar sets are shared by regions with nearly the same light (lightBinDeg bins)
         std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
         std::unique_ptr<Synthesizer> plain;
         std::vector<ExemplarSet> keep;
@@ -259,12 +259,14 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             } else {
                 const double az = std::atan2(j.light.direction.y(), j.light.direction.x()) * 180.0 / M_PI;
                 const double el = std::asin(std::clamp(j.light.direction.z(), -1.0, 1.0)) * 180.0 / M_PI;
-                const auto key = std::make_tuple(int(std::lround(az / 5.0)), int(std::lround(el / 5.0)),
+                const double bin = std::max(0.1, opt.lightBinDeg);
+                const auto key = std::make_tuple(int(std::lround(az / bin)), int(std::lround(el / bin)),
                                                  int(std::lround(j.light.ambient * 20)));
                 auto& slot = synths[key];
                 if (!slot) {
                     SynthOptions so = sopt;
                     so.cacheKnn = false;
+                    so.enrichmentK = opt.relitEnrichmentK;
                     slot = std::make_unique<Synthesizer>(relightExemplarSet(in.exemplars, j.light), so);
                 }
                 syn = slot.get();

@@ -11,8 +11,9 @@
 ///  3. displace: vertices inside the neighbourhood (wrinkle pixels dilated by
 ///     `neighbourhoodPx`, paper: 5 px) move along their normals by the bilinearly
 ///     sampled height converted to mesh units; all others stay;
-///  4. smooth: Laplacian smoothing (geometry/laplacian_smoothing.hpp) restricted to
-///     the displaced vertices and feathered over a few edge rings around them.
+///  4. smooth: Laplacian smoothing (geometry/laplacian_smoothing.hpp) of the offsets,
+///     restricted to the displaced vertices (heights tapered at the border), optionally
+///     feathered over a few edge rings around them.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -63,7 +64,12 @@ struct DisplaceOptions {
     // smoothing
     LaplacianSmoothOptions smoothing{LaplacianWeights::Uniform, 2, 0.5, true, 0.0};  ///< iterations 0 = off
     SmoothTarget smoothTarget = SmoothTarget::Displacement;
-    int featherRings = 2;            ///< smoothing weight falls from 1 to 0 over this many rings outside the displaced area
+    /// Smoothing weight falls from 1 to 0 over this many edge rings outside the displaced
+    /// area. 0 (default): smoothing acts on the displaced vertices only, with the
+    /// undisplaced ring as a zero boundary, so nothing outside the neighbourhood moves; the
+    /// transition is then made smooth by borderTaperPx and the zero boundary. > 0 blends
+    /// the smoothing into the surrounding skin and moves it a little.
+    int featherRings = 0;
 
     /// Throws InvalidInputError naming the bad field.
     void validate() const;

@@ -49,6 +49,10 @@ struct WrinkleSynthOptions {
     SynthOptions synth;              ///< synthesis (paper 3.3, Eq. 1); inputMmPerPixel 0 = measured from the mesh
     DisplaceOptions displace;        ///< geometry (paper 3.3 end)
     LightMode light = LightMode::PerRegion;
+    /// k-NN enrichment (SynthOptions::enrichmentK) for relit exemplar sets, which cannot
+    /// use the set folder's cached tables (about 1.5 s per 192^2 exemplar to build); 0 = off.
+    int relitEnrichmentK = 0;
+    double lightBinDeg = 10.0;       ///< regions whose local lights fall in the same bin share one relit set
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
 };
 

@@ -1,0 +1,233 @@
+// wrinkle-synth run: the whole offline stage for one photo (paper section 3):
+// detect -> synthesize -> displace, or a batch of such jobs (--jobs FILE, - = stdin).
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "wrinkle/detect/regions_io.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
+
+namespace wrinkle::cli {
+
+namespace {
+
+struct RunFlags {
+    std::string image, mesh, camera, exemplars, regions, out, landmarks, landmarkVertices, units = "mm";
+    std::string meshFormat = "obj", light = "per-region", engine = "patchmatch", weights = "uniform",
+                smoothTarget = "displacement";
+    std::string jobs;
+    bool uv = false, preview = false, noRefine = false;
+    WrinkleSynthOptions options;
+};
+
+void addRunOptions(CLI::App& a, RunFlags& f) {
+    a.add_option("--image", f.image, "face photo (camera) or texture-space photo (--uv), PNG/JPG");
+    a.add_option("--mesh", f.mesh, "wrinkle-free face mesh (OBJ with UVs, PLY, OFF)");
+    a.add_option("--camera", f.camera, "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres)");
+    a.add_flag("--uv", f.uv, "the photo lives in the mesh's texture space (no camera)");
+    a.add_option("--exemplars", f.exemplars, "exemplar set folder (manifest.json + EXRs, wrinkle-extract)");
+    a.add_option("--regions", f.regions, "user wrinkle regions JSON (boxes; a regions.json works)");
+    a.add_option("--out,-o", f.out, "output folder");
+    a.add_flag("--preview", f.preview, "also write preview.png (mesh before / after, same light)");
+    a.add_option("--units", f.units, "mesh units: mm, cm or m")->capture_default_str();
+    a.add_option("--mm-per-unit", f.options.displace.mmPerUnit, "millimetres per mesh unit (overrides --units)");
+    a.add_option("--landmarks", f.landmarks, "68 image landmarks JSON (else --landmark-vertices, else dlib)");
+    a.add_option("--landmark-vertices", f.landmarkVertices,
+                 "68 iBUG mesh vertex indices: JSON array or {\"idx_to_landmark_verts\": [...]} (ICT vertex_indices.json)");
+    a.add_option("--landmarks-model", f.options.landmarkModel, "dlib 68-point shape predictor");
+    a.add_option("--mesh-format", f.meshFormat, "obj (keeps UVs) or ply")->capture_default_str();
+    a.add_option("--light", f.light, "exemplar | global | per-region (relight exemplars in each region's frame)")
+        ->capture_default_str();
+    // detection (paper 3.2)
+    a.add_option("--eps-factor", f.options.detect.edges.epsilonSpreadFactor, "edge threshold factor x 1.4826 MAD")
+        ->capture_default_str();
+    a.add_option("--min-length", f.options.detect.minLineLength, "drop shorter lines (px); 0 = relative")->capture_default_str();
+    a.add_option("--cluster-distance", f.options.detect.clusterDistance, "line-set distance (px); 0 = relative")
+        ->capture_default_str();
+    a.add_flag("--fill-user-boxes", f.options.detect.fillUserBoxes, "user boxes are wrinkle neighbourhood as a whole");
+    // synthesis (paper 3.3, Eq. 1)
+    a.add_option("--lambda", f.options.synth.lambda, "height weight of Eq. 1")->capture_default_str();
+    a.add_option("--patch", f.options.synth.patchSize, "window side (odd)")->capture_default_str();
+    a.add_option("--em-iterations", f.options.synth.emIterations, "EM iterations per level")->capture_default_str();
+    a.add_option("--levels", f.options.synth.pyramidLevels, "pyramid levels")->capture_default_str();
+    a.add_option("--engine", f.engine, "patchmatch | exact")->capture_default_str();
+    a.add_option("--threads", f.options.synth.threads, "synthesis threads")->capture_default_str();
+    a.add_option("--seed", f.options.synth.seed, "PatchMatch seed")->capture_default_str();
+    a.add_option("--pitch", f.options.synth.inputMmPerPixel, "photo pitch on the skin (mm/px); 0 = from the mesh")
+        ->capture_default_str();
+    // displacement (paper 3.3, last paragraph)
+    a.add_option("--neighbourhood", f.options.displace.neighbourhoodPx, "wrinkle neighbourhood radius (px)")
+        ->capture_default_str();
+    a.add_option("--target-edge", f.options.displace.targetEdgePx, "refine masked faces to this edge length (px)")
+        ->capture_default_str();
+    a.add_option("--max-refine", f.options.displace.maxRefineIterations, "at most this many refinement rounds")
+        ->capture_default_str();
+    a.add_flag("--no-refine", f.noRefine, "do not refine the mesh");
+    a.add_option("--smooth-iterations", f.options.displace.smoothing.iterations, "Laplacian smoothing iterations (0 = off)")
+        ->capture_default_str();
+    a.add_option("--smooth-step", f.options.displace.smoothing.step, "Laplacian step in (0, 1]")->capture_default_str();
+    a.add_option("--smooth-weights", f.weights, "uniform | cotangent")->capture_default_str();
+    a.add_option("--smooth-target", f.smoothTarget, "displacement | positions")->capture_default_str();
+    a.add_option("--feather-rings", f.options.displace.featherRings, "smoothing feather outside the displaced area (rings)")
+        ->capture_default_str();
+    a.add_option("--occlusion-tolerance", f.options.displace.occlusionToleranceMm, "visibility depth tolerance (mm)")
+        ->capture_default_str();
+}
+
+std::vector<int> readLandmarkVertices(const std::string& path) {
+    const nlohmann::json j = readJson(path);
+    const nlohmann::json* a = &j;
+    if (j.is_object()) {
+        if (j.contains("idx_to_landmark_verts")) a = &j["idx_to_landmark_verts"];
+        else if (j.contains("landmarks")) a = &j["landmarks"];
+        else throw InvalidInputError(fileMessage(path, "expected an array or 'idx_to_landmark_verts'"));
+    }
+    if (!a->is_array()) throw InvalidInputError(fileMessage(path, "landmark vertices must be an array of integers"));
+    std::vector<int> v;
+    for (const auto& x : *a) {
+        if (!x.is_number_integer()) throw InvalidInputError(fileMessage(path, "landmark vertices must be integers"));
+        v.push_back(x.get<int>());
+    }
+    return v;
+}
+
+class ExemplarCache {
+public:
+    const ExemplarSet& get(const std::string& folder) {
+        auto it = sets_.find(folder);
+        if (it == sets_.end()) it = sets_.emplace(folder, ExemplarSet::load(folder)).first;
+        return it->second;
+    }
+
+private:
+    std::map<std::string, ExemplarSet> sets_;
+};
+
+/// Runs one job; throws on failure (nothing written then).
+void runOne(const RunFlags& f, ExemplarCache& cache) {
+    if (f.image.empty() || f.mesh.empty() || f.exemplars.empty() || f.out.empty())
+        throw InvalidInputError("run: --image, --mesh, --exemplars and --out are required");
+    if (f.uv == !f.camera.empty()) throw InvalidInputError("run: give exactly one of --camera JSON and --uv");
+    WrinkleSynthOptions o = f.options;
+    if (f.noRefine) o.displace.refine = false;
+    o.light = parseLightMode(f.light);
+    if (f.engine == "patchmatch") o.synth.engine = NnEngine::PatchMatch;
+    else if (f.engine == "exact") o.synth.engine = NnEngine::Exact;
+    else throw InvalidInputError("--engine must be patchmatch or exact");
+    if (f.weights == "uniform") o.displace.smoothing.weights = LaplacianWeights::Uniform;
+    else if (f.weights == "cotangent") o.displace.smoothing.weights = LaplacianWeights::Cotangent;
+    else throw InvalidInputError("--smooth-weights must be uniform or cotangent");
+    if (f.smoothTarget == "displacement") o.displace.smoothTarget = SmoothTarget::Displacement;
+    else if (f.smoothTarget == "positions") o.displace.smoothTarget = SmoothTarget::Positions;
+    else throw InvalidInputError("--smooth-target must be displacement or positions");
+    if (!f.regions.empty())
+        for (const auto& b : readUserBoxes(f.regions)) o.detect.userBoxes.push_back(b);
+    WrinkleSynthOutputOptions oo;
+    oo.meshFormat = f.meshFormat;
+    oo.preview = f.preview;
+    if (oo.meshFormat != "obj" && oo.meshFormat != "ply") throw InvalidInputError("--mesh-format must be obj or ply");
+
+    WrinkleSynthInput in;
+    in.name = f.image;
+    in.image = readColorImage(f.image);
+    in.mesh = readMesh(f.mesh, f.units);
+    if (f.uv) {
+        if (!in.mesh.hasUvs()) throw InvalidInputError(fileMessage(f.mesh, "mesh has no UVs, which --uv needs"));
+        in.mapping = ImageMapping::throughUv();
+    } else {
+        const Camera cam = cameraFromJson(readJson(f.camera), f.camera);
+        if (cam.intrinsics.width != in.image.cols || cam.intrinsics.height != in.image.rows)
+            throw InvalidInputError(fileMessage(f.image, "image is " + std::to_string(in.image.cols) + "x" +
+                                                             std::to_string(in.image.rows) + " but camera " + f.camera +
+                                                             " is " + std::to_string(cam.intrinsics.width) + "x" +
+                                                             std::to_string(cam.intrinsics.height)));
+        in.mapping = ImageMapping::throughCamera(cam);
+    }
+    if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
+    if (!f.landmarkVertices.empty()) in.landmarkVertices = readLandmarkVertices(f.landmarkVertices);
+    if (!std::filesystem::is_directory(f.exemplars))
+        throw IoError(fileMessage(f.exemplars, "exemplar folder not found"));
+    in.exemplars = cache.get(f.exemplars);
+
+    const WrinkleSynthResult r = runWrinkleSynth(in, o, terminalProgress());
+    const auto names = saveWrinkleSynthOutputs(r, in, f.out, oo);
+    std::cout << r.report() << "\nwrote " << f.out << "/{";
+    for (size_t i = 0; i < names.size(); ++i) std::cout << (i ? ", " : "") << names[i];
+    std::cout << "}\n";
+}
+
+int runBatch(const RunFlags& base) {
+    std::ifstream file;
+    std::istream* is = &std::cin;
+    if (base.jobs != "-") {
+        file.open(base.jobs);
+        if (!file) throw IoError(fileMessage(base.jobs, "cannot open the job list"));
+        is = &file;
+    }
+    installInterruptHandler();
+    ExemplarCache cache;
+    int total = 0, failed = 0;
+    std::vector<std::string> failures;
+    std::string line;
+    int lineNo = 0;
+    while (std::getline(*is, line)) {
+        ++lineNo;
+        const auto first = line.find_first_not_of(" \t\r");
+        if (first == std::string::npos || line[first] == '#') continue;
+        if (interrupted()) break;
+        ++total;
+        RunFlags f = base;
+        f.jobs.clear();
+        const std::string tag = "job " + std::to_string(total) + " (line " + std::to_string(lineNo) + ")";
+        const int rc = runTool("wrinkle-synth run: " + tag, [&] {
+            CLI::App jobApp{"job"};
+            addRunOptions(jobApp, f);
+            jobApp.parse(line, false);
+            std::cout << "== " << tag << ": " << f.image << "\n";
+            runOne(f, cache);
+            return int(kExitOk);
+        });
+        if (rc != kExitOk) {
+            ++failed;
+            failures.push_back(tag + " exit " + std::to_string(rc));
+        }
+    }
+    std::cout << "batch: " << total << " job(s), " << (total - failed) << " succeeded, " << failed << " failed";
+    if (interrupted()) std::cout << " (interrupted)";
+    std::cout << "\n";
+    for (const auto& s : failures) std::cout << "  failed: " << s << "\n";
+    if (interrupted()) return kExitInterrupted;
+    return failed ? kExitFailure : kExitOk;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app, int& exitCode) {
+    auto f = std::make_shared<RunFlags>();
+    CLI::App* sub = app.add_subcommand(
+        "run", "Whole offline stage for a photo: detect -> synthesize -> displace (paper section 3); writes wrinkled mesh, "
+               "height.exr, regions.json, overlay.png, report.json, preview.png");
+    addRunOptions(*sub, *f);
+    sub->add_option("--jobs", f->jobs,
+                    "batch: one job per line (run flags; flags given here are defaults), '-' = stdin; keeps going past "
+                    "failed jobs, prints a summary, exits 1 when any failed");
+    sub->callback([f, &exitCode] {
+        if (!f->jobs.empty()) {
+            exitCode = runBatch(*f);
+            return;
+        }
+        ExemplarCache cache;
+        runOne(*f, cache);
+        exitCode = kExitOk;
+    });
+}
+
+}  // namespace wrinkle::cli
