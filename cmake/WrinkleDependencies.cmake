@@ -1,6 +1,6 @@
 # All third-party dependencies come from Debian 12 packages (scripts/setup-deps.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(nanoflann REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(OpenEXR REQUIRED)

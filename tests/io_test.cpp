@@ -98,6 +98,36 @@ TEST_F(IoTest, BadMeshesGiveTypedErrorsNamingTheFile) {
     EXPECT_THROW(readMesh((dir / "m.stl").string()), InvalidInputError);
 }
 
+// Regressions found by tests/fuzz (scripts/fuzz.sh): each once hung or aborted.
+TEST_F(IoTest, FuzzFindingsAreCleanErrors) {
+    // An ASCII PLY with a non-numeric face index made OpenMesh's reader loop forever.
+    writeText(dir / "hang.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                "0 0 0\n1 0 0\n0 1 0\n3 0 A 2\n");
+    EXPECT_THROW(readMesh((dir / "hang.ply").string()), InvalidInputError);
+    // Out-of-range indices in binary and ASCII PLY and in OFF.
+    writeText(dir / "range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 99\n");
+    EXPECT_THROW(readMesh((dir / "range.off").string()), InvalidInputError);
+    writeText(dir / "huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 40000000\nproperty float x\n"
+                                "property float y\nproperty float z\nelement face 1\n"
+                                "property list uchar int vertex_indices\nend_header\n");
+    EXPECT_THROW(readMesh((dir / "huge.ply").string()), InvalidInputError);  // refused, not allocated
+    // A number too large for a double made nlohmann throw out_of_range (an abort through the reader).
+    writeText(dir / "overflow.json", "{\"fx\": 5555e555555555555555555555555555}");
+    EXPECT_THROW(readJson((dir / "overflow.json").string()), InvalidInputError);
+}
+
+TEST_F(IoTest, PlyBinaryAndAsciiQuadsAndOffColours) {
+    writeText(dir / "q.ply", "ply\nformat ascii 1.0\ncomment x\nelement vertex 4\nproperty double x\nproperty double y\n"
+                             "property double z\nproperty uchar red\nelement face 1\nproperty list uchar int vertex_indices\n"
+                             "end_header\n0 0 0 5\n1 0 0 5\n1 1 0 5\n0 1 0 5\n4 0 1 2 3\n");
+    const FaceMesh q = readMesh((dir / "q.ply").string());
+    EXPECT_EQ(q.numTriangles(), 2);
+    EXPECT_EQ(q.vertices(2, 1), 1.0);
+    writeText(dir / "c.off", "COFF\n3 1 3\n0 0 0 255 0 0\n1 0 0 255 0 0\n0 1 0 255 0 0\n3 0 1 2 10 20 30\n");
+    EXPECT_EQ(readMesh((dir / "c.off").string()).numTriangles(), 1);
+}
+
 TEST_F(IoTest, ExrRoundTripIsExactWithNamedChannels) {
     cv::Mat h(7, 11, CV_32F), gx(7, 11, CV_32F);
     cv::randu(h, -1.0, 1.0);

@@ -16,7 +16,8 @@ nlohmann::json readJson(const std::string& path) {
     if (!in) throw IoError(fileMessage(path, "cannot open JSON file"));
     try {
         return nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // parse_error, and out_of_range for numbers that overflow (found by fuzz_json).
         throw InvalidInputError(fileMessage(path, std::string("invalid JSON: ") + e.what()));
     }
 }

@@ -1,5 +1,6 @@
 // Mesh I/O. OBJ is parsed and written here (exact per-corner UVs, fast, strict
-// error messages); PLY and OFF go through OpenMesh.
+// error messages); PLY and OFF are parsed strictly by ply_off_reader.cpp and
+// written through OpenMesh.
 #include "wrinkle/io/mesh_io.hpp"
 
 // OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized when
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "wrinkle/error.hpp"
+#include "ply_off_reader.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 
 namespace wrinkle {
@@ -165,122 +167,6 @@ struct DoubleTraits : public OpenMesh::DefaultTraits {
 };
 using OmMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
 
-int plyTypeSize(const std::string& t) {
-    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-    if (t == "double" || t == "float64") return 8;
-    return 0;
-}
-
-// OpenMesh's readers loop forever or over-allocate on some truncated or corrupt
-// files, so the header and the file size are checked here first: element counts
-// within kMaxMeshElements, known property types, and enough data after the header.
-long long precheckPlyOrOff(const std::string& path, const std::string& ext) {  // returns the declared face count
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(fileMessage(path, "cannot open mesh file"));
-    in.seekg(0, std::ios::end);
-    const long long fileSize = in.tellg();
-    in.seekg(0);
-    auto bad = [&](const std::string& what) { throw InvalidInputError(fileMessage(path, what)); };
-    auto countRemainingLines = [&]() {
-        long long n = 0;
-        std::string l;
-        while (std::getline(in, l))
-            if (l.find_first_not_of(" \t\r") != std::string::npos) ++n;
-        return n;
-    };
-    std::string line;
-    if (ext == ".off") {
-        if (!std::getline(in, line) || line.rfind("OFF", 0) != 0) bad("not an OFF file (no 'OFF' header)");
-        long long nv = -1, nf = -1, ne = 0;
-        while (std::getline(in, line)) {
-            if (line.empty() || line[0] == '#') continue;
-            std::istringstream ss(line);
-            if (!(ss >> nv >> nf)) bad("malformed OFF counts line");
-            ss >> ne;
-            break;
-        }
-        if (nv <= 0 || nf <= 0) bad("OFF file declares no vertices or faces");
-        if (nv > kMaxMeshElements || nf > kMaxMeshElements) bad("OFF file declares more elements than the limit");
-        if (countRemainingLines() < nv + nf) bad("truncated OFF file (fewer lines than declared elements)");
-        return nf;
-    }
-    if (!std::getline(in, line) || line.rfind("ply", 0) != 0) bad("not a PLY file (no 'ply' header)");
-    std::string format;
-    long long nv = 0, nf = 0, minBytes = 0;
-    std::string current;
-    long long currentCount = 0, vertexBytes = 0;
-    bool ended = false;
-    for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        std::istringstream ss(line);
-        std::string key;
-        ss >> key;
-        if (key == "format") {
-            ss >> format;
-        } else if (key == "element") {
-            if (current == "vertex") minBytes += currentCount * vertexBytes;
-            ss >> current >> currentCount;
-            if (!ss || currentCount < 0 || currentCount > kMaxMeshElements) bad("PLY element count out of range");
-            if (current == "vertex") nv = currentCount, vertexBytes = 0;
-            if (current == "face") nf = currentCount, minBytes += currentCount * 4;  // >= count byte + 3 indices
-        } else if (key == "property") {
-            std::string type;
-            ss >> type;
-            if (type == "list") {
-                std::string ct, it;
-                ss >> ct >> it;
-                if (!plyTypeSize(ct) || !plyTypeSize(it)) bad("unknown PLY list type in '" + line + "'");
-            } else {
-                if (!plyTypeSize(type)) bad("unknown PLY property type in '" + line + "'");
-                if (current == "vertex") vertexBytes += plyTypeSize(type);
-            }
-        } else if (key == "end_header") {
-            ended = true;
-            break;
-        }
-    }
-    if (current == "vertex") minBytes += currentCount * vertexBytes;
-    if (!ended) bad("truncated or corrupt PLY header (no end_header)");
-    if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-        bad("unknown PLY format '" + format + "'");
-    if (nv <= 0 || nf <= 0) bad("PLY file declares no vertices or faces");
-    if (format == "ascii") {
-        if (countRemainingLines() < nv + nf) bad("truncated PLY file (fewer lines than declared elements)");
-    } else if (fileSize - static_cast<long long>(in.tellg()) < minBytes) {
-        bad("truncated PLY file (less data than declared elements)");
-    }
-    return nf;
-}
-
-FaceMesh readWithOpenMesh(const std::string& path) {
-    const long long declaredFaces = precheckPlyOrOff(path, lowerExtension(path));
-    OmMesh om;
-    OpenMesh::IO::Options opt;
-    if (!OpenMesh::IO::read_mesh(om, path, opt))
-        throw IoError(fileMessage(path, "cannot read mesh (missing, truncated or not a valid PLY/OFF file)"));
-    if (static_cast<long long>(om.n_faces()) < declaredFaces)
-        throw InvalidInputError(fileMessage(path, std::to_string(declaredFaces - static_cast<long long>(om.n_faces())) +
-                                                      " faces are non-manifold or degenerate (PLY/OFF are read as manifold "
-                                                      "meshes; convert to .obj to keep them)"));
-    FaceMesh m;
-    m.vertices.resize(static_cast<Eigen::Index>(om.n_vertices()), 3);
-    for (auto v : om.vertices()) {
-        const auto& p = om.point(v);
-        m.vertices.row(v.idx()) << p[0], p[1], p[2];
-    }
-    m.triangles.resize(static_cast<Eigen::Index>(om.n_faces()), 3);
-    for (auto fh : om.faces()) {
-        int k = 0;
-        for (auto v : om.fv_range(fh)) {
-            if (k < 3) m.triangles(fh.idx(), k) = v.idx();
-            ++k;
-        }
-    }
-    return m;
-}
-
 void writeWithOpenMesh(const std::string& path, const FaceMesh& m) {
     OmMesh om;
     std::vector<OmMesh::VertexHandle> vh(m.vertices.rows());
@@ -308,7 +194,7 @@ FaceMesh readMesh(const std::string& path, const std::string& units) {
     if (ext == ".obj")
         m = readObj(path);
     else if (ext == ".ply" || ext == ".off")
-        m = readWithOpenMesh(path);
+        m = detail::readPlyOrOff(path, ext == ".ply");
     else
         throw InvalidInputError(fileMessage(path, "unsupported mesh format '" + ext + "' (use .obj, .ply or .off)"));
     m.units = units;
