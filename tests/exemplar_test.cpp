@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "synthetic_sheet.hpp"
@@ -245,4 +246,50 @@ TEST(ExemplarCli, WritesASetAndExitsTwoOnBadInput) {
     EXPECT_EQ(exitCode(tool + " --texture " + (dir / "tex.png").string()), 2);  // --mesh missing
     EXPECT_EQ(exitCode(tool + " --help"), 0);
     std::filesystem::remove_all(dir);
+}
+
+// Lee Perry-Smith (../shared/data/leeperrysmith): base mesh + displacement map route.
+// Units measured on the mesh: head length (glabella-opisthocranion, typical 197 mm) spans
+// 0.232 units, cranial breadth (155 mm) 0.167 units, vertex-chin (232 mm) about 0.236 units
+// => about 900 mm per unit (0.11 units per cm). Displacement scale: undocumented; 4 mm per
+// map unit (full 8-bit range = 4 mm) puts the forehead line at about 0.3-0.5 mm depth, inside
+// the 0.1-1 mm range of real furrows. This is an assumption, not a measurement.
+TEST(ExemplarRealData, LeePerrySmithForeheadAndCrowsFeet) {
+    WRINKLE_REQUIRE_DATA("leeperrysmith");
+    const std::string d = data + "/leeperrysmith/";
+    ExemplarSource src;
+    src.detail = readMesh(d + "LeePerrySmith.obj");
+    src.texture = readColorImage(d + "Map-COL.jpg");
+    src.displacement = cv::imread(d + "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg", cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(src.displacement.empty());
+    ExemplarExtractOptions o;
+    o.resolution = 2048;
+    o.mmPerUnit = 900;
+    o.displacement.scaleMm = 4.0;
+    o.displacement.highPassMm = 3.0;
+    o.crops = {{"forehead", cv::Rect2d(0.40, 0.77, 0.20, 0.11), true},
+               {"crowsfeet_left", cv::Rect2d(0.35, 0.65, 0.06, 0.08), true},
+               {"crowsfeet_right", cv::Rect2d(0.60, 0.65, 0.06, 0.08), true}};
+    auto r = extractExemplars(src, o);
+    std::printf("%s\n", r.report().c_str());
+    ASSERT_EQ(r.set.size(), 18);
+    for (const auto& e : r.set.exemplars)
+        if (e.rotationDeg == 0)
+            std::printf("  %s: %dx%d px, %.3f mm/px, h [%.3f, %.3f] mm, std %.3f mm\n", e.name.c_str(), e.width(), e.height(),
+                        e.mmPerPixel, e.meta.value("hMinMm", 0.0), e.meta.value("hMaxMm", 0.0), e.meta.value("hStdMm", 0.0));
+    const Exemplar& fh = r.set.exemplars[0];
+    EXPECT_NEAR(fh.mmPerPixel, 0.24, 0.05);  // 2048 texels over the UV square at ~0.9 m per unit
+    // The forehead line: some row of the forehead crop is a long furrow (mean height along the row
+    // well below zero, far below the crop's spread).
+    cv::Mat rowMean;
+    cv::reduce(fh.h, rowMean, 1, cv::REDUCE_AVG);
+    double mn, mx;
+    cv::minMaxLoc(rowMean, &mn, &mx);
+    std::printf("  forehead: deepest row mean %.3f mm, crop std %.3f mm\n", mn, fh.meta.value("hStdMm", 0.0));
+    // Row means of a lineless crop scatter by about std / sqrt(width / 20) = 0.006 mm here.
+    EXPECT_LT(mn, -3.0 * fh.meta.value("hStdMm", 1.0) / std::sqrt(fh.width() / 20.0));
+    const auto out = std::filesystem::path(WRINKLE_BUILD_DIR) / "exemplar_leeperrysmith";
+    saveExemplarOutput(r, out.string(), true, 200);
+    std::printf("  wrote %s/preview.png\n", out.string().c_str());
+    EXPECT_TRUE(std::filesystem::exists(out / "preview.png"));
 }

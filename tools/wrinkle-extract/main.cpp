@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
         std::string rotations = "0,30,60,90,120,150";
         ExemplarExtractOptions o;
         bool preview = false;
+        int previewHeight = 160;
         app.add_option("--mesh", mesh, "detail mesh M_e with UVs (.obj/.ply/.off), or the base mesh with --displacement")
             ->required()->check(CLI::ExistingFile);
         app.add_option("--texture", texture, "colour texture T_e in the mesh's UV layout (PNG/JPG)")
@@ -105,6 +106,8 @@ int main(int argc, char** argv) {
         app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
         app.add_option("--out", out, "output folder for the exemplar set")->required();
         app.add_flag("--preview", preview, "also write preview.png (height colour map beside the texture crop)");
+        app.add_option("--preview-height", previewHeight, "height of each preview tile in pixels")
+            ->capture_default_str()->check(CLI::Range(32, 4096));
         app.parse(argc, argv);
 
         o.rotationsDeg = cli::parseNumberList(rotations, "--rotations");
@@ -134,7 +137,7 @@ int main(int argc, char** argv) {
             src.provenance["displacement"] = displacement;
         }
         ExemplarExtractResult r = extractExemplars(src, o, progress);
-        saveExemplarOutput(r, out, preview);
+        saveExemplarOutput(r, out, preview, previewHeight);
         std::cout << r.report() << "\n";
         if (r.route == SmoothRoute::Registered) std::cout << r.registration.report() << "\n";
         for (const auto& e : r.set.exemplars)

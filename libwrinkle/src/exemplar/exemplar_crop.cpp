@@ -79,6 +79,7 @@ ExemplarPlanes cropAndRotate(const ExemplarPlanes& src, const cv::Rect2d& rect, 
     out.gy.setTo(0.0f, out.mask == 0);
     if (!src.texture.empty())
         cv::remap(src.texture, out.texture, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0));
+    if (!out.texture.empty()) out.texture.setTo(cv::Scalar(0, 0, 0), out.mask == 0);
     return out;
 }
 

@@ -303,7 +303,7 @@ cv::Mat renderExemplarPreview(const ExemplarExtractResult& r, int tileHeight) {
     return out;
 }
 
-void saveExemplarOutput(ExemplarExtractResult& r, const std::string& folder, bool preview) {
+void saveExemplarOutput(ExemplarExtractResult& r, const std::string& folder, bool preview, int previewTileHeight) {
     ensureDirectory(folder);
     r.set.save(folder);
     ExrImage uv;
@@ -312,7 +312,7 @@ void saveExemplarOutput(ExemplarExtractResult& r, const std::string& folder, boo
     r.uv.mask.convertTo(m, CV_32F, 1.0 / 255.0);
     uv.add("mask", m);
     writeExr(folder + "/uv_height.exr", uv);
-    if (preview) writeImage(folder + "/preview.png", renderExemplarPreview(r));
+    if (preview) writeImage(folder + "/preview.png", renderExemplarPreview(r, previewTileHeight));
 }
 
 }  // namespace wrinkle

@@ -90,7 +90,8 @@ ExemplarExtractResult extractExemplars(const ExemplarSource& source, const Exemp
 cv::Mat renderExemplarPreview(const ExemplarExtractResult& result, int tileHeight = 160);
 
 /// Saves the set (ExemplarSet::save: EXRs + manifest.json), the full UV height
-/// `uv_height.exr` (channels h, mask) and, when `preview`, `preview.png`.
-void saveExemplarOutput(ExemplarExtractResult& result, const std::string& folder, bool preview);
+/// `uv_height.exr` (channels h, mask) and, when `preview`, `preview.png`
+/// (renderExemplarPreview with `previewTileHeight`).
+void saveExemplarOutput(ExemplarExtractResult& result, const std::string& folder, bool preview, int previewTileHeight = 160);
 
 }  // namespace wrinkle
