@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -23,9 +24,9 @@
 namespace wrinkle::test {
 
 struct FaceLabCaseOptions {
-    int columns = 121, rows = 101;      ///< built-in face grid (about 12k vertices)
-    int width = 560, height = 720;      ///< photo size
-    double focalPx = 1400, distanceM = 0.55;  ///< about 0.39 mm per pixel on the face
+    int columns = 101, rows = 81;       ///< built-in face grid (about 8k vertices)
+    int width = 480, height = 600;      ///< photo size
+    double focalPx = 1150, distanceM = 0.55;  ///< about 0.48 mm per pixel on the face
     int fieldSize = 1024;               ///< true height image over the UV square
     std::uint64_t seed = 1;
 };
@@ -38,7 +39,7 @@ struct FaceLabCase {
 
 /// Exemplars made from face-lab skin patches (0.25 mm/px, furrows like the wrinkle
 /// field's), at the paper's six rotations; gradients from the patch's shaded photo.
-inline ExemplarSet skinPatchExemplars(int size = 192, std::uint64_t seed = 7) {
+inline ExemplarSet skinPatchExemplars(int size = 160, std::uint64_t seed = 7) {
     SkinPatchOptions so;
     so.size = size;
     so.wrinkles = 6;
@@ -98,6 +99,11 @@ inline FaceLabCase makeFaceLabCase(const FaceLabCaseOptions& o = {}) {
 inline WrinkleSynthOptions faceLabOptions() {
     WrinkleSynthOptions o;
     o.synth.threads = 2;
+    if (const char* e = std::getenv("WRINKLE_RT_ENRICH")) o.relitEnrichmentK = std::atoi(e);
+    if (const char* e = std::getenv("WRINKLE_RT_BIN")) o.lightBinDeg = std::atof(e);
+    if (const char* e = std::getenv("WRINKLE_RT_LIGHT")) o.light = parseLightMode(e);
+    if (const char* e = std::getenv("WRINKLE_RT_EDGE")) o.displace.targetEdgePx = std::atof(e);
+    if (const char* e = std::getenv("WRINKLE_RT_SMOOTH")) o.displace.smoothing.iterations = std::atoi(e);
     return o;
 }
 

@@ -112,7 +112,7 @@ TEST(WrinkleSynthCli, MismatchedImageAndCameraIsAClearErrorWithNoOutputs) {
     const fs::path out = files().dir / "out_mismatch";
     const ToolRun r = run(common(out.string()) + " --camera " + files().wrongCamera);
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("560x720 but camera"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("480x600 but camera"), std::string::npos) << r.err;
     EXPECT_TRUE(emptyOrAbsent(out));
 }
 

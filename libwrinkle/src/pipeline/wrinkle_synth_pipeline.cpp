@@ -207,13 +207,17 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 cv::Mat faceMask = view.mask.clone();
                 if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
                 if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
-                res.light = estimateLightFromNormals(view.normals, image, faceMask);
-                cameraLight = res.light.light;
-            } else {
-                LightSearchOptions lso;
-                lso.threads = sopt.threads;
-                res.light = estimateLightFromGradients(gradient, hood, in.exemplars, lso);
+                try {
+                    res.light = estimateLightFromNormals(view.normals, image, faceMask);
+                    cameraLight = res.light.light;
+                } catch (const InvalidInputError& e) {
+                    // shading does not follow the mesh (e.g. a poorly fitting mesh): keep the exemplars' light
+                    res.light = LightEstimate{};
+                    res.light.method = std::string("none (") + e.what() + "; exemplar light used)";
+                    mode = LightMode::Exemplar;
+                }
             }
+            // UV space: the synth module estimates the light from the gradients itself
         }
         res.secondsLight = since(t);
 
@@ -239,12 +243,12 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         } else {
             Light l = res.light.light;
             if (camera && mode == LightMode::Global) l = toRegionLight(cameraLight, frontal);
+            if (mode == LightMode::Exemplar) l = Light{};
             jobs.push_back({cv::boundingRect(hood), l, mode != LightMode::Exemplar});
         }
         // relit exemplar sets are shared by regions with nearly the same light (lightBinDeg bins)
         std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
         std::unique_ptr<Synthesizer> plain;
-        std::vector<ExemplarSet> keep;
         cv::Mat assigned = cv::Mat::zeros(size, CV_8U);
         for (size_t i = 0; i < jobs.size(); ++i) {
             const auto& j = jobs[i];
@@ -253,22 +257,24 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             if (cv::countNonZero(m) == 0) continue;
             assigned(j.box) |= m;
             Synthesizer* syn = nullptr;
+            SynthOptions so = sopt;
             if (!j.relit) {
-                if (!plain) plain = std::make_unique<Synthesizer>(in.exemplars, sopt);
+                so.exemplarGradients = ExemplarGradients::Texture;  // the exemplars' own (texture) gradients
+                if (!plain) plain = std::make_unique<Synthesizer>(in.exemplars, so);
                 syn = plain.get();
             } else {
+                so.exemplarGradients = ExemplarGradients::Relit;
+                so.hasLight = camera;  // UV: estimated from the gradients by the synth module
+                so.light = j.light;
+                so.cacheKnn = false;
+                so.enrichmentK = opt.relitEnrichmentK;
                 const double az = std::atan2(j.light.direction.y(), j.light.direction.x()) * 180.0 / M_PI;
                 const double el = std::asin(std::clamp(j.light.direction.z(), -1.0, 1.0)) * 180.0 / M_PI;
                 const double bin = std::max(0.1, opt.lightBinDeg);
                 const auto key = std::make_tuple(int(std::lround(az / bin)), int(std::lround(el / bin)),
                                                  int(std::lround(j.light.ambient * 20)));
                 auto& slot = synths[key];
-                if (!slot) {
-                    SynthOptions so = sopt;
-                    so.cacheKnn = false;
-                    so.enrichmentK = opt.relitEnrichmentK;
-                    slot = std::make_unique<Synthesizer>(relightExemplarSet(in.exemplars, j.light), so);
-                }
+                if (!slot) slot = std::make_unique<Synthesizer>(in.exemplars, so);
                 syn = slot.get();
             }
             reportProgress(progress, "synthesize", 0.3 + 0.5 * double(i) / double(jobs.size()));
