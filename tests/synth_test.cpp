@@ -256,3 +256,37 @@ TEST(Light, RelitExemplarGradientIsShadedHeightGradient) {
     const cv::Mat flat = shadeHeight(cv::Mat::zeros(8, 8, CV_32F), 0.25, l);
     EXPECT_NEAR(flat.at<float>(4, 4), 1.0f, 1e-6);  // facing the light: ambient + diffuse = 1
 }
+
+TEST(Synthesize, KnnTablesAreCachedBesideTheSet) {
+    SmallCase c = smallCase();
+    const auto dir = test::tempDir("knncache");
+    c.set.save(dir.string());
+    const ExemplarSet set = ExemplarSet::load(dir.string());
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
+    const SynthResult a = synthesize(c.gradient, {}, set, o);
+    int caches = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir))
+        caches += entry.path().filename().string().rfind("cache_knn_", 0) == 0;
+    EXPECT_EQ(caches, 2) << "one table per pyramid level";
+    const SynthResult b = synthesize(c.gradient, {}, set, o);  // loads the tables
+    EXPECT_EQ(cv::norm(a.height, b.height, cv::NORM_INF), 0.0);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(Synthesize, ResamplesInputToTheExemplarPitch) {
+    SmallCase c = smallCase();
+    for (auto& x : c.set.exemplars) sobelGradient(x.h, x.gx, x.gy);  // height-gradient exemplars
+    const Exemplar& e = c.set.exemplars[0];
+    // the exemplar's own height seen at half the resolution (0.5 mm/px)
+    cv::Mat hSmall, gx, gy, g;
+    cv::resize(e.h, hSmall, cv::Size(20, 20), 0, 0, cv::INTER_AREA);
+    sobelGradient(hSmall, gx, gy);
+    cv::merge(std::vector<cv::Mat>{gx, gy}, g);
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
+    o.inputMmPerPixel = 0.5;
+    const SynthResult r = synthesize(g, {}, c.set, o);
+    ASSERT_EQ(r.height.size(), g.size());
+    EXPECT_GT(skin::score(r.height, hSmall).correlation, 0.8);
+}

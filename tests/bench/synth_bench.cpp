@@ -20,6 +20,23 @@ using namespace wrinkle;
 
 namespace {
 
+double cpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::string loadAverage() {
+    FILE* f = std::fopen("/proc/loadavg", "r");
+    char buf[64] = "?";
+    if (f) {
+        if (!std::fgets(buf, sizeof buf, f)) buf[0] = 0;
+        std::fclose(f);
+    }
+    std::string s(buf);
+    return s.substr(0, s.find(' '));
+}
+
 double peakRssMb() {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
@@ -68,6 +85,7 @@ struct Row {
 }  // namespace
 
 int main(int argc, char** argv) {
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress is visible when redirected
     bool quick = false;
     int threads = 2;
     std::string setDir = (std::filesystem::temp_directory_path() / "wrinkle_synth_bench").string();
@@ -145,26 +163,39 @@ int main(int argc, char** argv) {
         o.seed = 201;
         const cv::Mat truth = skin::makeHeight(o);
         const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
-        texSynth.run(g, {});  // warm-up
-        double best = 1e9;
+        // the speed figures use a given light (relit set prepared once, as in a capture session)
+        SynthOptions so = opt;
+        so.hasLight = true;
+        so.light = lightFromAngles(texLight.azimuthDeg, texLight.elevationDeg, texLight.ambient);
+        Synthesizer relitSynth(texSet, so);
+        relitSynth.run(g, {});  // warm-up
+        double best = 1e9, cpu = 1e9;
         SynthResult r;
         for (int i = 0; i < 3; ++i) {
-            r = texSynth.run(g, {});
+            const double c0 = cpuSeconds();
+            r = relitSynth.run(g, {});
+            cpu = std::min(cpu, cpuSeconds() - c0);
             best = std::min(best, r.timeTotal);
         }
-        std::printf("speed 512x512 vs 6x256x256: %.3f s (best of 3; target <= 0.5)  %s\n", best, r.report().c_str());
+        std::printf("speed 512x512 vs 6x256x256: wall %.3f s, CPU %.3f s (best of 3; target <= 0.5 s wall; load average %s)\n  %s\n",
+                    best, cpu, loadAverage().c_str(), r.report().c_str());
         // 640x480 face-sized image, 30 %% of the pixels in the mask
         cv::Mat face(480, 640, CV_32FC2, cv::Scalar(0, 0)), mask(480, 640, CV_8U, cv::Scalar(0));
         const cv::Mat big = skin::shade(skin::makeHeight([] { skin::CaseOptions q; q.size = 640; q.furrows = 30; q.seed = 9; return q; }()), mm, texLight);
         gradientFromImage(big)(cv::Rect(0, 0, 640, 480)).copyTo(face);
-        cv::rectangle(mask, cv::Rect(120, 40, 400, 110), 255, cv::FILLED);   // forehead
+        cv::rectangle(mask, cv::Rect(120, 30, 400, 130), 255, cv::FILLED);   // forehead
         cv::rectangle(mask, cv::Rect(40, 200, 130, 120), 255, cv::FILLED);   // crow's feet
         cv::rectangle(mask, cv::Rect(470, 200, 130, 120), 255, cv::FILLED);
         cv::rectangle(mask, cv::Rect(250, 330, 140, 60), 255, cv::FILLED);   // nasolabial
         const double frac = cv::countNonZero(mask) / double(mask.total());
         best = 1e9;
-        for (int i = 0; i < 3; ++i) best = std::min(best, texSynth.run(face, mask).timeTotal);
-        std::printf("speed 640x480 with %.0f %% masked: %.3f s (best of 3; target <= 0.3)\n", 100 * frac, best);
+        cpu = 1e9;
+        for (int i = 0; i < 3; ++i) {
+            const double c0 = cpuSeconds();
+            best = std::min(best, relitSynth.run(face, mask).timeTotal);
+            cpu = std::min(cpu, cpuSeconds() - c0);
+        }
+        std::printf("speed 640x480 with %.0f %% masked: wall %.3f s, CPU %.3f s (best of 3; target <= 0.3 s wall)\n", 100 * frac, best, cpu);
     }
     {
         // exact vs fast on a downsized case, same options otherwise
@@ -179,18 +210,22 @@ int main(int argc, char** argv) {
         SynthOptions so = texOpt;
         so.pyramidLevels = 1;
         so.engine = NnEngine::Exact;
+        double c0 = cpuSeconds();
         const SynthResult ex = synthesize(g, {}, small, so);
+        const double cpuExact = cpuSeconds() - c0;
         so.engine = NnEngine::PatchMatch;
         Synthesizer fast(small, so);
+        c0 = cpuSeconds();
         const SynthResult pm = fast.run(g, {});
+        const double cpuFast = cpuSeconds() - c0;
         so.emIterations = 0;
         so.engine = NnEngine::Exact;
         const SynthResult ex0 = synthesize(g, {}, small, so);
         so.engine = NnEngine::PatchMatch;
         const SynthResult pm0 = synthesize(g, {}, small, so);
         std::printf("exact vs patchmatch, %dx%d vs 6x%dx%d, 1 level: exact %.2f s, patchmatch %.3f s (+ k-NN tables %.3f s): "
-                    "speed-up x%.0f; gradient-pass distance ratio %.3f; final energy ratio %.3f; corr exact %.3f fast %.3f\n",
-                    n, n, es, es, ex.timeTotal, pm.timeTotal, fast.preparationSeconds(), ex.timeTotal / pm.timeTotal,
+                    "speed-up x%.0f (CPU x%.0f); gradient-pass distance ratio %.3f; final energy ratio %.3f; corr exact %.3f fast %.3f\n",
+                    n, n, es, es, ex.timeTotal, pm.timeTotal, fast.preparationSeconds(), ex.timeTotal / pm.timeTotal, cpuExact / cpuFast,
                     pm0.meanPatchDistance / ex0.meanPatchDistance, pm.energy.back() / ex.energy.back(),
                     skin::score(ex.height, truth).correlation, skin::score(pm.height, truth).correlation);
     }

@@ -171,7 +171,7 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
     so.pyramidLevels = 1;
     so.emIterations = 0;
     so.enrichmentK = 0;
-    so.pmIterationsFirst = 3;
+    so.pmIterationsFirst = 4;
     so.threads = o.threads;
     so.seed = o.seed;
     so.restoreSpread = false;

@@ -57,7 +57,7 @@ struct LightSearchOptions {
     double azimuthStepDeg = 30;                   ///< coarse azimuth grid step (all 360 deg), refined to 1/4 of it
     std::vector<double> elevationsDeg{35, 60};    ///< elevations tried
     double ambient = 0.35;                        ///< ambient share of the relit exemplars
-    int maxSide = 128;                            ///< side of the full-resolution input crop that is searched
+    int maxSide = 160;                            ///< side of the full-resolution input crop that is searched
     int threads = 2;
     unsigned seed = 1;
 };

@@ -50,9 +50,9 @@ struct SynthOptions {
     int pmIterationsFirst = 4;    ///< PatchMatch sweeps of the gradient-only pass at the coarsest level
     int pmIterationsLevel = 1;    ///< sweeps of the first M-step at a finer level (warm start)
     int pmIterationsEm = 2;       ///< sweeps per later M-step (warm start from the previous one)
-    int enrichmentK = 4;          ///< k nearest exemplar windows per exemplar window (0 = off)
+    int enrichmentK = 8;          ///< k nearest exemplar windows per exemplar window (0 = off)
     int randomCandidates = 1;     ///< uniformly random candidates over all exemplars per pixel per sweep
-    int searchSteps = 5;          ///< random-search radii per sweep (max side, halved each step)
+    int searchSteps = 8;          ///< random-search radii per sweep (max side, halved each step)
     bool cacheKnn = true;         ///< keep the k-NN tables in the set's folder (cache_knn_*.bin)
     // Light (beyond the paper; default chosen by tests/bench/synth_bench, see README)
     ExemplarGradients exemplarGradients = ExemplarGradients::Relit;
