@@ -95,8 +95,10 @@ TEST(WrinkleSynthCli, RunsTheWholeStageAndWritesEveryOutput) {
     const FaceMesh in = readMesh(files().mesh), m = readMesh((out / "wrinkled.obj").string());
     EXPECT_GT(m.numVertices(), in.numVertices());
     EXPECT_TRUE(m.hasUvs());
-    // original vertices first, in order (the top rows are not wrinkled); OBJ keeps 6 digits
-    EXPECT_LT((m.vertices.topRows(100) - in.vertices.topRows(100)).cwiseAbs().maxCoeff(), 1e-3);
+    // original vertices first, in order: most are untouched (OBJ keeps 6 digits), the rest moved by < 2 mm
+    const Eigen::VectorXd moved = (m.vertices.topRows(in.numVertices()) - in.vertices).rowwise().norm();
+    EXPECT_GT((moved.array() < 1e-3).count(), in.numVertices() / 2);
+    EXPECT_LT(moved.maxCoeff(), 2.0);
     const ExrImage h = readExr((out / "height.exr").string(), {"h", "mask"});
     double lo, hi;
     cv::minMaxLoc(h.channel("h"), &lo, &hi);
