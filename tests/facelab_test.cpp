@@ -220,6 +220,36 @@ TEST(Capture, NoisyDepthStaysWithinTheNoiseModel) {
     EXPECT_LT(cv::countNonZero(fr.depth), cv::countNonZero(fr.clean.depth));
 }
 
+TEST(Capture, WrinklesShadeWithTheExpression) {
+    const Rig& rig = face();
+    CaptureOptions co;
+    co.depthNoise = co.rgbNoise = false;
+    WrinkleFieldOptions wo;
+    wo.size = 512;
+    co.wrinkles = std::make_shared<const WrinkleField>(generateWrinkleField(rig.neutral, rig.landmarkVertices, wo));
+    const Pose pose = frontalHeadPose(rig, 0.5);
+    const Eigen::VectorXd rest = Eigen::VectorXd::Zero(rig.numShapes());
+    const CaptureFrame a = renderCapture(rig, rest, pose, co), b = renderCapture(rig, weightsOf(rig, "browRaiser", 1.0), pose, co);
+    co.wrinkles.reset();
+    const CaptureFrame plain = renderCapture(rig, rest, pose, co);
+    // Forehead band (above the brow landmarks): raising the brows deepens the lines.
+    const int browRow = int(a.landmarks[19].y()), x0 = int(a.landmarks[19].x()), x1 = int(a.landmarks[24].x());
+    const cv::Rect band(x0, browRow - 40, x1 - x0, 30);
+    cv::Mat g0, ga, gb;
+    cv::extractChannel(plain.rgb(band), g0, 2);
+    cv::extractChannel(a.rgb(band), ga, 2);
+    cv::extractChannel(b.clean.rgb(band), gb, 2);
+    const double dRest = cv::norm(ga, g0, cv::NORM_L1), dRaised = cv::norm(gb, g0, cv::NORM_L1);
+    EXPECT_GT(dRest, 0.0);
+    EXPECT_GT(dRaised, 0.0);
+    // The brow raiser also moves the skin, so compare the wrinkle-free render of the same pose.
+    co.wrinkles.reset();
+    const CaptureFrame raisedPlain = renderCapture(rig, weightsOf(rig, "browRaiser", 1.0), pose, co);
+    cv::Mat gp;
+    cv::extractChannel(raisedPlain.rgb(band), gp, 2);
+    EXPECT_GT(cv::norm(gb, gp, cv::NORM_L1), 2.0 * dRest);
+}
+
 TEST(Capture, TumSequenceRoundTrip) {
     const Rig& rig = face();
     TrajectoryOptions to;

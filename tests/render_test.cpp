@@ -231,6 +231,16 @@ TEST(Render, OptionsAndErrors) {
     EXPECT_GT(render(m, behind, o).coveredPixels, 0);
 }
 
+TEST(Render, KeptResultsAreNotOverwrittenByTheNextRender) {
+    const RenderResult first = render(square(1.0, 0.8), Camera{});
+    const RenderResult second = render(square(1.0, 0.5), Camera{});  // buffers recycled only when free
+    EXPECT_NEAR(first.depth.at<float>(100, 100), 0.8, 1e-6);
+    EXPECT_NEAR(second.depth.at<float>(100, 100), 0.5, 1e-6);
+    cv::Mat keep = render(square(1.0, 0.7), Camera{}).depth;
+    render(square(0.1, 0.6), Camera{});
+    EXPECT_NEAR(keep.at<float>(5, 5), 0.7, 1e-6);
+}
+
 TEST(Render, PreviewHasTwoViews) {
     const cv::Mat p = renderPreview(sphere(10, Eigen::Vector3d(0, 0, 0), 40, 20));
     EXPECT_EQ(p.cols, 960);

@@ -75,17 +75,14 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
         const Rig rig = loadRigSpec(a->rig);
         CaptureOptions co;
         co.depthNoise = co.rgbNoise = !a->noNoise;
-        WrinkleField wf;
         if (a->wrinkles) {
             WrinkleFieldOptions wo;
             wo.seed = a->seed;
-            wf = generateWrinkleField(rig.neutral, rig.landmarkVertices, wo);
-            co.render.heightMap = wf.heightMm;
+            co.wrinkles = std::make_shared<const WrinkleField>(generateWrinkleField(rig.neutral, rig.landmarkVertices, wo));
         }
         ensureDirectory(a->out);
         if (a->mode == "frame") {
             const Eigen::VectorXd w = parseWeights(rig, a->weights);
-            if (a->wrinkles) co.render.heightMap = composeWrinkleHeight(wf, wrinkleActivation(rig.names, w));
             const Pose pose = frontalHeadPose(rig, a->distance, a->yaw, a->pitch, a->roll);
             const CaptureFrame fr = renderCapture(rig, w, pose, co, a->seed);
             writeImage(a->out + "/rgb.png", fr.rgb);

@@ -52,6 +52,8 @@ CaptureFrame renderCapture(const Rig& rig, const Eigen::VectorXd& weights, const
     cam.worldToCamera = headPose;
     RenderOptions ro = o.render;
     ro.metresPerUnit = s;
+    if (o.wrinkles)
+        ro.heightMap = composeWrinkleHeight(*o.wrinkles, wrinkleActivation(rig.names, weights, o.wrinkleRestAmplitude));
     fr.clean = render(rig.neutral, V, cam, ro);
     fr.depth = o.depthNoise ? applyKinectNoise(fr.clean.depth, fr.clean.normals, o.intrinsics, o.noise, seed)
                             : fr.clean.depth.clone();

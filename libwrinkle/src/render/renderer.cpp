@@ -52,6 +52,21 @@ RenderResult render(const FaceMesh& mesh, const Camera& camera, const RenderOpti
 
 namespace {
 
+/// Output buffers are recycled between calls on the same thread when the caller
+/// no longer holds them (OpenCV refcount 1): fresh 12 MB allocations per frame
+/// cost more in page faults than the rasterization itself.
+cv::Mat recycled(cv::Mat& cache, int rows, int cols, int type, const cv::Scalar& value) {
+    if (cache.empty() || cache.rows != rows || cache.cols != cols || cache.type() != type || !cache.u ||
+        CV_XADD(&cache.u->refcount, 0) != 1)
+        cache = cv::Mat(rows, cols, type);  // drops our reference; a caller's copy stays intact
+    cache.setTo(value);
+    return cache;
+}
+
+struct BufferCache {
+    cv::Mat rgb, depth, normals, triId, bary, mask, invZ;
+};
+
 struct ScreenVertex {
     double x = 0, y = 0, invZ = 0;
     bool ok = false;
@@ -113,8 +128,10 @@ RenderResult render(const FaceMesh& mesh, const Eigen::MatrixX3d& V, const Camer
     const Eigen::MatrixX3d Nw = ownNormals ? mesh.normals : computeVertexNormals(V, mesh.triangles);
 
     // Visibility pass.
-    std::vector<float> invZBuf(static_cast<size_t>(W) * H, 0.0f);
-    cv::Mat triId(H, W, CV_32S, cv::Scalar(-1));
+    thread_local BufferCache cache;
+    cv::Mat invZMat = recycled(cache.invZ, H, W, CV_32F, cv::Scalar(0));
+    float* invZBuf = invZMat.ptr<float>(0);
+    cv::Mat triId = recycled(cache.triId, H, W, CV_32S, cv::Scalar(-1));
     int* ids = triId.ptr<int>(0);
     for (int f = 0; f < nf; ++f) {
         const int a = mesh.triangles(f, 0), b = mesh.triangles(f, 1), c = mesh.triangles(f, 2);
@@ -137,7 +154,7 @@ RenderResult render(const FaceMesh& mesh, const Eigen::MatrixX3d& V, const Camer
         const double eps = -1e-9;
         for (int y = y0; y <= y1; ++y) {
             double l0 = a0 + b0x * x0 + b0y * y, l1 = a1 + b1x * x0 + b1y * y;
-            float* zrow = invZBuf.data() + static_cast<size_t>(y) * W;
+            float* zrow = invZBuf + static_cast<size_t>(y) * W;
             int* irow = ids + static_cast<size_t>(y) * W;
             for (int x = x0; x <= x1; ++x, l0 += b0x, l1 += b1x) {
                 const double l2 = 1.0 - l0 - l1;
@@ -154,11 +171,11 @@ RenderResult render(const FaceMesh& mesh, const Eigen::MatrixX3d& V, const Camer
     // Deferred pass.
     RenderResult r;
     r.triangleId = triId;
-    r.rgb = cv::Mat(H, W, CV_8UC3, cv::Scalar(o.background[0], o.background[1], o.background[2]));
-    r.depth = cv::Mat(H, W, CV_32F, cv::Scalar(0));
-    r.normals = cv::Mat(H, W, CV_32FC3, cv::Scalar(0, 0, 0));
-    r.barycentric = cv::Mat(H, W, CV_32FC3, cv::Scalar(0, 0, 0));
-    r.mask = cv::Mat(H, W, CV_8U, cv::Scalar(0));
+    r.rgb = recycled(cache.rgb, H, W, CV_8UC3, cv::Scalar(o.background[0], o.background[1], o.background[2]));
+    r.depth = recycled(cache.depth, H, W, CV_32F, cv::Scalar(0));
+    r.normals = recycled(cache.normals, H, W, CV_32FC3, cv::Scalar(0, 0, 0));
+    r.barycentric = recycled(cache.bary, H, W, CV_32FC3, cv::Scalar(0, 0, 0));
+    r.mask = recycled(cache.mask, H, W, CV_8U, cv::Scalar(0));
 
     std::vector<Eigen::Vector3d> lightDirs;
     std::vector<double> lightI;

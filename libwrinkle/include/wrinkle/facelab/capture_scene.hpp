@@ -9,11 +9,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "wrinkle/camera.hpp"
+#include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/render/kinect_noise.hpp"
 #include "wrinkle/render/renderer.hpp"
 #include "wrinkle/rig.hpp"
@@ -23,6 +25,12 @@ namespace wrinkle {
 struct CaptureOptions {
     Intrinsics intrinsics = Intrinsics::kinect();
     RenderOptions render;            ///< lights, albedo, heightMap (wrinkles as per-pixel shading)
+    /// Optional ground-truth wrinkles: when set, each frame shades
+    /// composeWrinkleHeight(*wrinkles, wrinkleActivation(rig names, weights,
+    /// wrinkleRestAmplitude)), i.e. wrinkles deepen with the expressions that cause them
+    /// (overrides render.heightMap).
+    std::shared_ptr<const WrinkleField> wrinkles;
+    double wrinkleRestAmplitude = 0.25;
     bool depthNoise = true;          ///< apply KinectNoiseOptions to the depth
     KinectNoiseOptions noise;
     bool rgbNoise = true;            ///< apply RgbNoiseOptions to the colour image
