@@ -3,6 +3,7 @@
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 
@@ -55,13 +56,17 @@ int main(int argc, char** argv) {
     vs.push_back({"no smoothing", ns});
     double best0 = 1e9;
     for (const auto& v : vs) {
-        double best = 1e9;
+        double best = 1e9, bestCpu = 1e9;
         WrinkleSynthResult keep;
         for (int i = 0; i < repeats; ++i) {
+            const std::clock_t c0 = std::clock();
             WrinkleSynthResult r = runWrinkleSynth(c.input, v.o);
+            bestCpu = std::min(bestCpu, double(std::clock() - c0) / CLOCKS_PER_SEC);
             if (r.seconds < best) { best = r.seconds; keep = std::move(r); }
         }
         line(v.name, keep, test::scoreRoundTrip(c, keep));
+        std::printf("%-28s process CPU time (all threads) %.3f s; wall %.3f s (wall is inflated when other jobs share the cores)\n", "",
+                    bestCpu, best);
         if (&v == &vs.front()) best0 = best;
         else std::printf("%-28s time ratio default / this: %.2f\n", "", best0 / best);
     }
