@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/io/image_io.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/light.hpp"
@@ -289,4 +291,33 @@ TEST(Synthesize, ResamplesInputToTheExemplarPitch) {
     const SynthResult r = synthesize(g, {}, c.set, o);
     ASSERT_EQ(r.height.size(), g.size());
     EXPECT_GT(skin::score(r.height, hSmall).correlation, 0.8);
+}
+
+TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
+    const std::string tool = test::toolPath("wrinkle-synth");
+    if (!std::filesystem::exists(tool)) GTEST_SKIP() << "wrinkle-synth not built";
+    SmallCase c = smallCase();
+    const auto dir = test::tempDir("synthcli");
+    c.set.save((dir / "set").string());
+    std::vector<cv::Mat> p;
+    cv::split(c.gradient, p);
+    ExrImage in;
+    in.add("gx", p[0]);
+    in.add("gy", p[1]);
+    writeExr((dir / "g.exr").string(), in);
+    const std::string base = tool + " synth --input " + (dir / "g.exr").string() + " --exemplars " + (dir / "set").string();
+    const int rc = std::system((base + " --out " + (dir / "h.exr").string() + " --preview " + (dir / "p.png").string() +
+                                " --gradients texture > /dev/null").c_str());
+    ASSERT_EQ(rc, 0);
+    const ExrImage h = readExr((dir / "h.exr").string(), {"h"});
+    EXPECT_EQ(h.width(), 48);
+    EXPECT_TRUE(std::filesystem::exists(dir / "p.png"));
+    const SynthResult r = synthesize(c.gradient, {}, c.set, [] { SynthOptions o; o.exemplarGradients = ExemplarGradients::Texture; return o; }());
+    EXPECT_EQ(cv::norm(h.channel("h"), r.height, cv::NORM_INF), 0.0);  // the CLI is the library call
+    // bad input: missing exemplar folder -> I/O exit code, nothing written
+    const int bad = std::system((tool + " synth --input " + (dir / "g.exr").string() + " --exemplars " + (dir / "nope").string() +
+                                 " --out " + (dir / "x.exr").string() + " 2> /dev/null").c_str());
+    EXPECT_EQ(WEXITSTATUS(bad), 3);
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+    std::filesystem::remove_all(dir);
 }

@@ -438,7 +438,8 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
     R.windows = (long long)f.t.centres.size();
     R.meanPatchDistance = meanOf(f.dist);
     R.contrastScale = f.contrast;
-    if (o.restoreSpread && I.gradModel != Impl::kTexture) {
+    // (skipped with an estimated light: measured in synth_bench, a wrong light makes the gain overshoot)
+    if (o.restoreSpread && (I.gradModel == Impl::kHeight || (I.gradModel == Impl::kRelit && o.hasLight))) {
         // Gain: the least-squares factor s making the exemplars' gradient operator applied
         // to s*H_s match the (contrast-normalized) input, over the mask. The operator is
         // known for relit sets (shade + Sobel) and height-gradient sets (Sobel); it
@@ -458,7 +459,7 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
                         den += a * a + b * b;
                     }
             if (!(den > 0) || !(num > 0)) break;
-            gain = std::clamp(gain * num / den, 0.5, 3.0);
+            gain = std::clamp(gain * num / den, 1.0, 1.5);  // EM only flattens (0.7-0.95 of the truth)
         }
         R.spreadScale = gain;
         H *= gain;

@@ -43,7 +43,8 @@ struct SynthOptions {
     bool normalizeContrast = true;///< scale G_f so its 1.4826*MAD spread equals the exemplars' (FINDINGS: exposure)
     bool robustVoting = false;    ///< E-step weights |d|^-0.6 (Kwatra r = 0.8) instead of a plain average
     bool restoreSpread = true;    ///< rescale H_s by the least-squares gain making its relit / height gradient match
-                                  ///< the normalized input (undoes EM flattening; no effect with Texture gradients)
+                                  ///< the normalized input (undoes EM flattening); only for height-gradient sets
+                                  ///< and a given light (Texture gradients or an estimated light: no change)
     double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
     double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
     // PatchMatch engine
@@ -54,7 +55,8 @@ struct SynthOptions {
     int randomCandidates = 1;     ///< uniformly random candidates over all exemplars per pixel per sweep
     int searchSteps = 8;          ///< random-search radii per sweep (max side, halved each step)
     bool cacheKnn = true;         ///< keep the k-NN tables in the set's folder (cache_knn_*.bin)
-    // Light (beyond the paper; default chosen by tests/bench/synth_bench, see README)
+    // Light (beyond the paper). Relit is the default because it measured better than Texture
+    // in tests/bench/synth_bench (same light and 60 deg apart; see the synth notes in the commit log)
     ExemplarGradients exemplarGradients = ExemplarGradients::Relit;
     bool hasLight = false;        ///< Relit: use `light`; false = estimateLightFromGradients on each input
     Light light;                  ///< the photo's light when hasLight (e.g. estimateLightFromNormals)
