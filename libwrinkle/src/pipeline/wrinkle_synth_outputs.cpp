@@ -52,8 +52,9 @@ cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
     const double s = double(out.cols) / row.cols;
     cv::resize(row, row, cv::Size(out.cols, std::max(1, int(std::lround(row.rows * s)))), 0, 0,
                s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
-    cv::vconcat(out, row, out);
-    return out;
+    cv::Mat all;  // not in place: vconcat would release `out` while reading it
+    cv::vconcat(out, row, all);
+    return all;
 }
 
 nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
