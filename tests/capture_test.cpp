@@ -210,17 +210,19 @@ TEST(DepthPoints, PlaneNormalsAndInvalidPixels) {
 }
 
 TEST(TemporalFilter, AveragesValidSamplesAndGatesMotion) {
-    TemporalDepthFilter filt;  // k = 5
+    TemporalFilterOptions plain;
+    plain.decay = 1.0;  // plain 5-frame average
+    TemporalDepthFilter filt(plain);
     cv::Mat out;
     for (int i = 0; i < 5; ++i) {
-        cv::Mat d(4, 4, CV_32F, cv::Scalar(1.0f + 0.001f * i));
+        cv::Mat d(4, 4, CV_32F, cv::Scalar(1.0f + 0.0005f * i));
         d.at<float>(0, 0) = i == 2 ? 0.0f : d.at<float>(0, 0);   // one invalid sample
         d.at<float>(1, 1) = i == 4 ? 1.5f : 1.0f;                // a jump (motion) in the newest frame
         d.at<float>(2, 2) = i == 4 ? 0.0f : 1.0f;                // invalid now
         out = filt.push(d);
     }
-    EXPECT_NEAR(out.at<float>(3, 3), 1.002f, 1e-6);                            // mean of 1.000..1.004
-    EXPECT_NEAR(out.at<float>(0, 0), (1.0f + 1.001f + 1.003f + 1.004f) / 4, 1e-6);
+    EXPECT_NEAR(out.at<float>(3, 3), 1.001f, 1e-6);  // mean of 1.000..1.002
+    EXPECT_NEAR(out.at<float>(0, 0), (1.0f + 1.0005f + 1.0015f + 1.002f) / 4, 1e-6);
     EXPECT_FLOAT_EQ(out.at<float>(1, 1), 1.5f);                                // old samples gated out
     EXPECT_FLOAT_EQ(out.at<float>(2, 2), 0.0f);                                // no ghost from history
     EXPECT_EQ(filt.size(), 5);

@@ -33,6 +33,7 @@ Rig withShapes(const Rig& base, int count) {
 }
 
 bool gNoise = true;
+TrackerOptions gOpt;
 double gFastTurn = 30;
 
 void accuracy(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt) {
@@ -76,8 +77,7 @@ void speed(const Rig& rig, const std::string& label, int frames) {
     test::Performance perf(rig, po);
     std::vector<Frame> fs;
     for (int i = 0; i < frames; ++i) fs.push_back(perf.frame(i));
-    TrackerOptions opt;
-    Tracker tracker(rig, opt);
+    Tracker tracker(rig, gOpt);
     TrackTimings sum;
     int n = 0;
     for (int rep = 0; rep < 3; ++rep) {
@@ -113,6 +113,11 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--no-noise")) gNoise = false;
         if (!std::strcmp(argv[i], "--k") && i + 1 < argc) topt.smoothing.frames = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--no-filter")) topt.poseFilter.enabled = false;
+        if (!std::strcmp(argv[i], "--refine") && i + 1 < argc) topt.poseRefinements = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--oe-min") && i + 1 < argc)
+            topt.poseFilter.translationMinCutoff = topt.poseFilter.rotationMinCutoff = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--oe-beta-r") && i + 1 < argc) topt.poseFilter.rotationBeta = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--oe-beta-t") && i + 1 < argc) topt.poseFilter.translationBeta = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--one-euro")) topt.poseFilter.kind = PoseFilterOptions::Kind::OneEuro;
         if (!std::strcmp(argv[i], "--level-gain") && i + 1 < argc) topt.poseFilter.levelGain = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--trend-gain") && i + 1 < argc) topt.poseFilter.trendGain = std::atof(argv[++i]);
@@ -127,6 +132,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
     }
+    gOpt = topt;
     const Rig face = builtinFace();
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;

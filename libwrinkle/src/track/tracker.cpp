@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 
+#include "capture/detail_depth_normal.hpp"
 #include "wrinkle/capture/depth_points.hpp"
 #include "wrinkle/capture/face_crop.hpp"
 #include "wrinkle/error.hpp"
@@ -102,6 +103,7 @@ struct Tracker::Impl {
     bool haveK = false, tracking = false, haveVelocity = false;
     Pose lastRaw = Pose::Identity(), prevRaw = Pose::Identity(), lastPose = Pose::Identity();
     Eigen::VectorXd alpha;
+    Eigen::VectorXd alphaFrame;  // weights at the start of the frame (temporal term)
 
     Impl(const Rig& r, const TrackerOptions& o) : rig(r), opt(o), smoother(o.smoothing), poseFilter(o.poseFilter) {}
 
@@ -138,12 +140,12 @@ struct Tracker::Impl {
     // Weight fit by NNLS on projective point-to-plane correspondences (+ landmarks).
     void fitWeights(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, const Frame& frame,
                     const cv::Rect& roi, TrackResult& r) {
-        const Eigen::VectorXd prev = alpha;
+        const Eigen::VectorXd& prev = alphaFrame;
         const Eigen::Matrix3f R = pose.linear().cast<float>();
         const Eigen::Matrix3f Rt = R.transpose();
         const Eigen::Vector3f t = pose.translation().cast<float>();
-        const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy), cx = static_cast<float>(k.cx),
-                    cy = static_cast<float>(k.cy);
+        const detail::FastIntrinsics fk(k);
+        const float fx = fk.fx, fy = fk.fy, cx = fk.cx, cy = fk.cy;
         const float gate2 = static_cast<float>(opt.maxCorrespondenceDistance * opt.maxCorrespondenceDistance);
         const int S = static_cast<int>(fit.index.size());
         RowMatrixXf J(S, n);
@@ -158,16 +160,17 @@ struct Tracker::Impl {
             for (int j = 0; j < S; ++j) {
                 const Eigen::Vector3f p = R * fit.positions[j] + t;
                 if (!(p.z() > 0)) continue;
-                const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
-                const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+                const float iz = 1.f / p.z();
+                const int u = static_cast<int>(std::floor(fx * p.x() * iz + cx + 0.5f));
+                const int v = static_cast<int>(std::floor(fy * p.y() * iz + cy + 0.5f));
                 if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
                 const float z = depth.ptr<float>(v)[u];
                 if (!(z > 0)) continue;
-                const Eigen::Vector3f q((u - cx) / fx * z, (v - cy) / fy * z, z);
+                const Eigen::Vector3f q = fk.unproject(u, v, z);
                 const Eigen::Vector3f d = p - q;
                 if (d.squaredNorm() > gate2) continue;
                 Eigen::Vector3f m;
-                if (!depthNormal(depth, k, u, v, m)) continue;
+                if (!detail::fastNormal(depth, fk, u, v, z, 0.02f, m)) continue;
                 if ((R * fit.normals[j]).dot(m) < 0.5f) continue;
                 const Eigen::Vector3f mr = Rt * m * 1000.0f;  // mm per metre of model displacement
                 J.row(C) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
@@ -199,7 +202,9 @@ struct Tracker::Impl {
             }
             const auto Jk = J.topRows(kept);
             const Eigen::VectorXf af = alpha.cast<float>();
-            Eigen::MatrixXd G = (Jk.transpose() * Jk).cast<double>() / kept;
+            Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(n, n);
+            Gf.selfadjointView<Eigen::Lower>().rankUpdate(Jk.transpose());
+            Eigen::MatrixXd G = Gf.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>() / kept;
             Eigen::VectorXd h = (Jk.transpose() * (Jk * af - r0.head(kept))).cast<double>() / kept;
             if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
                 frame.landmarks.size() == rig.landmarkVertices.size())
@@ -294,8 +299,10 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
     std::iota(all.begin(), all.end(), 0);
     m.fit.build(rig, normals, subsample(all, o.samples, 1), m.s);
     std::vector<int> rigid = rig.rigidVertices;
-    if (static_cast<int>(rigid.size()) < 50) rigid = all;
-    m.rigid.build(rig, normals, subsample(rigid, o.rigidSamples, 2), m.s);
+    if (o.rigidIcpOnly && static_cast<int>(rigid.size()) >= 50)
+        m.rigid.build(rig, normals, subsample(rigid, o.rigidSamples, 2), m.s);
+    else
+        m.rigid.build(rig, normals, subsample(m.fit.index, o.rigidSamples, 2), m.s);
     const int V = rig.numVertices();
     m.fullNeutral.resize(3 * V);
     m.fullDeltas.resize(3 * V, m.n);
@@ -337,7 +344,8 @@ TrackResult Tracker::track(const Frame& frame) {
         if (m.opt.reconstruct) {
             const auto t0 = Clock::now();
             Eigen::VectorXf e = m.fullNeutral;
-            e.noalias() += m.fullDeltas * m.alpha.cast<float>();
+            for (int i = 0; i < m.n; ++i)
+                if (m.alpha[i] != 0.0) e.noalias() += static_cast<float>(m.alpha[i]) * m.fullDeltas.col(i);
             r.vertices = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(e.data(), e.size() / 3, 3)
                              .cast<double>();
             r.timings.reconstruction = msSince(t0);
@@ -356,26 +364,30 @@ TrackResult Tracker::track(const Frame& frame) {
         m.smoother.reset();
         m.tracking = false;
     }
+    m.alphaFrame = m.alpha;
     // Predicted pose and work region.
     Pose pred = m.lastRaw;
     if (m.tracking && m.opt.predictMotion && m.haveVelocity) pred = (m.lastRaw * m.prevRaw.inverse()) * m.lastRaw;
     cv::Rect roi;
     if (m.tracking) roi = m.projectedBox(pred, m.K);
     auto t0 = Clock::now();
-    const cv::Mat depth = m.smoother.push(frame.depth, roi);
+    const cv::Mat smoothed = m.smoother.pushCropped(frame.depth, roi);  // roi-sized (whole image when lost)
     r.timings.smoothing = msSince(t0);
 
     Pose pose;
+    cv::Mat depth;  // the smoothed work region
     t0 = Clock::now();
     if (!m.tracking || roi.area() == 0) {
-        if (!m.initialize(depth, r, pose, roi)) {
+        if (!m.initialize(smoothed, r, pose, roi)) {
             r.timings.icp = msSince(t0);
             return finish(false);
         }
+        depth = smoothed(roi);
         m.poseFilter.reset();
         m.haveVelocity = false;
     } else {
-        const cv::Mat sub = depth(roi);
+        depth = smoothed;
+        const cv::Mat& sub = depth;
         if (cv::countNonZero(sub) < m.opt.minValidPixels) {
             r.status |= kTrackTooFewPixels;
             return finish(false);
@@ -394,7 +406,25 @@ TrackResult Tracker::track(const Frame& frame) {
     }
     r.timings.icp = msSince(t0);
     const Intrinsics kr = Impl::cropped(m.K, roi);
-    m.fitWeights(depth(roi), kr, pose, frame, roi, r);
+    m.fitWeights(depth, kr, pose, frame, roi, r);
+    if (!m.opt.rigidIcpOnly && m.opt.poseRefinements > 0) {
+        // Alternate: pose with the new expression (full resolution, warm), then weights again.
+        const DepthPyramid fine(depth, kr, 1);
+        ProjectiveIcpOptions ro = m.opt.icp;
+        ro.levels = 1;
+        for (int k = 0; k < m.opt.poseRefinements; ++k) {
+            t0 = Clock::now();
+            m.rigid.update(m.alpha);
+            const ProjectiveIcpResult ri = projectiveIcp(m.rigid.positions, m.rigid.normals, fine, pose, ro);
+            r.timings.icp += msSince(t0);
+            if (ri.correspondences < m.opt.minInlierFraction * m.rigid.index.size() || ri.rmse > m.opt.maxIcpRmse) break;
+            pose = ri.pose;
+            r.icp.iterations += ri.iterations;
+            r.icp.rmse = ri.rmse;
+            r.icp.correspondences = ri.correspondences;
+            m.fitWeights(depth, kr, pose, frame, roi, r);
+        }
+    }
     // Commit the state.
     m.prevRaw = m.lastRaw;
     m.haveVelocity = m.tracking;

@@ -4,16 +4,19 @@
 /// that a moving head does not leave ghosts, plus optional bilateral filtering.
 #pragma once
 
-#include <deque>
+#include <vector>
 #include <opencv2/core.hpp>
 
 namespace wrinkle {
 
 /// Options of TemporalDepthFilter. Defaults: the paper's k = 5.
 struct TemporalFilterOptions {
-    int frames = 5;             ///< k: frames averaged (1 = no temporal smoothing)
-    double decay = 1.0;         ///< weight of a frame `a` frames old = decay^a (1 = plain average)
-    double maxDeviation = 0.006;///< m; older samples further than this from the newest are excluded (motion gate; <= 0 = off)
+    int frames = 5;             ///< k: frames averaged (1 = no temporal smoothing), at most 64
+    /// Weight of a frame `a` frames old = decay^a (1 = plain average). 0.3 by
+    /// default: measured on rendered moving heads (track_bench), a plain 5-frame
+    /// average lags the motion (pose error x2-3) while 0.3 keeps the lag small.
+    double decay = 0.3;
+    double maxDeviation = 0.004;///< m; older samples further than this from the newest are excluded (motion gate; <= 0 = off)
     bool fillHoles = false;     ///< true: a pixel invalid in the newest frame takes the average of older valid samples
     double bilateralSigmaSpace = 0.0;  ///< px; > 0 runs a bilateral filter on the result (cv::bilateralFilter)
     double bilateralSigmaDepth = 0.005;///< m; range sigma of the bilateral filter
@@ -30,14 +33,23 @@ public:
     /// the result is the newest frame. A frame of another size restarts the history.
     cv::Mat push(const cv::Mat& depth, const cv::Rect& roi = cv::Rect());
 
+    /// Same, but returns only the smoothed `roi` (roi.size(); empty roi = whole
+    /// image): the tracker's form, which touches no pixel outside the face region.
+    cv::Mat pushCropped(const cv::Mat& depth, const cv::Rect& roi);
+
     /// Forgets the history (e.g. after a dropped stream or a re-initialization).
-    void reset() { history_.clear(); }
-    int size() const { return static_cast<int>(history_.size()); }
+    void reset() { count_ = 0; }
+    int size() const { return count_; }
     const TemporalFilterOptions& options() const { return opt_; }
 
 private:
     TemporalFilterOptions opt_;
-    std::deque<cv::Mat> history_;  // newest first
+    void add(const cv::Mat& depth);
+    cv::Mat bilateral(const cv::Mat& out) const;
+    const cv::Mat& age(int a) const { return ring_[(head_ + static_cast<int>(ring_.size()) - a) % ring_.size()]; }
+    void smooth(const cv::Rect& roi, cv::Mat& out, int ox, int oy) const;
+    std::vector<cv::Mat> ring_;  // k preallocated frames
+    int head_ = 0, count_ = 0;
 };
 
 }  // namespace wrinkle

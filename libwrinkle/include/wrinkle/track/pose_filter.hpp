@@ -21,8 +21,8 @@ struct PoseFilterOptions {
     enum class Kind { OneEuro, DoubleExponential };
     bool enabled = true;
     Kind kind = Kind::DoubleExponential;
-    double levelGain = 0.6;             ///< double exponential: weight of the new sample in the level (0..1]
-    double trendGain = 0.3;             ///< double exponential: weight of the new slope in the trend (0..1]
+    double levelGain = 0.85;            ///< double exponential: weight of the new sample in the level (0..1]
+    double trendGain = 0.5;             ///< double exponential: weight of the new slope in the trend (0..1]
     double translationMinCutoff = 3.0;  ///< Hz at rest
     double translationBeta = 0.05;      ///< Hz per mm/s
     double rotationMinCutoff = 3.0;     ///< Hz at rest

@@ -35,7 +35,13 @@ std::string trackStatusString(unsigned status);
 /// Options of Tracker. Distances in metres unless noted; weights are unitless.
 struct TrackerOptions {
     TemporalFilterOptions smoothing;   ///< k = 5 frames (paper); motion-gated
-    ProjectiveIcpOptions icp;          ///< per-frame rigid ICP (warm start)
+    ProjectiveIcpOptions icp = [] {
+        ProjectiveIcpOptions o;
+        o.iterations = {3, 3, 4};
+        o.convergeTranslation = 5e-5;
+        o.convergeRotationDeg = 5e-3;
+        return o;
+    }();                               ///< per-frame rigid ICP (warm start): few iterations per level
     ProjectiveIcpOptions initIcp = [] {
         ProjectiveIcpOptions o;
         o.iterations = {10, 10, 15};
@@ -43,12 +49,19 @@ struct TrackerOptions {
         return o;
     }();                               ///< ICP used for (re-)initialization
     PoseFilterOptions poseFilter;      ///< one-euro filter of the output pose
-    int samples = 2000;                ///< rig vertices sampled for the weight fit
-    int rigidSamples = 800;            ///< rig rigid vertices sampled for ICP (all samples when the rig has none)
-    int fitIterations = 2;             ///< correspondence <-> NNLS rounds per frame
+    int samples = 1500;                ///< rig vertices sampled for the weight fit
+    int rigidSamples = 700;            ///< vertices used by ICP (of the rigid set when rigidIcpOnly, else of the fit samples)
+    /// true: ICP uses only the rig's rigid vertices (all samples when it has < 50).
+    /// false (default): ICP uses the fit samples in the current expression (last
+    /// frame's weights), re-run after the weight fit (poseRefinements); the robust
+    /// gate drops vertices whose expression changed. Rigid-only is ill-conditioned
+    /// on rigs whose rigid set is a thin border (the built-in face) or tiny (ICT: 24).
+    bool rigidIcpOnly = false;
+    int poseRefinements = 1;           ///< extra (ICP at full resolution + weight fit) rounds per frame
+    int fitIterations = 1;             ///< correspondence <-> NNLS rounds per pose estimate
     double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
-    double smoothness = 0.05;          ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
-    double regularization = 0.002;     ///< lambda_r, mm^2: ||alpha||^2
+    double smoothness = 0.1;           ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
+    double regularization = 0.02;      ///< lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0)
     double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)

@@ -1,0 +1,126 @@
+// Tracker on rendered performances of the built-in face (ground truth known):
+// accuracy with and without Kinect-like noise, dropped frames, face lost and
+// re-acquired, bad rigs.
+#include <gtest/gtest.h>
+
+#include "track_sequence.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/track/tracker.hpp"
+
+using namespace wrinkle;
+
+namespace {
+
+Rig smallFace() {
+    FaceLabOptions o;
+    o.columns = 81;
+    o.rows = 67;
+    return builtinFace(o);
+}
+
+test::TrackScore runPerformance(const Rig& rig, const test::PerformanceOptions& po, const TrackerOptions& to = {}) {
+    test::Performance perf(rig, po);
+    Tracker tracker(rig, to);
+    test::TrackScore score;
+    for (int i = 0; i < perf.size(); ++i) score.add(perf, i, tracker.track(perf.frame(i)), true);
+    score.finish();
+    std::printf("%d frames: weight MAE %.4f, vertex %.3f mm, pose %.3f mm / %.3f deg, flagged %d\n", score.frames,
+                score.weightMae, score.vertexMm, score.translationMm, score.rotationDeg, score.flagged);
+    return score;
+}
+
+}  // namespace
+
+TEST(Tracker, NoiseFreePerformanceIsRecoveredClosely) {
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 45;
+    po.noise = false;
+    TrackerOptions to;
+    to.smoothing.frames = 1;
+    to.poseFilter.enabled = false;
+    const auto s = runPerformance(rig, po, to);
+    EXPECT_EQ(s.flagged, 0);
+    // Measured 0.033 / 0.52 mm / 0.59 mm / 0.52 deg: on the built-in face part of the
+    // head motion trades against expression shapes even without noise (ICT: 0.11 mm).
+    EXPECT_LT(s.weightMae, 0.05);
+    EXPECT_LT(s.vertexMm, 0.8);
+    EXPECT_LT(s.translationMm, 0.9);
+    EXPECT_LT(s.rotationDeg, 0.8);
+}
+
+TEST(Tracker, KinectNoisePerformanceWithFastTurn) {
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 90;
+    const auto s = runPerformance(rig, po);
+    EXPECT_EQ(s.flagged, 0);
+    EXPECT_LT(s.weightMae, 0.09);
+    EXPECT_LT(s.vertexMm, 1.5);
+    EXPECT_LT(s.translationMm, 1.5);
+    EXPECT_LT(s.rotationDeg, 1.2);
+}
+
+TEST(Tracker, DroppedFramesAreFlaggedAndHeld) {
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 30;
+    po.dropEvery = 7;
+    test::Performance perf(rig, po);
+    Tracker tracker(rig);
+    TrackResult last;
+    int flagged = 0;
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult r = tracker.track(perf.frame(i));
+        if (i > 0 && i % 7 == 0) {
+            ++flagged;
+            EXPECT_FALSE(r.tracked);
+            EXPECT_TRUE(r.status & kTrackNoDepth);
+            EXPECT_TRUE(r.status & kTrackHeld);
+            EXPECT_EQ(r.weights, last.weights);  // the last good state
+            EXPECT_TRUE(r.pose.isApprox(last.pose));
+        } else {
+            EXPECT_TRUE(r.tracked) << i << ": " << r.report();
+            last = r;
+        }
+    }
+    EXPECT_EQ(flagged, 4);
+}
+
+TEST(Tracker, FaceLostAndReacquired) {
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 40;
+    test::Performance perf(rig, po);
+    Tracker tracker(rig);
+    int reinit = 0;
+    for (int i = 0; i < perf.size(); ++i) {
+        Frame f = perf.frame(i);
+        const bool gone = i >= 15 && i < 20;
+        if (gone) f.depth.setTo(0);           // the face leaves the view
+        if (i == 20) f.depth.setTo(0, f.depth > 0.69f);  // half a face: must not crash
+        const TrackResult r = tracker.track(f);
+        if (gone) {
+            EXPECT_FALSE(r.tracked);
+            EXPECT_TRUE(r.status & (kTrackNoFace | kTrackTooFewPixels)) << trackStatusString(r.status);
+        }
+        if (i > 20 && (r.status & kTrackInitialized)) ++reinit;
+        if (i >= 30) {
+            EXPECT_TRUE(r.tracked) << i << ": " << r.report();
+            EXPECT_LT((r.pose.translation() - perf.pose(i).translation()).norm(), 0.003);
+        }
+    }
+    EXPECT_LE(reinit, 2);
+}
+
+TEST(Tracker, RejectsUnusableRigs) {
+    Rig rig = smallFace();
+    rig.neutral.units = "unknown";
+    EXPECT_THROW(Tracker{rig}, InvalidInputError);
+    Rig none = smallFace();
+    none.deltas.clear();
+    none.names.clear();
+    EXPECT_THROW(Tracker{none}, InvalidInputError);
+    EXPECT_EQ(trackStatusString(kTrackNoFace | kTrackHeld), "no-face+held");
+}
