@@ -55,14 +55,15 @@ cv::Mat toGrey8(const cv::Mat& image) {
 
 }  // namespace
 
-DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) : impl_(std::make_unique<Impl>()) {
+DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
     const auto t0 = Clock::now();
-    impl_->options = options;
     const std::string& path = options.modelPath;
     if (path.empty()) throw InvalidInputError("DlibLandmarkDetector: empty landmark model path");
     if (!std::filesystem::is_regular_file(path))
         throw IoError(fileMessage(path, "landmark model not found (install Debian package libdlib-data, or pass "
                                         "the path of shape_predictor_68_face_landmarks.dat)"));
+    impl_ = std::make_unique<Impl>();
+    impl_->options = options;
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(fileMessage(path, "cannot open the landmark model"));
     try {

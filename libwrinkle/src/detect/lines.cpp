@@ -74,7 +74,8 @@ std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size image
     for (const auto& line : lines)
         for (const auto& p : line.points)
             if (p.x >= 0 && p.y >= 0 && p.x < imageSize.width && p.y < imageSize.height) mask.at<uchar>(p) = 255;
-    const int r = static_cast<int>(std::ceil(std::max(0.0, distance) / 2.0));
+    // Disks of radius r around both lines touch (8-adjacency) when the lines are about 2r + 1 apart.
+    const int r = static_cast<int>(std::ceil(std::max(0.0, distance - 1.0) / 2.0));
     if (r > 0) {
         const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
         cv::dilate(mask, mask, k);

@@ -55,8 +55,8 @@ void validateOptions(const DetectOptions& o, cv::Size size) {
         if (b.width <= 0 || b.height <= 0) throw InvalidInputError("detect: user boxes need positive width and height");
 }
 
-WrinkleRegion regionOf(const std::vector<const EdgeLine*>& lines) {
-    WrinkleRegion r;
+DetectedRegion regionOf(const std::vector<const EdgeLine*>& lines) {
+    DetectedRegion r;
     double sx = 0, sy = 0, ss = 0;
     for (const EdgeLine* l : lines) {
         r.lines++;
@@ -101,7 +101,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     };
     auto addUserRegions = [&](const std::vector<std::vector<const EdgeLine*>>& perBox) {
         for (size_t i = 0; i < userBoxes.size(); ++i) {
-            WrinkleRegion r = perBox.empty() ? WrinkleRegion{} : regionOf(perBox[i]);
+            DetectedRegion r = perBox.empty() ? DetectedRegion{} : regionOf(perBox[i]);
             r.box = userBoxes[i];
             r.source = "user";
             res.regions.push_back(r);
@@ -161,7 +161,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     for (const auto& b : userBoxes) userMask(b).setTo(255);
     const cv::Mat& labels = res.features.labels;
     for (auto& line : lines) {
-        if (line.length() < res.minLineLengthUsed) {
+        if (line.extent < res.minLineLengthUsed) {
             line.removedBy = "short";
             res.removedLines.push_back(std::move(line));
             continue;
@@ -176,7 +176,8 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             if (why.empty()) keep.points.push_back(p);
             else removed[why].points.push_back(p);
         }
-        const bool keepIt = keep.length() >= res.minLineLengthUsed;
+        updateLineStatistics(keep, res.edges.strength);
+        const bool keepIt = keep.extent >= res.minLineLengthUsed;
         std::string dominant;
         size_t most = 0;
         for (auto& [why, part] : removed)
@@ -191,7 +192,6 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             updateLineStatistics(part, res.edges.strength);
             res.removedLines.push_back(std::move(part));
         }
-        updateLineStatistics(keep, res.edges.strength);
         res.keptLines.push_back(std::move(keep));
     }
     reportProgress(progress, "detect: regions", 0.8);
@@ -219,11 +219,11 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     const int numSets = sets.empty() ? 0 : *std::max_element(sets.begin(), sets.end()) + 1;
     std::vector<std::vector<const EdgeLine*>> members(static_cast<size_t>(numSets));
     for (size_t i = 0; i < autoLines.size(); ++i) members[static_cast<size_t>(sets[i])].push_back(&res.keptLines[autoIndex[i]]);
-    std::vector<WrinkleRegion> autoRegions;
+    std::vector<DetectedRegion> autoRegions;
     const int m = static_cast<int>(std::lround(res.regionMarginUsed));
     for (const auto& set : members) {
         if (set.empty()) continue;
-        WrinkleRegion r = regionOf(set);
+        DetectedRegion r = regionOf(set);
         cv::Rect box = set.front()->box;
         for (const EdgeLine* l : set) box |= l->box;
         box.x -= m;
@@ -234,7 +234,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
         r.source = "auto";
         autoRegions.push_back(r);
     }
-    std::sort(autoRegions.begin(), autoRegions.end(), [](const WrinkleRegion& a, const WrinkleRegion& b) { return a.pixels > b.pixels; });
+    std::sort(autoRegions.begin(), autoRegions.end(), [](const DetectedRegion& a, const DetectedRegion& b) { return a.pixels > b.pixels; });
     res.regions = autoRegions;
     addUserRegions(perBox);
 

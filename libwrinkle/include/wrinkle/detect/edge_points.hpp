@@ -27,7 +27,7 @@ struct EdgePointOptions {
     /// Hysteresis (an extension of the paper's single threshold): points that pass
     /// the rule with hysteresis * epsilon are kept when 8-connected to a point that
     /// passes it with epsilon, which bridges faint stretches of a furrow. 1 = paper.
-    double hysteresis = 0.5;
+    double hysteresis = 0.7;
 };
 
 struct EdgePointResult {

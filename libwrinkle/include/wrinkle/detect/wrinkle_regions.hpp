@@ -20,7 +20,7 @@ namespace wrinkle {
 struct DetectOptions {
     EdgePointOptions edges;        ///< epsilon (scale-relative by default), smoothing
     FeatureMaskOptions features;   ///< facial feature polygons and margins
-    /// Lines with fewer pixels are dropped. <= 0: max(minLineLengthFloor, minLineLengthFace * face width).
+    /// Lines whose extent (length along their principal direction) is shorter are dropped. <= 0: max(minLineLengthFloor, minLineLengthFace * face width).
     int minLineLength = 0;
     double minLineLengthFace = 0.06;  ///< relative minimum line length (fraction of face width)
     int minLineLengthFloor = 8;       ///< px
@@ -38,7 +38,7 @@ struct DetectOptions {
 };
 
 /// One wrinkle region: a line set's box (or a user box) and its lines' statistics.
-struct WrinkleRegion {
+struct DetectedRegion {
     cv::Rect box;                 ///< pixels, clipped to the image
     std::string source;           ///< "auto" or "user"
     int lines = 0;                ///< number of kept lines in the box's set
@@ -49,7 +49,7 @@ struct WrinkleRegion {
 };
 
 struct DetectResult {
-    std::vector<WrinkleRegion> regions;   ///< auto regions (largest first), then user boxes
+    std::vector<DetectedRegion> regions;   ///< auto regions (largest first), then user boxes
     cv::Mat wrinkleMask;                  ///< CV_8U 255/0: kept lines dilated by `neighbourhood` (+ filled user boxes)
     std::vector<EdgeLine> keptLines;      ///< lines that form regions
     std::vector<EdgeLine> removedLines;   ///< with removedBy set (a line clipped by a feature mask appears in both lists)

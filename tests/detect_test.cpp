@@ -1,0 +1,302 @@
+// Tests of salient wrinkle region detection (paper section 3.2, issue 5).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "detect_fixtures.hpp"
+#include "test_support.hpp"
+#include "wrinkle/config.hpp"
+#include "wrinkle/detect/detection_score.hpp"
+#include "wrinkle/detect/regions_io.hpp"
+#include "wrinkle/detect/wrinkle_regions.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
+
+using namespace wrinkle;
+
+namespace {
+
+// A flat grey image with one dark vertical groove (Gaussian, sigma 1 px) at column `x0`.
+cv::Mat grooveImage(int x0, double depth = 60.0, double base = 150.0) {
+    cv::Mat img(64, 64, CV_8UC3);
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            const double v = base - depth * std::exp(-0.5 * (x - x0) * (x - x0));
+            img.at<cv::Vec3b>(y, x) = cv::Vec3b::all(cv::saturate_cast<uchar>(v));
+        }
+    return img;
+}
+
+}  // namespace
+
+TEST(EdgePoints, GrooveFiresTheXRuleOnItsCentreColumnOnly) {
+    EdgePointOptions o;
+    o.smoothSigma = 0;
+    o.epsilon = 0.02;
+    const EdgePointResult r = detectEdgePoints(luminance(grooveImage(30)), o);
+    // The gradients at x-1 and x+1 differ in sign only at the groove's centre.
+    for (int y = 1; y < 63; ++y)
+        for (int x = 0; x < 64; ++x) EXPECT_EQ(r.edges.at<uchar>(y, x), x == 30 ? 1 : 0) << x << "," << y;
+    EXPECT_EQ(r.count, 62);  // rows 1..62 (the outermost rows and columns have no gradient)
+    // A threshold above the groove's gradient difference finds nothing.
+    o.epsilon = 1.0;
+    EXPECT_EQ(detectEdgePoints(luminance(grooveImage(30)), o).count, 0);
+}
+
+TEST(EdgePoints, ScaleRelativeEpsilonFollowsExposure) {
+    // Same groove and a shading ramp at half exposure: the fixed epsilon loses it, the relative one keeps it.
+    auto make = [](double gain) {
+        cv::Mat img(64, 64, CV_8UC3);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) {
+                const double v = gain * (120.0 + 12.0 * std::sin(0.5 * x + 0.3 * y) - 40.0 * std::exp(-0.5 * (x - 30) * (x - 30) / 2.0));
+                img.at<cv::Vec3b>(y, x) = cv::Vec3b::all(cv::saturate_cast<uchar>(v));
+            }
+        return luminance(img);
+    };
+    EdgePointOptions fixed;
+    fixed.epsilon = 0.05;
+    EXPECT_GT(detectEdgePoints(make(1.0), fixed).count, 50);
+    EXPECT_EQ(detectEdgePoints(make(0.5), fixed).count, 0);
+    EdgePointOptions rel;  // default: scale-relative
+    const EdgePointResult a = detectEdgePoints(make(1.0), rel), b = detectEdgePoints(make(0.5), rel);
+    EXPECT_NEAR(b.epsilon / a.epsilon, 0.5, 0.1);
+    EXPECT_GT(b.count, 50);
+    EXPECT_NEAR(static_cast<double>(b.count) / a.count, 1.0, 0.1);
+}
+
+TEST(Lines, TraceAndClusterBy8Adjacency) {
+    cv::Mat e = cv::Mat::zeros(50, 50, CV_8U);
+    for (int i = 0; i < 20; ++i) e.at<uchar>(10, 5 + i) = 1;  // horizontal, 20 px
+    for (int i = 0; i < 10; ++i) e.at<uchar>(20 + i, 40 + i) = 2;  // diagonal (8-connected), 10 px
+    e.at<uchar>(13, 10) = 1;                                       // a dot 3 px below the first line
+    const auto lines = traceLines(e);
+    ASSERT_EQ(lines.size(), 3u);
+    EXPECT_EQ(lines[0].length(), 20);
+    EXPECT_NEAR(lines[0].orientationDeg, 0.0, 1e-6);
+    EXPECT_NEAR(lines[0].extent, 20.0, 1e-6);
+    EXPECT_EQ(lines[1].length(), 1);
+    EXPECT_EQ(lines[2].length(), 10);
+    EXPECT_NEAR(lines[2].orientationDeg, 45.0, 1e-6);
+    // The dot joins the first line at distance 4, nothing joins the diagonal.
+    const auto sets = clusterLines(lines, e.size(), 4.0);
+    EXPECT_EQ(sets[0], sets[1]);
+    EXPECT_NE(sets[0], sets[2]);
+    const auto tight = clusterLines(lines, e.size(), 1.0);
+    EXPECT_NE(tight[0], tight[1]);
+}
+
+TEST(Detect, SyntheticFaceRecallAndPrecision) {
+    // 3 exposures x 2 noise levels; every furrow must be covered, regions must lie on furrows.
+    for (double exposure : {0.5, 1.0, 2.0})
+        for (double noise : {0.0, 3.0}) {
+            test::SyntheticFaceOptions so;
+            so.exposure = exposure;
+            so.noiseSigma = noise;
+            const auto f = test::makeSyntheticFace(so);
+            const DetectResult r = detectWrinkleRegions(f.image, f.landmarks);
+            const DetectionScore s = scoreDetection(r, test::truthOf(f), f.furrowMask);
+            SCOPED_TRACE("exposure " + std::to_string(exposure) + " noise " + std::to_string(noise) + ": " + s.report() +
+                         " | " + r.report());
+            EXPECT_GE(s.recall, 0.9);
+            EXPECT_GE(s.precision, 0.6);
+            EXPECT_GE(s.maskPrecision, 0.9);
+            EXPECT_TRUE(r.reason.empty());
+        }
+}
+
+TEST(Detect, FeatureLinesAreRemoved) {
+    test::SyntheticFaceOptions so;
+    so.depthScale = 0.0;  // no furrows at all: every line comes from brows, eyes, nostrils, lips or shading
+    const auto f = test::makeSyntheticFace(so);
+    const DetectResult r = detectWrinkleRegions(f.image, f.landmarks);
+    EXPECT_TRUE(r.regions.empty()) << r.report();
+    EXPECT_EQ(cv::countNonZero(r.wrinkleMask), 0);
+    std::map<std::string, int> by;
+    for (const auto& l : r.removedLines) by[l.removedBy] += l.length();
+    for (const char* feature : {"brows", "eyes", "mouth"}) EXPECT_GT(by[feature], 10) << feature << ": " << r.report();
+    // With the feature masks switched off (zero margins, no brow depth) the same lines would survive.
+    DetectOptions none;
+    none.features.margin = none.features.eyeMargin = none.features.mouthMargin = 0.0;
+    none.features.browDepth = 0.0;
+    none.minLineLength = 8;
+    EXPECT_FALSE(detectWrinkleRegions(f.image, f.landmarks, none).regions.empty());
+}
+
+TEST(Detect, UserBoxesAndExcludeMask) {
+    const auto f = test::makeSyntheticFace();
+    DetectOptions o;
+    // Exclude the forehead: no region may cover its centre any more.
+    o.excludeMask = cv::Mat::zeros(f.image.size(), CV_8U);
+    const cv::Point2f brow = f.landmarks.points[19];
+    o.excludeMask(cv::Rect(0, 0, f.image.cols, cvRound(brow.y) - 15)).setTo(255);
+    o.userBoxes = {cv::Rect(10, 400, 50, 40)};
+    const DetectResult r = detectWrinkleRegions(f.image, f.landmarks, o);
+    int user = 0;
+    for (const auto& g : r.regions) {
+        if (g.source == "user") {
+            ++user;
+            EXPECT_EQ(g.box, cv::Rect(10, 400, 50, 40));
+        } else {
+            EXPECT_GT(g.box.y + g.box.height, cvRound(brow.y) - 15 - r.regionMarginUsed - 1) << g.box;
+        }
+    }
+    EXPECT_EQ(user, 1);
+    EXPECT_EQ(cv::countNonZero(r.wrinkleMask(cv::Rect(0, 0, f.image.cols, cvRound(brow.y) - 15 - o.neighbourhood - 1))), 0);
+    // Regions JSON round trip: a regions file can be fed back as user boxes.
+    const auto dir = test::tempDir("detect_json");
+    writeRegionsJson((dir / "regions.json").string(), r);
+    const auto boxes = readUserBoxes((dir / "regions.json").string());
+    ASSERT_EQ(boxes.size(), r.regions.size());
+    for (size_t i = 0; i < boxes.size(); ++i) EXPECT_EQ(boxes[i], r.regions[i].box);
+    EXPECT_EQ(parseBox("1,2,3,4"), cv::Rect(1, 2, 3, 4));
+    EXPECT_THROW(parseBox("1,2,3"), InvalidInputError);
+    EXPECT_THROW(parseBox("1,2,0,4"), InvalidInputError);
+    // Wrong exclude mask size is an input error.
+    o.excludeMask = cv::Mat::zeros(10, 10, CV_8U);
+    EXPECT_THROW(detectWrinkleRegions(f.image, f.landmarks, o), InvalidInputError);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(Detect, BadInputsGiveClearOutcomes) {
+    const FaceLandmarks lm = test::templateLandmarks({170, 110}, 300);
+    // All one colour: no edge points, empty list with a reason.
+    const cv::Mat flat(480, 640, CV_8UC3, cv::Scalar(120, 130, 140));
+    DetectResult r = detectWrinkleRegions(flat, lm);
+    EXPECT_TRUE(r.regions.empty());
+    EXPECT_NE(r.reason.find("no edge points"), std::string::npos) << r.reason;
+    // 1x1 image.
+    r = detectWrinkleRegions(cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(7)), FaceLandmarks{});
+    EXPECT_TRUE(r.regions.empty());
+    EXPECT_NE(r.reason.find("too small"), std::string::npos) << r.reason;
+    // No face: empty list with the landmark source's reason.
+    FaceLandmarks none;
+    none.reason = "no face found by dlib's HOG detector";
+    r = detectWrinkleRegions(test::makeSyntheticFace().image, none);
+    EXPECT_TRUE(r.regions.empty());
+    EXPECT_NE(r.reason.find("no face"), std::string::npos) << r.reason;
+    // 16-bit and 4-channel images work directly and through the PNG reader.
+    const auto f = test::makeSyntheticFace();
+    cv::Mat img16, img4;
+    f.image.convertTo(img16, CV_16UC3, 257.0);
+    cv::cvtColor(f.image, img4, cv::COLOR_BGR2BGRA);
+    const size_t n8 = detectWrinkleRegions(f.image, f.landmarks).regions.size();
+    EXPECT_EQ(detectWrinkleRegions(img16, f.landmarks).regions.size(), n8);
+    EXPECT_EQ(detectWrinkleRegions(img4, f.landmarks).regions.size(), n8);
+    const auto dir = test::tempDir("detect_png");
+    ASSERT_TRUE(cv::imwrite((dir / "a16.png").string(), img16));
+    ASSERT_TRUE(cv::imwrite((dir / "a4.png").string(), img4));
+    EXPECT_EQ(detectWrinkleRegions(readColorImage((dir / "a16.png").string()), f.landmarks).regions.size(), n8);
+    EXPECT_EQ(detectWrinkleRegions(readColorImage((dir / "a4.png").string()), f.landmarks).regions.size(), n8);
+    std::filesystem::remove_all(dir);
+    // Unsupported pixel types, empty images and bad options are input errors.
+    EXPECT_THROW(detectWrinkleRegions(cv::Mat(), lm), InvalidInputError);
+    EXPECT_THROW(detectWrinkleRegions(cv::Mat(20, 20, CV_64FC1, cv::Scalar(0)), lm), InvalidInputError);
+    EXPECT_THROW(detectWrinkleRegions(cv::Mat(20, 20, CV_8UC2, cv::Scalar(0)), lm), InvalidInputError);
+    DetectOptions bad;
+    bad.neighbourhood = -1;
+    EXPECT_THROW(detectWrinkleRegions(flat, lm, bad), InvalidInputError);
+    // The overlay draws every case without throwing.
+    EXPECT_EQ(drawDetectOverlay(flat, detectWrinkleRegions(flat, lm)).type(), CV_8UC3);
+    EXPECT_EQ(drawDetectOverlay(cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(1)),
+                                detectWrinkleRegions(cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(1)), none)).size(), cv::Size(1, 1));
+}
+
+TEST(Landmarks, MeshProjectionAndJson) {
+    Eigen::MatrixX3d V(68, 3);
+    std::vector<int> idx;
+    for (int i = 0; i < 68; ++i) {
+        V.row(i) << 0.01 * (i % 10), 0.01 * (i / 10), 1.0;
+        idx.push_back(i);
+    }
+    Camera cam;  // identity pose, Kinect intrinsics
+    const FaceLandmarks lm = projectMeshLandmarks(V, idx, cam);
+    ASSERT_TRUE(lm.found());
+    EXPECT_NEAR(lm.points[13].x, 525.0 * 0.03 + 319.5, 1e-3);
+    EXPECT_NEAR(lm.points[13].y, 525.0 * 0.01 + 239.5, 1e-3);
+    EXPECT_EQ(lm.source, "mesh");
+    // Behind the camera: not found, with a reason.
+    Eigen::MatrixX3d W = V;
+    W(5, 2) = -1.0;
+    const FaceLandmarks behind = projectMeshLandmarks(W, idx, cam);
+    EXPECT_FALSE(behind.found());
+    EXPECT_NE(behind.reason.find("behind"), std::string::npos);
+    EXPECT_THROW(projectMeshLandmarks(V, std::vector<int>(67, 0), cam), InvalidInputError);
+    EXPECT_THROW(projectMeshLandmarks(V, std::vector<int>(68, 99), cam), InvalidInputError);
+    // JSON round trip.
+    const FaceLandmarks back = landmarksFromJson(toJson(lm));
+    ASSERT_TRUE(back.found());
+    for (int i = 0; i < 68; ++i) EXPECT_NEAR(cv::norm(back.points[i] - lm.points[i]), 0.0, 1e-3);
+    EXPECT_THROW(landmarksFromJson(nlohmann::json::array()), InvalidInputError);
+}
+
+TEST(Landmarks, DlibMissingModelIsAnIoError) {
+#if WRINKLE_HAVE_DLIB
+    DlibLandmarkOptions o;
+    o.modelPath = "/nonexistent/shape_predictor_68_face_landmarks.dat";
+    try {
+        DlibLandmarkDetector d(o);
+        FAIL() << "expected IoError";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("/nonexistent/"), std::string::npos);
+    }
+#else
+    EXPECT_THROW(DlibLandmarkDetector{}, Error);
+#endif
+}
+
+#if WRINKLE_HAVE_DLIB
+class DlibDetect : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        if (std::filesystem::is_regular_file(defaultLandmarkModelPath())) detector = new DlibLandmarkDetector();
+    }
+    static void TearDownTestSuite() {
+        delete detector;
+        detector = nullptr;
+    }
+    static DlibLandmarkDetector* detector;
+};
+DlibLandmarkDetector* DlibDetect::detector = nullptr;
+
+TEST_F(DlibDetect, NoFaceInFlatOrTinyImages) {
+    if (!detector) GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    for (const cv::Mat& img : {cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(128)), cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(0))}) {
+        const FaceLandmarks lm = detector->detect(img);
+        EXPECT_FALSE(lm.found());
+        EXPECT_NE(lm.reason.find("no face"), std::string::npos) << lm.reason;
+        const DetectResult r = detectWrinkleRegions(img, lm);
+        EXPECT_TRUE(r.regions.empty());
+        EXPECT_FALSE(r.reason.empty());
+    }
+}
+
+TEST_F(DlibDetect, BidenPhotoForeheadRegions) {
+    WRINKLE_REQUIRE_DATA("photos");
+    if (!detector) GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
+    const FaceLandmarks lm = detector->detect(img);
+    ASSERT_TRUE(lm.found()) << lm.report();
+    EXPECT_EQ(lm.points.size(), 68u);
+    // Sanity of the landmarks: eyes above the mouth, brows above the eyes, face inside the image.
+    EXPECT_LT(lm.points[19].y, lm.points[37].y);
+    EXPECT_LT(lm.points[37].y, lm.points[51].y);
+    EXPECT_GT(lm.faceWidth(), 200.0);
+    const DetectResult r = detectWrinkleRegions(img, lm);
+    float browTop = 1e9f;
+    for (int i = 17; i <= 26; ++i) browTop = std::min(browTop, lm.points[i].y);
+    int forehead = 0;
+    for (const auto& g : r.regions)
+        if (g.source == "auto" && g.box.y + g.box.height < browTop && g.box.x > lm.points[0].x && g.box.x + g.box.width < lm.points[16].x)
+            ++forehead;
+    EXPECT_GE(forehead, 1) << r.report();
+    const auto dir = test::tempDir("detect_biden");
+    writeImage((dir / "overlay.png").string(), drawDetectOverlay(img, r));
+    EXPECT_TRUE(std::filesystem::file_size(dir / "overlay.png") > 1000);
+    std::filesystem::remove_all(dir);
+}
+#endif
