@@ -1,0 +1,76 @@
+/// \file blendshape/expression_fit.hpp
+/// The two fits of rig construction (paper section 4): the neutral (template +
+/// identity modes fitted to the neutral scan, then refined) and each expression
+/// (the fitted neutral warped onto the expression's scan so that all expressions
+/// share the neutral's topology). An expression starts either from the neutral
+/// itself (pure non-rigid warp, the paper's route) or from the template's delta
+/// for that expression carried over to the fitted identity; then the template's
+/// expression deltas are fitted linearly (with the head pose), then cluster-rigid
+/// non-rigid registration (registration/nonrigid_registration.hpp, with landmarks)
+/// and a smoothed normal refinement bring it onto the scan.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "wrinkle/blendshape/rig_template.hpp"
+#include "wrinkle/blendshape/template_fit.hpp"
+#include "wrinkle/registration/nonrigid_registration.hpp"
+
+namespace wrinkle {
+
+struct NeutralFitOptions {
+    ModelFitOptions rigid{6, 12.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 3000};  ///< pose-only rounds
+    ModelFitOptions identity{10, 8.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 4000}; ///< identity + pose rounds
+    bool useIdentityModes = true;    ///< fit the template's identity modes when it has some
+    bool refine = true;              ///< normal refinement after the model fit
+    NormalRefineOptions refinement;
+};
+
+struct NeutralFitResult {
+    FaceMesh neutral;                ///< fitted neutral, template topology, units and frame
+    Pose pose = Pose::Identity();    ///< x_camera = pose * (metresPerUnit * x_template), frontal neutral camera
+    Eigen::VectorXd identity;        ///< identity coefficients (empty without modes)
+    double rigidRmsMm = 0, modelRmsMm = 0, refineOffsetMm = 0;
+    bool usedLandmarks = false;
+    std::string report() const;
+};
+
+/// Fits the template to the neutral scan. Throws InvalidInputError when the
+/// template's units are unknown or the scan gives too few correspondences
+/// (SolverError-free: a poor fit is reported by its rms).
+NeutralFitResult fitNeutral(const RigTemplate& templ, const ScanTarget& scan, const NeutralFitOptions& options = {});
+
+enum class ExpressionInit {
+    Neutral,        ///< start from the fitted neutral (pure non-rigid warp)
+    TemplateDelta,  ///< start from neutral + the template's delta for this expression
+};
+
+struct ExpressionFitOptions {
+    ExpressionInit init = ExpressionInit::TemplateDelta;
+    bool fitTemplateWeights = true;  ///< linear fit of all template deltas (+ pose) before the non-rigid stages
+    ModelFitOptions weights{8, 8.0, 50.0, 1.0, 2e-3, -1.0, 1.0, true, 4000};  ///< coefficients relative to the start
+    bool nonrigid = false;           ///< cluster-rigid registration onto the scan (always on for init = Neutral)
+    NonrigidRegistrationOptions registration;  ///< sharedConnectivity is forced off
+    double registrationMaxDistanceMm = 10.0;   ///< vertices farther from the scan stay out of the registration
+    bool refine = true;              ///< normal refinement at the end
+    NormalRefineOptions refinement;
+};
+
+struct ExpressionFitResult {
+    Eigen::MatrixX3d vertices;       ///< expression, template topology, units and frame
+    Pose pose = Pose::Identity();    ///< head pose of this capture (template -> its frontal camera)
+    Eigen::VectorXd templateWeights; ///< fitted template-delta weights (when fitTemplateWeights)
+    double weightsRmsMm = 0, registrationRmsMm = 0, refineOffsetMm = 0;
+    double seconds = 0;
+    std::string report() const;
+};
+
+/// Fits one expression. `name` picks the template delta (templateDelta()); when the
+/// template has none the fit starts from the neutral. Throws InvalidInputError on
+/// a neutral of another vertex count than the template.
+ExpressionFitResult fitExpression(const RigTemplate& templ, const NeutralFitResult& neutral, const std::string& name,
+                                  const ScanTarget& scan, const ExpressionFitOptions& options = {});
+
+}  // namespace wrinkle

@@ -1,0 +1,76 @@
+/// \file blendshape/rig_builder.hpp
+/// Personalized blendshape rig construction from RGB-D captures (paper section
+/// 4): one capture folder per held expression (the user turns the head slightly;
+/// the first frame is frontal), fused (scan_fusion.hpp), the neutral fitted to
+/// the template (expression_fit.hpp), every other expression warped from it, all
+/// in the template's topology, units and frame (y up, z out of the face).
+///
+/// Captures folder: CAPTURES/<name>/ is any source openSource() reads (a TUM
+/// RGB-D folder, "images:" layout); <name> is the expression name; "neutral" is
+/// required. Optional 2D landmarks of the frontal frame: CAPTURES/<name>/landmarks.csv
+/// (facelab: "timestamp,x0,y0,visible0,..." per frame) or landmarks.json
+/// (detect/landmarks.hpp JSON form).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/blendshape/expression_fit.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/rig_template.hpp"
+#include "wrinkle/blendshape/scan_fusion.hpp"
+#include "wrinkle/capture/frame.hpp"
+#include "wrinkle/progress.hpp"
+
+namespace wrinkle {
+
+struct RigBuildOptions {
+    std::string templateSpec = "builtin";   ///< loadRigTemplate() spec (when no template is passed in)
+    std::vector<std::string> expressions;   ///< capture folders to use besides the neutral (empty = all, sorted)
+    std::string neutralName = "neutral";
+    int maxFramesPerCapture = 0;            ///< 0 = every frame of a capture
+    ScanFusionOptions fusion;
+    NeutralFitOptions neutral;
+    ExpressionFitOptions expression;
+};
+
+/// What happened to one capture.
+struct CaptureBuildReport {
+    std::string name, source;
+    bool used = false;
+    std::string skippedReason;              ///< why it is not in the rig (empty when used)
+    int frames = 0, framesUsed = 0;
+    std::vector<std::string> frameProblems; ///< skipped frames, from the source and the fusion
+    double fusionSeconds = 0;               ///< ICP registration + merge
+    double fitSeconds = 0;                  ///< template / expression fit
+    std::string fusionReport, fitReport;
+};
+
+struct RigBuildResult {
+    Rig rig;                                ///< neutral + deltas, template topology/units/frame
+    RigFolderInfo info;                     ///< sources + build record (for writeRigFolder)
+    NeutralFitResult neutralFit;
+    std::vector<ExpressionFitResult> expressionFits;  ///< per rig shape
+    std::vector<CaptureBuildReport> captures;         ///< neutral first, then every capture tried
+    std::vector<std::string> skipped;       ///< "name: reason" per capture left out
+    double seconds = 0;
+    std::string report() const;             ///< one line
+    nlohmann::json toJson() const;          ///< per-capture record
+};
+
+/// Reads every frame of one capture (openSource(dir)), at most maxFrames (0 = all),
+/// and attaches the frontal landmarks of landmarks.csv / landmarks.json when present.
+/// Throws IoError / InvalidInputError when the folder is not a readable source.
+std::vector<Frame> readCapture(const std::string& dir, int maxFrames = 0);
+
+/// Builds the rig. Captures that cannot be used (no frames, no usable depth, fit
+/// failure) are skipped and listed; throws InvalidInputError naming the folder
+/// when the captures folder or its neutral is missing or unusable.
+RigBuildResult buildRig(const RigTemplate& templ, const std::string& capturesDir, const RigBuildOptions& options = {},
+                        const ProgressCallback& progress = {});
+/// Same, loading options.templateSpec.
+RigBuildResult buildRig(const std::string& capturesDir, const RigBuildOptions& options = {},
+                        const ProgressCallback& progress = {});
+
+}  // namespace wrinkle

@@ -1,0 +1,88 @@
+/// \file blendshape/rig_io.hpp
+/// Rig files (paper section 4: the personalized blendshape model): an OBJ folder
+/// with a JSON manifest that the library reads back with validation, and glTF 2.0
+/// export with morph targets (plus an optional animation: per-frame times,
+/// blendshape weights and head pose) for Blender and three.js.
+///
+/// Folder layout: DIR/manifest.json, DIR/neutral.obj, DIR/<name>.obj per
+/// expression (full shapes, not deltas; same topology as the neutral). The
+/// manifest: {"format": "libwrinkle-rig", "version": 1, "units", "vertices",
+/// "triangles", "neutral": {"file", "source"}, "expressions": [{"name", "file",
+/// "source"}], "landmarkVertices", "rigidVertices", "build" (free JSON), "provenance"}.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/camera.hpp"
+#include "wrinkle/rig.hpp"
+
+namespace wrinkle {
+
+/// What a rig folder records besides the shapes.
+struct RigFolderInfo {
+    std::string neutralSource;                ///< capture the neutral came from (e.g. "captures/neutral"), may be empty
+    std::vector<std::string> sources;         ///< per expression (rig.names order), may be empty or shorter
+    nlohmann::json build = nlohmann::json::object();  ///< free-form build record (options, per-expression errors)
+    std::string tool = "libwrinkle";          ///< written into the provenance block
+};
+
+/// Writes `rig` (validated first) to `dir` (created). Every file is written
+/// atomically and the manifest last, so a folder with a manifest is complete.
+/// Throws InvalidInputError for an invalid rig or a name that is empty,
+/// duplicated, "neutral" or has characters outside [A-Za-z0-9_.-]; IoError when
+/// a file cannot be written.
+void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo& info = {});
+
+/// Reads DIR/manifest.json (or a facelab `rig.json` folder: "expressions" as a
+/// name list, files <name>.obj) and its OBJ files, in the manifest's units.
+/// Throws IoError (missing/unreadable file) or InvalidInputError naming the file
+/// (an expression whose vertex or triangle count differs from the neutral's,
+/// bad manifest fields, out-of-range landmark or rigid vertices).
+Rig readRigFolder(const std::string& dir, RigFolderInfo* info = nullptr);
+
+/// An animation of a rig for glTF export (e.g. face-track's tracked performance).
+struct RigAnimation {
+    std::string name = "performance";
+    std::vector<double> times;               ///< seconds, strictly increasing (need not start at 0)
+    std::vector<Eigen::VectorXd> weights;    ///< per frame, rig.numShapes() blendshape weights (paper Eq. 3)
+    /// Optional per frame (empty = no pose channel): head pose x_camera = pose *
+    /// (metresPerUnit * x_rig), the capture/tracker convention. Exported as the head
+    /// node's motion in a y-up glTF world whose camera sits at the origin looking down -z.
+    std::vector<Pose> headPoses;
+};
+
+struct GltfExportOptions {
+    bool binary = false;       ///< true: .glb; false: .gltf with the buffer embedded (base64). A ".glb" path forces binary.
+    bool uvs = true;           ///< export TEXCOORD_0 when the neutral has UVs (vertices split at UV seams)
+    bool normals = true;       ///< export NORMAL of the neutral (morph targets carry positions only)
+    double metresPerUnit = 0;  ///< 0 = from rig.neutral.units ("unknown" -> 1, i.e. written unscaled)
+};
+
+struct GltfExportResult {
+    int vertices = 0;          ///< glTF vertices (>= rig vertices when UV seams split them)
+    int targets = 0;           ///< morph targets (= rig.numShapes())
+    int frames = 0;            ///< animation keyframes (0 = no animation)
+    long long bytes = 0;       ///< size of the binary buffer
+    std::string report() const;
+};
+
+/// Writes `rig` as a glTF 2.0 scene: one node "head" with one mesh whose morph
+/// targets are the deltas B_i (names in mesh.extras.targetNames), positions in
+/// metres, y up, face toward +z. With `animation`, adds an animation with a
+/// "weights" channel (LINEAR) and, when headPoses are given, "translation" and
+/// "rotation" channels. Throws InvalidInputError for an invalid rig or an
+/// animation whose lists disagree in length, have the wrong number of weights or
+/// non-increasing times; IoError when the file cannot be written (atomic).
+GltfExportResult exportGltf(const std::string& path, const Rig& rig, const GltfExportOptions& options = {},
+                            const RigAnimation* animation = nullptr);
+
+/// Reads back a glTF/GLB written by exportGltf (or any file whose first mesh has
+/// morph targets with POSITION deltas): neutral positions in metres (units "m"),
+/// triangles, one delta per target (names from extras.targetNames, else
+/// "target<i>"). Vertices split at UV seams stay split. Throws IoError naming the file.
+Rig importGltfRig(const std::string& path);
+
+}  // namespace wrinkle

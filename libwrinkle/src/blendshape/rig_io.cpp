@@ -1,0 +1,149 @@
+// Rig folder (OBJ per shape + manifest.json) read/write with validation.
+#include "wrinkle/blendshape/rig_io.hpp"
+
+#include <cctype>
+#include <filesystem>
+#include <set>
+
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/atomic_file.hpp"
+#include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
+
+namespace wrinkle {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void checkName(const std::string& name, const std::string& what) {
+    if (name.empty()) throw InvalidInputError(what + ": an expression has an empty name");
+    if (name == "neutral") throw InvalidInputError(what + ": 'neutral' is reserved for the neutral shape");
+    for (char c : name)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+            throw InvalidInputError(what + ": expression name '" + name + "' has characters outside [A-Za-z0-9_.-]");
+}
+
+std::vector<int> readIndexList(const nlohmann::json& m, const char* key, int nv, const std::string& path) {
+    std::vector<int> out;
+    if (!m.contains(key)) return out;
+    if (!m[key].is_array()) throw InvalidInputError(fileMessage(path, std::string("'") + key + "' is not an array"));
+    for (const auto& v : m[key]) {
+        if (!v.is_number_integer()) throw InvalidInputError(fileMessage(path, std::string("'") + key + "' holds a non-integer"));
+        const int i = v.get<int>();
+        if (i < 0 || i >= nv)
+            throw InvalidInputError(fileMessage(path, std::string(key) + " entry " + std::to_string(i) +
+                                                          " is out of range (" + std::to_string(nv) + " vertices)"));
+        out.push_back(i);
+    }
+    return out;
+}
+
+}  // namespace
+
+void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo& info) {
+    rig.validate("writeRigFolder");
+    std::set<std::string> seen;
+    for (const auto& n : rig.names) {
+        checkName(n, "writeRigFolder");
+        if (!seen.insert(n).second) throw InvalidInputError("writeRigFolder: expression '" + n + "' appears twice");
+    }
+    ensureDirectory(dir);
+    FaceMesh neutral = rig.neutral;
+    neutral.normals.resize(0, 3);
+    writeMesh(dir + "/neutral.obj", neutral);
+    nlohmann::json exprs = nlohmann::json::array();
+    for (int i = 0; i < rig.numShapes(); ++i) {
+        FaceMesh e = neutral;
+        e.vertices += rig.deltas[i];
+        const std::string file = rig.names[i] + ".obj";
+        writeMesh(dir + "/" + file, e);
+        nlohmann::json ej{{"name", rig.names[i]}, {"file", file}};
+        ej["source"] = i < static_cast<int>(info.sources.size()) ? info.sources[i] : std::string();
+        exprs.push_back(ej);
+    }
+    nlohmann::json m{{"format", "libwrinkle-rig"},
+                     {"version", 1},
+                     {"units", rig.neutral.units},
+                     {"vertices", rig.numVertices()},
+                     {"triangles", rig.neutral.numTriangles()},
+                     {"neutral", {{"file", "neutral.obj"}, {"source", info.neutralSource}}},
+                     {"expressions", exprs},
+                     {"landmarkVertices", rig.landmarkVertices},
+                     {"rigidVertices", rig.rigidVertices},
+                     {"build", info.build},
+                     {"provenance", provenance(info.tool)}};
+    writeJson(dir + "/manifest.json", m);
+}
+
+Rig readRigFolder(const std::string& dir, RigFolderInfo* info) {
+    if (!fs::is_directory(dir)) throw IoError(fileMessage(dir, "rig folder not found"));
+    std::string path = dir + "/manifest.json";
+    const bool facelab = !fs::exists(path) && fs::exists(dir + "/rig.json");
+    if (facelab) path = dir + "/rig.json";
+    const nlohmann::json m = readJson(path);
+    if (!m.is_object()) throw InvalidInputError(fileMessage(path, "not a JSON object"));
+    requireKeys(m, {"units", "expressions"}, path);
+    if (!m["units"].is_string()) throw InvalidInputError(fileMessage(path, "'units' is not a string"));
+    const std::string units = m["units"].get<std::string>();
+    RigFolderInfo inf;
+    std::string neutralFile = "neutral.obj";
+    if (m.contains("neutral")) {
+        const auto& n = m["neutral"];
+        if (n.is_string()) neutralFile = n.get<std::string>();
+        else if (n.is_object() && n.contains("file") && n["file"].is_string()) {
+            neutralFile = n["file"].get<std::string>();
+            if (n.contains("source") && n["source"].is_string()) inf.neutralSource = n["source"].get<std::string>();
+        } else
+            throw InvalidInputError(fileMessage(path, "'neutral' must be a file name or {\"file\": ...}"));
+    }
+    Rig rig;
+    const std::string neutralPath = dir + "/" + neutralFile;
+    rig.neutral = readMesh(neutralPath, units);
+    const int nv = rig.neutral.numVertices();
+    if (m.contains("vertices") && m["vertices"].is_number_integer() && m["vertices"].get<int>() != nv)
+        throw InvalidInputError(fileMessage(neutralPath, std::to_string(nv) + " vertices, the manifest says " +
+                                                             std::to_string(m["vertices"].get<int>())));
+    if (!m["expressions"].is_array()) throw InvalidInputError(fileMessage(path, "'expressions' is not an array"));
+    std::set<std::string> seen;
+    for (const auto& e : m["expressions"]) {
+        std::string name, file, source;
+        if (e.is_string()) {
+            name = e.get<std::string>();
+            file = name + ".obj";
+        } else if (e.is_object() && e.contains("name") && e["name"].is_string()) {
+            name = e["name"].get<std::string>();
+            file = e.contains("file") && e["file"].is_string() ? e["file"].get<std::string>() : name + ".obj";
+            if (e.contains("source") && e["source"].is_string()) source = e["source"].get<std::string>();
+        } else {
+            throw InvalidInputError(fileMessage(path, "an 'expressions' entry is neither a name nor {\"name\": ...}"));
+        }
+        checkName(name, path);
+        if (!seen.insert(name).second) throw InvalidInputError(fileMessage(path, "expression '" + name + "' appears twice"));
+        const std::string epath = dir + "/" + file;
+        const FaceMesh x = readMesh(epath, units);
+        if (x.numVertices() != nv)
+            throw InvalidInputError(fileMessage(epath, "expression '" + name + "' has " + std::to_string(x.numVertices()) +
+                                                           " vertices, the neutral " + neutralFile + " has " +
+                                                           std::to_string(nv)));
+        if (x.numTriangles() != rig.neutral.numTriangles() || x.triangles != rig.neutral.triangles)
+            throw InvalidInputError(fileMessage(epath, "expression '" + name + "' does not share the neutral's triangles (" +
+                                                           std::to_string(x.numTriangles()) + " vs " +
+                                                           std::to_string(rig.neutral.numTriangles()) + ")"));
+        rig.names.push_back(name);
+        rig.deltas.push_back(x.vertices - rig.neutral.vertices);
+        inf.sources.push_back(source);
+    }
+    rig.landmarkVertices = readIndexList(m, "landmarkVertices", nv, path);
+    rig.rigidVertices = readIndexList(m, "rigidVertices", nv, path);
+    if (m.contains("build")) inf.build = m["build"];
+    if (m.contains("provenance") && m["provenance"].is_object() && m["provenance"].contains("tool") &&
+        m["provenance"]["tool"].is_string())
+        inf.tool = m["provenance"]["tool"].get<std::string>();
+    updateNormals(rig.neutral);
+    rig.validate(path);
+    if (info) *info = std::move(inf);
+    return rig;
+}
+
+}  // namespace wrinkle
