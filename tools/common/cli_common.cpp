@@ -13,9 +13,26 @@
 
 namespace wrinkle::cli {
 
+namespace {
+struct ExitRequest {
+    int code;
+};
+}  // namespace
+
+void parse(CLI::App& app, int argc, char** argv) {
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);  // prints help, version or the error
+        throw ExitRequest{code == 0 ? 0 : static_cast<int>(kExitBadInput)};
+    }
+}
+
 int runTool(const std::string& tool, const std::function<int()>& body) {
     try {
         return body();
+    } catch (const ExitRequest& r) {
+        return r.code;
     } catch (const CLI::ParseError& e) {
         // --help and --version are ParseErrors with exit code 0.
         if (e.get_exit_code() == 0) return 0;

@@ -15,6 +15,11 @@ namespace wrinkle::cli {
 /// codes (wrinkle::ExitCode), printing "tool: error: message" on stderr.
 int runTool(const std::string& tool, const std::function<int()>& body);
 
+/// Parses the command line. --help and --version print and end the tool with
+/// exit code 0; a flag error prints CLI11's message and ends it with kExitBadInput.
+/// (Both through an exception that runTool turns into the exit code.)
+void parse(CLI::App& app, int argc, char** argv);
+
 /// A progress callback that draws a one-line bar on stderr when both stdout and
 /// stderr are terminals, and does nothing otherwise (quiet in scripts and logs).
 ProgressCallback terminalProgress();

@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)
-        app.parse(argc, argv);
+        wrinkle::cli::parse(app, argc, argv);
         return exitCode;
     });
 }

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
         app.add_flag("--preview", preview, "also write preview.png (height colour map beside the texture crop)");
         app.add_option("--preview-height", previewHeight, "height of each preview tile in pixels")
             ->capture_default_str()->check(CLI::Range(32, 4096));
-        app.parse(argc, argv);
+        wrinkle::cli::parse(app, argc, argv);
 
         o.rotationsDeg = cli::parseNumberList(rotations, "--rotations");
         for (const auto& c : crops) o.crops.push_back(parseCrop(c, false, "--crop"));

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
         wrinkle::cli::addDetectCommand(app, exitCode);
         wrinkle::cli::addSynthCommand(app, exitCode);
         wrinkle::cli::addRunCommand(app, exitCode);
-        app.parse(argc, argv);
+        wrinkle::cli::parse(app, argc, argv);
         return exitCode;
     });
 }
