@@ -134,7 +134,9 @@ TEST(Displace, DisplacesAlongNormalsByTheSampledHeightOnlyInTheNeighbourhood) {
             all = all && r.inNeighbourhood[a];
             longest = std::max(longest, (px[a] - px[b]).norm());
         }
-        if (all) EXPECT_LE(longest, 1.0 + 1e-9);
+        if (all) {
+            EXPECT_LE(longest, 1.0 + 1e-9);
+        }
     }
 }
 
@@ -162,7 +164,9 @@ TEST(Displace, SmoothingIsRestrictedFeatheredAndReported) {
     std::vector<bool> seed(r.inNeighbourhood.begin(), r.inNeighbourhood.end());
     const auto ring = ringDistance(nb, seed, 10);
     for (int v = 0; v < r.mesh.numVertices(); ++v)
-        if (ring[v] > o.featherRings) EXPECT_EQ((r.mesh.vertices.row(v) - r.refined.vertices.row(v)).norm(), 0.0) << v;
+        if (ring[v] > o.featherRings) {
+            EXPECT_EQ((r.mesh.vertices.row(v) - r.refined.vertices.row(v)).norm(), 0.0) << v;
+        }
     // the face shape itself is not smoothed away: undisplaced plane stays flat
     EXPECT_NEAR(r.mesh.vertices(0, 2), 300.0, 1e-12);
 }
