@@ -262,6 +262,16 @@ TEST(ExemplarRealData, LeePerrySmithForeheadAndCrowsFeet) {
     src.texture = readColorImage(d + "Map-COL.jpg");
     src.displacement = cv::imread(d + "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg", cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(src.displacement.empty());
+    {   // Scale check against the tangent-space normal map of the same detail (1024^2).
+        const cv::Mat nm = readColorImage(d + "Infinite-Level_02_Tangent_SmoothUV.jpg");
+        const UvRaster r1 = rasterizeUv(src.detail, 1024, 1024);
+        const TexelPitch p1 = texelPitch(src.detail, r1, 900.0);
+        for (const auto& [name, rc] : std::vector<std::pair<std::string, cv::Rect>>{
+                 {"forehead", cv::Rect(410, 123, 205, 113)}, {"face", cv::Rect(307, 51, 410, 512)}}) {
+            const auto fit = estimateDisplacementScale(src.displacement, nm, r1, p1, 3.0, rc);
+            std::printf("  %s: %s\n", name.c_str(), fit.report().c_str());
+        }
+    }
     ExemplarExtractOptions o;
     o.resolution = 2048;
     o.mmPerUnit = 900;

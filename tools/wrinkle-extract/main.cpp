@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
             "Output: DIR/manifest.json, one EXR per exemplar (gx, gy, h, mask), DIR/uv_height.exr, DIR/preview.png.\n"
             "Exit codes: 0 ok, 2 bad flags or input, 3 unreadable/unwritable file, 1 other failure."};
         app.set_version_flag("--version", WRINKLE_VERSION_STRING);
-        std::string mesh, texture, smooth, neutral, displacement, out, units = "unknown";
+        std::string mesh, texture, smooth, neutral, displacement, normalMap, out, units = "unknown";
         std::vector<std::string> crops, cropsUv;
         std::string rotations = "0,30,60,90,120,150";
         ExemplarExtractOptions o;
@@ -64,13 +64,17 @@ int main(int argc, char** argv) {
         auto* ne = app.add_option("--neutral", neutral, "smooth neutral face to register onto M_e (cluster-rigid, paper 3.1)")
                        ->check(CLI::ExistingFile);
         auto* di = app.add_option("--displacement", displacement,
-                                  "displacement map in the mesh's UV layout (detail = base + d * normal); needs --disp-scale")
+                                  "displacement map in the mesh's UV layout (detail = base + d * normal); needs --disp-scale or --disp-normal-map")
                        ->check(CLI::ExistingFile);
         sm->excludes(ne)->excludes(di);
         ne->excludes(di);
         app.add_option("--disp-scale", o.displacement.scaleMm,
                        "displacement: millimetres per map unit, the map read as [0,1] (8-bit value / 255)")
             ->check(CLI::PositiveNumber);
+        app.add_option("--disp-normal-map", normalMap,
+                       "displacement: tangent-space normal map of the same detail; without --disp-scale the scale is "
+                       "fitted from it (slope of the map vs. slope of the normals)")
+            ->check(CLI::ExistingFile);
         app.add_option("--disp-highpass", o.displacement.highPassMm,
                        "displacement: high-pass Gaussian sigma in mm on the skin; the zero level becomes the local mean "
                        "(0 = no high-pass, subtract --disp-zero)")
@@ -113,8 +117,8 @@ int main(int argc, char** argv) {
         o.rotationsDeg = cli::parseNumberList(rotations, "--rotations");
         for (const auto& c : crops) o.crops.push_back(parseCrop(c, false, "--crop"));
         for (const auto& c : cropsUv) o.crops.push_back(parseCrop(c, true, "--crop-uv"));
-        if (!displacement.empty() && !(o.displacement.scaleMm > 0))
-            throw InvalidInputError("--displacement needs --disp-scale (mm per map unit)");
+        if (!displacement.empty() && !(o.displacement.scaleMm > 0) && normalMap.empty())
+            throw InvalidInputError("--displacement needs --disp-scale (mm per map unit) or --disp-normal-map");
         if (o.mmPerUnit <= 0 && units == "unknown")
             throw InvalidInputError("mesh units unknown: give --units mm|cm|m or --mm-per-unit");
 
@@ -136,10 +140,15 @@ int main(int argc, char** argv) {
             if (src.displacement.empty()) throw IoError(fileMessage(displacement, "not a decodable image"));
             src.provenance["displacement"] = displacement;
         }
+        if (!normalMap.empty()) {
+            src.normalMap = readColorImage(normalMap);
+            src.provenance["normalMap"] = normalMap;
+        }
         ExemplarExtractResult r = extractExemplars(src, o, progress);
         saveExemplarOutput(r, out, preview, previewHeight);
         std::cout << r.report() << "\n";
         if (r.route == SmoothRoute::Registered) std::cout << r.registration.report() << "\n";
+        if (r.scaleFit.samples > 0) std::cout << r.scaleFit.report() << "\n";
         for (const auto& e : r.set.exemplars)
             std::cout << "  " << e.name << ": " << e.width() << "x" << e.height() << " px, " << e.mmPerPixel
                       << " mm/px, h [" << e.meta.value("hMinMm", 0.0) << ", " << e.meta.value("hMaxMm", 0.0) << "] mm\n";

@@ -87,4 +87,74 @@ DisplacementHeight heightFromDisplacementMap(const cv::Mat& map, const UvRaster&
     return out;
 }
 
+std::string DisplacementScaleFit::report() const {
+    std::ostringstream s;
+    s << "displacement scale fit: " << scaleMm << " mm per map unit, slope correlation " << correlation << " over "
+      << samples << " texels";
+    return s.str();
+}
+
+namespace {
+cv::Mat maskedHighPass(const cv::Mat& f, const cv::Mat& m, double sigma) {
+    cv::Mat num, den, level;
+    cv::GaussianBlur(f.mul(m), num, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+    cv::GaussianBlur(m, den, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+    cv::divide(num, cv::max(den, 1e-6), level);
+    return f - level;
+}
+}  // namespace
+
+DisplacementScaleFit estimateDisplacementScale(const cv::Mat& map, const cv::Mat& normalMap, const UvRaster& raster,
+                                               const TexelPitch& pitch, double highPassMm, const cv::Rect& region) {
+    if (map.empty() || normalMap.empty() || normalMap.channels() < 3)
+        throw InvalidInputError("displacement scale fit: need a displacement map and a 3-channel normal map");
+    const cv::Size size(raster.width, raster.height);
+    cv::Mat d, n;
+    cv::Mat first;
+    if (map.channels() > 1)
+        cv::extractChannel(map, first, 0);
+    else
+        first = map;
+    first.convertTo(d, CV_32F, first.depth() == CV_8U ? 1.0 / 255.0 : first.depth() == CV_16U ? 1.0 / 65535.0 : 1.0);
+    if (d.size() != size) cv::resize(d, d, size, 0, 0, d.cols > size.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+    normalMap.convertTo(n, CV_32FC3, normalMap.depth() == CV_8U ? 2.0 / 255.0 : 1.0, normalMap.depth() == CV_8U ? -1.0 : 0.0);
+    if (n.size() != size) cv::resize(n, n, size, 0, 0, n.cols > size.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+    std::vector<cv::Mat> ch;
+    cv::split(n, ch);  // B, G, R = normal z, bitangent, tangent
+    cv::Mat slope;
+    cv::divide(-ch[2], cv::max(ch[0], 0.2f), slope);
+    cv::Mat m;
+    cv::Mat mask = raster.mask();
+    cv::erode(mask, mask, cv::Mat(), cv::Point(-1, -1), 2, cv::BORDER_CONSTANT, cv::Scalar(0));
+    mask.convertTo(m, CV_32F, 1.0 / 255.0);
+    const double p = pitch.medianIsotropic(region);
+    if (!(p > 0)) throw InvalidInputError("displacement scale fit: no valid texels in the region");
+    const double sigma = std::max(0.5, highPassMm / p);
+    const cv::Mat dh = maskedHighPass(d, m, sigma), sh = maskedHighPass(slope, m, sigma);
+    cv::Mat gx, gy;
+    cv::Sobel(dh, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);  // map units per texel along x (+u)
+    const cv::Rect r = region.area() > 0 ? (region & cv::Rect(0, 0, size.width, size.height)) : cv::Rect(0, 0, size.width, size.height);
+    double sxx = 0, sxy = 0, syy = 0, sx = 0, sy = 0;
+    int cnt = 0;
+    for (int y = r.y; y < r.y + r.height; ++y)
+        for (int x = r.x; x < r.x + r.width; ++x) {
+            const float px = pitch.alongX.at<float>(y, x);
+            if (!mask.at<uchar>(y, x) || !std::isfinite(px) || px <= 0) continue;
+            const double g = gx.at<float>(y, x) / px, t = sh.at<float>(y, x);
+            sxx += g * g;
+            sxy += g * t;
+            syy += t * t;
+            sx += g;
+            sy += t;
+            ++cnt;
+        }
+    if (cnt < 100) throw InvalidInputError("displacement scale fit: too few valid texels in the region");
+    DisplacementScaleFit fit;
+    fit.samples = cnt;
+    fit.scaleMm = sxy / std::max(1e-30, sxx);
+    const double cov = sxy / cnt - sx / cnt * sy / cnt, vx = sxx / cnt - sx / cnt * sx / cnt, vy = syy / cnt - sy / cnt * sy / cnt;
+    fit.correlation = cov / std::sqrt(std::max(1e-30, vx * vy));
+    return fit;
+}
+
 }  // namespace wrinkle

@@ -91,7 +91,22 @@ ExemplarExtractResult extractExemplars(const ExemplarSource& src, const Exemplar
         raster = rasterizeUv(src.detail, W, H, ro);
         reportProgress(progress, "displacement map", 0.3);
         const TexelPitch pitch = texelPitch(src.detail, raster, res.mmPerUnit);
-        const DisplacementHeight dh = heightFromDisplacementMap(src.displacement, raster, pitch, opt.displacement);
+        DisplacementMapOptions dopt = opt.displacement;
+        if (!(dopt.scaleMm > 0)) {
+            if (src.normalMap.empty())
+                throw InvalidInputError("displacement map: no scale given and no normal map to fit it from");
+            // Fit at the normal map's own resolution, over the whole UV layout.
+            const int nw = src.normalMap.cols, nh = src.normalMap.rows;
+            const UvRaster rn = rasterizeUv(src.detail, nw, nh);
+            res.scaleFit = estimateDisplacementScale(src.displacement, src.normalMap, rn,
+                                                     texelPitch(src.detail, rn, res.mmPerUnit),
+                                                     dopt.highPassMm > 0 ? dopt.highPassMm : 3.0);
+            if (!(res.scaleFit.scaleMm > 0))
+                throw InvalidInputError("displacement map: the scale fitted from the normal map is not positive (" +
+                                        res.scaleFit.report() + ")");
+            dopt.scaleMm = res.scaleFit.scaleMm;
+        }
+        const DisplacementHeight dh = heightFromDisplacementMap(src.displacement, raster, pitch, dopt);
         heightMm = dh.heightMm;
         hMask = dh.mask;
     } else {
@@ -239,7 +254,9 @@ ExemplarExtractResult extractExemplars(const ExemplarSource& src, const Exemplar
     meta["uvHeightStats"] = all;
     meta["units"] = {{"height", "mm"}, {"mmPerPixel", "mm of skin per exemplar pixel"}};
     if (res.route == SmoothRoute::DisplacementMap) {
-        meta["displacement"] = {{"scaleMmPerUnit", opt.displacement.scaleMm},
+        const bool fitted = !(opt.displacement.scaleMm > 0);
+        meta["displacement"] = {{"scaleMmPerUnit", fitted ? res.scaleFit.scaleMm : opt.displacement.scaleMm},
+                                {"scaleSource", fitted ? res.scaleFit.report() : "given"},
                                 {"highPassMm", opt.displacement.highPassMm},
                                 {"zeroLevel", opt.displacement.highPassMm > 0 ? "local Gaussian mean (high-pass)"
                                                                               : "median or given value"}};

@@ -42,4 +42,23 @@ struct DisplacementHeight {
 DisplacementHeight heightFromDisplacementMap(const cv::Mat& map, const UvRaster& raster, const TexelPitch& pitch,
                                              const DisplacementMapOptions& options);
 
+/// Least-squares fit of the displacement scale from a tangent-space normal map of
+/// the same detail: the detail normal in the tangent frame is proportional to
+/// (-dh/dt, -dh/db, 1), so -n_x / n_z (slope along +u, mm per mm) should equal
+/// scale * d(map)/dx / pitchX. Both sides are high-passed at `highPassMm`; only
+/// the x (u) component is used (no ambiguity about the green channel's sign).
+struct DisplacementScaleFit {
+    double scaleMm = 0;      ///< mm per map unit (map read as [0, 1])
+    double correlation = 0;  ///< correlation of the two slope fields (trust the fit only when high)
+    int samples = 0;         ///< texels used
+    std::string report() const;
+};
+
+/// `map` and `normalMap` (8-bit BGR, R = tangent x) in `raster`'s UV layout (resampled
+/// to its size); `region` in raster pixels (empty = all). Throws InvalidInputError on
+/// empty inputs or too few valid texels.
+DisplacementScaleFit estimateDisplacementScale(const cv::Mat& map, const cv::Mat& normalMap, const UvRaster& raster,
+                                               const TexelPitch& pitch, double highPassMm,
+                                               const cv::Rect& region = cv::Rect());
+
 }  // namespace wrinkle

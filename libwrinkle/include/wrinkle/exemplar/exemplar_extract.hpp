@@ -44,6 +44,8 @@ struct ExemplarSource {
     FaceMesh smooth;               ///< optional smooth face (route 2)
     FaceMesh neutral;              ///< optional smooth neutral to register (route 3)
     cv::Mat displacement;          ///< optional displacement map (route 1)
+    cv::Mat normalMap;             ///< optional tangent-space normal map of the same detail: when the displacement
+                                   ///< scale is not set (<= 0), it is fitted from this (estimateDisplacementScale)
     std::vector<int> landmarks;    ///< optional 68 iBUG landmark vertices of detail (default forehead crop)
     nlohmann::json provenance = nlohmann::json::object();  ///< e.g. input file names; copied into the manifest
 };
@@ -75,6 +77,7 @@ struct ExemplarExtractResult {
     FaceMesh smoothUsed;              ///< the smooth surface heights were measured against (routes 2-4)
     double mmPerUnit = 1.0;
     double heightMinMm = 0, heightMaxMm = 0, heightRmsMm = 0;  ///< over valid UV texels
+    DisplacementScaleFit scaleFit;    ///< filled when the displacement scale was fitted from the normal map
     double seconds = 0;
     std::string report() const;
 };
