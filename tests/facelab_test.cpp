@@ -2,10 +2,14 @@
 // TUM folders carry consistent ground truth; the ICT rig loads (skips without data).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
@@ -325,4 +329,23 @@ TEST(IctRig, LoadsAndMixesIdentities) {
     EXPECT_GE(visible, 50);
     const WrinkleField wf = generateWrinkleField(rig.neutral, rig.landmarkVertices, WrinkleFieldOptions{512});
     EXPECT_GE(wf.wrinkles.size(), 10u);
+}
+
+TEST(FacelabCli, WritesCasesAndRejectsBadInput) {
+    const std::string tool = test::toolPath("facelab");
+    if (!std::filesystem::exists(tool)) GTEST_SKIP() << "facelab tool not built";
+    const auto dir = test::tempDir("facelab_cli");
+    const std::string d = dir.string();
+    EXPECT_EQ(std::system((tool + " patch --size 128 -o " + d + "/patch > /dev/null").c_str()), 0);
+    for (const char* f : {"height.exr", "gradient.exr", "photo.png", "mask.png", "truth.json", "preview.png"})
+        EXPECT_TRUE(std::filesystem::exists(dir / "patch" / f)) << f;
+    EXPECT_EQ(std::system((tool + " capture --mode sequence --frames 2 -o " + d + "/seq > /dev/null").c_str()), 0);
+    EXPECT_TRUE(std::filesystem::exists(dir / "seq" / "groundtruth.txt"));
+    EXPECT_EQ(std::system((tool + " capture --weights smile=0.5 --wrinkles -o " + d + "/frame > /dev/null").c_str()), 0);
+    EXPECT_TRUE(std::filesystem::exists(dir / "frame" / "preview.png"));
+    // Unknown shape name: bad input (exit 2), nothing written.
+    const int rc = std::system((tool + " capture --weights nope=1 -o " + d + "/bad 2> /dev/null").c_str());
+    EXPECT_EQ(WEXITSTATUS(rc), 2);
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "rgb.png"));
+    std::filesystem::remove_all(dir);
 }

@@ -80,9 +80,9 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
             wo.seed = a->seed;
             co.wrinkles = std::make_shared<const WrinkleField>(generateWrinkleField(rig.neutral, rig.landmarkVertices, wo));
         }
+        const Eigen::VectorXd w = parseWeights(rig, a->weights);  // bad names fail before anything is written
         ensureDirectory(a->out);
         if (a->mode == "frame") {
-            const Eigen::VectorXd w = parseWeights(rig, a->weights);
             const Pose pose = frontalHeadPose(rig, a->distance, a->yaw, a->pitch, a->roll);
             const CaptureFrame fr = renderCapture(rig, w, pose, co, a->seed);
             writeImage(a->out + "/rgb.png", fr.rgb);
