@@ -37,6 +37,36 @@ if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
   WRINKLE_DATA_DIR=$data stage ict "ICT-FaceKit rig + preview" "$tools/facelab" face --rig ict --expression mouthSmile_L --out "$out/ict"
 fi
 
+# Exemplars (paper 3.1): the built-in wrinkled skin crop, six rotations; with real
+# data also the Lee Perry-Smith scan (base mesh + displacement map route).
+stage exemplars "built-in exemplar set (6 rotations)" "$tools/facelab" exemplars --out "$out/exemplars"
+exemplars="$out/exemplars"
+if [ -n "$data" ] && [ -d "$data/leeperrysmith" ]; then
+  lps="$data/leeperrysmith"
+  stage exemplars_lps "Lee Perry-Smith exemplar set" "$tools/wrinkle-extract" --mesh "$lps/LeePerrySmith.obj" \
+    --texture "$lps/Map-COL.jpg" --displacement "$lps/Infinite-Level_02_Disp_NoSmoothUV-4096.jpg" \
+    --out "$out/exemplars_lps" --preview
+fi
+
+# Synthesis (paper 3.3, Eq. 1) on a rendered skin photo whose true height is known.
+stage patch "rendered skin photo with known wrinkles" "$tools/facelab" patch --out "$out/patch" --seed 7
+stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth --image "$out/patch/photo.png" \
+  --exemplars "$exemplars" --out "$out/synth" --preview
+
+# Detection (paper 3.2) on a rendered face with wrinkles.
+stage capture_photo "rendered wrinkled face photo" "$tools/facelab" capture --rig builtin --mode frame --wrinkles \
+  --weights browRaiser=0.8 --out "$out/photo"
+stage detect "salient wrinkle regions" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" --out "$out/detect"
+
+# Personalized rig (paper 4) from rendered RGB-D scan sets, then tracking (4.1).
+stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig builtin --mode scans \
+  --expressions neutral,smile,browRaiser,mouthOpen,browLower --out "$out/scans"
+stage rig "personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" --out "$out/rig"
+stage sequence "rendered RGB-D performance (90 frames)" "$tools/facelab" capture --rig builtin --mode sequence \
+  --frames 90 --out "$out/sequence"
+stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
+  --out "$out/track" --preview --frames 90
+
 # ---- index.html --------------------------------------------------------------
 {
   echo '<!doctype html><html><head><meta charset="utf-8"><title>libwrinkle demo</title>'
@@ -48,12 +78,12 @@ fi
     echo "<tr><td>$n</td><td>$d</td><td>$s</td><td>$st</td></tr>"
   done <"$out/stages.tsv"
   echo '</table>'
-  for f in "$out"/*.txt; do
-    [ -f "$f" ] || continue
-    echo "<h2>$(basename "$f" .txt)</h2><pre>$(sed 's/&/\&amp;/g; s/</\&lt;/g' "$f")</pre>"
-  done
+  echo '<h2>What each stage reported</h2>'
+  while IFS=$'\t' read -r n d s st; do
+    echo "<h3>$n</h3><pre>$(tail -n 15 "$out/$n.log" | sed 's/&/\&amp;/g; s/</\&lt;/g')</pre>"
+  done <"$out/stages.tsv"
   echo '<h2>Pictures</h2>'
-  find "$out" -name '*.png' -path '*preview*' | sort | while read -r p; do
+  find "$out" \( -name 'preview*.png' -o -name 'overlay*.png' \) -not -path '*/track/preview/*' | sort | while read -r p; do
     rel=${p#"$out"/}
     echo "<h3>$rel</h3><img src=\"$rel\" alt=\"$rel\">"
   done

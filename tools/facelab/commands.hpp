@@ -18,4 +18,5 @@ void addWrinklesCommand(CLI::App& app, int& exitCode);  // cmd_wrinkles.cpp: UV 
 void addPatchCommand(CLI::App& app, int& exitCode);     // cmd_patch.cpp: flat skin patch (height, gradient, photo)
 void addCaptureCommand(CLI::App& app, int& exitCode);   // cmd_capture.cpp: one RGB-D frame, TUM sequences, scan sets
 void addPreviewCommand(CLI::App& app, int& exitCode);   // cmd_preview.cpp: preview PNG of any mesh file
+void addExemplarsCommand(CLI::App& app, int& exitCode); // cmd_exemplars.cpp: the built-in exemplar set
 }  // namespace wrinkle::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
         wrinkle::cli::addPatchCommand(app, exitCode);
         wrinkle::cli::addCaptureCommand(app, exitCode);
         wrinkle::cli::addPreviewCommand(app, exitCode);
+        wrinkle::cli::addExemplarsCommand(app, exitCode);
         wrinkle::cli::parse(app, argc, argv);
         return exitCode;
     });
