@@ -45,13 +45,14 @@ if [ -n "$data" ] && [ -d "$data/leeperrysmith" ]; then
   lps="$data/leeperrysmith"
   stage exemplars_lps "Lee Perry-Smith exemplar set" "$tools/wrinkle-extract" --mesh "$lps/LeePerrySmith.obj" \
     --texture "$lps/Map-COL.jpg" --displacement "$lps/Infinite-Level_02_Disp_NoSmoothUV-4096.jpg" \
+    --mm-per-unit 900 --disp-scale 4 --resolution 2048 --crop-uv forehead=0.40,0.77,0.60,0.88 \
     --out "$out/exemplars_lps" --preview
 fi
 
 # Synthesis (paper 3.3, Eq. 1) on a rendered skin photo whose true height is known.
 stage patch "rendered skin photo with known wrinkles" "$tools/facelab" patch --out "$out/patch" --seed 7
-stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth --image "$out/patch/photo.png" \
-  --exemplars "$exemplars" --out "$out/synth" --preview
+stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth "$out/patch/photo.png" \
+  --exemplars "$exemplars" -o "$out/synth_height.exr" --preview "$out/synth_preview.png" --report "$out/synth_report.json"
 
 # Detection (paper 3.2) on a rendered face with wrinkles.
 stage capture_photo "rendered wrinkled face photo" "$tools/facelab" capture --rig builtin --mode frame --wrinkles \
@@ -83,10 +84,12 @@ stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig bui
     echo "<h3>$n</h3><pre>$(tail -n 15 "$out/$n.log" | sed 's/&/\&amp;/g; s/</\&lt;/g')</pre>"
   done <"$out/stages.tsv"
   echo '<h2>Pictures</h2>'
-  find "$out" \( -name 'preview*.png' -o -name 'overlay*.png' \) -not -path '*/track/preview/*' | sort | while read -r p; do
+  find "$out" \( -name '*preview*.png' -o -name '*overlay*.png' \) -not -path '*/track/preview/*' | sort | while read -r p; do
     rel=${p#"$out"/}
     echo "<h3>$rel</h3><img src=\"$rel\" alt=\"$rel\">"
   done
+  first=$(find "$out/track/preview" -name '*.png' 2>/dev/null | sort | sed -n '45p')
+  [ -n "$first" ] && echo "<h3>tracking: input beside the tracked rig (frame 45)</h3><img src=\"${first#"$out"/}\">"
   echo '<p>Credits: ICT Face Model (c) 2020 USC ICT, MIT; Lee Perry-Smith head scan, CC BY 3.0 (triplegangers.com).</p></body></html>'
 } >"$out/index.html.tmp"
 mv "$out/index.html.tmp" "$out/index.html"
