@@ -12,7 +12,6 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
-#include "commands.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/config.hpp"
@@ -181,7 +180,6 @@ int main(int argc, char** argv) {
         run->add_option("--landmark-weight", a.landmarkWeight, "2D landmark term weight (needs frame landmarks)");
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
-        wrinkle::cli::addBuildRigCommand(app, exitCode);
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)
         wrinkle::cli::parse(app, argc, argv);
         return exitCode;
