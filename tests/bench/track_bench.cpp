@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -18,6 +19,12 @@
 using namespace wrinkle;
 
 namespace {
+
+double threadCpuMs() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 // Pads or trims a rig to `count` shapes; extra shapes are pairwise mixes of existing ones.
 Rig withShapes(const Rig& base, int count) {
@@ -80,10 +87,13 @@ void speed(const Rig& rig, const std::string& label, int frames) {
     Tracker tracker(rig, gOpt);
     TrackTimings sum;
     int n = 0;
+    double cpu = 0;
     for (int rep = 0; rep < 3; ++rep) {
         tracker.reset();
         for (int i = 0; i < frames; ++i) {
+            const double c0 = threadCpuMs();
             const TrackResult r = tracker.track(fs[i]);
+            const double c1 = threadCpuMs();
             if (i < 5 || !r.tracked) continue;  // skip the initialization and the smoothing warm-up
             sum.smoothing += r.timings.smoothing;
             sum.icp += r.timings.icp;
@@ -91,14 +101,16 @@ void speed(const Rig& rig, const std::string& label, int frames) {
             sum.nnls += r.timings.nnls;
             sum.reconstruction += r.timings.reconstruction;
             sum.total += r.timings.total;
+            cpu += c1 - c0;
             ++n;
         }
     }
     const double k = 1.0 / std::max(1, n);
     std::printf("speed %-30s %2d shapes, %5d vertices, 640x480: smoothing %.3f, icp %.3f, correspondences %.3f, "
-                "nnls %.3f, reconstruction %.3f, total %.3f ms/frame = %.0f fps (%d frames)\n",
+                "nnls %.3f, reconstruction %.3f, total %.3f ms/frame wall = %.0f fps; thread CPU %.3f ms/frame = %.0f fps (%d frames)\n",
                 label.c_str(), rig.numShapes(), rig.numVertices(), sum.smoothing * k, sum.icp * k,
-                sum.correspondences * k, sum.nnls * k, sum.reconstruction * k, sum.total * k, 1000.0 / (sum.total * k), n);
+                sum.correspondences * k, sum.nnls * k, sum.reconstruction * k, sum.total * k, 1000.0 / (sum.total * k),
+                cpu * k, 1000.0 / (cpu * k), n);
 }
 
 }  // namespace
