@@ -247,12 +247,15 @@ TEST(RigBuild, BuiltinPersonIsRebuiltWithinTheTargets) {
     EXPECT_TRUE(r.skipped.empty());
     const auto scores = test::scoreRig(c, r.rig);
     for (const auto& s : scores) {
+        std::printf("  %-10s %s\n", s.name.c_str(), s.error.report().c_str());
         EXPECT_LT(s.error.meanMm, 1.0) << s.name << ": " << s.error.report();
         EXPECT_LT(s.error.p95Mm, 2.5) << s.name << ": " << s.error.report();
     }
     // The template alone is measurably wrong for this person (the test can fail).
-    Rig templ = rigForExpressions(c.templ.rig, c.truth.names);
-    EXPECT_GT(test::scoreRig(c, templ).front().error.meanMm, 2.0);
+    const Rig templ = rigForExpressions(c.templ.rig, c.truth.names);
+    const double templateMean = test::scoreRig(c, templ).front().error.meanMm;
+    EXPECT_GT(templateMean, 1.5);
+    EXPECT_LT(scores.front().error.meanMm, 0.5 * templateMean);
     // Rig folder round trip of the built rig.
     writeRigFolder((dir / "rig").string(), r.rig, r.info);
     EXPECT_EQ(readRigFolder((dir / "rig").string()).numShapes(), 3);

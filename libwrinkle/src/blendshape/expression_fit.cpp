@@ -16,7 +16,8 @@ using detail::toTemplate;
 std::string NeutralFitResult::report() const {
     std::ostringstream s;
     s << "neutral fit: " << (usedLandmarks ? "landmark" : "frontal-guess") << " start, rigid rms " << rigidRmsMm
-      << " mm, model rms " << modelRmsMm << " mm (" << identity.size() << " identity modes), refinement "
+      << " mm, model rms " << modelRmsMm << " mm (" << identity.size() << " identity modes), registration rms "
+      << registrationRmsMm << " mm, refinement "
       << refineOffsetMm << " mm";
     return s.str();
 }
@@ -42,13 +43,13 @@ double metresPerUnitOf(const RigTemplate& t) {
 // Cluster-rigid registration of the part of `C` (camera frame, metres) that sees the
 // scan; the displacement is diffused to the rest. Returns the new positions.
 Eigen::MatrixX3d registerOntoScan(const Eigen::MatrixX3d& C, const Eigen::MatrixX3i& F, const ScanTarget& scan,
-                                  const std::vector<int>& landmarkVertices, const ExpressionFitOptions& o,
-                                  double* rmsMm) {
+                                  const std::vector<int>& landmarkVertices, const NonrigidRegistrationOptions& opt,
+                                  double maxDistanceMm, double* rmsMm) {
     const int nv = static_cast<int>(C.rows());
     std::vector<int> sub(nv, -1);
     std::vector<int> back;
     for (int i = 0; i < nv; ++i)
-        if (detail::hitScan(scan, C.row(i).transpose(), 1e-3 * o.registrationMaxDistanceMm).ok) {
+        if (detail::hitScan(scan, C.row(i).transpose(), 1e-3 * maxDistanceMm).ok) {
             sub[i] = static_cast<int>(back.size());
             back.push_back(i);
         }
@@ -67,7 +68,7 @@ Eigen::MatrixX3d registerOntoScan(const Eigen::MatrixX3d& C, const Eigen::Matrix
     for (size_t k = 17; k < landmarkVertices.size() && k < scan.landmarks.size(); ++k)
         if (scan.landmarkValid[k] && sub[landmarkVertices[k]] >= 0)
             lms.push_back({sub[landmarkVertices[k]], scan.landmarks[k]});
-    NonrigidRegistrationOptions ro = o.registration;
+    NonrigidRegistrationOptions ro = opt;
     ro.sharedConnectivity = false;
     ro.initialRigid = false;
     const NonrigidRegistrationResult r = registerNonrigid(m, scan.mesh, ro, lms);
@@ -103,8 +104,19 @@ NeutralFitResult fitNeutral(const RigTemplate& templ, const ScanTarget& scan, co
     const ModelFitResult rigid =
         fitLinearModel(T.vertices, {}, T.triangles, s, p0, scan, templ.rig.landmarkVertices, o.rigid, templ.fitVertices);
     res.rigidRmsMm = rigid.rmsMm;
+    // Without identity modes, a generic shape model: anisotropic scale about the centroid
+    // along x, y and z (people differ most in head width, face height and depth).
+    std::vector<Eigen::MatrixX3d> scaleModes;
+    if (templ.identityModes.empty() && o.scaleModes) {
+        const Eigen::RowVector3d c = T.vertices.colwise().mean();
+        for (int a = 0; a < 3; ++a) {
+            Eigen::MatrixX3d m = Eigen::MatrixX3d::Zero(T.numVertices(), 3);
+            m.col(a) = T.vertices.col(a).array() - c[a];
+            scaleModes.push_back(m);
+        }
+    }
     static const std::vector<Eigen::MatrixX3d> none;
-    const auto& modes = o.useIdentityModes ? templ.identityModes : none;
+    const auto& modes = !o.useIdentityModes ? none : templ.identityModes.empty() ? scaleModes : templ.identityModes;
     const ModelFitResult model = fitLinearModel(T.vertices, modes, T.triangles, s, rigid.pose, scan,
                                                 templ.rig.landmarkVertices, o.identity, templ.fitVertices);
     if (model.correspondences < 100)
@@ -114,6 +126,9 @@ NeutralFitResult fitNeutral(const RigTemplate& templ, const ScanTarget& scan, co
     res.identity = model.coefficients;
     res.pose = model.pose;
     Eigen::MatrixX3d C = toCamera(model.vertices, model.pose, s);
+    if (o.nonrigid)
+        C = registerOntoScan(C, T.triangles, scan, templ.rig.landmarkVertices, o.registration,
+                             o.registrationMaxDistanceMm, &res.registrationRmsMm);
     if (o.refine) C = refineAlongNormals(C, T.triangles, scan, o.refinement, &res.refineOffsetMm);
     res.neutral = T;
     res.neutral.vertices = toTemplate(C, model.pose, s);
@@ -146,7 +161,8 @@ ExpressionFitResult fitExpression(const RigTemplate& templ, const NeutralFitResu
     }
     res.weightsRmsMm = wf.rmsMm;
     Eigen::MatrixX3d C = toCamera(base, pose, s);
-    if (o.nonrigid || !seeded) C = registerOntoScan(C, F, scan, templ.rig.landmarkVertices, o, &res.registrationRmsMm);
+    if (o.nonrigid || !seeded) C = registerOntoScan(C, F, scan, templ.rig.landmarkVertices, o.registration, o.registrationMaxDistanceMm,
+                             &res.registrationRmsMm);
     if (o.refine) C = refineAlongNormals(C, F, scan, o.refinement, &res.refineOffsetMm);
     res.vertices = toTemplate(C, pose, s);
     res.pose = pose;

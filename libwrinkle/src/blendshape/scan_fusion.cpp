@@ -195,12 +195,16 @@ ScanFusionResult fuseScans(const std::vector<Frame>& frames, const ScanFusionOpt
         res.used[ref] = true;
         for (size_t i = 0; i < n; ++i) {
             if (!usable[i] || static_cast<int>(i) == ref) continue;
-            std::vector<Pose> inits{res.poses[prev], Pose::Identity()};
-            if (pass > 0) inits.insert(inits.begin(), res.poses[i]);
+            // Start from the last pose (pass 1: the previous scan's); fall back to identity only
+            // when that start fails the acceptance test.
+            std::vector<Pose> inits{pass > 0 ? res.poses[i] : res.poses[prev], Pose::Identity()};
             ProjectiveIcpResult best;
             bool have = false;
             const int minInliers = static_cast<int>(o.minInlierFraction * src[i].size());
             for (const Pose& init : inits) {
+                if (have && best.correspondences >= std::max(minInliers, o.icp.minCorrespondences) &&
+                    best.rmse <= o.maxIcpRmse)
+                    break;
                 const ProjectiveIcpResult r = projectiveIcp(src[i], noNormals, pyr, init, o.icp);
                 res.icpIterations += r.iterations;
                 const bool good = r.correspondences >= std::max(minInliers, o.icp.minCorrespondences);

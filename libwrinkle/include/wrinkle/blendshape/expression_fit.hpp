@@ -24,6 +24,10 @@ struct NeutralFitOptions {
     ModelFitOptions rigid{6, 12.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 3000};  ///< pose-only rounds
     ModelFitOptions identity{10, 8.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 4000}; ///< identity + pose rounds
     bool useIdentityModes = true;    ///< fit the template's identity modes when it has some
+    bool scaleModes = true;          ///< templates without identity modes: fit x/y/z scale about the centroid instead
+    bool nonrigid = false;           ///< cluster-rigid registration (with landmarks) after the model fit
+    NonrigidRegistrationOptions registration;  ///< sharedConnectivity is forced off
+    double registrationMaxDistanceMm = 10.0;   ///< vertices farther from the scan stay out of the registration
     bool refine = true;              ///< normal refinement after the model fit
     NormalRefineOptions refinement;
 };
@@ -32,7 +36,7 @@ struct NeutralFitResult {
     FaceMesh neutral;                ///< fitted neutral, template topology, units and frame
     Pose pose = Pose::Identity();    ///< x_camera = pose * (metresPerUnit * x_template), frontal neutral camera
     Eigen::VectorXd identity;        ///< identity coefficients (empty without modes)
-    double rigidRmsMm = 0, modelRmsMm = 0, refineOffsetMm = 0;
+    double rigidRmsMm = 0, modelRmsMm = 0, registrationRmsMm = 0, refineOffsetMm = 0;
     bool usedLandmarks = false;
     std::string report() const;
 };

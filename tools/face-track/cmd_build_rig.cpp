@@ -1,0 +1,77 @@
+// face-track build-rig: a personalized blendshape rig from RGB-D captures of
+// held expressions (paper section 4), written as an OBJ folder + manifest.json
+// and rig.gltf (morph targets).
+//   face-track build-rig --captures DIR --out RIG [--template builtin|ict|DIR] [--exemplars DIR]
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "wrinkle/blendshape/rig_builder.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/io/json_io.hpp"
+
+namespace wrinkle::cli {
+
+void addBuildRigCommand(CLI::App& app, int& exitCode) {
+    auto* cmd = app.add_subcommand("build-rig", "build a personalized blendshape rig from capture folders (one per expression)");
+    struct Args {
+        std::string captures, out, templ = "builtin", exemplars, init = "template", expressions;
+        bool nonrigid = false, gltf = true;
+        int maxFrames = 0;
+    };
+    auto a = std::make_shared<Args>();
+    cmd->add_option("--captures", a->captures, "folder of captures: <name>/ per expression (TUM RGB-D), 'neutral' required")
+        ->required();
+    cmd->add_option("--out", a->out, "output rig folder (manifest.json, neutral.obj, <name>.obj, rig.gltf)")->required();
+    cmd->add_option("--template", a->templ, "template: builtin, ict, an ICT-FaceKit folder or a rig folder")
+        ->capture_default_str();
+    cmd->add_option("--exemplars", a->exemplars, "exemplar set for wrinkled versions (not used yet: smooth rig only)");
+    cmd->add_option("--init", a->init, "expression start: template (template delta + weights) or neutral (pure warp)")
+        ->check(CLI::IsMember({"template", "neutral"}))
+        ->capture_default_str();
+    cmd->add_flag("--nonrigid", a->nonrigid, "also run cluster-rigid non-rigid registration (always on with --init neutral)");
+    cmd->add_option("--expressions", a->expressions, "comma-separated capture names to use (default: all)");
+    cmd->add_option("--max-frames", a->maxFrames, "frames read per capture (0 = all)")->capture_default_str();
+    cmd->add_flag("!--no-gltf", a->gltf, "do not write rig.gltf");
+    cmd->callback([a, &exitCode] {
+        RigBuildOptions o;
+        o.templateSpec = a->templ;
+        o.maxFramesPerCapture = a->maxFrames;
+        o.expression.init = a->init == "neutral" ? ExpressionInit::Neutral : ExpressionInit::TemplateDelta;
+        o.expression.fitTemplateWeights = a->init != "neutral";
+        o.expression.nonrigid = a->nonrigid || a->init == "neutral";
+        if (!a->expressions.empty()) {
+            std::stringstream ss(a->expressions);
+            std::string n;
+            while (std::getline(ss, n, ','))
+                if (!n.empty()) o.expressions.push_back(n);
+        }
+        if (!a->exemplars.empty())
+            std::cerr << "face-track build-rig: note: --exemplars is not used yet; the rig holds smooth shapes only\n";
+        const RigTemplate templ = loadRigTemplate(a->templ);
+        auto bar = terminalProgress();
+        const RigBuildResult r = buildRig(templ, a->captures, o, [&](const std::string& stage, double f) {
+            if (bar) bar("build-rig " + stage, f);
+        });
+        for (const auto& c : r.captures) {
+            std::cout << "  " << c.name << ": ";
+            if (c.used)
+                std::cout << c.framesUsed << "/" << c.frames << " scans, fusion " << c.fusionSeconds << " s, fit "
+                          << c.fitSeconds << " s; " << c.fitReport << "\n";
+            else
+                std::cout << "SKIPPED: " << c.skippedReason << "\n";
+            for (size_t k = 0; k < c.frameProblems.size() && k < 3; ++k) std::cout << "      " << c.frameProblems[k] << "\n";
+            if (c.frameProblems.size() > 3) std::cout << "      (" << c.frameProblems.size() - 3 << " more)\n";
+        }
+        writeRigFolder(a->out, r.rig, r.info);
+        std::string gltf;
+        if (a->gltf) gltf = "; " + exportGltf(a->out + "/rig.gltf", r.rig).report();
+        std::cout << "face-track build-rig: " << r.report() << gltf << " -> " << a->out << "\n";
+        exitCode = kExitOk;  // skipped captures are reported above, the rig is complete without them
+    });
+}
+
+}  // namespace wrinkle::cli
