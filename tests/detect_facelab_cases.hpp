@@ -29,7 +29,10 @@ struct FaceLabCase {
     std::vector<TruthWrinkle> truth;    ///< salient wrinkles (effective depth >= minSalientDepthMm)
     cv::Mat truthMask;                  ///< CV_8U: pixels on any furrow (any depth)
     std::vector<TruthWrinkle> faint;    ///< present but below the salient depth (not scored for recall)
-    cv::Mat featureMask;                ///< unused placeholder (feature masks come from the landmarks)
+    /// Outside the rendered mesh, grown by 4 px (the capture path knows its fitted
+    /// mesh's coverage): passed as DetectOptions::excludeMask so that the mesh's
+    /// cut edges (top of the forehead) are not taken for wrinkles.
+    cv::Mat outsideMesh;
 };
 
 struct FaceLabCaseOptions {
@@ -39,10 +42,15 @@ struct FaceLabCaseOptions {
     double minSalientDepthMm = 0.1;     ///< a wrinkle counts for recall from this effective depth
     double restAmplitude = 0.6;         ///< wrinkle family amplitude of a relaxed face
     bool wrinkles = true;               ///< false: a wrinkle-free render (pores only)
+    /// Exposure of the middle case; the others are one stop under and over. 0.7 puts
+    /// the lit face near 0.55 luminance; at the renderer's 1.0, +1 stop (2.0) clips
+    /// most of the lit half to white, where no wrinkle is visible at all.
+    double baseExposure = 0.7;
 };
 
 /// Case `index` (deterministic): identity index % 4, expression (index / 4) % 5,
-/// light index % 3, exposure 0.5 / 1 / 2 by (index / 3) % 3, noise 1 / 2 / 4 levels by index % 3 rotated.
+/// light index % 3, exposure x0.5 / x1 / x2 of baseExposure by (index / 3) % 3, noise 1 / 2 / 4
+/// levels by (index + index / 9) % 3.
 inline FaceLabCase makeFaceLabCase(int index, const FaceLabCaseOptions& co = {}) {
     static std::map<int, Rig> rigs;  // builtinFace() is deterministic; cache per identity
     const int id = index % 4;
@@ -60,7 +68,7 @@ inline FaceLabCase makeFaceLabCase(int index, const FaceLabCaseOptions& co = {})
         const int k = rig.find(expr);
         if (k >= 0) w[k] = 0.8;
     }
-    const double exposures[3] = {0.5, 1.0, 2.0};
+    const double exposures[3] = {0.5 * co.baseExposure, co.baseExposure, 2.0 * co.baseExposure};
     const double noises[3] = {1.0, 2.0, 4.0};
     const double exposure = exposures[(index / 3) % 3];
     const double noise = noises[(index + index / 9) % 3];
@@ -83,9 +91,11 @@ inline FaceLabCase makeFaceLabCase(int index, const FaceLabCaseOptions& co = {})
 
     FaceLabCase c;
     c.name = "case" + std::to_string(index) + " id" + std::to_string(id) + " " + (expr.empty() ? "neutral" : expr) +
-             " light" + std::to_string(index % 3) + " exp" + std::to_string(exposure).substr(0, 3) + " noise" +
+             " light" + std::to_string(index % 3) + " exposure" + std::to_string(exposure).substr(0, 4) + " noise" +
              std::to_string(static_cast<int>(noise));
     c.image = fr.rgb;
+    cv::erode(fr.clean.mask, c.outsideMesh, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(9, 9)));
+    c.outsideMesh = c.outsideMesh == 0;
     Camera cam;
     cam.intrinsics = opt.intrinsics;
     cam.worldToCamera = pose;

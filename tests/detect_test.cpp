@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "detect_facelab_cases.hpp"
 #include "detect_fixtures.hpp"
 #include "test_support.hpp"
 #include "wrinkle/config.hpp"
@@ -204,6 +205,52 @@ TEST(Detect, BadInputsGiveClearOutcomes) {
     EXPECT_EQ(drawDetectOverlay(flat, detectWrinkleRegions(flat, lm)).type(), CV_8UC3);
     EXPECT_EQ(drawDetectOverlay(cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(1)),
                                 detectWrinkleRegions(cv::Mat(1, 1, CV_8UC3, cv::Scalar::all(1)), none)).size(), cv::Size(1, 1));
+}
+
+TEST(DetectFaceLab, RendersWithKnownWrinkles) {
+    // A reduced set of the benchmark's cases (tests/bench/detect_bench.cpp runs 24):
+    // four identities, four expressions, three lights, all three exposures, three noise levels.
+    double recall = 0, precision = 0, mask = 0;
+    const std::vector<int> cases{0, 4, 9, 16};
+    for (int i : cases) {
+        const test::FaceLabCase c = test::makeFaceLabCase(i);
+        ASSERT_TRUE(c.landmarks.found()) << c.name << ": " << c.landmarks.reason;
+        ASSERT_GE(c.truth.size(), 10u) << c.name;
+        DetectOptions o;
+        o.excludeMask = c.outsideMesh;
+        const DetectResult r = detectWrinkleRegions(c.image, c.landmarks, o);
+        const DetectionScore sr = scoreDetection(r, c.truth, c.truthMask);
+        const DetectionScore sp = scoreDetection(r, test::allWrinkles(c), c.truthMask);
+        SCOPED_TRACE(c.name + ": " + sr.report() + " | " + sp.report() + " | " + r.report());
+        EXPECT_GE(sr.recall, 0.7);
+        EXPECT_GE(sp.maskPrecision, 0.85);
+        // Feature lines (lips, eyelids, nostrils, brows) are removed: lines were seen on the
+        // mouth, and no kept pixel lies on a feature mask.
+        int mouth = 0;
+        for (const auto& l : r.removedLines) mouth += l.removedBy == "mouth" ? 1 : 0;
+        EXPECT_GT(mouth, 0);
+        for (const auto& l : r.keptLines)
+            for (const auto& p : l.points) ASSERT_EQ(r.features.labels.at<uchar>(p), 0) << p;
+        recall += sr.recall;
+        precision += sp.precision;
+        mask += sp.maskPrecision;
+    }
+    EXPECT_GE(recall / cases.size(), 0.8);
+    EXPECT_GE(precision / cases.size(), 0.75);
+    EXPECT_GE(mask / cases.size(), 0.9);
+}
+
+TEST(DetectFaceLab, WrinkleFreeRenderHasLittleRegionArea) {
+    test::FaceLabCaseOptions co;
+    co.wrinkles = false;
+    const test::FaceLabCase c = test::makeFaceLabCase(4, co);
+    DetectOptions o;
+    o.excludeMask = c.outsideMesh;
+    const DetectResult r = detectWrinkleRegions(c.image, c.landmarks, o);
+    long long area = 0;
+    for (const auto& g : r.regions) area += g.box.area();
+    const double faceArea = cv::countNonZero(r.features.face);
+    EXPECT_LT(area, 0.03 * faceArea) << r.report();
 }
 
 TEST(Landmarks, MeshProjectionAndJson) {

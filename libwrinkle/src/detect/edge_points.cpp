@@ -55,6 +55,8 @@ cv::Mat luminance(const cv::Mat& image) {
 
 namespace {
 
+constexpr float kClipHigh = 0.985f, kClipLow = 0.015f;
+
 // 1.4826 * median(|v - median(v)|), on at most ~1M samples.
 double robustSpread(std::vector<float>& v) {
     if (v.empty()) return 0.0;
@@ -111,9 +113,12 @@ EdgePointResult detectEdgePoints(const cv::Mat& lum, const EdgePointOptions& opt
             const uchar* m = roi.empty() ? nullptr : roi.ptr<uchar>(y);
             const float* a = gx.ptr<float>(y);
             const float* b = gy.ptr<float>(y);
+            const float* raw = lum.ptr<float>(y);
             for (int x = 1; x + 1 < W; ++x, ++k) {
                 if (k % step) continue;
                 if (m && !m[x]) continue;
+                // Clipped pixels (over- or under-exposed) carry no gradient: leave them out of the spread.
+                if (raw[x] >= kClipHigh || raw[x] <= kClipLow) continue;
                 samples.push_back(a[x]);
                 samples.push_back(b[x]);
             }

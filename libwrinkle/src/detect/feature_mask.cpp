@@ -110,9 +110,23 @@ FeatureMasks buildFeatureMasks(const FaceLandmarks& lm, cv::Size size, const Fea
     mouth.push_back(hullOf(range(48, 59)));
     auto& nose = m.polygons[static_cast<size_t>(FacialFeature::Nose)];
     nose.push_back(hullOf(range(27, 35)));
+    // Philtrum (nose base to the upper lip's centre) belongs to the mouth area.
+    std::vector<cv::Point2f> philtrum = range(31, 35);
+    for (int i : {50, 51, 52}) philtrum.push_back(P[static_cast<size_t>(i)]);
+    mouth.push_back(hullOf(philtrum));
+    // Eyes: the eye outline stretched up and down (eyelid folds) but not sideways,
+    // so that crow's feet at the outer corners stay searchable.
     auto& eyes = m.polygons[static_cast<size_t>(FacialFeature::Eyes)];
-    eyes.push_back(hullOf(range(36, 41)));
-    eyes.push_back(hullOf(range(42, 47)));
+    const cv::Point2f upDir = (browMid - P[33]) * (1.0f / std::max(1e-6f, static_cast<float>(cv::norm(browMid - P[33]))));
+    for (int e0 : {36, 42}) {
+        std::vector<cv::Point2f> pts = range(e0, e0 + 5);
+        for (int i = 0; i < 6; ++i) {
+            const cv::Point2f p = P[static_cast<size_t>(e0 + i)];
+            pts.push_back(p + upDir * static_cast<float>(o.eyeMargin * fw));
+            pts.push_back(p - upDir * static_cast<float>(0.7 * o.eyeMargin * fw));
+        }
+        eyes.push_back(hullOf(pts));
+    }
     auto& brows = m.polygons[static_cast<size_t>(FacialFeature::Brows)];
     for (int side = 0; side < 2; ++side) {
         const int b0 = side == 0 ? 17 : 22, e0 = side == 0 ? 36 : 42;
@@ -126,7 +140,7 @@ FeatureMasks buildFeatureMasks(const FaceLandmarks& lm, cv::Size size, const Fea
     }
     for (const auto& poly : mouth) growInto(m.labels, poly, o.mouthMargin * fw, static_cast<uchar>(FacialFeature::Mouth));
     for (const auto& poly : nose) growInto(m.labels, poly, o.margin * fw, static_cast<uchar>(FacialFeature::Nose));
-    for (const auto& poly : eyes) growInto(m.labels, poly, o.eyeMargin * fw, static_cast<uchar>(FacialFeature::Eyes));
+    for (const auto& poly : eyes) growInto(m.labels, poly, o.eyeCornerMargin * fw, static_cast<uchar>(FacialFeature::Eyes));
     for (const auto& poly : brows) growInto(m.labels, poly, o.margin * fw, static_cast<uchar>(FacialFeature::Brows));
     return m;
 }

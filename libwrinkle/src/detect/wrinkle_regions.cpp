@@ -176,14 +176,36 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             if (why.empty()) keep.points.push_back(p);
             else removed[why].points.push_back(p);
         }
-        updateLineStatistics(keep, res.edges.strength);
-        const bool keepIt = keep.extent >= res.minLineLengthUsed;
         std::string dominant;
         size_t most = 0;
         for (auto& [why, part] : removed)
             if (part.points.size() > most) { most = part.points.size(); dominant = why; }
-        if (!keepIt) {
-            line.removedBy = dominant.empty() ? "short" : dominant;
+        // A clipped line may fall apart (e.g. a lip line leaving the mask on both sides): re-trace its pieces.
+        std::vector<EdgeLine> pieces;
+        if (removed.empty()) {
+            pieces.push_back(std::move(keep));
+        } else if (!keep.points.empty()) {
+            const cv::Rect b = cv::boundingRect(keep.points);
+            cv::Mat local = cv::Mat::zeros(b.size(), CV_8U);
+            for (const auto& p : keep.points) local.at<uchar>(p - b.tl()) = 1;
+            for (auto& piece : traceLines(local)) {
+                for (auto& p : piece.points) p += b.tl();
+                pieces.push_back(std::move(piece));
+            }
+        }
+        bool anyKept = false;
+        for (auto& piece : pieces) {
+            updateLineStatistics(piece, res.edges.strength);
+            if (piece.extent >= res.minLineLengthUsed &&
+                (o.maxPixelsPerLength <= 0 || piece.length() <= o.maxPixelsPerLength * piece.extent)) {
+                res.keptLines.push_back(std::move(piece));
+                anyKept = true;
+            } else if (!removed.empty()) {
+                for (const auto& p : piece.points) removed[dominant].points.push_back(p);
+            }
+        }
+        if (!anyKept) {
+            line.removedBy = dominant.empty() ? (line.length() > o.maxPixelsPerLength * line.extent && o.maxPixelsPerLength > 0 ? "blob" : "short") : dominant;
             res.removedLines.push_back(std::move(line));
             continue;
         }
@@ -192,7 +214,6 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             updateLineStatistics(part, res.edges.strength);
             res.removedLines.push_back(std::move(part));
         }
-        res.keptLines.push_back(std::move(keep));
     }
     reportProgress(progress, "detect: regions", 0.8);
 

@@ -17,7 +17,8 @@ struct EdgePointOptions {
     double epsilon = 0.0;
     /// Scale-relative epsilon = epsilonSpreadFactor * 1.4826 * MAD of the gradient
     /// components (gx and gy pooled) inside the region of interest: robust to
-    /// exposure changes, which scale gradients and wrinkles alike.
+    /// exposure changes, which scale gradients and wrinkles alike. Clipped pixels
+    /// (luminance >= 0.985 or <= 0.015) are left out of the MAD.
     double epsilonSpreadFactor = 3.0;
     /// Lower bound of the scale-relative epsilon (luminance per pixel), so that a
     /// nearly flat image does not turn 8-bit quantisation into edges.

@@ -23,7 +23,8 @@ struct FeatureMaskOptions {
     /// Growth of every feature polygon, as a fraction of the face width
     /// (FaceLandmarks::faceWidth(), ~2.2x the inter-ocular distance).
     double margin = 0.04;
-    double eyeMargin = 0.06;    ///< growth of the eye polygons (covers the eyelids' folds), fraction of face width
+    double eyeMargin = 0.06;        ///< eye outline stretched up (and 0.7x down) by this fraction of face width: the eyelids' folds
+    double eyeCornerMargin = 0.012; ///< growth of the stretched eye outline in every direction (small: crow's feet start at the corners)
     double mouthMargin = 0.05;  ///< growth of the lip polygon, fraction of face width
     /// Brow polygon = the brow landmarks plus the same points moved this fraction
     /// of the way towards the eye centre (iBUG brow points follow the brow's upper edge).

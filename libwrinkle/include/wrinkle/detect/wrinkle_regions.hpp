@@ -24,6 +24,11 @@ struct DetectOptions {
     int minLineLength = 0;
     double minLineLengthFace = 0.06;  ///< relative minimum line length (fraction of face width)
     int minLineLengthFloor = 8;       ///< px
+    /// Lines with more pixels per pixel of extent are dropped as "blob": noise and
+    /// skin texture chain into wiggly clumps (0 = off; off by default: on face-lab
+    /// renders furrow lines are thick, both flanks plus hysteresis, and any useful
+    /// limit cost more recall than it gained precision).
+    double maxPixelsPerLength = 0.0;
     /// Lines closer than this are one line set. <= 0: clusterDistanceFace * face width (at least 4 px).
     double clusterDistance = 0;
     double clusterDistanceFace = 0.05;
