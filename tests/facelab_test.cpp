@@ -120,8 +120,12 @@ TEST(WrinkleFieldTest, FurrowsMatchTheirRecords) {
         return (1.0 - rig.neutral.uvs(v, 1)) * o.size;  // builtin: uv index == vertex index
     };
     for (const auto& r : wf.regions) {
-        if (r.family == WrinkleFamily::Forehead) EXPECT_LT(r.box.br().y, uvRow(19));
-        if (r.family == WrinkleFamily::Nasolabial) EXPECT_GT(r.box.y, uvRow(30));
+        if (r.family == WrinkleFamily::Forehead) {
+            EXPECT_LT(r.box.br().y, uvRow(19));
+        }
+        if (r.family == WrinkleFamily::Nasolabial) {
+            EXPECT_GT(r.box.y, uvRow(30));
+        }
     }
     // Activation: a smile scales crow's feet and nasolabial folds, not the forehead.
     const Eigen::Vector4d a = wrinkleActivation(rig.names, weightsOf(rig, "smile", 1.0), 0.25);

@@ -145,7 +145,9 @@ TEST(LaplacianSmoothing, FlattensNoiseKeepsPlanesAndRespectsWeights) {
     o.iterations = 20;
     const auto res = laplacianSmooth(noisy.vertices, noisy.triangles, noisy.vertices, o, w);
     for (int i = 0; i < plane.numVertices(); ++i)
-        if (w[i] == 0) EXPECT_EQ(res.values(i, 2), noisy.vertices(i, 2));
+        if (w[i] == 0) {
+            EXPECT_EQ(res.values(i, 2), noisy.vertices(i, 2));
+        }
     EXPECT_GT(res.maxChange, 0.0);
     EXPECT_THROW(laplacianSmooth(noisy.vertices, noisy.triangles, Eigen::MatrixXd(3, 3), o), InvalidInputError);
 }

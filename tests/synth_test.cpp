@@ -192,8 +192,8 @@ TEST(Synthesize, MaskLimitsTheWork) {
     const SynthResult r = synthesize(c.gradient, mask, c.set);
     cv::Mat outside;
     cv::bitwise_not(mask, outside);
-    EXPECT_EQ(cv::countNonZero(r.height != 0 & outside), 0);
-    EXPECT_GT(cv::countNonZero(r.height != 0 & mask), 20 * 16 / 2);
+    EXPECT_EQ(cv::countNonZero((r.height != 0) & outside), 0);
+    EXPECT_GT(cv::countNonZero((r.height != 0) & mask), 20 * 16 / 2);
     EXPECT_EQ(r.matchExemplar.at<int>(0, 0), -1);
     EXPECT_GE(r.matchExemplar.at<int>(20, 20), 0);
     EXPECT_LT(r.windows, 48 * 48);
