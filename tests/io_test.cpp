@@ -112,6 +112,11 @@ TEST_F(IoTest, FuzzFindingsAreCleanErrors) {
                                 "property float y\nproperty float z\nelement face 1\n"
                                 "property list uchar int vertex_indices\nend_header\n");
     EXPECT_THROW(readMesh((dir / "huge.ply").string()), InvalidInputError);  // refused, not allocated
+    // A vertex index far beyond any integer type (an undefined cast before the range check).
+    writeText(dir / "bigindex.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                    "property float z\nelement face 1\nproperty list uchar float vertex_indices\n"
+                                    "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 5.5e41\n");
+    EXPECT_THROW(readMesh((dir / "bigindex.ply").string()), InvalidInputError);
     // A number too large for a double made nlohmann throw out_of_range (an abort through the reader).
     writeText(dir / "overflow.json", "{\"fx\": 5555e555555555555555555555555555}");
     EXPECT_THROW(readJson((dir / "overflow.json").string()), InvalidInputError);

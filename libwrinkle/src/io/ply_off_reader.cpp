@@ -220,7 +220,8 @@ FaceMesh readPly(Reader& r) {
                     poly.clear();
                     for (int j = 0; j < static_cast<int>(c); ++j) {
                         const double v = value(p.type);
-                        if (v != std::floor(v)) r.fail("PLY vertex index is not an integer");
+                        // Range check before the cast (an out-of-range cast is undefined; found by fuzz_mesh).
+                        if (v != std::floor(v) || std::abs(v) > 2147483647.0) r.fail("PLY vertex index is not a valid integer");
                         poly.push_back(static_cast<long long>(v));
                     }
                     if (isFace && k == ilist) addPolygon(r, poly, nv, F);
