@@ -1,5 +1,6 @@
 // Light estimation and relit exemplars (see synth/light.hpp).
 #include "wrinkle/synth/light.hpp"
+#include "detail_robust_spread.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -129,12 +130,7 @@ double spreadOf(const ExemplarSet& s) {
             v.push_back(e.gx.at<float>(i));
             v.push_back(e.gy.at<float>(i));
         }
-    auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    const float med = *mid;
-    for (float& x : v) x = std::fabs(x - med);
-    std::nth_element(v.begin(), mid, v.end());
-    return 1.4826 * double(*mid);
+    return detail::robustSpread(std::move(v));
 }
 
 }  // namespace

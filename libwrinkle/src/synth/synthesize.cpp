@@ -1,6 +1,7 @@
 // Gradient-domain texture optimization, paper 3.3 Eq. 1 (EM after Kwatra et al.
 // 2005 with the paper's changes), coarse to fine over a pyramid.
 #include "wrinkle/synth/synthesize.hpp"
+#include "detail_robust_spread.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -25,16 +26,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// 1.4826 * MAD of the values (at most ~1M samples, strided).
-double robustSpread(std::vector<float> v) {
-    if (v.size() < 2) return 0.0;
-    auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    const float med = *mid;
-    for (float& x : v) x = std::fabs(x - med);
-    std::nth_element(v.begin(), mid, v.end());
-    return 1.4826 * double(*mid);
-}
+using detail::robustSpread;  // 1.4826 * MAD (at most ~1M samples, strided)
 
 // Resize a plane by 0.5^level with area averaging.
 cv::Mat downsample(const cv::Mat& m, int level) {
