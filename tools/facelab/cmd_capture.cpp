@@ -6,10 +6,12 @@
 #include "commands.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/capture_sequence.hpp"
+#include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
 
 namespace wrinkle::cli {
 
@@ -49,8 +51,8 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("capture", "render Kinect-like RGB-D: one frame, a TUM sequence or expression scan sets");
     struct Args {
         std::string rig = "builtin", out, mode = "frame", weights, trajectory = "smooth", expressions = "neutral,smile";
-        double yaw = 0, pitch = 0, roll = 0, distance = 0.7;
-        int frames = 30;
+        double yaw = 0, pitch = 0, roll = 0, distance = 0.7, focal = 0;
+        int frames = 30, width = 0, height = 0;
         bool noNoise = false, wrinkles = false;
         std::uint64_t seed = 1;
     };
@@ -64,6 +66,10 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--pitch", a->pitch, "frame: degrees")->capture_default_str();
     cmd->add_option("--roll", a->roll, "frame: degrees")->capture_default_str();
     cmd->add_option("--distance", a->distance, "head distance, metres")->capture_default_str();
+    cmd->add_option("--width", a->width, "image width, px (0 = Kinect 640)")->capture_default_str();
+    cmd->add_option("--height", a->height, "image height, px (0 = Kinect 480)")->capture_default_str();
+    cmd->add_option("--focal", a->focal, "focal length, px (0 = Kinect 525); principal point at the image centre")
+        ->capture_default_str();
     cmd->add_option("--frames", a->frames, "sequence: frame count")->capture_default_str();
     cmd->add_option("--trajectory", a->trajectory, "sequence: smooth or sweep")->check(CLI::IsMember({"smooth", "sweep"}))
         ->capture_default_str();
@@ -75,6 +81,14 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
         const Rig rig = loadRigSpec(a->rig);
         CaptureOptions co;
         co.depthNoise = co.rgbNoise = !a->noNoise;
+        if (a->width > 0 || a->height > 0 || a->focal > 0) {
+            Intrinsics& k = co.intrinsics;
+            if (a->width > 0) k.width = a->width;
+            if (a->height > 0) k.height = a->height;
+            if (a->focal > 0) k.fx = k.fy = a->focal;
+            k.cx = (k.width - 1) * 0.5;
+            k.cy = (k.height - 1) * 0.5;
+        }
         if (a->wrinkles) {
             WrinkleFieldOptions wo;
             wo.seed = a->seed;
@@ -106,6 +120,16 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
             j["seed"] = a->seed;
             j["provenance"] = provenance("facelab capture");
             writeJson(a->out + "/frame.json", j);
+            // What wrinkle-synth run needs for this photo: the camera (rig frame), the
+            // wrinkle-free mesh it was rendered from, its landmark vertices; and the truth.
+            writeJson(a->out + "/camera.json", toJson(captureCamera(fr)));
+            writeMesh(a->out + "/mesh.obj", capturedMesh(rig, w));
+            writeJson(a->out + "/landmark_vertices.json", rig.landmarkVertices);
+            if (co.wrinkles) {
+                ExrImage truth;
+                truth.add("h", heightInImage(rig.neutral, fr.clean, captureWrinkleHeight(rig, w, co)));
+                writeExr(a->out + "/true_height.exr", truth);
+            }
             // Preview: colour beside a depth visualization.
             cv::Mat vis(fr.depth.size(), CV_8UC3, cv::Scalar(0, 0, 0));
             double lo = 1e9, hi = 0;

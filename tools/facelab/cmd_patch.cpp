@@ -4,9 +4,11 @@
 
 #include "commands.hpp"
 #include "wrinkle/facelab/skin_patch.hpp"
+#include "wrinkle/facelab/skin_scan.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
 
 namespace wrinkle::cli {
 
@@ -15,6 +17,7 @@ void addPatchCommand(CLI::App& app, int& exitCode) {
     auto out = std::make_shared<std::string>();
     auto o = std::make_shared<SkinPatchOptions>();
     auto azimuth = std::make_shared<double>(-90.0), elevation = std::make_shared<double>(45.0);
+    auto scan = std::make_shared<bool>(false);
     cmd->add_option("-o,--out", *out, "output folder")->required();
     cmd->add_option("--size", o->size, "pixels")->capture_default_str();
     cmd->add_option("--mm-per-pixel", o->mmPerPixel)->capture_default_str();
@@ -27,6 +30,9 @@ void addPatchCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--exposure", o->exposure)->capture_default_str();
     cmd->add_option("--noise", o->photoNoiseSigma, "photo noise, 8-bit levels")->capture_default_str();
     cmd->add_option("--seed", o->seed)->capture_default_str();
+    cmd->add_flag("--scan", *scan,
+                  "also write the patch as a wrinkled scan for wrinkle-extract: scan.obj (M_e, mm; texture photo.png) "
+                  "and smooth.obj (the same sheet without wrinkles)");
     cmd->callback([=, &exitCode] {
         const double az = *azimuth * M_PI / 180.0, el = *elevation * M_PI / 180.0;
         o->towardLight = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
@@ -59,6 +65,11 @@ void addPatchCommand(CLI::App& app, int& exitCode) {
         }
         j["provenance"] = provenance("facelab patch");
         writeJson(*out + "/truth.json", j);
+        if (*scan) {
+            const SkinScan sc = makeSkinScan(p);
+            writeMesh(*out + "/scan.obj", sc.detail);
+            writeMesh(*out + "/smooth.obj", sc.smooth);
+        }
         // Preview: photo beside the height (grey, deepest furrow black).
         double lo, hi;
         cv::minMaxLoc(p.heightMm, &lo, &hi);

@@ -19,4 +19,5 @@ void addPatchCommand(CLI::App& app, int& exitCode);     // cmd_patch.cpp: flat s
 void addCaptureCommand(CLI::App& app, int& exitCode);   // cmd_capture.cpp: one RGB-D frame, TUM sequences, scan sets
 void addPreviewCommand(CLI::App& app, int& exitCode);   // cmd_preview.cpp: preview PNG of any mesh file
 void addExemplarsCommand(CLI::App& app, int& exitCode); // cmd_exemplars.cpp: the built-in exemplar set
+void addCompareCommand(CLI::App& app, int& exitCode);   // cmd_compare.cpp: score outputs against ground truth
 }  // namespace wrinkle::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
         wrinkle::cli::addCaptureCommand(app, exitCode);
         wrinkle::cli::addPreviewCommand(app, exitCode);
         wrinkle::cli::addExemplarsCommand(app, exitCode);
+        wrinkle::cli::addCompareCommand(app, exitCode);
         wrinkle::cli::parse(app, argc, argv);
         return exitCode;
     });
