@@ -54,10 +54,29 @@ stage patch "rendered skin photo with known wrinkles" "$tools/facelab" patch --o
 stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth "$out/patch/photo.png" \
   --exemplars "$exemplars" -o "$out/synth_height.exr" --preview "$out/synth_preview.png" --report "$out/synth_report.json"
 
-# Detection (paper 3.2) on a rendered face with wrinkles.
-stage capture_photo "rendered wrinkled face photo" "$tools/facelab" capture --rig builtin --mode frame --wrinkles \
-  --weights browRaiser=0.8 --out "$out/photo"
-stage detect "salient wrinkle regions" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" --out "$out/detect"
+# The whole offline stage (paper 3, Fig. 2) on a rendered photo of the built-in face
+# with ground-truth wrinkles (browRaiser deepens the forehead lines): facelab writes the
+# photo, the camera (camera.json), the wrinkle-free mesh it was rendered from (mesh.obj),
+# its landmark vertices and the true height at every pixel (true_height.exr);
+# wrinkle-synth run detects, synthesizes and displaces; facelab compare scores it.
+stage capture_photo "rendered wrinkled face photo (480x600)" "$tools/facelab" capture --rig builtin --mode frame \
+  --wrinkles --weights browRaiser=0.8 --width 480 --height 600 --focal 1150 --distance 0.55 --out "$out/photo"
+stage detect "salient wrinkle regions (dlib landmarks)" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" \
+  --out "$out/detect"
+run_synth() {  # $1 = stage suffix, $2 = exemplar folder, $3 = description
+  stage "run$1" "photo -> detect -> synthesize -> displace ($3)" "$tools/wrinkle-synth" run --image "$out/photo/rgb.png" \
+    --mesh "$out/photo/mesh.obj" --camera "$out/photo/camera.json" --landmark-vertices "$out/photo/landmark_vertices.json" \
+    --exemplars "$2" --out "$out/run$1" --preview
+  stage "score_run$1" "synthesized vs true height ($3)" "$tools/facelab" compare --height "$out/run$1/height.exr" \
+    --true-height "$out/photo/true_height.exr" --report "$out/run$1/score.json" --picture "$out/run$1/comparison.png" \
+    --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --camera "$out/photo/camera.json"
+}
+run_synth "" "$exemplars" "built-in exemplars"
+if [ -d "$out/exemplars_lps" ]; then run_synth _lps "$out/exemplars_lps" "Lee Perry-Smith exemplars"; fi
+if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
+  stage detect_biden "salient wrinkle regions on the Biden portrait" "$tools/wrinkle-synth" detect \
+    --image "$data/photos/biden.jpg" --out "$out/detect_biden"
+fi
 
 # Personalized rig (paper 4) from rendered RGB-D scan sets, then tracking (4.1).
 stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig builtin --mode scans \
@@ -65,8 +84,12 @@ stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture -
 stage rig "personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" --out "$out/rig"
 stage sequence "rendered RGB-D performance (90 frames)" "$tools/facelab" capture --rig builtin --mode sequence \
   --frames 90 --out "$out/sequence"
+stage score_rig "built rig vs the true face" "$tools/facelab" compare --rig "$out/rig" --true-rig builtin \
+  --report "$out/rig/score.json"
 stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
   --out "$out/track" --preview --frames 90
+stage score_track "tracked vs true weights and head pose" "$tools/facelab" compare --tracking "$out/track/tracking.csv" \
+  --true-sequence "$out/sequence" --report "$out/track/score.json"
 
 # ---- index.html --------------------------------------------------------------
 {
@@ -79,12 +102,19 @@ stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig bui
     echo "<tr><td>$n</td><td>$d</td><td>$s</td><td>$st</td></tr>"
   done <"$out/stages.tsv"
   echo '</table>'
+  echo '<h2>Against the ground truth</h2><p>The face lab knows what it rendered: the true wrinkle height at every photo'
+  echo 'pixel, the true rig and the true weights and head pose of the performance. <code>facelab compare</code> scores'
+  echo 'the outputs (JSON beside each: run*/score.json, rig/score.json, track/score.json).</p>'
+  while IFS=$'\t' read -r n d s st; do
+    case "$n" in score_*) echo "<h3>$d</h3><pre>$(sed 's/&/\&amp;/g; s/</\&lt;/g' "$out/$n.log")</pre>" ;; esac
+  done <"$out/stages.tsv"
   echo '<h2>What each stage reported</h2>'
   while IFS=$'\t' read -r n d s st; do
     echo "<h3>$n</h3><pre>$(tail -n 15 "$out/$n.log" | sed 's/&/\&amp;/g; s/</\&lt;/g')</pre>"
   done <"$out/stages.tsv"
   echo '<h2>Pictures</h2>'
-  find "$out" \( -name '*preview*.png' -o -name '*overlay*.png' \) -not -path '*/track/preview/*' | sort | while read -r p; do
+  find "$out" \( -name '*preview*.png' -o -name '*overlay*.png' -o -name 'comparison.png' \) -not -path '*/track/preview/*' \
+    | sort | while read -r p; do
     rel=${p#"$out"/}
     echo "<h3>$rel</h3><img src=\"$rel\" alt=\"$rel\">"
   done
@@ -93,5 +123,8 @@ stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig bui
   echo '<p>Credits: ICT Face Model (c) 2020 USC ICT, MIT; Lee Perry-Smith head scan, CC BY 3.0 (triplegangers.com).</p></body></html>'
 } >"$out/index.html.tmp"
 mv "$out/index.html.tmp" "$out/index.html"
+# The README's picture (docs/demo.png) is this run's comparison picture: photo | true
+# height | synthesized height | wrinkled mesh in the photo's camera (facelab compare).
+if [ -f "$out/run/comparison.png" ]; then cp "$out/run/comparison.png" "$out/demo.png"; fi
 echo "demo: results in $out (open $out/index.html)"
 exit $failed
