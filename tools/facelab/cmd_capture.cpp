@@ -48,7 +48,10 @@ std::vector<std::string> splitList(const std::string& text) {
 }  // namespace
 
 void addCaptureCommand(CLI::App& app, int& exitCode) {
-    auto* cmd = app.add_subcommand("capture", "render Kinect-like RGB-D: one frame, a TUM sequence or expression scan sets");
+    auto* cmd = app.add_subcommand(
+        "capture", "render Kinect-like RGB-D: one frame (rgb.png, depth.png, frame.json, and for wrinkle-synth run "
+                   "camera.json, mesh.obj, landmark_vertices.json, true_height.exr with --wrinkles), a TUM sequence "
+                   "or expression scan sets");
     struct Args {
         std::string rig = "builtin", out, mode = "frame", weights, trajectory = "smooth", expressions = "neutral,smile";
         double yaw = 0, pitch = 0, roll = 0, distance = 0.7, focal = 0;
