@@ -1,7 +1,10 @@
 // Tracker benchmark: accuracy on a rendered performance with Kinect-like noise
 // (ground truth known) and per-stage speed at 640x480 with rigs of 20 and 57
 // blendshapes, one thread. Not run by ctest.
-//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--ict DIR]
+//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--seed S] [--ict DIR]
+//               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
+// --diagnose: per-shape conditioning against rigid motion and the other shapes,
+// per-frame weight / rotation errors (fast turn marked T), per-shape errors.
 #include <opencv2/core.hpp>
 
 #include <chrono>
@@ -10,6 +13,8 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+
+#include <Eigen/Eigenvalues>
 
 #include "track_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
@@ -42,12 +47,14 @@ Rig withShapes(const Rig& base, int count) {
 bool gNoise = true;
 TrackerOptions gOpt;
 double gFastTurn = 30;
+unsigned gSeed = 7;
 
 void accuracy(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt) {
     test::PerformanceOptions po;
     po.frames = frames;
     po.noise = gNoise;
     po.fastTurnDeg = gFastTurn;
+    po.seed = gSeed;
     test::Performance perf(rig, po);
     Tracker tracker(rig, opt);
     test::TrackScore score;
@@ -113,12 +120,112 @@ void speed(const Rig& rig, const std::string& label, int frames) {
                 cpu * k, 1000.0 / (cpu * k), n);
 }
 
+
+// Diagnostics (--diagnose): how well depth separates the rig's shapes from each other
+// and from rigid head motion, and where the tracker's errors come from.
+void conditioning(const Rig& rig, const std::string& label) {
+    // Point-to-plane Jacobian rows of front-facing vertices (normal z > 0.3), mm:
+    // 6 rigid columns (rotation about the head origin, translation), then the shapes.
+    const double mm = millimetresPerUnit(rig.neutral.units);
+    const Eigen::MatrixX3d N = rig.neutral.hasNormals() ? rig.neutral.normals
+                                                        : computeVertexNormals(rig.neutral.vertices, rig.neutral.triangles);
+    const int n = rig.numShapes();
+    std::vector<int> vis;
+    for (int v = 0; v < rig.numVertices(); v += 3)
+        if (N(v, 2) > 0.3) vis.push_back(v);
+    Eigen::MatrixXd J(vis.size(), 6 + n);
+    for (size_t r = 0; r < vis.size(); ++r) {
+        const int v = vis[r];
+        const Eigen::Vector3d x = mm * rig.neutral.vertices.row(v).transpose(), nv = N.row(v).transpose();
+        J.block<1, 3>(r, 0) = (x.cross(nv) * (M_PI / 180)).transpose();  // mm per degree
+        J.block<1, 3>(r, 3) = nv.transpose();                             // mm per mm
+        for (int i = 0; i < n; ++i) J(r, 6 + i) = mm * nv.dot(rig.deltas[i].row(v).transpose());
+    }
+    // Each shape column: how much of it a rigid motion or the other shapes explain.
+    Eigen::MatrixXd Jn = J;
+    for (int c = 0; c < J.cols(); ++c) Jn.col(c) /= std::max(1e-12, J.col(c).norm());
+    std::printf("conditioning %s: %zu front vertices\n", label.c_str(), vis.size());
+    const Eigen::MatrixXd Rg = Jn.leftCols(6);
+    for (int i = 0; i < n; ++i) {
+        const Eigen::VectorXd b = Jn.col(6 + i);
+        const Eigen::VectorXd pr = Rg * Rg.colPivHouseholderQr().solve(b);
+        Eigen::MatrixXd others(J.rows(), 5 + n);
+        others << Rg, Jn.middleCols(6, i), Jn.rightCols(n - 1 - i);
+        const Eigen::VectorXd po = others * others.colPivHouseholderQr().solve(b);
+        int best = -1;
+        double bc = 0;
+        for (int k = 0; k < n; ++k)
+            if (k != i && std::abs(b.dot(Jn.col(6 + k))) > std::abs(bc)) bc = b.dot(Jn.col(6 + k)), best = k;
+        std::printf("  %-22s rms %.2f mm/unit; explained by rigid %.3f, by rigid+others %.3f; most similar %s (cos %+.3f)\n",
+                    rig.names[i].c_str(), J.col(6 + i).norm() / std::sqrt(double(J.rows())), pr.norm(), po.norm(),
+                    best >= 0 ? rig.names[best].c_str() : "-", bc);
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Jn.transpose() * Jn);
+    std::printf("  eigenvalues of the normalized [rigid | shapes] Gram (smallest 6): ");
+    for (int k = 0; k < std::min<int>(6, es.eigenvalues().size()); ++k) std::printf("%.4f ", es.eigenvalues()[k]);
+    std::printf("\n");
+}
+
+void diagnose(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt) {
+    conditioning(rig, label);
+    test::PerformanceOptions po;
+    po.frames = frames;
+    po.noise = gNoise;
+    po.fastTurnDeg = gFastTurn;
+    po.seed = gSeed;
+    test::Performance perf(rig, po);
+    Tracker tracker(rig, opt);
+    const int n = rig.numShapes();
+    Eigen::VectorXd shapeAbs = Eigen::VectorXd::Zero(n), shapeSigned = Eigen::VectorXd::Zero(n);
+    const double T = frames / po.fps, t0 = 0.5 * T - po.fastTurnSeconds, t1 = t0 + 2 * po.fastTurnSeconds;
+    double rotTurn = 0, rotRest = 0, rawTurn = 0, rawRest = 0, wTurn = 0, wRest = 0;
+    int nTurn = 0, nRest = 0;
+    Eigen::Vector3d axisErr = Eigen::Vector3d::Zero();  // mean signed rotation error in the head frame (deg)
+    std::printf("diagnose %s: active shapes:", label.c_str());
+    for (int a : perf.activeShapes()) std::printf(" %s", rig.names[a].c_str());
+    std::printf("\n  frame  t      wMAE   rot(deg) raw(deg) trans(mm) err axis (head frame, deg)\n");
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult r = tracker.track(perf.frame(i));
+        const Eigen::VectorXd e = r.weights - perf.weights(i);
+        shapeAbs += e.cwiseAbs();
+        shapeSigned += e;
+        const Pose gt = perf.pose(i);
+        const Eigen::AngleAxisd ea(gt.linear().transpose() * r.pose.linear());
+        const Eigen::Vector3d ev = ea.axis() * ea.angle() * 180 / M_PI;
+        axisErr += ev;
+        const double rd = ea.angle() * 180 / M_PI;
+        const double raw = Eigen::AngleAxisd(r.rawPose.linear() * gt.linear().transpose()).angle() * 180 / M_PI;
+        const double t = i / po.fps;
+        const bool turn = t > t0 && t < t1;
+        (turn ? rotTurn : rotRest) += rd;
+        (turn ? rawTurn : rawRest) += raw;
+        (turn ? wTurn : wRest) += e.cwiseAbs().mean();
+        ++(turn ? nTurn : nRest);
+        if (i % 10 == 0 || (turn && i % 2 == 0))
+            std::printf("  %4d %6.2f %s %.4f %7.3f %7.3f %7.3f   %+.2f %+.2f %+.2f\n", i, t, turn ? "T" : " ",
+                        e.cwiseAbs().mean(), rd, raw, (r.pose.translation() - gt.translation()).norm() * 1000, ev.x(),
+                        ev.y(), ev.z());
+    }
+    std::printf("  rotation: fast turn %.3f deg (raw %.3f) over %d frames, rest %.3f deg (raw %.3f); weight MAE turn %.4f, "
+                "rest %.4f; mean signed rotation error (head axes) %+.3f %+.3f %+.3f deg\n",
+                rotTurn / std::max(1, nTurn), rawTurn / std::max(1, nTurn), nTurn, rotRest / std::max(1, nRest),
+                rawRest / std::max(1, nRest), wTurn / std::max(1, nTurn), wRest / std::max(1, nRest),
+                axisErr.x() / frames, axisErr.y() / frames, axisErr.z() / frames);
+    std::printf("  per-shape weight error (mean |e|, mean e):\n");
+    for (int k = 0; k < n; ++k)
+        if (shapeAbs[k] / frames > 0.01)
+            std::printf("    %-22s %.4f %+.4f%s\n", rig.names[k].c_str(), shapeAbs[k] / frames, shapeSigned[k] / frames,
+                        std::find(perf.activeShapes().begin(), perf.activeShapes().end(), k) != perf.activeShapes().end()
+                            ? " (active)"
+                            : "");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     cv::setNumThreads(1);
     int frames = 300;
-    bool doAcc = true, doSpeed = true;
+    bool doAcc = true, doSpeed = true, doDiag = false;
     std::string ict = std::string(WRINKLE_SOURCE_DIR) + "/../shared/data/ict-facekit";
     TrackerOptions topt;
     for (int i = 1; i < argc; ++i) {
@@ -137,18 +244,28 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--gate") && i + 1 < argc) topt.smoothing.maxDeviation = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--reg") && i + 1 < argc) topt.regularization = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fit-iterations") && i + 1 < argc) topt.fitIterations = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--joint") && i + 1 < argc) topt.jointIterations = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--sparsity") && i + 1 < argc) topt.sparsity = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) gSeed = static_cast<unsigned>(std::atoi(argv[++i]));
+        if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--accuracy-only")) doSpeed = false;
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
+        else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
     }
     gOpt = topt;
     const Rig face = builtinFace();
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;
     if (haveIct) ictRig = loadIctRig(ict);
+    if (doDiag) {
+        diagnose(face, "built-in face", frames, topt);
+        if (haveIct) diagnose(ictRig, "ICT-FaceKit (57)", frames, topt);
+        return 0;
+    }
     if (doAcc) {
         accuracy(face, "built-in face", frames, topt);
         if (haveIct) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt);

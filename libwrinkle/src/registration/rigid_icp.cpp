@@ -7,7 +7,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "capture/detail_depth_normal.hpp"
+#include "detail/projective_match.hpp"
 #include "wrinkle/capture/depth_points.hpp"
 #include "wrinkle/error.hpp"
 
@@ -68,7 +68,6 @@ ProjectiveIcpResult runIcp(const Eigen::Vector3f* src, const Eigen::Vector3f* sr
         const int iters = o.iterations.empty() ? 10
                                                : o.iterations[std::min<size_t>(level, o.iterations.size() - 1)];
         const detail::FastIntrinsics fk(k);
-        const float fx = fk.fx, fy = fk.fy, cx = fk.cx, cy = fk.cy;
         const float jump = target.maxDepthJump();
         bool levelConverged = false;
         for (int it = 0; it < iters; ++it) {
@@ -78,20 +77,10 @@ ProjectiveIcpResult runIcp(const Eigen::Vector3f* src, const Eigen::Vector3f* sr
             corr.clear();
             for (size_t i = 0; i < n; ++i) {
                 const Eigen::Vector3f p = R * src[i] + t;
-                if (!(p.z() > 0)) continue;
-                const float iz = 1.f / p.z();
-                const int u = static_cast<int>(std::floor(fx * p.x() * iz + cx + 0.5f));
-                const int v = static_cast<int>(std::floor(fy * p.y() * iz + cy + 0.5f));
-                if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
-                const float z = depth.ptr<float>(v)[u];
-                if (!(z > 0)) continue;
-                const Eigen::Vector3f q = fk.unproject(u, v, z);
-                const Eigen::Vector3f d = p - q;
-                if (d.squaredNorm() > gate * gate) continue;
-                Eigen::Vector3f m;
-                if (!detail::fastNormal(depth, fk, u, v, z, jump, m)) continue;
+                Eigen::Vector3f q, m;
+                if (!detail::projectiveMatch(depth, fk, p, gate * gate, jump, q, m)) continue;
                 if (srcN && (R * srcN[i]).dot(m) < cosGate) continue;
-                corr.push_back({p, m, m.dot(d)});
+                corr.push_back({p, m, m.dot(p - q)});
             }
             float thr = gate;
             if (o.outlierSigmas > 0 && corr.size() >= 8) {

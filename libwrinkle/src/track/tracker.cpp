@@ -1,6 +1,8 @@
 // The per-frame tracker (paper 4.1): smoothing -> rigid ICP -> pose filter -> NNLS weights -> E.
 #include "wrinkle/track/tracker.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,7 +10,7 @@
 #include <random>
 #include <sstream>
 
-#include "capture/detail_depth_normal.hpp"
+#include "detail/projective_match.hpp"
 #include "wrinkle/capture/depth_points.hpp"
 #include "wrinkle/capture/face_crop.hpp"
 #include "wrinkle/error.hpp"
@@ -137,45 +139,50 @@ struct Tracker::Impl {
         return c;
     }
 
-    // Weight fit by NNLS on projective point-to-plane correspondences (+ landmarks).
-    void fitWeights(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, const Frame& frame,
-                    const cv::Rect& roi, TrackResult& r) {
+    // Weight fit by NNLS on projective point-to-plane correspondences (+ landmarks),
+    // jointly with a pose update when `solvePose` (then `pose` is refined in place).
+    //
+    // Joint solve: one Gauss-Newton step of min ||J_a (alpha - alpha0) + J_p xi + r0||^2
+    // (+ landmarks, temporal and ridge terms) over the 6 pose increments xi
+    // (rotation vector, translation, camera frame) and the weights. The pose block
+    // is eliminated by its Schur complement, NNLS solves the reduced n x n problem
+    // with the bounds, and xi follows by back substitution. Measured on the
+    // built-in face (whose jaw / mouth sideways shapes are 91 % explained by a
+    // rigid motion, track_bench --diagnose): alternating ICP (weights fixed) and
+    // NNLS (pose fixed) stalls along these coupled directions, 0.57 deg mean
+    // rotation error even without noise; the joint step does not.
+    void fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& pose, const Frame& frame, const cv::Rect& roi,
+                    TrackResult& r, int iterations, bool solvePose) {
         const Eigen::VectorXd& prev = alphaFrame;
-        const Eigen::Matrix3f R = pose.linear().cast<float>();
-        const Eigen::Matrix3f Rt = R.transpose();
-        const Eigen::Vector3f t = pose.translation().cast<float>();
         const detail::FastIntrinsics fk(k);
-        const float fx = fk.fx, fy = fk.fy, cx = fk.cx, cy = fk.cy;
         const float gate2 = static_cast<float>(opt.maxCorrespondenceDistance * opt.maxCorrespondenceDistance);
         const int S = static_cast<int>(fit.index.size());
-        RowMatrixXf J(S, n);
+        const int P = solvePose ? 6 : 0, D = P + n;
+        RowMatrixXf J(S, D);  // [pose | weights], mm per (rad, m | unit weight)
         Eigen::VectorXf r0(S);
         std::vector<float> absr;
         NnlsOptions no;
         no.upperBound = opt.upperBound;
-        for (int it = 0; it < opt.fitIterations; ++it) {
+        for (int it = 0; it < iterations; ++it) {
             auto t0 = Clock::now();
+            const Eigen::Matrix3f R = pose.linear().cast<float>();
+            const Eigen::Matrix3f Rt = R.transpose();
+            const Eigen::Vector3f t = pose.translation().cast<float>();
             fit.update(alpha);
             int C = 0;
             for (int j = 0; j < S; ++j) {
                 const Eigen::Vector3f p = R * fit.positions[j] + t;
-                if (!(p.z() > 0)) continue;
-                const float iz = 1.f / p.z();
-                const int u = static_cast<int>(std::floor(fx * p.x() * iz + cx + 0.5f));
-                const int v = static_cast<int>(std::floor(fy * p.y() * iz + cy + 0.5f));
-                if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
-                const float z = depth.ptr<float>(v)[u];
-                if (!(z > 0)) continue;
-                const Eigen::Vector3f q = fk.unproject(u, v, z);
-                const Eigen::Vector3f d = p - q;
-                if (d.squaredNorm() > gate2) continue;
-                Eigen::Vector3f m;
-                if (!detail::fastNormal(depth, fk, u, v, z, 0.02f, m)) continue;
+                Eigen::Vector3f q, m;
+                if (!detail::projectiveMatch(depth, fk, p, gate2, 0.02f, q, m)) continue;
                 if ((R * fit.normals[j]).dot(m) < 0.5f) continue;
                 const Eigen::Vector3f mr = Rt * m * 1000.0f;  // mm per metre of model displacement
-                J.row(C) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
-                           mr.z() * fit.deltas.row(3 * j + 2);
-                r0[C] = 1000.0f * m.dot(d);
+                if (P) {
+                    J.row(C).head<3>() = 1000.0f * p.cross(m).transpose();
+                    J.row(C).segment<3>(3) = 1000.0f * m.transpose();
+                }
+                J.row(C).tail(n) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
+                                   mr.z() * fit.deltas.row(3 * j + 2);
+                r0[C] = 1000.0f * m.dot(p - q);
                 ++C;
             }
             // Robust gate on the residuals (MAD), floor 1.5 mm.
@@ -196,36 +203,66 @@ struct Tracker::Impl {
             }
             r.fitCorrespondences = kept;
             r.fitRmse = kept > 0 ? std::sqrt(sse / kept) / 1000.0 : 0.0;
-            if (kept < n + 10) {
+            if (kept < D + 10) {
                 r.timings.correspondences += msSince(t0);
                 break;
             }
+            // Normal equations of [xi; alpha] with right side J^T (J_a alpha0 - r0).
             const auto Jk = J.topRows(kept);
-            const Eigen::VectorXf af = alpha.cast<float>();
-            Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(n, n);
+            Eigen::VectorXf x0 = Eigen::VectorXf::Zero(D);
+            x0.tail(n) = alpha.cast<float>();
+            Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(D, D);
             Gf.selfadjointView<Eigen::Lower>().rankUpdate(Jk.transpose());
             Eigen::MatrixXd G = Gf.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>() / kept;
-            Eigen::VectorXd h = (Jk.transpose() * (Jk * af - r0.head(kept))).cast<double>() / kept;
+            Eigen::VectorXd h = (Jk.transpose() * (Jk * x0 - r0.head(kept))).cast<double>() / kept;
             if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
                 frame.landmarks.size() == rig.landmarkVertices.size())
-                addLandmarks(frame, pose, roi, G, h);
+                addLandmarks(frame, pose, roi, P, G, h);
             r.timings.correspondences += msSince(t0);
             t0 = Clock::now();
-            G.diagonal().array() += opt.smoothness + opt.regularization;
-            h += opt.smoothness * prev;
-            const NnlsResult sol = solveNnlsGram(G, h, no, alpha);
+            G.bottomRightCorner(n, n).diagonal().array() += opt.smoothness + opt.regularization;
+            h.tail(n) += opt.smoothness * prev;
+            h.tail(n).array() -= opt.sparsity;  // L1 on alpha >= 0 is linear: lambda_1 * sum(alpha)
+            Eigen::MatrixXd Gr = G.bottomRightCorner(n, n);
+            Eigen::VectorXd hr = h.tail(n);
+            Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt;
+            if (P) {
+                Eigen::Matrix<double, 6, 6> Gpp = G.topLeftCorner<6, 6>();
+                Gpp.diagonal().array() += 1e-9 * std::max(1.0, Gpp.diagonal().maxCoeff());
+                ldlt.compute(Gpp);
+                const Eigen::Matrix<double, 6, Eigen::Dynamic> X = ldlt.solve(G.topRightCorner(6, n));
+                Gr.noalias() -= G.bottomLeftCorner(n, 6) * X;
+                Gr = 0.5 * (Gr + Gr.transpose()).eval();
+                hr.noalias() -= X.transpose() * h.head<6>();
+            }
+            const NnlsResult sol = solveNnlsGram(Gr, hr, no, alpha);
             r.nnlsSolves += sol.iterations;
-            alpha = sol.x;
+            if (sol.x.allFinite()) alpha = sol.x;
+            if (P) {
+                const Eigen::Matrix<double, 6, 1> xi =
+                    ldlt.solve(Eigen::Matrix<double, 6, 1>(h.head<6>() - G.topRightCorner(6, n) * alpha));
+                const double angle = xi.head<3>().norm();
+                // A step larger than any plausible correction is a bad linearization: keep the pose.
+                if (xi.allFinite() && angle < 5.0 * M_PI / 180.0 && xi.tail<3>().norm() < 0.02) {
+                    Pose delta = Pose::Identity();
+                    if (angle > 0) delta.linear() = Eigen::AngleAxisd(angle, xi.head<3>() / angle).toRotationMatrix();
+                    delta.translation() = xi.tail<3>();
+                    pose = delta * pose;
+                }
+            }
             r.timings.nnls += msSince(t0);
         }
     }
 
     // 2D landmark term, linearized at the current weights: pixels, full-image coordinates.
-    void addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect&, Eigen::MatrixXd& G, Eigen::VectorXd& h) {
+    // With P = 6 the first 6 columns are the pose increments (rotation vector,
+    // translation) of the joint solve.
+    void addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect&, int P, Eigen::MatrixXd& G,
+                      Eigen::VectorXd& h) {
         const Intrinsics& k = frame.intrinsics;
         const Eigen::Matrix3d R = pose.linear();
         const int L = static_cast<int>(rig.landmarkVertices.size());
-        Eigen::MatrixXd A(2 * L, n);
+        Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * L, P + n);
         Eigen::VectorXd b(2 * L);
         int rows = 0;
         for (int l = 0; l < L; ++l) {
@@ -242,7 +279,13 @@ struct Tracker::Impl {
             for (int i = 0; i < n; ++i) Bv.col(i) = s * (R * rig.deltas[i].row(v).transpose());
             const Eigen::Matrix<double, 2, Eigen::Dynamic> Jl = Jp * Bv;
             const Eigen::Vector2d res = k.project(p) - obs;
-            A.middleRows(rows, 2) = Jl;
+            A.block(rows, P, 2, n) = Jl;
+            if (P) {  // p + w x p + v: d p / d w = -[p]x, d p / d v = I
+                Eigen::Matrix3d px;
+                px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+                A.block<2, 3>(rows, 0) = -Jp * px;
+                A.block<2, 3>(rows, 3) = Jp;
+            }
             b.segment(rows, 2) = Jl * alpha - res;
             rows += 2;
         }
@@ -406,8 +449,13 @@ TrackResult Tracker::track(const Frame& frame) {
     }
     r.timings.icp = msSince(t0);
     const Intrinsics kr = Impl::cropped(m.K, roi);
-    m.fitWeights(depth, kr, pose, frame, roi, r);
-    if (!m.opt.rigidIcpOnly && m.opt.poseRefinements > 0) {
+    if (m.opt.jointIterations > 0) {
+        // Pose and weights together (see fitWeights), after the ICP's coarse-to-fine pose.
+        m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.jointIterations, true);
+    } else {
+        m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
+    }
+    if (m.opt.jointIterations <= 0 && !m.opt.rigidIcpOnly && m.opt.poseRefinements > 0) {
         // Alternate: pose with the new expression (full resolution, warm), then weights again.
         const DepthPyramid fine(depth, kr, 1);
         ProjectiveIcpOptions ro = m.opt.icp;
@@ -422,7 +470,7 @@ TrackResult Tracker::track(const Frame& frame) {
             r.icp.iterations += ri.iterations;
             r.icp.rmse = ri.rmse;
             r.icp.correspondences = ri.correspondences;
-            m.fitWeights(depth, kr, pose, frame, roi, r);
+            m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
         }
     }
     // Commit the state.

@@ -58,10 +58,24 @@ struct TrackerOptions {
     /// on rigs whose rigid set is a thin border (the built-in face) or tiny (ICT: 24).
     bool rigidIcpOnly = false;
     int poseRefinements = 1;           ///< extra (ICP at full resolution + weight fit) rounds per frame
-    int fitIterations = 1;             ///< correspondence <-> NNLS rounds per pose estimate
+    int fitIterations = 1;             ///< correspondence <-> NNLS rounds per pose estimate (jointIterations 0)
+    /// > 0: after the ICP, this many rounds of correspondences + one joint
+    /// Gauss-Newton step of pose and weights (pose eliminated by its Schur
+    /// complement, NNLS on the weights); replaces poseRefinements / fitIterations.
+    /// 0: alternate ICP (weights fixed) and NNLS (pose fixed) instead.
+    int jointIterations = 3;
     double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
     double smoothness = 0.1;           ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
     double regularization = 0.02;      ///< lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0)
+    /// lambda_1, mm^2: sum(alpha), an L1 prior (linear since alpha >= 0). The paper
+    /// has none; depth alone cannot tell near-collinear shapes apart (built-in
+    /// smile / grin: cosine 0.91, mostly tangential lip motion) and the ridge
+    /// term splits the weight between them, while noise leaks into invisible
+    /// shapes (eye blinks) that alpha >= 0 cannot cancel. Measured on 300-frame
+    /// Kinect-noise performances (track_bench): 0.01 lowers the weight error from
+    /// 0.052 to 0.034 (built-in, seed 7), 0.059 to 0.048 (seed 11), 0.039 to 0.023
+    /// (ICT) with vertex and pose errors unchanged; 0.03 and more start to hurt.
+    double sparsity = 0.01;
     double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
