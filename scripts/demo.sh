@@ -37,9 +37,16 @@ if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
   WRINKLE_DATA_DIR=$data stage ict "ICT-FaceKit rig + preview" "$tools/facelab" face --rig ict --expression mouthSmile_L --out "$out/ict"
 fi
 
-# Exemplars (paper 3.1): the built-in wrinkled skin crop, six rotations; with real
-# data also the Lee Perry-Smith scan (base mesh + displacement map route).
-stage exemplars "built-in exemplar set (6 rotations)" "$tools/facelab" exemplars --out "$out/exemplars"
+# Exemplars (paper 3.1): from a built-in wrinkled scan, six rotations; with real data
+# also from the Lee Perry-Smith scan (base mesh + displacement map route).
+# The built-in scan is the skin patch of the built-in exemplar set written as a wrinkled
+# mesh (M_e) with its photo as the texture (T_e) and the unwrinkled sheet as the smooth
+# face; wrinkle-extract measures, bakes, crops and rotates it like a real scan.
+stage scan "built-in wrinkled skin scan (mesh + texture)" "$tools/facelab" patch --size 256 --wrinkles 7 \
+  --seed 20140816 --scan --out "$out/scan"
+stage exemplars "exemplar set from the scan (6 rotations)" "$tools/wrinkle-extract" --mesh "$out/scan/scan.obj" \
+  --texture "$out/scan/photo.png" --smooth "$out/scan/smooth.obj" --units mm --resolution 256 \
+  --crop forehead=0,0,256,256 --out "$out/exemplars" --preview
 exemplars="$out/exemplars"
 if [ -n "$data" ] && [ -d "$data/leeperrysmith" ]; then
   lps="$data/leeperrysmith"
@@ -71,7 +78,7 @@ run_synth() {  # $1 = stage suffix, $2 = exemplar folder, $3 = description
     --true-height "$out/photo/true_height.exr" --report "$out/run$1/score.json" --picture "$out/run$1/comparison.png" \
     --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --camera "$out/photo/camera.json"
 }
-run_synth "" "$exemplars" "built-in exemplars"
+run_synth "" "$exemplars" "exemplars of the built-in scan"
 if [ -d "$out/exemplars_lps" ]; then run_synth _lps "$out/exemplars_lps" "Lee Perry-Smith exemplars"; fi
 if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
   stage detect_biden "salient wrinkle regions on the Biden portrait" "$tools/wrinkle-synth" detect \

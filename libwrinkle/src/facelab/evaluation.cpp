@@ -351,7 +351,13 @@ TrackComparison compareTracks(const WeightTrack& tracked, const WeightTrack& tru
         if (it != truth.timestamps.end() && std::abs(*it - tracked.timestamps[i]) <= timeToleranceS)
             frames.emplace_back(static_cast<int>(i), static_cast<int>(it - truth.timestamps.begin()));
     }
-    if (frames.empty()) throw InvalidInputError("compareTracks: no frame timestamp in common");
+    if (frames.empty()) {
+        int good = 0;
+        for (const auto& st : tracked.status) good += st == "ok" || st == "init";
+        throw InvalidInputError("compareTracks: no frame to compare: " + std::to_string(tracked.timestamps.size()) +
+                                " tracked frames, " + std::to_string(trackedOnly ? good : int(tracked.timestamps.size())) +
+                                " of them usable (status ok/init), none at a truth timestamp");
+    }
     TrackComparison c;
     c.frames = static_cast<int>(frames.size());
     c.shapes = static_cast<int>(cols.size());
