@@ -29,6 +29,8 @@ struct PerformanceOptions {
     bool noise = true;
     unsigned seed = 7;
     int dropEvery = 0;            // > 0: every n-th frame is delivered as kDropped
+    std::vector<int> shapes;      // the shapes that move (empty: activeShapes chosen at random)
+    double landmarkNoisePx = -1;  // >= 0: frames carry the rig's 2D landmarks (true projection + this Gaussian sigma)
 };
 
 class Performance {
@@ -40,6 +42,7 @@ public:
         for (int i = 0; i < rig.numShapes(); ++i) all[i] = i;
         std::shuffle(all.begin(), all.end(), rng);
         active_.assign(all.begin(), all.begin() + std::min<int>(o.activeShapes, rig.numShapes()));
+        if (!o.shapes.empty()) active_ = o.shapes;
         for (size_t a = 0; a < active_.size(); ++a) {
             phase_.push_back(U(rng) * 2 * M_PI);
             period_.push_back(1.5 + 2.5 * U(rng));
@@ -107,6 +110,15 @@ public:
         f.rgb = rr.rgb;
         f.depth = o_.noise ? applyKinectNoise(rr.depth, rr.normals, k, KinectNoiseOptions{}, o_.seed * 100003u + i)
                            : rr.depth;
+        if (o_.landmarkNoisePx >= 0) {  // a landmark detector's output: true projections + pixel noise
+            std::mt19937 rng(o_.seed * 7919u + static_cast<unsigned>(i));
+            std::normal_distribution<double> N(0.0, std::max(1e-9, o_.landmarkNoisePx));
+            for (int v : rig_.landmarkVertices) {
+                const Eigen::Vector3d p = cam.worldToCamera * (s_ * E.row(v).transpose());
+                const Eigen::Vector2d e = o_.landmarkNoisePx > 0 ? Eigen::Vector2d(N(rng), N(rng)) : Eigen::Vector2d::Zero();
+                f.landmarks.push_back(k.project(p) + e);
+            }
+        }
         return f;
     }
 

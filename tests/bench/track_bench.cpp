@@ -1,7 +1,7 @@
 // Tracker benchmark: accuracy on a rendered performance with Kinect-like noise
 // (ground truth known) and per-stage speed at 640x480 with rigs of 20 and 57
 // blendshapes, one thread. Not run by ctest.
-//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--seed S] [--ict DIR]
+//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--seed S] [--landmarks PX] [--ict DIR]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
@@ -48,6 +48,7 @@ bool gNoise = true;
 TrackerOptions gOpt;
 double gFastTurn = 30;
 unsigned gSeed = 7;
+double gLandmarkNoise = -1;  // >= 0: frames carry 2D landmarks with this pixel noise
 
 void accuracy(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt) {
     test::PerformanceOptions po;
@@ -55,6 +56,7 @@ void accuracy(const Rig& rig, const std::string& label, int frames, const Tracke
     po.noise = gNoise;
     po.fastTurnDeg = gFastTurn;
     po.seed = gSeed;
+    po.landmarkNoisePx = gLandmarkNoise;
     test::Performance perf(rig, po);
     Tracker tracker(rig, opt);
     test::TrackScore score;
@@ -247,6 +249,7 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--joint") && i + 1 < argc) topt.jointIterations = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--sparsity") && i + 1 < argc) topt.sparsity = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) gSeed = static_cast<unsigned>(std::atoi(argv[++i]));
+        if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
