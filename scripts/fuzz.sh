@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, AddressSanitizer + UBSan) and runs each
-# for a bounded time. Usage: scripts/fuzz.sh [seconds-per-target, default 120]
+# for a bounded time. Usage: scripts/fuzz.sh [seconds-per-target, default 120] [target ...]
 # Crashes land in out/fuzz/<target>/crash-*; turn each into a regression test
 # (tests/bad_input_test.cpp) once fixed.
 set -euo pipefail
@@ -13,6 +13,8 @@ CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWit
   -DWRINKLE_BUILD_EXAMPLES=OFF >build-fuzz.configure.log
 targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum)
 cmake --build build-fuzz --target "${targets[@]}"
+shift || true
+if [ $# -gt 0 ]; then targets=("$@"); fi
 out=out/fuzz
 mkdir -p "$out"
 # Seed corpora made by the project itself.
@@ -31,6 +33,24 @@ def png(w, h, bitdepth, ctype, raw):
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, bitdepth, ctype, 0, 0, 0)) + \
         chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
 open(out + "/fuzz_depth_png/corpus/d16.png", "wb").write(png(2, 2, 16, 0, b"\x00\x10\x00\x20\x00" + b"\x00\x30\x00\x40"))
+# A valid 3x2 uncompressed scanline EXR with float channels gx, gy, h: OpenEXR is not
+# instrumented, so without a real file the fuzzer never gets past the magic number.
+def attr(name, typ, data): return name + b"\0" + typ + b"\0" + struct.pack("<i", len(data)) + data
+w, h, chans = 3, 2, [b"gx", b"gy", b"h"]
+chlist = b"".join(c + b"\0" + struct.pack("<iB3xii", 2, 0, 1, 1) for c in chans) + b"\0"
+box = struct.pack("<iiii", 0, 0, w - 1, h - 1)
+hdr = b"\x76\x2f\x31\x01" + struct.pack("<i", 2) + attr(b"channels", b"chlist", chlist) + \
+    attr(b"compression", b"compression", b"\0") + attr(b"dataWindow", b"box2i", box) + \
+    attr(b"displayWindow", b"box2i", box) + attr(b"lineOrder", b"lineOrder", b"\0") + \
+    attr(b"pixelAspectRatio", b"float", struct.pack("<f", 1)) + \
+    attr(b"screenWindowCenter", b"v2f", struct.pack("<ff", 0, 0)) + attr(b"screenWindowWidth", b"float", struct.pack("<f", 1)) + b"\0"
+lines = []
+for y in range(h):
+    data = b"".join(struct.pack("<" + "f" * w, *[0.1 * (x + y + i) for x in range(w)]) for i in range(len(chans)))
+    lines.append(struct.pack("<ii", y, len(data)) + data)
+offsets, pos = [], len(hdr) + 8 * h
+for l in lines: offsets.append(pos); pos += len(l)
+open(out + "/fuzz_exr/corpus/float3x2.exr", "wb").write(hdr + b"".join(struct.pack("<Q", o) for o in offsets) + b"".join(lines))
 PY
 [ -f "$out/fuzz_exr/corpus/seed.exr" ] || printf 'v/1\x01' > "$out/fuzz_exr/corpus/seed.exr"
 for t in "${targets[@]}"; do

@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer
 # (build-asan/). Exits non-zero on any failure or sanitizer report.
+# Usage: scripts/sanitize.sh [ctest args, e.g. -R Tracker]
+#   WRINKLE_JOBS=N       build parallelism (default: all cores)
+#   WRINKLE_TEST_JOBS=N  ctest parallelism (default: WRINKLE_JOBS)
+# RelWithDebInfo at -O1 with asserts on: about 3x faster than a Debug build under
+# the sanitizers, with the same reports (line numbers from -g, frame pointers kept).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup-deps.sh
+jobs=${WRINKLE_JOBS:-$(nproc)}
 mkdir -p build-asan
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DWRINKLE_SANITIZE=ON \
-  -DWRINKLE_BUILD_BENCHMARKS=OFF >build-asan.configure.log
-cmake --build build-asan -j "${WRINKLE_JOBS:-$(nproc)}"
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DWRINKLE_SANITIZE=ON -DWRINKLE_BUILD_BENCHMARKS=OFF >build-asan.configure.log
+cmake --build build-asan -j "$jobs"
 cd build-asan
 # The consumer test builds a separate project without sanitizers: skip it here.
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --output-on-failure -j "${WRINKLE_JOBS:-$(nproc)}" -E 'example.consumer' "$@"
+# halt_on_error: any report fails the test that produced it (children included).
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
+UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --output-on-failure -j "${WRINKLE_TEST_JOBS:-$jobs}" --timeout 1800 -E 'example.consumer' "$@" 2>&1 | tee ctest-asan.log
+exit "${PIPESTATUS[0]}"

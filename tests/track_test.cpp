@@ -3,6 +3,8 @@
 // re-acquired, bad rigs.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "track_sequence.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
@@ -123,4 +125,62 @@ TEST(Tracker, RejectsUnusableRigs) {
     none.names.clear();
     EXPECT_THROW(Tracker{none}, InvalidInputError);
     EXPECT_EQ(trackStatusString(kTrackNoFace | kTrackHeld), "no-face+held");
+}
+
+TEST(Tracker, RecoversAfterTwoSecondsOfCorruptFrames) {
+    // 60 frames (2 s at 30 fps) of junk in the middle of a performance: zero depth,
+    // NaN, +Inf, random depth, half the pixels NaN / random, and dropped frames.
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 110;
+    po.fastTurnDeg = 0;
+    test::Performance perf(rig, po);
+    Tracker tracker(rig);
+    cv::RNG rng(3);
+    const int badBegin = 20, badEnd = 80;
+    int firstGood = -1;
+    test::TrackScore after;
+    for (int i = 0; i < perf.size(); ++i) {
+        Frame f = perf.frame(i);
+        if (i >= badBegin && i < badEnd) {
+            switch ((i / 10) % 6) {
+            case 0: f.depth.setTo(0); break;
+            case 1: f.depth.setTo(std::numeric_limits<float>::quiet_NaN()); break;
+            case 2: f.depth.setTo(std::numeric_limits<float>::infinity()); break;
+            case 3: rng.fill(f.depth, cv::RNG::UNIFORM, 0.3, 4.0); break;
+            case 4: {
+                cv::Mat junk(f.depth.size(), CV_32F), pick(f.depth.size(), CV_32F);
+                rng.fill(junk, cv::RNG::UNIFORM, 0.3, 4.0);
+                rng.fill(pick, cv::RNG::UNIFORM, 0.0, 1.0);
+                junk.copyTo(f.depth, pick < 0.2f);
+                f.depth.setTo(std::numeric_limits<float>::quiet_NaN(), pick > 0.5f);
+                break;
+            }
+            default:
+                f.depth.release();
+                f.status = FrameStatus::kDropped;
+                f.message = "dropped";
+            }
+        }
+        TrackResult r;
+        ASSERT_NO_THROW(r = tracker.track(f)) << i;
+        ASSERT_TRUE(r.weights.allFinite()) << i;
+        ASSERT_TRUE(r.pose.matrix().allFinite()) << i;
+        if (i >= badBegin && i < badEnd && (i / 10) % 6 != 4) {
+            EXPECT_FALSE(r.tracked) << i << ": " << r.report();  // junk is flagged, not tracked
+        }
+        if (i >= badEnd && firstGood < 0 && r.tracked) firstGood = i;
+        if (i >= badEnd + 10) after.add(perf, i, r, true);
+    }
+    after.finish();
+    std::printf("tracked again at frame %d (%d after the junk); last %d frames: weight MAE %.4f, pose %.3f mm / %.3f deg, "
+                "flagged %d\n",
+                firstGood, firstGood - badEnd, after.frames, after.weightMae, after.translationMm, after.rotationDeg,
+                after.flagged);
+    ASSERT_GE(firstGood, badEnd);
+    EXPECT_LE(firstGood - badEnd, 3);  // within 3 frames of the first good one
+    EXPECT_EQ(after.flagged, 0);
+    EXPECT_LT(after.translationMm, 3.0);
+    EXPECT_LT(after.rotationDeg, 2.0);
+    EXPECT_LT(after.weightMae, 0.12);
 }

@@ -8,11 +8,13 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "cli_support.hpp"
 #include "displace_fixtures.hpp"
 #include "test_support.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 
 using namespace wrinkle;
 namespace fs = std::filesystem;
@@ -173,4 +175,126 @@ TEST(WrinkleSynthCli, BatchKeepsGoingPastAFailedJobAndExitsNonZero) {
     EXPECT_TRUE(emptyOrAbsent(badOut));
     EXPECT_TRUE(fs::is_regular_file(okOut / "wrinkled.obj"));
     EXPECT_TRUE(fs::is_regular_file(okOut / "height.exr"));
+}
+
+namespace {
+
+bool hasStaging(const fs::path& dir) {
+    for (const auto& n : test::entriesOf(dir))
+        if (n.rfind(".staging", 0) == 0 || n.find(".tmp") != std::string::npos) return true;
+    return false;
+}
+
+std::vector<std::string> batchArgs(const fs::path& jobs) {
+    const Files& f = files();
+    return {test::toolPath("wrinkle-synth"), "run", "--exemplars", f.exemplars, "--landmark-vertices", f.landmarks,
+            "--camera", f.camera, "--em-iterations", "1", "--no-refine", "--jobs", jobs.string()};  // quick jobs
+}
+
+}  // namespace
+
+TEST(WrinkleSynthCli, InterruptedBatchKeepsFinishedJobsAndAResumeSkipsThem) {
+    const Files& f = files();
+    const fs::path root = f.dir / "interrupt";
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const int n = 3;
+    const fs::path jobs = root / "jobs.txt";
+    {
+        std::ofstream os(jobs);
+        for (int i = 1; i <= n; ++i)
+            os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << (root / ("out" + std::to_string(i))).string()
+               << "\n";
+    }
+    // SIGTERM as soon as job 2 starts: job 1 is complete, job 2 is stopped part way.
+    test::Child c(batchArgs(jobs), root, "first");
+    ASSERT_TRUE(c.started());
+    ASSERT_TRUE(c.waitForOutput("== job 2", 300)) << c.stdoutSoFar();
+    c.signal(SIGTERM);
+    const test::ChildResult r1 = c.wait();
+    EXPECT_EQ(r1.code, 130) << r1.out << r1.err;
+    EXPECT_NE(r1.out.find("(interrupted"), std::string::npos) << r1.out;
+    EXPECT_TRUE(wrinkleSynthOutputsComplete((root / "out1").string(), f.photo));
+    const std::string report1 = test::readText(root / "out1" / "report.json");
+    int complete = 0;
+    for (int i = 1; i <= n; ++i) {
+        const fs::path o = root / ("out" + std::to_string(i));
+        EXPECT_FALSE(hasStaging(o)) << o;
+        if (wrinkleSynthOutputsComplete(o.string(), f.photo)) ++complete;
+        else EXPECT_TRUE(emptyOrAbsent(o)) << o << ": a stopped job left files";
+    }
+    EXPECT_FALSE(fs::exists(root / "out3")) << "a job started after the signal";
+    // job 2 normally stops within one synthesis step; if it was already saving it finishes
+    EXPECT_GE(complete, 1);
+    EXPECT_LE(complete, 2);
+    std::printf("first run: exit %d, %d of %d complete\n%s%s", r1.code, complete, n, r1.out.c_str(), r1.err.c_str());
+
+    // the rerun resumes: finished jobs are skipped (report.json untouched), the rest are done
+    const test::ChildResult r2 = test::runChild(batchArgs(jobs), root, "second");
+    EXPECT_EQ(r2.code, 0) << r2.out << r2.err;
+    const std::string summary = "batch: " + std::to_string(n) + " job(s), " + std::to_string(n - complete) + " succeeded, " +
+                                std::to_string(complete) + " skipped (already complete), 0 failed";
+    EXPECT_NE(r2.out.find(summary), std::string::npos) << r2.out;
+    EXPECT_NE(r2.out.find("== job 1 (line 1): " + f.photo + ": skipped"), std::string::npos) << r2.out;
+    for (int i = 1; i <= n; ++i) {
+        const fs::path o = root / ("out" + std::to_string(i));
+        EXPECT_TRUE(wrinkleSynthOutputsComplete(o.string(), f.photo)) << o;
+        EXPECT_TRUE(fs::is_regular_file(o / "wrinkled.obj")) << o;
+        EXPECT_FALSE(hasStaging(o)) << o;
+    }
+    EXPECT_EQ(test::readText(root / "out1" / "report.json"), report1);
+    std::printf("second run: exit %d\n%s", r2.code, r2.out.c_str());
+
+    // --no-resume redoes a finished job
+    {
+        std::ofstream os(jobs);
+        os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << (root / "out1").string() << "\n";
+    }
+    std::vector<std::string> args = batchArgs(jobs);
+    args.push_back("--no-resume");
+    const test::ChildResult r3 = test::runChild(args, root, "third");
+    EXPECT_EQ(r3.code, 0) << r3.out << r3.err;
+    EXPECT_NE(r3.out.find("batch: 1 job(s), 1 succeeded, 0 skipped"), std::string::npos) << r3.out;
+    EXPECT_NE(test::readText(root / "out1" / "report.json"), report1);
+}
+
+TEST(WrinkleSynthCli, UnwritableOrFullOutputFailsThatJobAndKeepsEarlierResults) {
+    const Files& f = files();
+    const fs::path root = f.dir / "diskfull";
+    fs::remove_all(root);
+    fs::create_directories(root);
+    test::TinyFs tiny(root / "tiny", "64k");  // smaller than one job's outputs (the mesh alone is ~0.5 MB)
+    { std::ofstream os(root / "afile"); os << "a file, not a folder\n"; }
+    const fs::path good = root / "good", full = tiny.dir() / "out", underFile = root / "afile" / "out";
+    const std::string proc = "/proc/wrinkle_test_out";
+    const fs::path jobs = root / "jobs.txt";
+    {
+        std::ofstream os(jobs);
+        os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << good.string() << "\n";
+        if (tiny.mounted()) os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << full.string() << "\n";
+        os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << underFile.string() << "\n";
+        os << "--image " << f.photo << " --mesh " << f.mesh << " --out " << proc << "\n";
+    }
+    const test::ChildResult r = test::runChild(batchArgs(jobs), root, "batch");
+    std::printf("%s%s", r.out.c_str(), r.err.c_str());
+    const int failed = tiny.mounted() ? 3 : 2;
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.out.find("batch: " + std::to_string(failed + 1) + " job(s), 1 succeeded, 0 skipped (already complete), " +
+                         std::to_string(failed) + " failed"),
+              std::string::npos)
+        << r.out;
+    EXPECT_TRUE(wrinkleSynthOutputsComplete(good.string(), f.photo));  // the earlier job's results are intact
+    EXPECT_NO_THROW(readMesh((good / "wrinkled.obj").string()));
+    EXPECT_NE(r.err.find(underFile.string() + ": cannot create the output folder"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(proc), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(proc));
+    if (tiny.mounted()) {
+        EXPECT_NE(r.err.find(full.string()), std::string::npos) << r.err;
+        EXPECT_TRUE(test::entriesOf(tiny.dir()).empty()) << "left behind on the full disk: " << test::entriesOf(tiny.dir()).size();
+    }
+    // every failure is an I/O error: exit 3 per job
+    size_t threes = 0;
+    for (size_t at = r.out.find("exit 3"); at != std::string::npos; at = r.out.find("exit 3", at + 1)) ++threes;
+    EXPECT_EQ(threes, size_t(failed)) << r.out;
+    if (!tiny.mounted()) GTEST_SKIP() << tiny.skipReason() << " (the other unwritable outputs were checked)";
 }

@@ -47,6 +47,9 @@ int runTool(const std::string& tool, const std::function<int()>& body) {
     } catch (const SolverError& e) {
         std::cerr << tool << ": error: " << e.what() << "\n";
         return kExitSolver;
+    } catch (const CancelledError& e) {
+        std::cerr << tool << ": " << e.what() << "\n";
+        return kExitInterrupted;
     } catch (const std::exception& e) {
         std::cerr << tool << ": error: " << e.what() << "\n";
         return kExitFailure;
@@ -89,13 +92,30 @@ std::vector<double> parseNumberList(const std::string& text, const std::string& 
 
 namespace {
 std::atomic<bool> gInterrupted{false};
-extern "C" void onSignal(int) { gInterrupted.store(true); }
+extern "C" void onSignal(int) {
+    if (gInterrupted.exchange(true)) ::_exit(kExitInterrupted);  // second signal: stop now
+}
 }  // namespace
 
 void installInterruptHandler() {
-    std::signal(SIGINT, onSignal);
-    std::signal(SIGTERM, onSignal);
+    struct sigaction sa {};
+    sa.sa_handler = onSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;  // reads and writes in progress are not cut short
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
 }
 bool interrupted() { return gInterrupted.load(); }
+
+void throwIfInterrupted() {
+    if (interrupted()) throw CancelledError("interrupted");
+}
+
+ProgressCallback interruptibleProgress(ProgressCallback inner) {
+    return [inner = std::move(inner)](const std::string& stage, double fraction) {
+        throwIfInterrupted();
+        if (inner) inner(stage, fraction);
+    };
+}
 
 }  // namespace wrinkle::cli

@@ -32,7 +32,16 @@ std::vector<double> parseNumberList(const std::string& text, const std::string& 
 
 /// Installs SIGINT/SIGTERM handlers that set a flag instead of killing the
 /// process, so batch loops can stop between items; interrupted() reads it.
+/// A second signal ends the process at once (exit 130; a staging folder it leaves
+/// is removed by the next save into that folder).
 void installInterruptHandler();
 bool interrupted();
+
+/// Throws CancelledError ("interrupted") when the flag is set; runTool maps it to 130.
+void throwIfInterrupted();
+
+/// `inner` (may be empty) plus an interrupt check: the returned callback throws
+/// CancelledError once the flag is set, so a long stage stops at its next report.
+ProgressCallback interruptibleProgress(ProgressCallback inner);
 
 }  // namespace wrinkle::cli

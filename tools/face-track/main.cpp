@@ -91,6 +91,8 @@ int runCommand(const RunArgs& a) {
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
     auto source = openSource(a.source);
+    std::error_code ec;
+    const bool outExisted = std::filesystem::exists(a.out, ec);
     ensureDirectory(a.out);
     if (a.obj) ensureDirectory(a.out + "/meshes");
     if (a.preview) ensureDirectory(a.out + "/preview");
@@ -103,6 +105,8 @@ int runCommand(const RunArgs& a) {
     TrackTimings sum;
     const bool tty = cli::stdoutIsTerminal();
     const auto t0 = std::chrono::steady_clock::now();
+    std::cout << "face-track: tracking " << source->describe() << " (Ctrl-C stops and keeps the frames tracked)"
+              << std::endl;
     Frame f;
     while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
         const TrackResult r = tracker.track(f);
@@ -135,10 +139,16 @@ int runCommand(const RunArgs& a) {
                          frames / std::max(1e-9, wall), sum.total / frames, flagged, trackStatusString(r.status).c_str());
     }
     if (tty) std::fprintf(stderr, "\n");
+    if (frames == 0) {
+        if (!outExisted) std::filesystem::remove_all(a.out, ec);  // nothing was written into it
+        if (cli::interrupted()) throw CancelledError("interrupted before the first frame");
+        throw InvalidInputError("source '" + a.source + "' delivered no frames");
+    }
     writeAtomically(a.out + "/tracking.csv", [&](const std::string& tmp) {
         std::ofstream o(tmp);
         o << csv.str();
-        if (!o) throw IoError(fileMessage(tmp, "cannot write"));
+        o.close();  // a full disk shows on close
+        if (!o) throw IoError(fileMessage(a.out + "/tracking.csv", "write failed (disk full?)"));
     });
     std::string gltfNote;
     if (a.gltf && anim.times.size() >= 1) {
@@ -150,7 +160,6 @@ int runCommand(const RunArgs& a) {
               << " flagged, tracker " << (frames ? sum.total / frames : 0.0) << " ms/frame, " << frames / std::max(1e-9, wall)
               << " fps overall; source: " << source->stats().report() << gltfNote << "\nwrote " << a.out
               << "/tracking.csv\n";
-    if (frames == 0) throw InvalidInputError("source '" + a.source + "' delivered no frames");
     return cli::interrupted() ? kExitInterrupted : kExitOk;
 }
 

@@ -136,8 +136,7 @@ int main(int argc, char** argv) {
             src.provenance["neutral"] = neutral;
         }
         if (!displacement.empty()) {
-            src.displacement = cv::imread(displacement, cv::IMREAD_UNCHANGED);
-            if (src.displacement.empty()) throw IoError(fileMessage(displacement, "not a decodable image"));
+            src.displacement = readImageUnchanged(displacement);
             src.provenance["displacement"] = displacement;
         }
         if (!normalMap.empty()) {

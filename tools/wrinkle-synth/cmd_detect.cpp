@@ -33,9 +33,7 @@ int runDetect(const DetectFlags& f) {
     if (!f.boxesJson.empty())
         for (const auto& b : readUserBoxes(f.boxesJson)) o.userBoxes.push_back(b);
     if (!f.excludeMask.empty()) {
-        if (!std::filesystem::is_regular_file(f.excludeMask)) throw IoError(fileMessage(f.excludeMask, "exclude mask not found"));
-        o.excludeMask = cv::imread(f.excludeMask, cv::IMREAD_GRAYSCALE);
-        if (o.excludeMask.empty()) throw IoError(fileMessage(f.excludeMask, "not a readable image"));
+        o.excludeMask = readGrayImage(f.excludeMask);
         if (o.excludeMask.size() != image.size())
             throw InvalidInputError(fileMessage(f.excludeMask, "exclude mask size differs from the image's"));
     }

@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "wrinkle/detect/regions_io.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
@@ -24,7 +25,7 @@ struct RunFlags {
     std::string meshFormat = "obj", light = "per-region", engine = "patchmatch", weights = "uniform",
                 smoothTarget = "displacement";
     std::string jobs;
-    bool uv = false, preview = false, noRefine = false;
+    bool uv = false, preview = false, noRefine = false, noResume = false;
     WrinkleSynthOptions options;
 };
 
@@ -135,6 +136,8 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     oo.preview = f.preview;
     if (oo.meshFormat != "obj" && oo.meshFormat != "ply") throw InvalidInputError("--mesh-format must be obj or ply");
 
+    checkWritableFolder(f.out);  // fail before minutes of work, not after
+
     WrinkleSynthInput in;
     in.name = f.image;
     in.image = readColorImage(f.image);
@@ -152,12 +155,25 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
         in.mapping = ImageMapping::throughCamera(cam);
     }
     if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
-    if (!f.landmarkVertices.empty()) in.landmarkVertices = readLandmarkVertices(f.landmarkVertices);
+    if (!f.landmarkVertices.empty()) {
+        in.landmarkVertices = readLandmarkVertices(f.landmarkVertices);
+        if (in.landmarkVertices.size() != 68)
+            throw InvalidInputError(fileMessage(f.landmarkVertices, "expected 68 landmark vertices (iBUG order), got " +
+                                                                        std::to_string(in.landmarkVertices.size())));
+        for (size_t i = 0; i < in.landmarkVertices.size(); ++i)
+            if (in.landmarkVertices[i] < 0 || in.landmarkVertices[i] >= in.mesh.numVertices())
+                throw InvalidInputError(fileMessage(
+                    f.landmarkVertices, "landmark " + std::to_string(i) + " is vertex " +
+                                            std::to_string(in.landmarkVertices[i]) + ", out of range for " + f.mesh +
+                                            " (" + std::to_string(in.mesh.numVertices()) + " vertices)"));
+    }
     if (!std::filesystem::is_directory(f.exemplars))
         throw IoError(fileMessage(f.exemplars, "exemplar folder not found"));
     in.exemplars = cache.get(f.exemplars);
 
-    const WrinkleSynthResult r = runWrinkleSynth(in, o, terminalProgress());
+    // Ctrl-C / SIGTERM stop the job within one synthesis step, before anything is written.
+    const WrinkleSynthResult r = runWrinkleSynth(in, o, interruptibleProgress(terminalProgress()));
+    throwIfInterrupted();
     const auto names = saveWrinkleSynthOutputs(r, in, f.out, oo);
     std::cout << r.report() << "\nwrote " << f.out << "/{";
     for (size_t i = 0; i < names.size(); ++i) std::cout << (i ? ", " : "") << names[i];
@@ -174,7 +190,8 @@ int runBatch(const RunFlags& base) {
     }
     installInterruptHandler();
     ExemplarCache cache;
-    int total = 0, failed = 0;
+    int total = 0, failed = 0, skipped = 0;
+    bool stopped = false;
     std::vector<std::string> failures;
     std::string line;
     int lineNo = 0;
@@ -182,29 +199,47 @@ int runBatch(const RunFlags& base) {
         ++lineNo;
         const auto first = line.find_first_not_of(" \t\r");
         if (first == std::string::npos || line[first] == '#') continue;
-        if (interrupted()) break;
+        if (interrupted()) {
+            stopped = true;
+            break;
+        }
         ++total;
         RunFlags f = base;
         f.jobs.clear();
         const std::string tag = "job " + std::to_string(total) + " (line " + std::to_string(lineNo) + ")";
+        bool skip = false;
         const int rc = runTool("wrinkle-synth run: " + tag, [&] {
             CLI::App jobApp{"job"};
             addRunOptions(jobApp, f);
             jobApp.parse(line, false);
-            std::cout << "== " << tag << ": " << f.image << "\n";
+            if (!f.noResume && !f.out.empty() && wrinkleSynthOutputsComplete(f.out, f.image)) {
+                std::cout << "== " << tag << ": " << f.image << ": skipped, " << f.out << " is complete\n";
+                skip = true;
+                return int(kExitOk);
+            }
+            std::cout << "== " << tag << ": " << f.image << std::endl;
             runOne(f, cache);
             return int(kExitOk);
         });
+        std::cout.flush();
+        if (rc == kExitInterrupted) {  // the job stopped part way and wrote nothing
+            stopped = true;
+            --total;
+            break;
+        }
+        if (skip) ++skipped;
         if (rc != kExitOk) {
             ++failed;
             failures.push_back(tag + " exit " + std::to_string(rc));
         }
     }
-    std::cout << "batch: " << total << " job(s), " << (total - failed) << " succeeded, " << failed << " failed";
-    if (interrupted()) std::cout << " (interrupted)";
+    if (interrupted()) stopped = true;
+    std::cout << "batch: " << total << " job(s), " << (total - failed - skipped) << " succeeded, " << skipped
+              << " skipped (already complete), " << failed << " failed";
+    if (stopped) std::cout << " (interrupted: rerun the same job list to resume)";
     std::cout << "\n";
     for (const auto& s : failures) std::cout << "  failed: " << s << "\n";
-    if (interrupted()) return kExitInterrupted;
+    if (stopped) return kExitInterrupted;
     return failed ? kExitFailure : kExitOk;
 }
 
@@ -218,12 +253,17 @@ void addRunCommand(CLI::App& app, int& exitCode) {
     addRunOptions(*sub, *f);
     sub->add_option("--jobs", f->jobs,
                     "batch: one job per line (run flags; flags given here are defaults), '-' = stdin; keeps going past "
-                    "failed jobs, prints a summary, exits 1 when any failed");
+                    "failed jobs, prints a summary, exits 1 when any failed. Ctrl-C / SIGTERM stops the running job "
+                    "(its output is not written; a second signal kills at once), keeps finished jobs and exits 130; "
+                    "rerunning the same list resumes: jobs whose --out already holds a complete result (report.json "
+                    "naming the same --image) are skipped");
+    sub->add_flag("--no-resume", f->noResume, "batch: redo jobs whose output folder is already complete");
     sub->callback([f, &exitCode] {
         if (!f->jobs.empty()) {
             exitCode = runBatch(*f);
             return;
         }
+        installInterruptHandler();
         ExemplarCache cache;
         runOne(*f, cache);
         exitCode = kExitOk;

@@ -55,9 +55,7 @@ int runSynth(SynthFlags f) {
     const cv::Mat g = readInputGradient(f.input);
     cv::Mat mask;
     if (!f.mask.empty()) {
-        if (!std::filesystem::is_regular_file(f.mask)) throw IoError(fileMessage(f.mask, "mask not found"));
-        mask = cv::imread(f.mask, cv::IMREAD_GRAYSCALE);
-        if (mask.empty()) throw IoError(fileMessage(f.mask, "not a readable image"));
+        mask = readGrayImage(f.mask);
         if (mask.size() != g.size()) throw InvalidInputError(fileMessage(f.mask, "mask size differs from the input's"));
     }
     const ExemplarSet set = ExemplarSet::load(f.exemplars);

@@ -34,6 +34,13 @@ public:
     using Error::Error;
 };
 
+/// A long stage was asked to stop: its ProgressCallback threw this (e.g. on
+/// Ctrl-C). The stage leaves no partial results; tools exit with kExitInterrupted.
+class CancelledError : public Error {
+public:
+    using Error::Error;
+};
+
 /// Exit codes of the command-line tools (documented in README "Exit codes").
 enum ExitCode : int {
     kExitOk = 0,

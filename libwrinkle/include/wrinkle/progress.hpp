@@ -9,6 +9,8 @@
 namespace wrinkle {
 
 /// Called from the thread that runs the stage; must be cheap. May be empty.
+/// The callback may throw (CancelledError, error.hpp) to stop the stage: the
+/// exception leaves the stage with nothing written and no state kept.
 using ProgressCallback = std::function<void(const std::string& stage, double fraction)>;
 
 /// Calls `cb` when it is set.

@@ -8,6 +8,7 @@
 
 #include "wrinkle/capture/frame.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 
 namespace wrinkle::detail {
@@ -27,10 +28,17 @@ inline void loadDepth(const std::string& path, double unitsPerMetre, Frame& fram
         frame.message = fileMessage(path, "depth file missing");
         return;
     }
-    cv::Mat raw = cv::imread(path, cv::IMREAD_ANYDEPTH);
-    if (raw.empty() || raw.channels() != 1 || (raw.depth() != CV_16U && raw.depth() != CV_8U)) {
+    cv::Mat raw;
+    try {
+        raw = readImageUnchanged(path);  // size limit checked before decoding
+    } catch (const Error& e) {
         frame.status = FrameStatus::kCorrupt;
-        frame.message = fileMessage(path, raw.empty() ? "depth file not decodable" : "depth is not a 1-channel 16-bit image");
+        frame.message = e.what();
+        return;
+    }
+    if (raw.channels() != 1 || (raw.depth() != CV_16U && raw.depth() != CV_8U)) {
+        frame.status = FrameStatus::kCorrupt;
+        frame.message = fileMessage(path, "depth is not a 1-channel 16-bit image");
         return;
     }
     raw.convertTo(frame.depth, CV_32F, 1.0 / unitsPerMetre);
@@ -44,12 +52,11 @@ inline void loadRgb(const std::string& path, Frame& frame) {
         frame.message = fileMessage(path, "rgb file missing (depth only)");
         return;
     }
-    cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-    if (img.empty()) {
-        frame.message = fileMessage(path, "rgb file not decodable (depth only)");
-        return;
+    try {
+        frame.rgb = readColorImage(path);
+    } catch (const Error& e) {
+        frame.message = std::string(e.what()) + " (depth only)";
     }
-    frame.rgb = img;
 }
 
 /// Final checks: sizes agree with each other and with the intrinsics; failures -> kCorrupt.

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -31,10 +32,141 @@ void checkSize(const std::string& path, int w, int h) {
                                                       ", larger than the limit of " + std::to_string(kMaxImageSide) + " per side"));
 }
 
+/// What the container of a PNG or JPEG says before any decoding: the size its
+/// header claims (so that an image over the limit is refused instead of
+/// allocated) and whether the file is cut short (so that a truncated file is one
+/// clear error rather than a decoder library's message). Other formats pass.
+struct ImageHeader {
+    bool known = false, sized = false;
+    long long width = 0, height = 0;
+    std::string problem;  ///< non-empty: the file is truncated or malformed
+};
+
+ImageHeader inspectImage(const std::string& path) {
+    ImageHeader r;
+    std::ifstream in(path, std::ios::binary);
+    in.seekg(0, std::ios::end);
+    const long long size = static_cast<long long>(in.tellg());
+    in.seekg(0);
+    unsigned char b[8] = {};
+    if (size < 8 || !in.read(reinterpret_cast<char*>(b), 8)) return r;
+    auto be32 = [](const unsigned char* p) {
+        return (static_cast<long long>(p[0]) << 24) | (p[1] << 16) | (p[2] << 8) | p[3];
+    };
+    static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (std::equal(png, png + 8, b)) {
+        r.known = true;
+        long long pos = 8;
+        bool first = true;
+        for (;;) {
+            unsigned char c[8];
+            in.seekg(pos);
+            if (pos + 12 > size || !in.read(reinterpret_cast<char*>(c), 8)) {
+                r.problem = "truncated PNG (no IEND chunk)";
+                return r;
+            }
+            const long long len = be32(c);
+            const std::string type(reinterpret_cast<const char*>(c + 4), 4);
+            if (first) {
+                if (type != "IHDR" || len != 13) {
+                    r.problem = "corrupt PNG (no IHDR chunk first)";
+                    return r;
+                }
+                unsigned char wh[8];
+                if (!in.read(reinterpret_cast<char*>(wh), 8)) {
+                    r.problem = "truncated PNG header";
+                    return r;
+                }
+                r.width = be32(wh);
+                r.height = be32(wh + 4);
+                r.sized = true;
+                first = false;
+            }
+            if (pos + 12 + len > size) {
+                r.problem = "truncated PNG (chunk '" + type + "' runs past the end of the file)";
+                return r;
+            }
+            if (type == "IEND") return r;
+            pos += 12 + len;
+        }
+    }
+    if (b[0] != 0xFF || b[1] != 0xD8) return r;  // JPEG: the markers up to the first scan
+    r.known = true;
+    in.seekg(2);
+    bool sof = false;
+    for (int guard = 0; guard < 100000; ++guard) {
+        int c = in.get();
+        if (c != 0xFF) {
+            r.problem = c == EOF ? "truncated JPEG (no image data)" : "corrupt JPEG (marker expected)";
+            return r;
+        }
+        while (c == 0xFF) c = in.get();
+        if (c == EOF) {
+            r.problem = "truncated JPEG (no image data)";
+            return r;
+        }
+        if (c == 0x01 || (c >= 0xD0 && c <= 0xD7)) continue;  // no length
+        if (c == 0xD8 || c == 0xD9) {
+            r.problem = "corrupt JPEG (image ends before its data)";
+            return r;
+        }
+        unsigned char len[2];
+        if (!in.read(reinterpret_cast<char*>(len), 2)) {
+            r.problem = "truncated JPEG header";
+            return r;
+        }
+        const int n = (len[0] << 8) | len[1];
+        if (n < 2) {
+            r.problem = "corrupt JPEG (bad segment length)";
+            return r;
+        }
+        if (c >= 0xC0 && c <= 0xCF && c != 0xC4 && c != 0xC8 && c != 0xCC) {
+            unsigned char f[5];
+            if (!in.read(reinterpret_cast<char*>(f), 5)) {
+                r.problem = "truncated JPEG header";
+                return r;
+            }
+            r.height = (f[1] << 8) | f[2];
+            r.width = (f[3] << 8) | f[4];
+            r.sized = sof = true;
+            in.seekg(n - 7, std::ios::cur);
+            continue;
+        }
+        if (c == 0xDA) {  // start of scan: the header is complete; the file must end with EOI
+            if (!sof) {
+                r.problem = "corrupt JPEG (scan before the frame header)";
+                return r;
+            }
+            // (some cameras append data after it, so look for it anywhere after the scan header)
+            bool eoi = false;
+            for (int prev = 0, ch = in.get(); ch != EOF && !eoi; prev = ch, ch = in.get()) eoi = prev == 0xFF && ch == 0xD9;
+            if (!eoi) r.problem = "truncated JPEG (no end-of-image marker)";
+            return r;
+        }
+        in.seekg(n - 2, std::ios::cur);
+    }
+    r.problem = "corrupt JPEG (too many segments)";
+    return r;
+}
+
+void checkHeaderSize(const std::string& path) {
+    const ImageHeader h = inspectImage(path);
+    if (!h.known) return;
+    if (h.sized && (h.width <= 0 || h.height <= 0))
+        throw InvalidInputError(fileMessage(path, "image header says " + std::to_string(h.width) + "x" +
+                                                      std::to_string(h.height) + " (empty image)"));
+    if (h.width > kMaxImageSide || h.height > kMaxImageSide)
+        throw InvalidInputError(fileMessage(path, "image header says " + std::to_string(h.width) + "x" +
+                                                      std::to_string(h.height) + ", larger than the limit of " +
+                                                      std::to_string(kMaxImageSide) + " per side (not decoded)"));
+    if (!h.problem.empty()) throw IoError(fileMessage(path, h.problem));
+}
+
 }  // namespace
 
-cv::Mat readColorImage(const std::string& path) {
+cv::Mat readImageUnchanged(const std::string& path) {
     requireFile(path, "image file");
+    checkHeaderSize(path);
     cv::Mat img;
     try {
         img = cv::imread(path, cv::IMREAD_UNCHANGED);
@@ -43,6 +175,28 @@ cv::Mat readColorImage(const std::string& path) {
     }
     if (img.empty()) throw IoError(fileMessage(path, "cannot decode image (truncated, corrupt or not an image)"));
     checkSize(path, img.cols, img.rows);
+    return img;
+}
+
+cv::Mat readGrayImage(const std::string& path) {
+    cv::Mat img = readImageUnchanged(path);
+    if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 257.0);
+    else if (img.depth() == CV_32F || img.depth() == CV_64F) img.convertTo(img, CV_8U, 255.0);
+    else if (img.depth() != CV_8U) throw InvalidInputError(fileMessage(path, "unsupported pixel type (expected 8- or 16-bit)"));
+    if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+    else if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+    else if (img.channels() == 2) {
+        cv::Mat ch[2];
+        cv::split(img, ch);
+        img = ch[0];
+    } else if (img.channels() != 1) {
+        throw InvalidInputError(fileMessage(path, "unsupported channel count " + std::to_string(img.channels())));
+    }
+    return img;
+}
+
+cv::Mat readColorImage(const std::string& path) {
+    cv::Mat img = readImageUnchanged(path);
     if (img.depth() == CV_16U) {
         img.convertTo(img, CV_8U, 1.0 / 257.0);
     } else if (img.depth() == CV_32F || img.depth() == CV_64F) {
@@ -65,12 +219,13 @@ void writeImage(const std::string& path, const cv::Mat& image) {
         } catch (const cv::Exception& e) {
             throw IoError(fileMessage(path, std::string("cannot write image: ") + e.what()));
         }
-        if (!ok) throw IoError(fileMessage(path, "cannot write image (unknown extension or unwritable)"));
+        if (!ok) throw IoError(fileMessage(path, "cannot write image (no space left, unwritable folder or unknown extension)"));
     });
 }
 
 cv::Mat readDepthPng(const std::string& path, double mmPerUnit) {
     requireFile(path, "depth file");
+    checkHeaderSize(path);
     cv::Mat raw;
     try {
         raw = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);

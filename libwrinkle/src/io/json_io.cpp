@@ -1,5 +1,8 @@
 #include "wrinkle/io/json_io.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include <chrono>
 #include <ctime>
 #include <fstream>
@@ -26,8 +29,8 @@ void writeJson(const std::string& path, const nlohmann::json& value) {
     writeAtomically(path, [&](const std::string& tmp) {
         std::ofstream out(tmp);
         out << value.dump(2) << "\n";
-        out.flush();
-        if (!out) throw IoError(fileMessage(path, "write failed (disk full?)"));
+        out.close();  // a full disk shows here at the latest
+        if (!out) throw IoError(fileMessage(path, std::string("write failed: ") + std::strerror(errno ? errno : EIO)));
     });
 }
 

@@ -9,11 +9,14 @@
 // OpenMesh's IO header must come before the mesh kernel.
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -156,8 +159,9 @@ void writeObj(const std::string& path, const FaceMesh& m) {
         else
             std::fprintf(f, "f %d %d %d\n", m.triangles(t, 0) + 1, m.triangles(t, 1) + 1, m.triangles(t, 2) + 1);
     }
-    const bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw IoError(fileMessage(path, "write failed (disk full?)"));
+    int err = std::ferror(f) ? errno : 0;
+    if (std::fclose(f) != 0 && err == 0) err = errno ? errno : EIO;
+    if (err) throw IoError(fileMessage(path, std::string("write failed: ") + std::strerror(err)));
 }
 
 // Double-precision points so that PLY/OFF keep what the mesh holds.
@@ -182,6 +186,14 @@ void writeWithOpenMesh(const std::string& path, const FaceMesh& m) {
     if (lowerExtension(path) == ".ply") opt += OpenMesh::IO::Options::Binary;
     // OpenMesh stores float positions; binary PLY keeps them exactly as floats.
     if (!OpenMesh::IO::write_mesh(om, path, opt, 17)) throw IoError(fileMessage(path, "cannot write mesh"));
+    // OpenMesh does not report failed writes (a full disk gives a short file): read it back.
+    bool complete = false;
+    try {
+        const FaceMesh back = detail::readPlyOrOff(path, lowerExtension(path) == ".ply");
+        complete = back.numVertices() == m.numVertices() && back.numTriangles() == m.numTriangles();
+    } catch (const Error&) {
+    }
+    if (!complete) throw IoError(fileMessage(path, "write failed: the file is incomplete (no space left on the device?)"));
 }
 
 }  // namespace
@@ -199,6 +211,16 @@ FaceMesh readMesh(const std::string& path, const std::string& units) {
         throw InvalidInputError(fileMessage(path, "unsupported mesh format '" + ext + "' (use .obj, .ply or .off)"));
     m.units = units;
     m.validate(path);
+    // every face collapsed (zero area): nothing downstream can use it
+    double area = 0;
+    for (Eigen::Index t = 0; t < m.triangles.rows() && area == 0; ++t) {
+        const Eigen::RowVector3d a = m.vertices.row(m.triangles(t, 0)), b = m.vertices.row(m.triangles(t, 1)),
+                                 c = m.vertices.row(m.triangles(t, 2));
+        area += (b - a).cross(c - a).norm();
+    }
+    if (!(area > 0))
+        throw InvalidInputError(fileMessage(path, "degenerate mesh: all " + std::to_string(m.numTriangles()) +
+                                                      " faces have zero area"));
     return m;
 }
 

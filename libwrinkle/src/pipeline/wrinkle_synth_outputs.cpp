@@ -1,4 +1,8 @@
 // Files of the wrinkle-synth pipeline: staged, then moved into place together.
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <unistd.h>
@@ -91,15 +95,50 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
 
 }  // namespace
 
+namespace {
+
+/// Removes ".staging-PID-N" folders left in `folder` by a process that is gone
+/// (killed mid-save, e.g. a second Ctrl-C); a live process's stage is left alone.
+void removeStaleStages(const fs::path& folder) {
+    std::error_code ec;
+    for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string n = it->path().filename().string();
+        if (n.rfind(".staging-", 0) != 0) continue;
+        const long pid = std::strtol(n.c_str() + 9, nullptr, 10);
+        if (pid <= 0) continue;
+        if (pid == long(::getpid()) || (::kill(pid_t(pid), 0) != 0 && errno == ESRCH)) {
+            std::error_code rc;
+            fs::remove_all(it->path(), rc);
+        }
+    }
+}
+
+}  // namespace
+
+bool wrinkleSynthOutputsComplete(const std::string& folder, const std::string& inputName) {
+    std::error_code ec;
+    const fs::path report = fs::path(folder) / "report.json";
+    if (!fs::is_regular_file(report, ec)) return false;
+    try {
+        const nlohmann::json j = readJson(report.string());
+        if (!j.is_object() || !j.contains("input")) return false;
+        return inputName.empty() || (j["input"].is_string() && j["input"].get<std::string>() == inputName);
+    } catch (const std::exception&) {
+        return false;
+    }
+}
+
 std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, const WrinkleSynthInput& in,
                                                  const std::string& folder, const WrinkleSynthOutputOptions& o) {
     if (o.meshFormat != "obj" && o.meshFormat != "ply")
         throw InvalidInputError("mesh format must be obj or ply, got '" + o.meshFormat + "'");
-    const bool existed = fs::exists(folder);
+    std::error_code ec0;
+    const bool existed = fs::exists(folder, ec0);
     ensureDirectory(folder);
-    static int counter = 0;
+    removeStaleStages(folder);
+    static std::atomic<int> counter{0};
     const fs::path stage = fs::path(folder) / (".staging-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-    std::vector<std::string> names;
+    std::vector<std::string> names, moved;
     try {
         ensureDirectory(stage.string());
         auto add = [&](const std::string& name) {
@@ -117,18 +156,24 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
         writeImage(add("overlay.png"), drawDetectOverlay(in.image, r.detect));
         if (o.preview) writeImage(add("preview.png"), makePreview(r, in));
         writeJson(add("report.json"), reportJson(r, in));
-        for (const auto& n : names) fs::rename(stage / n, fs::path(folder) / n);
+        // report.json is the completion marker: an older one goes first, the new one moves in last.
+        fs::remove(fs::path(folder) / "report.json");
+        for (const auto& n : names) {
+            fs::rename(stage / n, fs::path(folder) / n);
+            moved.push_back(n);
+        }
         fs::remove_all(stage);
-    } catch (const fs::filesystem_error& e) {
-        std::error_code ec;
-        fs::remove_all(stage, ec);
-        if (!existed) fs::remove(folder, ec);  // only removes it when empty
-        throw IoError(fileMessage(folder, std::string("cannot write outputs: ") + e.what()));
     } catch (...) {
         std::error_code ec;
         fs::remove_all(stage, ec);
-        if (!existed) fs::remove(folder, ec);
-        throw;
+        if (moved.size() < names.size())  // half moved: take the new files out again
+            for (const auto& n : moved) fs::remove(fs::path(folder) / n, ec);
+        if (!existed) fs::remove(folder, ec);  // only removes it when empty
+        try {
+            throw;
+        } catch (const fs::filesystem_error& e) {
+            throw IoError(fileMessage(folder, std::string("cannot write outputs: ") + e.what()));
+        }
     }
     return names;
 }

@@ -156,7 +156,9 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     t = Clock::now();
     DetectOptions dopt = opt.detect;
     dopt.neighbourhood = opt.displace.neighbourhoodPx;
-    res.detect = detectWrinkleRegions(image, lm, dopt);
+    res.detect = detectWrinkleRegions(image, lm, dopt, progress ? ProgressCallback([&](const std::string& stage, double f) {
+        reportProgress(progress, stage, 0.1 + 0.1 * f);
+    }) : ProgressCallback{});
     res.lineMask = cv::Mat::zeros(size, CV_8U);
     for (const auto& l : res.detect.keptLines)
         for (const auto& p : l.points)
@@ -279,7 +281,13 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             }
             reportProgress(progress, "synthesize", 0.3 + 0.5 * double(i) / double(jobs.size()));
             const auto tr = Clock::now();
-            const SynthResult sr = syn->run(gradient(j.box).clone(), m);
+            // per EM step, so a callback that cancels (Ctrl-C) stops within one step
+            ProgressCallback sub;
+            if (progress)
+                sub = [&](const std::string&, double f) {
+                    reportProgress(progress, "synthesize", 0.3 + 0.5 * (double(i) + f) / double(jobs.size()));
+                };
+            const SynthResult sr = syn->run(gradient(j.box).clone(), m, sub);
             cv::Mat hRoi = res.heightMm(j.box);
             sr.height.copyTo(hRoi, m);
             RegionSynthesis rs;

@@ -80,27 +80,31 @@ ExemplarSet ExemplarSet::load(const std::string& folder) {
         throw InvalidInputError(fileMessage(manifestPath, "'exemplars' must be a non-empty array"));
     ExemplarSet set;
     set.folder = folder;
-    set.lambdaHint = j.value("lambdaHint", 10.0);
-    if (j.contains("meta")) set.meta = j["meta"];
-    for (const auto& e : j["exemplars"]) {
-        requireKeys(e, {"file", "mmPerPixel"}, manifestPath);
-        const std::string file = (fs::path(folder) / e["file"].get<std::string>()).string();
-        const ExrImage img = readExr(file, {"gx", "gy", "h"});
-        Exemplar ex;
-        ex.name = e.value("name", fs::path(file).stem().string());
-        ex.gx = img.channel("gx").clone();
-        ex.gy = img.channel("gy").clone();
-        ex.h = img.channel("h").clone();
-        if (img.has("mask")) {
-            cv::Mat m;
-            cv::compare(img.channel("mask"), 0.5, m, cv::CMP_GT);  // 255 where valid
-            ex.mask = m;
+    try {  // wrong JSON types (a number where a file name belongs, ...) name the manifest
+        set.lambdaHint = j.value("lambdaHint", 10.0);
+        if (j.contains("meta")) set.meta = j["meta"];
+        for (const auto& e : j["exemplars"]) {
+            requireKeys(e, {"file", "mmPerPixel"}, manifestPath);
+            const std::string file = (fs::path(folder) / e["file"].get<std::string>()).string();
+            const ExrImage img = readExr(file, {"gx", "gy", "h"});
+            Exemplar ex;
+            ex.name = e.value("name", fs::path(file).stem().string());
+            ex.gx = img.channel("gx").clone();
+            ex.gy = img.channel("gy").clone();
+            ex.h = img.channel("h").clone();
+            if (img.has("mask")) {
+                cv::Mat m;
+                cv::compare(img.channel("mask"), 0.5, m, cv::CMP_GT);  // 255 where valid
+                ex.mask = m;
+            }
+            ex.mmPerPixel = e["mmPerPixel"].get<double>();
+            ex.rotationDeg = e.value("rotationDeg", 0.0);
+            if (e.contains("meta")) ex.meta = e["meta"];
+            ex.validate(file);
+            set.exemplars.push_back(std::move(ex));
         }
-        ex.mmPerPixel = e["mmPerPixel"].get<double>();
-        ex.rotationDeg = e.value("rotationDeg", 0.0);
-        if (e.contains("meta")) ex.meta = e["meta"];
-        ex.validate(file);
-        set.exemplars.push_back(std::move(ex));
+    } catch (const nlohmann::json::exception& e) {
+        throw InvalidInputError(fileMessage(manifestPath, std::string("bad manifest entry: ") + e.what()));
     }
     return set;
 }

@@ -18,6 +18,14 @@ constexpr int kMaxImageSide = 16384;
 /// Throws IoError naming the file when it is missing or not a decodable image.
 cv::Mat readColorImage(const std::string& path);
 
+/// Reads an 8-bit single-channel image (masks: nonzero = on); colour files are
+/// converted to grey, 16-bit scaled. Same checks and errors as readColorImage.
+cv::Mat readGrayImage(const std::string& path);
+
+/// Reads an image as stored (any depth and channel count, e.g. a 16-bit
+/// displacement map), with the size limit and errors of readColorImage.
+cv::Mat readImageUnchanged(const std::string& path);
+
 /// Writes an 8-bit image (PNG or JPG by extension) atomically.
 void writeImage(const std::string& path, const cv::Mat& image);
 

@@ -104,8 +104,15 @@ struct WrinkleSynthOutputOptions {
 /// Writes into `folder` (created): wrinkled.{obj|ply}, height.exr (channels h, mask),
 /// regions.json, overlay.png, report.json and, when asked, preview.png. All files are
 /// first written to a staging folder inside `folder` and moved into place only when
-/// every one succeeded, so a failure leaves no partial outputs. Returns the file names.
+/// every one succeeded, so a failure leaves no partial outputs. report.json moves in
+/// last and is the folder's completion marker (wrinkleSynthOutputsComplete). Staging
+/// folders left by a killed process are removed. Returns the file names.
 std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& result, const WrinkleSynthInput& input,
                                                  const std::string& folder, const WrinkleSynthOutputOptions& options = {});
+
+/// True when `folder` holds a finished saveWrinkleSynthOutputs result: report.json
+/// exists, parses, and (when `inputName` is given) names that input. Batch reruns
+/// skip such jobs. Never throws.
+bool wrinkleSynthOutputsComplete(const std::string& folder, const std::string& inputName = "");
 
 }  // namespace wrinkle

@@ -115,7 +115,16 @@ struct TrackResult {
 };
 
 /// Built once from a rig (precomputes samples and a packed delta matrix), then
-/// fed frames in order. Not thread-safe; one tracker per stream.
+/// fed frames in order.
+///
+/// Threading: a Tracker holds one stream's state (temporal depth filter, last
+/// pose, weights, pose filter), so use one Tracker per stream and call track() /
+/// reset() from one thread at a time; several Trackers may run in parallel
+/// threads. The Rig is copied at construction: one (const) Rig may be shared by
+/// any number of Trackers and threads, and changing it later does not affect them.
+/// A Frame is only read. Corrupt or dropped frames (zero, NaN, Inf or random
+/// depth; empty depth) are flagged and held, and tracking resumes with the next
+/// good frame (re-initializing from a face crop when needed).
 class Tracker {
 public:
     /// Throws InvalidInputError for an invalid rig, unknown units (and
