@@ -97,6 +97,22 @@ stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig bui
   --out "$out/track" --preview --frames 90
 stage score_track "tracked vs true weights and head pose" "$tools/facelab" compare --tracking "$out/track/tracking.csv" \
   --true-sequence "$out/sequence" --report "$out/track/score.json"
+# With real data, the same on the ICT-FaceKit rig (cm, 57 ARKit shapes; template = ICT).
+if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
+  export WRINKLE_DATA_DIR=$data
+  stage ict_scans "ICT: rendered RGB-D scan sets" "$tools/facelab" capture --rig ict --mode scans \
+    --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L,browDown_R --out "$out/ict_scans"
+  stage ict_rig "ICT: personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/ict_scans" \
+    --template ict --out "$out/ict_rig"
+  stage score_ict_rig "ICT: built rig vs the true face" "$tools/facelab" compare --rig "$out/ict_rig" --true-rig ict \
+    --report "$out/ict_rig/score.json"
+  stage ict_sequence "ICT: rendered RGB-D performance (90 frames)" "$tools/facelab" capture --rig ict \
+    --mode sequence --frames 90 --out "$out/ict_sequence"
+  stage ict_track "ICT: tracked performance (CSV + glTF)" "$tools/face-track" run --rig ict \
+    --source "tum:$out/ict_sequence" --out "$out/ict_track" --frames 90
+  stage score_ict_track "ICT: tracked vs true weights and head pose" "$tools/facelab" compare \
+    --tracking "$out/ict_track/tracking.csv" --true-sequence "$out/ict_sequence" --report "$out/ict_track/score.json"
+fi
 
 # ---- index.html --------------------------------------------------------------
 {
