@@ -170,7 +170,7 @@ TEST(WrinkleSynthCli, BatchKeepsGoingPastAFailedJobAndExitsNonZero) {
     // flags given on the command line are every job's defaults
     const ToolRun r = run("--exemplars " + f.exemplars + " --landmark-vertices " + f.landmarks + " --jobs -", jobs.string());
     EXPECT_EQ(r.code, 1) << r.out << r.err;
-    EXPECT_NE(r.out.find("batch: 2 job(s), 1 succeeded, 1 failed"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("batch: 2 job(s), 1 succeeded, 0 skipped (already complete), 1 failed"), std::string::npos) << r.out;
     EXPECT_NE(r.err.find("job 1"), std::string::npos) << r.err;
     EXPECT_TRUE(emptyOrAbsent(badOut));
     EXPECT_TRUE(fs::is_regular_file(okOut / "wrinkled.obj"));
@@ -289,7 +289,8 @@ TEST(WrinkleSynthCli, UnwritableOrFullOutputFailsThatJobAndKeepsEarlierResults) 
     EXPECT_NE(r.err.find(proc), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(proc));
     if (tiny.mounted()) {
-        EXPECT_NE(r.err.find(full.string()), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find(full.string() + "/wrinkled.obj: write failed: No space left on device"), std::string::npos)
+            << r.err;
         EXPECT_TRUE(test::entriesOf(tiny.dir()).empty()) << "left behind on the full disk: " << test::entriesOf(tiny.dir()).size();
     }
     // every failure is an I/O error: exit 3 per job

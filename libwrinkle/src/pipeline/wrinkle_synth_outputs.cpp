@@ -169,10 +169,20 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
         if (moved.size() < names.size())  // half moved: take the new files out again
             for (const auto& n : moved) fs::remove(fs::path(folder) / n, ec);
         if (!existed) fs::remove(folder, ec);  // only removes it when empty
+        // messages name the file as it would have been, not its staging name
+        auto named = [&](std::string m) {
+            const std::string from = stage.string(), to = fs::path(folder).string();
+            for (size_t at = m.find(from); at != std::string::npos; at = m.find(from, at + to.size())) m.replace(at, from.size(), to);
+            return m;
+        };
         try {
             throw;
         } catch (const fs::filesystem_error& e) {
             throw IoError(fileMessage(folder, std::string("cannot write outputs: ") + e.what()));
+        } catch (const IoError& e) {
+            throw IoError(named(e.what()));
+        } catch (const InvalidInputError& e) {
+            throw InvalidInputError(named(e.what()));
         }
     }
     return names;
