@@ -11,7 +11,7 @@
 #include "wrinkle/face_mesh.hpp"
 
 namespace wrinkle {
-
+/// A blendshape rig (paper Eq. 3): neutral mesh N, expression deltas B_i, landmark and rigid vertices.
 struct Rig {
     FaceMesh neutral;                          ///< N, with UVs when available; units in neutral.units
     std::vector<std::string> names;            ///< expression names (e.g. ARKit names)

@@ -19,7 +19,7 @@
 #include "wrinkle/registration/nonrigid_registration.hpp"
 
 namespace wrinkle {
-
+/// Options of fitNeutral(): the template neutral fitted to the fused neutral scan (paper 4).
 struct NeutralFitOptions {
     ModelFitOptions rigid{6, 12.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 3000};  ///< pose-only rounds
     ModelFitOptions identity{10, 8.0, 50.0, 0.5, 1e-4, -1e9, 1e9, true, 4000}; ///< identity + pose rounds
@@ -31,7 +31,7 @@ struct NeutralFitOptions {
     bool refine = true;              ///< normal refinement after the model fit
     NormalRefineOptions refinement;
 };
-
+/// What fitNeutral() returns: the user's neutral in template topology and the fit's residuals (mm).
 struct NeutralFitResult {
     FaceMesh neutral;                ///< fitted neutral, template topology, units and frame
     Pose pose = Pose::Identity();    ///< x_camera = pose * (metresPerUnit * x_template), frontal neutral camera
@@ -45,12 +45,12 @@ struct NeutralFitResult {
 /// template's units are unknown or the scan gives too few correspondences
 /// (SolverError-free: a poor fit is reported by its rms).
 NeutralFitResult fitNeutral(const RigTemplate& templ, const ScanTarget& scan, const NeutralFitOptions& options = {});
-
+/// Where an expression fit starts (paper 4: warp of the neutral; or the template delta).
 enum class ExpressionInit {
     Neutral,        ///< start from the fitted neutral (pure non-rigid warp)
     TemplateDelta,  ///< start from neutral + the template's delta for this expression
 };
-
+/// Options of fitExpression(): one fused expression scan -> that expression in template topology.
 struct ExpressionFitOptions {
     ExpressionInit init = ExpressionInit::TemplateDelta;
     bool fitTemplateWeights = true;  ///< linear fit of all template deltas (+ pose) before the non-rigid stages
@@ -61,7 +61,7 @@ struct ExpressionFitOptions {
     bool refine = true;              ///< normal refinement at the end
     NormalRefineOptions refinement;
 };
-
+/// What fitExpression() returns: the expression mesh, its delta and the fit's residuals (mm).
 struct ExpressionFitResult {
     Eigen::MatrixX3d vertices;       ///< expression, template topology, units and frame
     Pose pose = Pose::Identity();    ///< head pose of this capture (template -> its frontal camera)

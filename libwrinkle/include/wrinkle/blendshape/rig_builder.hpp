@@ -24,7 +24,7 @@
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle {
-
+/// Options of buildRig(): which captures, and the fusion / fit options of each stage.
 struct RigBuildOptions {
     std::string templateSpec = "builtin";   ///< loadRigTemplate() spec (when no template is passed in)
     std::vector<std::string> expressions;   ///< capture folders to use besides the neutral (empty = all, sorted)
@@ -46,7 +46,7 @@ struct CaptureBuildReport {
     double fitSeconds = 0;                  ///< template / expression fit
     std::string fusionReport, fitReport;
 };
-
+/// What buildRig() returns: the rig, its provenance record and per-capture reports.
 struct RigBuildResult {
     Rig rig;                                ///< neutral + deltas, template topology/units/frame
     RigFolderInfo info;                     ///< sources + build record (for writeRigFolder)

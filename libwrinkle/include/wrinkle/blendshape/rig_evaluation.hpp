@@ -11,7 +11,7 @@
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
-
+/// Per-vertex distance statistics between two meshes of one topology, millimetres.
 struct VertexErrorStats {
     double meanMm = 0, p95Mm = 0, maxMm = 0;
     int vertices = 0;

@@ -53,14 +53,14 @@ struct RigAnimation {
     /// node's motion in a y-up glTF world whose camera sits at the origin looking down -z.
     std::vector<Pose> headPoses;
 };
-
+/// Options of exportGltf(): what goes into the glTF 2.0 file (morph targets, animation).
 struct GltfExportOptions {
     bool binary = false;       ///< true: .glb; false: .gltf with the buffer embedded (base64). A ".glb" path forces binary.
     bool uvs = true;           ///< export TEXCOORD_0 when the neutral has UVs (vertices split at UV seams)
     bool normals = true;       ///< export NORMAL of the neutral (morph targets carry positions only)
     double metresPerUnit = 0;  ///< 0 = from rig.neutral.units ("unknown" -> 1, i.e. written unscaled)
 };
-
+/// What exportGltf() wrote (counts and buffer size, for reports).
 struct GltfExportResult {
     int vertices = 0;          ///< glTF vertices (>= rig vertices when UV seams split them)
     int targets = 0;           ///< morph targets (= rig.numShapes())

@@ -13,7 +13,7 @@
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
-
+/// A template rig (paper 4) with its optional identity model and fitting vertices.
 struct RigTemplate {
     std::string name;                              ///< "builtin", "ict" or the folder it came from
     Rig rig;                                       ///< template neutral + expression deltas (template units)

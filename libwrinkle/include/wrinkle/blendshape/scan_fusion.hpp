@@ -18,7 +18,7 @@
 #include "wrinkle/registration/rigid_icp.hpp"
 
 namespace wrinkle {
-
+/// Options of fuseScans(): rigid ICP of each scan onto the frontal one, then a robust per-pixel merge.
 struct ScanFusionOptions {
     int referenceFrames = 3;         ///< first usable frames averaged (motion-gated) into the frontal ICP target
     int passes = 2;                  ///< registration passes; pass 2 registers every scan onto the first fusion
@@ -49,7 +49,7 @@ struct FusedScan {
     int validPixels = 0;
     bool empty() const { return validPixels == 0; }
 };
-
+/// What fuseScans() returns: the merged cloud in the frontal camera and per-scan registration reports.
 struct ScanFusionResult {
     FusedScan scan;
     std::vector<Pose> poses;          ///< per input frame: scan -> frontal camera (identity when skipped)

@@ -41,7 +41,7 @@ struct ScanTarget {
 
 /// Builds the target. Throws InvalidInputError when the scan is empty.
 ScanTarget makeScanTarget(const FusedScan& scan);
-
+/// Options of fitLinearModel(): the template model (base + modes) and its pose fitted to a scan.
 struct ModelFitOptions {
     int iterations = 10;              ///< correspondence + solve rounds
     double maxDistanceMm = 12.0;      ///< closest-point gate of the last round (the first uses 3x)
@@ -52,7 +52,7 @@ struct ModelFitOptions {
     bool solvePose = true;            ///< also update the rigid pose
     int samples = 4000;               ///< template vertices used (evenly subsampled)
 };
-
+/// What fitLinearModel() returns: coefficients, pose, fitted vertices and residual (mm).
 struct ModelFitResult {
     Eigen::VectorXd coefficients;     ///< one per basis shape
     Pose pose = Pose::Identity();     ///< x_camera = pose * (metresPerUnit * x_template)
@@ -69,7 +69,7 @@ ModelFitResult fitLinearModel(const Eigen::MatrixX3d& base, const std::vector<Ei
                               const Eigen::MatrixX3i& triangles, double metresPerUnit, const Pose& initial,
                               const ScanTarget& target, const std::vector<int>& landmarkVertices,
                               const ModelFitOptions& options = {}, const std::vector<int>& fitVertices = {});
-
+/// Options of the normal refinement: vertices moved along their normals toward the scan, smoothed.
 struct NormalRefineOptions {
     int rounds = 3;                   ///< closest-point + offset rounds
     double maxDistanceMm = 6.0;       ///< larger normal offsets are not trusted

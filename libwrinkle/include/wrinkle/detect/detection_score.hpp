@@ -17,7 +17,7 @@ struct TruthWrinkle {
     std::vector<cv::Point2f> centreline;  ///< visible centre-line samples (about 1 px apart), px
     cv::Rect box;                         ///< the furrow's box (where it has depth), px
 };
-
+/// Options of scoreDetection().
 struct DetectionScoreOptions {
     /// A wrinkle counts as found when at least this share of its centre-line
     /// samples lies inside detected regions.
@@ -27,7 +27,7 @@ struct DetectionScoreOptions {
     int neighbourhood = 5;
     bool autoRegionsOnly = true;  ///< score only automatic regions (user boxes are the user's call)
 };
-
+/// Recall / precision of detected regions against ground-truth wrinkles.
 struct DetectionScore {
     int wrinkles = 0;          ///< ground-truth wrinkles with at least one visible sample
     int found = 0;             ///< of those, covered

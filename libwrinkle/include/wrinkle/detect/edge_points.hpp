@@ -9,7 +9,7 @@
 #include <string>
 
 namespace wrinkle {
-
+/// Options of the edge-point search (paper 3.2: groove rule with threshold epsilon).
 struct EdgePointOptions {
     /// Fixed threshold on |g(p+1) - g(p-1)| in luminance units per pixel (luminance
     /// in [0, 1], central-difference gradients). <= 0 selects the scale-relative
@@ -30,7 +30,7 @@ struct EdgePointOptions {
     /// passes it with epsilon, which bridges faint stretches of a furrow. 1 = paper.
     double hysteresis = 0.7;
 };
-
+/// Edge points of an image, the epsilon used and the gradient spread it was derived from.
 struct EdgePointResult {
     cv::Mat edges;       ///< CV_8U: 1 = x rule, 2 = y rule, 3 = both, 0 = none
     cv::Mat strength;    ///< CV_32F: max |g(p+1) - g(p-1)| over the rules that fired (0 elsewhere)

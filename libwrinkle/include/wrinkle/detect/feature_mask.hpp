@@ -18,7 +18,7 @@ namespace wrinkle {
 enum class FacialFeature : int { None = 0, Brows = 1, Eyes = 2, Nose = 3, Mouth = 4 };
 /// "brows", "eyes", "nose", "mouth" or "none".
 std::string featureName(FacialFeature f);
-
+/// Options of the facial-feature masks (eyes, brows, nose, mouth polygons from 68 landmarks, paper 3.2).
 struct FeatureMaskOptions {
     /// Growth of every feature polygon, as a fraction of the face width
     /// (FaceLandmarks::faceWidth(), ~2.2x the inter-ocular distance).

@@ -51,7 +51,7 @@ public:
 
 /// Default model path (Debian libdlib-data).
 std::string defaultLandmarkModelPath();
-
+/// Options of the dlib landmark detector (HOG face detector + 68-point shape predictor).
 struct DlibLandmarkOptions {
     std::string modelPath = defaultLandmarkModelPath();  ///< shape_predictor_68_face_landmarks.dat
     int maxDetectSide = 1000;  ///< the HOG detector runs on a copy scaled so its longer side is at most this (px; 0 = full size)

@@ -16,7 +16,7 @@
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle {
-
+/// Options of detectWrinkleRegions() (paper 3.2); pixel sizes <= 0 are relative to the face width.
 struct DetectOptions {
     EdgePointOptions edges;        ///< epsilon (scale-relative by default), smoothing
     FeatureMaskOptions features;   ///< facial feature polygons and margins
@@ -52,7 +52,7 @@ struct DetectedRegion {
     double orientationDeg = 0;    ///< length-weighted mean line direction, degrees in [0, 180)
     double longestLine = 0;       ///< extent of the longest line (px)
 };
-
+/// What detectWrinkleRegions() returns: regions, the wrinkle neighbourhood mask, lines kept and removed.
 struct DetectResult {
     std::vector<DetectedRegion> regions;   ///< auto regions (largest first), then user boxes
     cv::Mat wrinkleMask;                  ///< CV_8U 255/0: kept lines dilated by `neighbourhood` (+ filled user boxes)

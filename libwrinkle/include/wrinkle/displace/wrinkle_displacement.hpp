@@ -48,7 +48,7 @@ enum class SmoothTarget {
     Displacement,  ///< the offset field (new - old positions): smooths the wrinkles, never the face shape (default)
     Positions,     ///< the displaced positions themselves (paper-literal; also flattens the base shape there)
 };
-
+/// Options of displaceWrinkles() (paper 3.3, last paragraph); lengths in px of the height image unless noted.
 struct DisplaceOptions {
     double mmPerUnit = 0.0;          ///< millimetres per mesh unit; 0 = from mesh.units (error when "unknown")
     int neighbourhoodPx = 5;         ///< wrinkle neighbourhood: wrinkle pixels dilated by this radius (px; paper 3.3: 5)
@@ -74,7 +74,7 @@ struct DisplaceOptions {
     /// Throws InvalidInputError naming the bad field.
     void validate() const;
 };
-
+/// What displaceWrinkles() returns: the wrinkled mesh and per-vertex diagnostics (mm).
 struct DisplaceResult {
     FaceMesh mesh;                    ///< wrinkled mesh: vertices [0, #V_in) are the input's in order; UVs kept, normals updated
     FaceMesh refined;                 ///< the refined mesh before displacement (same topology as `mesh`)

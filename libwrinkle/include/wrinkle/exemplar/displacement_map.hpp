@@ -13,7 +13,7 @@
 #include "wrinkle/geometry/uv_raster.hpp"
 
 namespace wrinkle {
-
+/// How a displacement map becomes wrinkle height in mm (scale, zero level, high-pass).
 struct DisplacementMapOptions {
     /// Millimetres of displacement per map unit, where the map is read as
     /// [0, 1] (8-bit value / 255, 16-bit / 65535). Must be > 0.
@@ -25,7 +25,7 @@ struct DisplacementMapOptions {
     /// the median pitch); 0 = no high-pass (zeroLevel is subtracted instead).
     double highPassMm = 3.0;
 };
-
+/// What heightFromDisplacementMap() returns: the UV height image in mm and its statistics.
 struct DisplacementHeight {
     cv::Mat heightMm;  ///< CV_32F, raster size, mm; NaN on invalid texels
     cv::Mat mask;      ///< CV_8U, 255 = valid

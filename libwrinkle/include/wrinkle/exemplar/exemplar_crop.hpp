@@ -25,7 +25,7 @@ struct ExemplarPlanes {
     cv::Mat mask;     ///< CV_8U, 255 = valid
     cv::Mat texture;  ///< optional CV_8UC3 colour in the same space (previews)
 };
-
+/// How cropAndRotate() rotates and resamples a crop.
 struct CropTransform {
     double rotationDeg = 0.0;                 ///< counter-clockwise on screen
     Eigen::Vector2d sourcePitchMm{1.0, 1.0};  ///< mm per source pixel along x and y

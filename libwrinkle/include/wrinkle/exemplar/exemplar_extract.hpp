@@ -49,7 +49,7 @@ struct ExemplarSource {
     std::vector<int> landmarks;    ///< optional 68 iBUG landmark vertices of detail (default forehead crop)
     nlohmann::json provenance = nlohmann::json::object();  ///< e.g. input file names; copied into the manifest
 };
-
+/// Options of extractExemplars() (paper 3.1); lengths in mm unless noted.
 struct ExemplarExtractOptions {
     int resolution = 2048;          ///< UV bake grid is resolution x resolution texels
     double mmPerUnit = 0.0;         ///< mm per mesh unit; 0 = from detail.units (error when "unknown")
@@ -66,7 +66,7 @@ struct ExemplarExtractOptions {
 
 enum class SmoothRoute { DisplacementMap, Given, Registered, Laplacian };
 std::string toString(SmoothRoute route);
-
+/// What extractExemplars() returns: the exemplar set, the full UV planes and diagnostics.
 struct ExemplarExtractResult {
     ExemplarSet set;                  ///< the exemplars (crop x rotation), ready to save
     ExemplarPlanes uv;                ///< full UV planes (h in mm, 0 where invalid; gx, gy; mask; texture)

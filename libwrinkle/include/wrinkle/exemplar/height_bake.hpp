@@ -16,7 +16,7 @@
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle {
-
+/// Options of bakeHeight(): UV grid size, units and the distance gate of the smooth-surface search.
 struct HeightBakeOptions {
     int width = 2048, height = 2048;  ///< texel grid over the UV square
     double mmPerUnit = 1.0;           ///< millimetres per mesh unit (both meshes share units)

@@ -12,7 +12,7 @@
 #include "wrinkle/synth/exemplar_set.hpp"
 
 namespace wrinkle {
-
+/// Options of builtinExemplarSet(): the patch that plays the scan crop, and the rotations.
 struct BuiltinExemplarOptions {
     SkinPatchOptions patch = [] {
         SkinPatchOptions p;

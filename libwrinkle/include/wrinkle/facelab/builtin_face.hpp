@@ -17,7 +17,7 @@
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
-
+/// Options of builtinFace(): units, grid resolution and a few identity parameters.
 struct FaceLabOptions {
     std::string units = "mm";   ///< "mm" (positions in millimetres) or "m" (metres)
     int columns = 241;          ///< grid vertices across (azimuth -100..100 degrees); >= 21

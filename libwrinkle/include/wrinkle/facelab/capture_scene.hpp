@@ -21,7 +21,7 @@
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
-
+/// How renderCapture() renders a frame: camera, shading, optional ground-truth wrinkles, noise.
 struct CaptureOptions {
     Intrinsics intrinsics = Intrinsics::kinect();
     RenderOptions render;            ///< lights, albedo, heightMap (wrinkles as per-pixel shading)

@@ -19,12 +19,12 @@
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle {
-
+/// Shape of a weight / pose trajectory.
 enum class TrajectoryKind {
     SmoothRandom,  ///< sums of random slow sinusoids on a few active shapes and on the pose
     Sweep          ///< scripted: each shape in turn ramps 0 -> peak -> 0 while the head sways
 };
-
+/// Options of makeTrajectory(); angles in degrees, distances in metres unless noted.
 struct TrajectoryOptions {
     TrajectoryKind kind = TrajectoryKind::SmoothRandom;
     int frames = 60;
@@ -38,7 +38,7 @@ struct TrajectoryOptions {
     double periodSeconds = 2.0;    ///< SmoothRandom: shortest period; Sweep: seconds per shape
     std::uint64_t seed = 1;
 };
-
+/// Per-frame timestamps (s), rig weights and head poses (head -> camera, metres).
 struct Trajectory {
     std::vector<double> timestamps;
     std::vector<Eigen::VectorXd> weights;  ///< per frame, rig.numShapes()
@@ -53,7 +53,7 @@ Trajectory makeTrajectory(const Rig& rig, const TrajectoryOptions& options = {})
 void writeTumSequence(const std::string& dir, const Rig& rig, const Trajectory& trajectory,
                       const CaptureOptions& options = {}, std::uint64_t seed = 1,
                       const ProgressCallback& progress = {});
-
+/// The views of one held expression in writeScanSet() (angles in degrees, distance in metres).
 struct ScanSetOptions {
     std::vector<double> yawsDeg{0.0, -20.0, 20.0, 0.0, 0.0};   ///< one view per entry (front first)
     std::vector<double> pitchesDeg{0.0, 0.0, 0.0, -12.0, 12.0}; ///< same length as yawsDeg

@@ -11,7 +11,7 @@
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
-
+/// Options of loadIctRig().
 struct IctRigOptions {
     /// Expression names to load (file stem, e.g. "mouthSmile_L"); empty = every
     /// *.obj in the folder except the neutral and identity*.obj, sorted by name.

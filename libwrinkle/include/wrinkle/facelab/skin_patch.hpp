@@ -13,7 +13,7 @@
 #include "wrinkle/facelab/wrinkle_field.hpp"
 
 namespace wrinkle {
-
+/// Options of makeSkinPatch(); lengths in mm, image sizes in px.
 struct SkinPatchOptions {
     int size = 512;                        ///< square image side, pixels
     double mmPerPixel = 0.25;              ///< skin scale
@@ -35,7 +35,7 @@ struct SkinPatchOptions {
     double photoNoiseSigma = 0.0;          ///< Gaussian noise, 8-bit levels
     std::uint64_t seed = 1;
 };
-
+/// A skin patch with exact ground truth: height, gradient, shaded photo, furrow mask and furrows.
 struct SkinPatch {
     cv::Mat heightMm;    ///< CV_32F size x size, mm (furrows negative)
     cv::Mat gradient;    ///< CV_32FC2 (gx, gy): central differences of heightMm divided by

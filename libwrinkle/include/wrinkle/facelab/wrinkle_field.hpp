@@ -35,7 +35,7 @@ struct Wrinkle {
     double lengthMm = 0.0;                  ///< arc length
     cv::Rect box;                           ///< pixels where |h| > 1 % of depth
 };
-
+/// Options of generateWrinkleField(); depths and widths in mm, image size in px.
 struct WrinkleFieldOptions {
     int size = 1024;                    ///< height image is size x size over the UV square
     double minDepthMm = 0.1, maxDepthMm = 1.0;
@@ -48,12 +48,12 @@ struct WrinkleFieldOptions {
     double poreAmplitudeMm = 0.015;     ///< std of band-limited pore noise (0 = none)
     std::uint64_t seed = 1;
 };
-
+/// One wrinkle family's region in the height image.
 struct WrinkleRegion {
     WrinkleFamily family;
     cv::Rect box;                       ///< union of its wrinkles' boxes, pixels
 };
-
+/// Ground-truth wrinkles of a mesh: UV height images (total and per family) and every furrow.
 struct WrinkleField {
     cv::Mat heightMm;                   ///< CV_32F, size x size, row 0 = v 1; wrinkles + pores
     std::vector<cv::Mat> familyHeightMm;///< 4 CV_32F layers (Forehead, CrowsFeet, Frown, Nasolabial); sum + pores = heightMm

@@ -16,12 +16,12 @@
 #include <string>
 
 namespace wrinkle {
-
+/// Edge weights of the Laplacian.
 enum class LaplacianWeights {
     Uniform,    ///< umbrella operator: plain average of the one-ring
     Cotangent,  ///< cotangent weights: follows the surface, less tangential drift
 };
-
+/// Options of laplacianSmooth().
 struct LaplacianSmoothOptions {
     LaplacianWeights weights = LaplacianWeights::Uniform;
     int iterations = 10;         ///< number of explicit steps (0 = no change)
@@ -30,7 +30,7 @@ struct LaplacianSmoothOptions {
     double taubinMu = 0.0;       ///< > 0: Taubin lambda|mu smoothing, alternate steps with -taubinMu
                                  ///< (e.g. 0.53 with step 0.5) to avoid shrinkage; 0 = plain Laplacian
 };
-
+/// What laplacianSmooth() returns: the smoothed values and how much they moved.
 struct LaplacianSmoothResult {
     Eigen::MatrixXd values;      ///< #V x C smoothed field (same shape as the input)
     double maxChange = 0;        ///< largest per-vertex displacement |x_new - x_old|

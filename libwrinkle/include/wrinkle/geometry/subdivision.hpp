@@ -13,17 +13,17 @@
 #include "wrinkle/face_mesh.hpp"
 
 namespace wrinkle {
-
+/// How new midpoint vertices are placed.
 enum class SubdivisionScheme {
     Midpoint,  ///< new vertices at edge midpoints, old vertices stay: exact same surface
     Loop,      ///< Loop (1987) masks for positions (boundary: cubic B-spline rule); UVs linear
 };
-
+/// Options of subdivide(): scheme, levels and which faces to split.
 struct SubdivisionOptions {
     SubdivisionScheme scheme = SubdivisionScheme::Midpoint;
     int iterations = 1;  ///< number of 1-to-4 refinement rounds (each multiplies masked faces by 4)
 };
-
+/// What subdivide() returns: the refined mesh and where each new vertex and face came from.
 struct SubdivisionResult {
     FaceMesh mesh;                   ///< refined mesh; vertices [0, #V_in) are the input vertices in order
                                      ///< (moved by Loop, unchanged by Midpoint), new vertices follow; normals empty

@@ -27,7 +27,7 @@
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle {
-
+/// Options of registerNonrigid() (cluster-rigid registration, paper 3.1 and 4).
 struct NonrigidRegistrationOptions {
     int clusters = 150;              ///< number of rigid clusters (fewer = stiffer; wrinkles need >= a few cm each)
     double normalVariation = 10.0;   ///< clustering metric: an edge costs length * (1 + normalVariation * angle between
@@ -48,7 +48,7 @@ struct RegistrationLandmark {
     int vertex = -1;
     Eigen::Vector3d target = Eigen::Vector3d::Zero();
 };
-
+/// What registerNonrigid() returns: the registered vertices, per-cluster transforms, residuals.
 struct NonrigidRegistrationResult {
     Eigen::MatrixX3d vertices;                 ///< #V x 3 registered source positions
     std::vector<int> cluster;                  ///< #V cluster label per source vertex

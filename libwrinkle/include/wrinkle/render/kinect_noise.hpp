@@ -21,7 +21,7 @@
 #include "wrinkle/camera.hpp"
 
 namespace wrinkle {
-
+/// Parameters of the Kinect-v1-like depth noise model of this file (mm, metres, px as named).
 struct KinectNoiseOptions {
     double axialBaseMm = 1.2;          ///< sigma_z constant term, mm
     double axialQuadraticMm = 1.9;     ///< sigma_z coefficient of (z - axialOffsetM)^2, mm per m^2

@@ -14,7 +14,7 @@
 #include "wrinkle/face_mesh.hpp"
 
 namespace wrinkle {
-
+/// Options of renderPreview() / writePreview().
 struct PreviewOptions {
     int viewWidth = 480;                 ///< pixels per view
     int viewHeight = 560;                ///< pixels per view

@@ -18,10 +18,10 @@ namespace wrinkle {
 /// (gx, gy), same size, units luminance per pixel. Throws InvalidInputError when empty.
 cv::Mat gradientFromImage(const cv::Mat& image);
 
-/// Sobel gradient of a CV_32F height image in mm: CV_32FC2 (gx, gy), mm per pixel.
+/// Sobel gradient of a CV_32F height image in mm: CV_32FC2 (gx, gy), mm per pixel (InvalidInputError when empty).
 cv::Mat gradientFromHeight(const cv::Mat& heightMm);
 
-/// Sobel gradient of any single-channel CV_32F plane (same scale as above).
+/// Sobel gradient (scale above) of a 1-channel plane of any depth into CV_32F gx, gy; InvalidInputError if empty/multi.
 void sobelGradient(const cv::Mat& plane, cv::Mat& gx, cv::Mat& gy);
 
 }  // namespace wrinkle

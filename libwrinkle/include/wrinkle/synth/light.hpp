@@ -52,7 +52,7 @@ ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light);
 /// I = c0 + c . n over `mask` (CV_8U, may be empty), refit on pixels facing the light.
 /// Throws InvalidInputError on size mismatch or fewer than 16 usable pixels.
 LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask = {});
-
+/// Options of the light estimation (directional light + ambient fitted to a photo).
 struct LightSearchOptions {
     double azimuthStepDeg = 30;                   ///< coarse azimuth grid step (all 360 deg), refined to 1/4 of it
     std::vector<double> elevationsDeg{35, 60};    ///< elevations tried

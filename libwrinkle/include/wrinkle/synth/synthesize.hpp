@@ -31,7 +31,7 @@ enum class ExemplarGradients {
     Texture,  ///< the set's own gx, gy (Sobel of the scan's texture; the paper)
     Relit     ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
 };
-
+/// Options of synthesize() (paper 3.3, Eq. 1); sizes in px of the input gradient.
 struct SynthOptions {
     int patchSize = 5;            ///< w, window side in pixels (odd, >= 3)
     double lambda = 10.0;         ///< weight of the height term (heights in mm), paper value

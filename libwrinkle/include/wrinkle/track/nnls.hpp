@@ -34,7 +34,7 @@ struct NnlsResult {
 NnlsResult solveNnlsGram(const Eigen::MatrixXd& G, const Eigen::VectorXd& h, const NnlsOptions& options = {},
                          const Eigen::VectorXd& warmStart = Eigen::VectorXd());
 
-/// min ||A x - b||^2 subject to 0 <= x <= upperBound (A is m x n, b is m).
+/// min ||A x - b||^2, 0 <= x <= upperBound (A m x n, b m), via solveNnlsGram(A^T A, A^T b): same warm start, errors.
 NnlsResult solveNnls(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const NnlsOptions& options = {},
                      const Eigen::VectorXd& warmStart = Eigen::VectorXd());
 
