@@ -1,10 +1,11 @@
 // Tracker benchmark: accuracy on a rendered performance with Kinect-like noise
 // (ground truth known) and per-stage speed at 640x480 with rigs of 20 and 57
 // blendshapes, one thread. Not run by ctest.
-//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--seed S] [--landmarks PX] [--ict DIR]
+//   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
+// --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 #include <opencv2/core.hpp>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "track_pipeline_case.hpp"
 #include "track_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
@@ -227,7 +229,7 @@ void diagnose(const Rig& rig, const std::string& label, int frames, const Tracke
 int main(int argc, char** argv) {
     cv::setNumThreads(1);
     int frames = 300;
-    bool doAcc = true, doSpeed = true, doDiag = false;
+    bool doAcc = true, doSpeed = true, doDiag = false, doPipeline = false;
     std::string ict = std::string(WRINKLE_SOURCE_DIR) + "/../shared/data/ict-facekit";
     TrackerOptions topt;
     for (int i = 1; i < argc; ++i) {
@@ -258,12 +260,24 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
+        else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
     }
     gOpt = topt;
     const Rig face = builtinFace();
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;
     if (haveIct) ictRig = loadIctRig(ict);
+    if (doPipeline) {  // a rig built from rendered captures tracks the true person (full grid, 3 scan frames per view)
+        test::PipelineRigOptions po;
+        po.columns = 121;
+        po.rows = 101;
+        po.framesPerView = 3;
+        po.frames = frames;
+        po.fastTurnDeg = gFastTurn;
+        po.expressions = {"smile", "mouthOpen", "browRaiser", "browLower", "cheekBlow", "jawLeft", "lipPucker", "eyeBlinkLeft"};
+        test::runPipelineRigCase(po);
+        return 0;
+    }
     if (doDiag) {
         diagnose(face, "built-in face", frames, topt);
         if (haveIct) diagnose(ictRig, "ICT-FaceKit (57)", frames, topt);
