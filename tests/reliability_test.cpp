@@ -248,3 +248,34 @@ TEST(Interrupt, FaceTrackStopsAtTheNextFrameAndKeepsTheFramesTracked) {
     EXPECT_NE(r.out.find("face-track: " + std::to_string(rows) + " frames"), std::string::npos) << r.out;
     EXPECT_EQ(test::entriesOf(out), std::vector<std::string>{"tracking.csv"});  // no temporary file
 }
+
+TEST(ImageContainer, TruncatedFilesFailBeforeDecodingAndGoodOnesPass) {
+    const fs::path d = test::tempDir("image_container");
+    cv::Mat img(40, 50, CV_8UC3);
+    cv::randu(img, 0, 255);
+    for (const char* ext : {".png", ".jpg"}) {
+        const fs::path p = d / (std::string("a") + ext);
+        writeImage(p.string(), img);
+        EXPECT_EQ(readColorImage(p.string()).size(), img.size()) << ext;
+        const std::string bytes = test::readText(p);
+        // data after the end (some cameras append to JPEGs) is accepted
+        { std::ofstream os(d / (std::string("trailing") + ext), std::ios::binary); os << bytes << "TRAILING-DATA"; }
+        EXPECT_EQ(readColorImage((d / (std::string("trailing") + ext)).string()).size(), img.size()) << ext;
+        // cut short: refused by the container check, naming the file
+        const fs::path cut = d / (std::string("cut") + ext);
+        { std::ofstream os(cut, std::ios::binary); os << bytes.substr(0, bytes.size() - 20); }
+        try {
+            readColorImage(cut.string());
+            ADD_FAILURE() << ext << ": a truncated file was decoded";
+        } catch (const IoError& e) {
+            EXPECT_EQ(std::string(e.what()).rfind(cut.string() + ": truncated", 0), 0u) << e.what();
+        }
+    }
+    // the depth reader uses the same check
+    writeDepthPng((d / "depth.png").string(), cv::Mat(8, 8, CV_32F, cv::Scalar(1.0f)), 0.2);
+    const std::string depth = test::readText(d / "depth.png");
+    { std::ofstream os(d / "depth_cut.png", std::ios::binary); os << depth.substr(0, depth.size() - 20); }
+    EXPECT_NO_THROW(readDepthPng((d / "depth.png").string(), 0.2));
+    EXPECT_THROW(readDepthPng((d / "depth_cut.png").string(), 0.2), IoError);
+    fs::remove_all(d);
+}
