@@ -12,6 +12,7 @@
 #include "synthetic_sheet.hpp"
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/exemplar/exemplar_crop.hpp"
 #include "wrinkle/exemplar/exemplar_extract.hpp"
 #include "wrinkle/exemplar/height_bake.hpp"
 #include "wrinkle/io/image_io.hpp"
@@ -139,6 +140,123 @@ TEST(ExemplarRotation, RotatedGradientEqualsGradientOfRotatedHeight) {
         EXPECT_GT(relNaive, 0.4);
         EXPECT_DOUBLE_EQ(r.mmPerPixel, 0.25);
     }
+}
+
+namespace {
+double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
+    const double inter = (a & b).area();
+    return inter / (a.area() + b.area() - inter);
+}
+}  // namespace
+
+TEST(ExemplarAutoCrop, WrinkleEnergyPicksTheLinesNotTheStrongerPores) {
+    // 400 x 300 heights: isotropic pores everywhere, a stronger isotropic blob field on the
+    // right and a weaker patch of parallel furrows at (60..180, 90..170). The line score
+    // (energy x coherence^2) must pick the furrows although the blobs carry more energy.
+    const int W = 400, H = 300;
+    cv::Mat h(H, W, CV_32F);
+    cv::RNG rng(7);
+    rng.fill(h, cv::RNG::NORMAL, 0.0, 0.02);
+    cv::GaussianBlur(h, h, cv::Size(), 1.5);
+    const cv::Rect2d lines(60, 90, 120, 80);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            float& v = h.at<float>(y, x);
+            if (lines.contains(cv::Point2d(x, y))) v += static_cast<float>(-0.15 * std::pow(std::max(0.0, std::sin(0.35 * y)), 4));
+            if (x > 260) v += static_cast<float>(0.25 * std::sin(0.4 * x) * std::sin(0.4 * y));  // egg-crate: isotropic
+        }
+    cv::Mat mask(H, W, CV_8U, cv::Scalar(255));
+    const cv::Rect2d r = findWrinkleCrop(h, mask, cv::Size(120, 80));
+    ASSERT_FALSE(r.empty());
+    std::printf("  wrinkle crop (%.0f, %.0f, %.0f x %.0f), IoU with the furrow patch %.2f\n", r.x, r.y, r.width, r.height,
+                iou(r, lines));
+    EXPECT_GT(iou(r, lines), 0.6);
+
+    // Invalid texels: with the furrow patch masked out the crop must avoid it.
+    cv::Mat holed = mask.clone();
+    holed(cv::Rect(80, 110, 60, 40)).setTo(0);
+    const cv::Rect2d r2 = findWrinkleCrop(h, holed, cv::Size(120, 80));
+    ASSERT_FALSE(r2.empty());
+    EXPECT_EQ((r2 & cv::Rect2d(80, 110, 60, 40)).area(), 0.0);
+
+    // Nothing qualifies: a crop larger than the image, or a mostly invalid image.
+    EXPECT_TRUE(findWrinkleCrop(h, mask, cv::Size(W + 1, 80)).empty());
+    EXPECT_TRUE(findWrinkleCrop(h, cv::Mat(H, W, CV_8U, cv::Scalar(0)), cv::Size(120, 80)).empty());
+    EXPECT_THROW(findWrinkleCrop(cv::Mat(H, W, CV_8U, cv::Scalar(0)), mask, cv::Size(120, 80)), InvalidInputError);
+}
+
+TEST(ExemplarAutoCrop, ForeheadCropSitsAboveTheBrowLandmarks) {
+    // A flat 100 x 100 mm grid, UV = position / 100 (v up), 1 mm per vertex; 68 landmarks
+    // with the brows (17..26) on a gentle arch between x = 25 and 75 mm, top at y = 60 mm.
+    const int n = 101;
+    FaceMesh m;
+    m.vertices.resize(n * n, 3);
+    m.uvs.resize(n * n, 2);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            m.vertices.row(j * n + i) << i, j, 0;
+            m.uvs.row(j * n + i) << i / 100.0, j / 100.0;
+        }
+    m.triangles.resize(2 * (n - 1) * (n - 1), 3);
+    int f = 0;
+    for (int j = 0; j + 1 < n; ++j)
+        for (int i = 0; i + 1 < n; ++i) {
+            const int a = j * n + i;
+            m.triangles.row(f++) << a, a + 1, a + n + 1;
+            m.triangles.row(f++) << a, a + n + 1, a + n;
+        }
+    m.uvTriangles = m.triangles;
+    std::vector<int> lm(68, 0);
+    for (int l = 17; l <= 26; ++l) {
+        const int i = 25 + (l - 17) * 50 / 9;
+        const int j = 60 - std::abs(l - 21) / 2;  // arch: highest (60 mm) in the middle
+        lm[l] = j * n + i;
+    }
+    const int W = 1000, Hpx = 1000;  // 0.1 mm per texel
+    const cv::Rect2d r = foreheadCropFromLandmarks(m, lm, W, Hpx, 0.1, 30.0, 8.0);
+    // Texel row of v = 0.60 is (1 - 0.6) * 1000 - 0.5 = 399.5; the crop ends 8 mm (80 px) above it and is 300 px tall.
+    EXPECT_NEAR(r.x, 0.25 * W - 0.5, 1e-6);
+    EXPECT_NEAR(r.x + r.width, 0.75 * W - 0.5, 1e-6);
+    EXPECT_NEAR(r.y + r.height, 399.5 - 80, 1e-6);
+    EXPECT_NEAR(r.height, 300, 1e-6);
+    // Clipped to the image when the forehead runs off the top.
+    const cv::Rect2d tall = foreheadCropFromLandmarks(m, lm, W, Hpx, 0.1, 50.0, 8.0);
+    EXPECT_NEAR(tall.y, 0.0, 1e-9);
+    EXPECT_NEAR(tall.y + tall.height, 319.5, 1e-6);
+    // Bad input is refused with a reason.
+    EXPECT_THROW(foreheadCropFromLandmarks(m, std::vector<int>(20, 0), W, Hpx, 0.1), InvalidInputError);
+    std::vector<int> bad = lm;
+    bad[19] = n * n + 5;
+    EXPECT_THROW(foreheadCropFromLandmarks(m, bad, W, Hpx, 0.1), InvalidInputError);
+    FaceMesh noUv = m;
+    noUv.uvs.resize(0, 2);
+    EXPECT_THROW(foreheadCropFromLandmarks(noUv, lm, W, Hpx, 0.1), InvalidInputError);
+    EXPECT_THROW(foreheadCropFromLandmarks(m, lm, W, Hpx, 0.0), InvalidInputError);
+}
+
+TEST(ExemplarAutoCrop, ExtractionWithoutCropFindsTheFurrows) {
+    // No --crop and no landmarks: the wrinkle-energy crop (30 x 15 mm) must land on the
+    // sheet's furrows (y 12..30 mm, x 8..52 mm), not on the flat rim.
+    const auto s = test::makeSyntheticSheet(0.5);
+    ExemplarSource src;
+    src.detail = s.detail;
+    src.smooth = s.expression;
+    src.texture = test::syntheticTexture(256, 256);
+    ExemplarExtractOptions o;
+    o.resolution = 256;
+    o.autoCropWidthMm = 30;
+    o.autoCropHeightMm = 15;
+    const auto r = extractExemplars(src, o);
+    ASSERT_EQ(r.cropsPx.size(), 1u);
+    EXPECT_EQ(r.cropsPx[0].name, "auto");
+    const cv::Rect2d c = r.cropsPx[0].rect;
+    const double cx = 60.0 * (c.x + c.width / 2) / 256, cy = 40.0 * (1.0 - (c.y + c.height / 2) / 256);
+    std::printf("  automatic crop centre at (%.1f, %.1f) mm on the sheet\n", cx, cy);
+    EXPECT_GT(cy, 12);
+    EXPECT_LT(cy, 30);
+    EXPECT_GT(cx, 8);
+    EXPECT_LT(cx, 52);
+    EXPECT_EQ(r.set.size(), 6);
 }
 
 TEST(ExemplarExtract, SetHasSixRotationsMaskedBordersPitchAndRoundTrips) {
