@@ -32,6 +32,10 @@ void sobelGradient(const cv::Mat& plane, cv::Mat& gx, cv::Mat& gy) {
     if (plane.empty() || plane.channels() != 1) throw InvalidInputError("sobelGradient: need a single-channel image");
     cv::Mat f;
     plane.convertTo(f, CV_32F);
+    // Fresh outputs: cv::Sobel would write into existing buffers of the right size,
+    // and Exemplar copies share theirs (a relit copy overwrote the caller's set).
+    gx = cv::Mat();
+    gy = cv::Mat();
     cv::Sobel(f, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
     cv::Sobel(f, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
 }

@@ -21,7 +21,8 @@ cv::Mat gradientFromImage(const cv::Mat& image);
 /// Sobel gradient of a CV_32F height image in mm: CV_32FC2 (gx, gy), mm per pixel.
 cv::Mat gradientFromHeight(const cv::Mat& heightMm);
 
-/// Sobel gradient of any single-channel CV_32F plane (same scale as above).
+/// Sobel gradient of any single-channel plane (same scale as above). gx and gy get
+/// new buffers: Mats that shared data with them (e.g. copies of an Exemplar) keep theirs.
 void sobelGradient(const cv::Mat& plane, cv::Mat& gx, cv::Mat& gy);
 
 }  // namespace wrinkle
