@@ -70,6 +70,7 @@ std::string SynthResult::report() const {
       << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
       << timeVote << "; k-NN tables " << timeKnn << ")";
     if (relit) s << "; relit, " << light.report() << " (" << timeLight << " s)";
+    if (fitted) s << "; gradient fit " << fitResidualBefore << " -> " << fitResidualAfter << " (" << timeFit << " s)";
     return s.str();
 }
 
@@ -354,7 +355,9 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
             mf = downsample(mf, l);
             cv::compare(mf, 0.0, m8, cv::CMP_GT);
         }
-        buildTarget(lv, gx, gy, m8, lib, o.normalizeContrast);
+        // Height-gradient sets take inputs in mm per pixel already: nothing to normalize
+        // (normalizing would rescale the heights by the two fields' furrow densities).
+        buildTarget(lv, gx, gy, m8, lib, o.normalizeContrast && I.gradModel != Impl::kHeight);
         const TargetLevel& t = lv.t;
         SearchParams sp;
         sp.searchSteps = o.searchSteps;
@@ -455,6 +458,18 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
         }
         R.spreadScale = gain;
         H *= gain;
+    }
+    if (o.fitGradients && (I.gradModel == Impl::kHeight || I.gradModel == Impl::kRelit)) {
+        const auto tf = Clock::now();
+        const cv::Mat ngx = g[0] * f.contrast, ngy = g[1] * f.contrast;
+        const GradientFitResult fit = fitHeightToGradient(H, ngx, ngy, f.mask, I.exMm,
+                                                          I.gradModel == Impl::kRelit ? &I.preparedLight : nullptr,
+                                                          o.gradientFit);
+        H = fit.height;
+        R.fitted = true;
+        R.fitResidualBefore = fit.dataBefore;
+        R.fitResidualAfter = fit.dataAfter;
+        R.timeFit = since(tf);
     }
     if (resampled) {
         cv::resize(H, H, gradientXY.size(), 0, 0, cv::INTER_LINEAR);

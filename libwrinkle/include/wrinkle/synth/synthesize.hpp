@@ -16,6 +16,7 @@
 
 #include "wrinkle/progress.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
+#include "wrinkle/synth/gradient_fit.hpp"
 #include "wrinkle/synth/light.hpp"
 
 namespace wrinkle {
@@ -40,11 +41,16 @@ struct SynthOptions {
     NnEngine engine = NnEngine::PatchMatch;
     int threads = 2;              ///< worker threads (results do not depend on it)
     unsigned seed = 1;            ///< seed of the PatchMatch generators
-    bool normalizeContrast = true;///< scale G_f so its 1.4826*MAD spread equals the exemplars' (FINDINGS: exposure)
+    bool normalizeContrast = true;///< scale G_f so its 1.4826*MAD spread equals the exemplars' (FINDINGS: exposure);
+                                  ///< not applied with height-gradient sets (their inputs are in mm per pixel)
     bool robustVoting = false;    ///< E-step weights |d|^-0.6 (Kwatra r = 0.8) instead of a plain average
     bool restoreSpread = true;    ///< rescale H_s by the least-squares gain making its relit / height gradient match
                                   ///< the normalized input (undoes EM flattening); only for height-gradient sets
                                   ///< and a given light (Texture gradients or an estimated light: no change)
+    bool fitGradients = true;     ///< beyond the paper: after EM, Gauss-Newton fit of H_s to the input gradients
+                                  ///< through the exemplars' known gradient model (relit or height-gradient sets;
+                                  ///< synth/gradient_fit.hpp); no effect for Texture sets
+    GradientFitOptions gradientFit;
     double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
     double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
     // PatchMatch engine
@@ -82,6 +88,9 @@ struct SynthResult {
     bool relit = false;           ///< exemplar gradients were relit under `light`
     LightEstimate light;          ///< the light used (method "given" or "gradients") when relit
     double timeLight = 0;         ///< seconds spent estimating the light and relighting
+    bool fitted = false;          ///< the gradient fit ran (fitGradients and a known gradient model)
+    double fitResidualBefore = 0, fitResidualAfter = 0;  ///< mean squared gradient residual over the mask
+    double timeFit = 0;           ///< seconds in the gradient fit
 
     std::string report() const;
 };

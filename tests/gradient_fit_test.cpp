@@ -1,0 +1,102 @@
+// The gradient-fidelity refinement after EM (synth/gradient_fit.hpp): it must
+// move a flattened, blurred height toward the truth when the gradient model is
+// known (Sobel of the height; Sobel of the height shaded under a light), keep
+// what the data cannot see, and refuse bad input.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "bench/synth_skin_cases.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/gradient_fit.hpp"
+#include "wrinkle/synth/light.hpp"
+
+using namespace wrinkle;
+
+namespace {
+constexpr double kMm = 0.25;
+
+cv::Mat truthHeight(unsigned seed, double jitterDeg) {
+    skin::CaseOptions o;
+    o.size = 128;
+    o.furrows = 6;
+    o.jitterDeg = jitterDeg;
+    o.seed = seed;
+    return skin::makeHeight(o);
+}
+
+// What EM typically returns: flatter (0.7 of the spread), blurred, with bumps of
+// wrongly placed windows (correlation with the truth about 0.85-0.9).
+cv::Mat emLike(const cv::Mat& truth) {
+    cv::Mat h, bumps(truth.size(), CV_32F);
+    cv::GaussianBlur(truth, h, cv::Size(), 1.5);
+    cv::RNG rng(99);
+    rng.fill(bumps, cv::RNG::NORMAL, 0, 1);
+    cv::GaussianBlur(bumps, bumps, cv::Size(), 2.0);
+    cv::Scalar m, sd, tm, tsd;
+    cv::meanStdDev(bumps, m, sd);
+    cv::meanStdDev(truth, tm, tsd);
+    return cv::Mat(h * 0.7 + bumps * (0.35 * tsd[0] / sd[0]));
+}
+}  // namespace
+
+TEST(GradientFit, HeightGradientModelRecoversTheTruth) {
+    const cv::Mat truth = truthHeight(3, 60);
+    cv::Mat gx, gy;
+    sobelGradient(truth, gx, gy);
+    const cv::Mat h0 = emLike(truth);
+    const GradientFitResult r = fitHeightToGradient(h0, gx, gy, {}, kMm, nullptr);
+    const skin::Score before = skin::score(h0, truth), after = skin::score(r.height, truth);
+    std::printf("  Sobel model: corr %.3f -> %.3f, spread %.2f -> %.2f, residual %.3g -> %.3g (%d CG iterations)\n",
+                before.correlation, after.correlation, before.spreadRatio, after.spreadRatio, r.dataBefore, r.dataAfter,
+                r.cgIterationsRun);
+    EXPECT_LT(r.dataAfter, 0.2 * r.dataBefore);
+    EXPECT_GT(after.correlation, before.correlation + 0.02);
+    EXPECT_GT(after.correlation, 0.97);
+    EXPECT_GT(after.spreadRatio, 0.8);
+}
+
+TEST(GradientFit, RelitModelSharpensTowardThePhoto) {
+    const cv::Mat truth = truthHeight(5, 20);
+    const Light light = lightFromAngles(-120, 45, 0.35);
+    cv::Mat gx, gy;
+    sobelGradient(shadeHeight(truth, kMm, light), gx, gy);
+    const cv::Mat h0 = emLike(truth);
+    const GradientFitResult r = fitHeightToGradient(h0, gx, gy, {}, kMm, &light);
+    const skin::Score before = skin::score(h0, truth), after = skin::score(r.height, truth);
+    std::printf("  relit model: corr %.3f -> %.3f, spread %.2f -> %.2f, residual %.3g -> %.3g (%d CG iterations)\n",
+                before.correlation, after.correlation, before.spreadRatio, after.spreadRatio, r.dataBefore, r.dataAfter,
+                r.cgIterationsRun);
+    EXPECT_LT(r.dataAfter, 0.5 * r.dataBefore);
+    EXPECT_GT(after.correlation, before.correlation + 0.02);
+    EXPECT_GT(after.spreadRatio, before.spreadRatio);
+}
+
+TEST(GradientFit, OnlyTheMaskIsDataAndOutsideStaysNearThePrior) {
+    const cv::Mat truth = truthHeight(7, 30);
+    cv::Mat gx, gy;
+    sobelGradient(truth, gx, gy);
+    const cv::Mat h0 = emLike(truth);
+    cv::Mat mask(truth.size(), CV_8U, cv::Scalar(0));
+    mask(cv::Rect(20, 20, 60, 50)).setTo(255);
+    const GradientFitResult r = fitHeightToGradient(h0, gx, gy, mask, kMm, nullptr);
+    // Far from the mask (beyond the stencils' reach) nothing changes.
+    EXPECT_EQ(cv::norm(r.height(cv::Rect(100, 100, 28, 28)), h0(cv::Rect(100, 100, 28, 28)), cv::NORM_INF), 0.0);
+    const skin::Score in0 = skin::score(h0, truth, mask), in1 = skin::score(r.height, truth, mask);
+    EXPECT_GT(in1.correlation, in0.correlation);
+    // An empty mask: nothing to fit.
+    const GradientFitResult none = fitHeightToGradient(h0, gx, gy, cv::Mat(truth.size(), CV_8U, cv::Scalar(0)), kMm, nullptr);
+    EXPECT_EQ(cv::norm(none.height, h0, cv::NORM_INF), 0.0);
+}
+
+TEST(GradientFit, RejectsBadInput) {
+    const cv::Mat h(16, 16, CV_32F, cv::Scalar(0)), g(16, 16, CV_32F, cv::Scalar(0));
+    EXPECT_THROW(fitHeightToGradient(cv::Mat(), g, g, {}, kMm, nullptr), InvalidInputError);
+    EXPECT_THROW(fitHeightToGradient(h, cv::Mat(8, 8, CV_32F), g, {}, kMm, nullptr), InvalidInputError);
+    EXPECT_THROW(fitHeightToGradient(h, g, g, cv::Mat(16, 16, CV_32F), kMm, nullptr), InvalidInputError);
+    EXPECT_THROW(fitHeightToGradient(h, g, g, {}, 0.0, nullptr), InvalidInputError);
+    GradientFitOptions o;
+    o.priorWeight = 0;
+    EXPECT_THROW(fitHeightToGradient(h, g, g, {}, kMm, nullptr, o), InvalidInputError);
+}
