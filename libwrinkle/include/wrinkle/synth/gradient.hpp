@@ -21,7 +21,8 @@ cv::Mat gradientFromImage(const cv::Mat& image);
 /// Sobel gradient of a CV_32F height image in mm: CV_32FC2 (gx, gy), mm per pixel (InvalidInputError when empty).
 cv::Mat gradientFromHeight(const cv::Mat& heightMm);
 
-/// Sobel gradient (scale above) of a 1-channel plane of any depth into CV_32F gx, gy; InvalidInputError if empty/multi.
+/// Sobel gradient (scale above) of a 1-channel plane of any depth into CV_32F gx, gy; InvalidInputError if
+/// empty or multi-channel. gx and gy get new buffers: Mats that shared data with them (copies of an Exemplar) keep theirs.
 void sobelGradient(const cv::Mat& plane, cv::Mat& gx, cv::Mat& gy);
 
 }  // namespace wrinkle
