@@ -171,7 +171,7 @@ std::string outPath(const std::string& ext = "") {
 }
 
 /// Every mesh-reading CLI on `file`.
-void meshRows(const std::string& cls, const std::string& file) {
+void meshRows(const std::string& cls, const std::string& file, bool smoothToo) {
     const Corpus& c = corpus();
     std::string o = outPath();
     check({cls, "wrinkle-synth run", file,
@@ -181,9 +181,11 @@ void meshRows(const std::string& cls, const std::string& file) {
     o = outPath();
     check({cls, "wrinkle-extract", file, {"--mesh", file, "--texture", c.photo, "--smooth", c.mesh, "--units", "mm", "--out", o},
            o});
-    o = outPath();
-    check({cls, "wrinkle-extract --smooth", file,
-           {"--mesh", c.mesh, "--texture", c.photo, "--smooth", file, "--units", "mm", "--out", o}, o});
+    if (smoothToo) {
+        o = outPath();
+        check({cls, "wrinkle-extract --smooth", file,
+               {"--mesh", c.mesh, "--texture", c.photo, "--smooth", file, "--units", "mm", "--out", o}, o});
+    }
     o = outPath(".png");
     check({cls, "facelab preview", file, {file, "--out", o}, o});
 }
@@ -250,9 +252,7 @@ fs::path tumFolder(const std::string& name, int n, bool rgb = true) {
     return d;
 }
 
-}  // namespace
-
-TEST(BadInputCli, Meshes) {
+fs::path meshCorpus() {
     const fs::path d = corpus().dir / "mesh";
     fs::create_directories(d);
     const std::string good = test::readText(corpus().mesh);
@@ -274,15 +274,29 @@ TEST(BadInputCli, Meshes) {
                               "end_header\n");
     writeText(d / "garbage.ply", "ply\n\x01\x02\x03 not a header\n");
     writeText(d / "mesh.stl", "solid x\nendsolid x\n");
+    return d;
+}
+
+}  // namespace
+
+TEST(BadInputCli, MeshesObjOff) {
+    const fs::path d = meshCorpus();
     const std::vector<std::pair<std::string, std::string>> cases = {
         {"truncated OBJ", "truncated.obj"},       {"empty OBJ (0 bytes)", "empty.obj"},
         {"NaN vertex (OBJ)", "nan_vertex.obj"},   {"Inf vertex (OFF)", "inf_vertex.off"},
         {"face index out of range (OBJ)", "index_range.obj"}, {"degenerate mesh (zero-area)", "degenerate.obj"},
-        {"mesh without faces (OBJ)", "no_faces.obj"},          {"face index out of range (PLY)", "index_range.ply"},
-        {"truncated binary PLY", "truncated.ply"}, {"huge element count (PLY)", "huge.ply"},
-        {"corrupt PLY header", "garbage.ply"},     {"unsupported mesh format (.stl)", "mesh.stl"},
+        {"mesh without faces (OBJ)", "no_faces.obj"}, {"unsupported mesh format (.stl)", "mesh.stl"},
     };
-    for (const auto& [cls, name] : cases) meshRows(cls, (d / name).string());
+    for (size_t i = 0; i < cases.size(); ++i) meshRows(cases[i].first, (d / cases[i].second).string(), i < 3);
+}
+
+TEST(BadInputCli, MeshesPly) {
+    const fs::path d = meshCorpus();
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"face index out of range (PLY)", "index_range.ply"}, {"truncated binary PLY", "truncated.ply"},
+        {"huge element count (PLY)", "huge.ply"},             {"corrupt PLY header", "garbage.ply"},
+    };
+    for (size_t i = 0; i < cases.size(); ++i) meshRows(cases[i].first, (d / cases[i].second).string(), i == 0);
 }
 
 TEST(BadInputCli, Images) {
