@@ -106,6 +106,7 @@ struct Tracker::Impl {
     Pose lastRaw = Pose::Identity(), prevRaw = Pose::Identity(), lastPose = Pose::Identity();
     Eigen::VectorXd alpha;
     Eigen::VectorXd alphaFrame;  // weights at the start of the frame (temporal term)
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the neutral's fit samples, metres, rig frame
 
     Impl(const Rig& r, const TrackerOptions& o) : rig(r), opt(o), smoother(o.smoothing), poseFilter(o.poseFilter) {}
 
@@ -341,6 +342,8 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
     std::vector<int> all(rig.numVertices());
     std::iota(all.begin(), all.end(), 0);
     m.fit.build(rig, normals, subsample(all, o.samples, 1), m.s);
+    for (size_t j = 0; j < m.fit.index.size(); ++j) m.centre += m.fit.neutral.segment<3>(3 * j).cast<double>();
+    m.centre /= static_cast<double>(std::max<size_t>(1, m.fit.index.size()));
     std::vector<int> rigid = rig.rigidVertices;
     if (o.rigidIcpOnly && static_cast<int>(rigid.size()) >= 50)
         m.rigid.build(rig, normals, subsample(rigid, o.rigidSamples, 2), m.s);
@@ -438,9 +441,13 @@ TrackResult Tracker::track(const Frame& frame) {
         const DepthPyramid pyr(sub, Impl::cropped(m.K, roi), std::max(1, m.opt.icp.levels));
         m.rigid.update(m.alpha);
         r.icp = projectiveIcp(m.rigid.positions, m.rigid.normals, pyr, pred, m.opt.icp);
+        // The jump is measured where the head is: (icp * pred^-1).translation() would
+        // also count the sweep of a rotation about the camera origin (a 9 deg pose
+        // correction right after a re-initialization moved it 0.11 m and was flagged).
         const Pose jump = r.icp.pose * pred.inverse();
+        const double jumpM = (r.icp.pose * m.centre - pred * m.centre).norm();
         if (r.icp.rmse > m.opt.maxIcpRmse || r.icp.correspondences < m.opt.minInlierFraction * m.rigid.index.size() ||
-            jump.translation().norm() > m.opt.maxPoseJump || rotationAngleDeg(jump) > m.opt.maxPoseJumpDeg) {
+            jumpM > m.opt.maxPoseJump || rotationAngleDeg(jump) > m.opt.maxPoseJumpDeg) {
             r.status |= kTrackIcpDiverged;
             r.timings.icp = msSince(t0);
             return finish(false);

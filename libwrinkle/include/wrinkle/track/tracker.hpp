@@ -84,7 +84,7 @@ struct TrackerOptions {
     int minValidPixels = 1500;         ///< fewer valid pixels in the face region = flagged
     double maxIcpRmse = 0.004;         ///< m; larger = diverged
     double minInlierFraction = 0.3;    ///< of the rigid samples; fewer = diverged
-    double maxPoseJump = 0.05;         ///< m per frame beyond the prediction = diverged
+    double maxPoseJump = 0.05;         ///< m per frame of the head (sample centroid) beyond the prediction = diverged
     double maxPoseJumpDeg = 20.0;      ///< degrees per frame beyond the prediction = diverged
     /// Orientation used to (re-)initialize: rig frame (x left of the subject, y up,
     /// z out of the face) -> camera (x right, y down, z forward) = 180 deg about x.
