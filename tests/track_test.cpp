@@ -44,12 +44,17 @@ TEST(Tracker, NoiseFreePerformanceIsRecoveredClosely) {
     to.poseFilter.enabled = false;
     const auto s = runPerformance(rig, po, to);
     EXPECT_EQ(s.flagged, 0);
-    // Measured 0.033 / 0.52 mm / 0.59 mm / 0.52 deg: on the built-in face part of the
-    // head motion trades against expression shapes even without noise (ICT: 0.11 mm).
-    EXPECT_LT(s.weightMae, 0.05);
-    EXPECT_LT(s.vertexMm, 0.8);
-    EXPECT_LT(s.translationMm, 0.9);
-    EXPECT_LT(s.rotationDeg, 0.8);
+    // Measured 0.017 / 0.17 mm / 0.11 mm / 0.07 deg with the joint pose + weight step.
+    // Alternating ICP and NNLS (jointIterations = 0) left 0.033 / 0.52 mm / 0.59 mm /
+    // 0.52 deg: on the built-in face the sideways jaw / mouth shapes trade against
+    // head motion, and the alternation stalls along that direction.
+    EXPECT_LT(s.weightMae, 0.03);
+    EXPECT_LT(s.vertexMm, 0.3);
+    EXPECT_LT(s.translationMm, 0.3);
+    EXPECT_LT(s.rotationDeg, 0.2);
+    to.jointIterations = 0;
+    const auto alt = runPerformance(rig, po, to);
+    EXPECT_GT(alt.rotationDeg, 2 * s.rotationDeg);
 }
 
 TEST(Tracker, KinectNoisePerformanceWithFastTurn) {
@@ -57,11 +62,13 @@ TEST(Tracker, KinectNoisePerformanceWithFastTurn) {
     test::PerformanceOptions po;
     po.frames = 90;
     const auto s = runPerformance(rig, po);
+    // Measured 0.036 / 0.58 mm / 0.33 mm / 0.34 deg: the targets (0.05, 1 mm,
+    // 1 mm, 0.5 deg) on a 90-frame sequence of the small built-in face.
     EXPECT_EQ(s.flagged, 0);
-    EXPECT_LT(s.weightMae, 0.09);
-    EXPECT_LT(s.vertexMm, 1.5);
-    EXPECT_LT(s.translationMm, 1.5);
-    EXPECT_LT(s.rotationDeg, 1.2);
+    EXPECT_LT(s.weightMae, 0.05);
+    EXPECT_LT(s.vertexMm, 0.8);
+    EXPECT_LT(s.translationMm, 0.6);
+    EXPECT_LT(s.rotationDeg, 0.5);
 }
 
 TEST(Tracker, DroppedFramesAreFlaggedAndHeld) {
