@@ -287,6 +287,17 @@ ExrImage readExr(const std::string& path) {
         if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide)
             throw InvalidInputError(fileMessage(path, "EXR size " + std::to_string(w) + "x" + std::to_string(h) +
                                                           " is empty or over the limit of " + std::to_string(kMaxImageSide)));
+        // A header can claim far more pixels than the file holds: refuse before allocating.
+        // Lossless EXR compression stays below ~1100:1 (ZIP/deflate's bound is 1032:1).
+        long long channels = 0;
+        for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) ++channels;
+        std::error_code ec;
+        const long long fileBytes = static_cast<long long>(std::filesystem::file_size(path, ec));
+        const long long claimed = w * h * 4 * channels;
+        if (channels > 64 || (!ec && claimed > 1100 * fileBytes + (1 << 20)))
+            throw IoError(fileMessage(path, "EXR header claims " + std::to_string(w) + "x" + std::to_string(h) + " with " +
+                                                std::to_string(channels) + " channels but the file has " +
+                                                std::to_string(fileBytes) + " bytes (truncated or corrupt)"));
         Imf::FrameBuffer fb;
         for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
             if (it.channel().xSampling != 1 || it.channel().ySampling != 1)
