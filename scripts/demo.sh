@@ -89,14 +89,20 @@ fi
 stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig builtin --mode scans \
   --expressions neutral,smile,browRaiser,mouthOpen,browLower --out "$out/scans"
 stage rig "personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" --out "$out/rig"
-stage sequence "rendered RGB-D performance (90 frames)" "$tools/facelab" capture --rig builtin --mode sequence \
-  --frames 90 --out "$out/sequence"
+# The performance moves the shapes the personalized rig has; it is tracked with that rig
+# (paper 4.1) and, for comparison, with the true rig.
+stage sequence "rendered RGB-D performance (90 frames, 4 shapes)" "$tools/facelab" capture --rig builtin \
+  --mode sequence --frames 90 --shapes smile,browRaiser,mouthOpen,browLower --out "$out/sequence"
 stage score_rig "built rig vs the true face" "$tools/facelab" compare --rig "$out/rig" --true-rig builtin \
   --report "$out/rig/score.json"
-stage track "tracked performance (CSV + glTF)" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
-  --out "$out/track" --preview --frames 90
-stage score_track "tracked vs true weights and head pose" "$tools/facelab" compare --tracking "$out/track/tracking.csv" \
-  --true-sequence "$out/sequence" --report "$out/track/score.json"
+stage track "tracked with the personalized rig (CSV + glTF)" "$tools/face-track" run --rig "$out/rig" \
+  --source "tum:$out/sequence" --out "$out/track" --preview --frames 90
+stage score_track "tracked (personalized rig) vs true weights and head pose" "$tools/facelab" compare \
+  --tracking "$out/track/tracking.csv" --true-sequence "$out/sequence" --report "$out/track/score.json"
+stage track_true_rig "tracked with the true rig" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
+  --out "$out/track_true_rig" --frames 90
+stage score_track_true_rig "tracked (true rig) vs true weights and head pose" "$tools/facelab" compare \
+  --tracking "$out/track_true_rig/tracking.csv" --true-sequence "$out/sequence" --report "$out/track_true_rig/score.json"
 # With real data, the same on the ICT-FaceKit rig (cm, 57 ARKit shapes; template = ICT).
 if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
   export WRINKLE_DATA_DIR=$data

@@ -53,7 +53,8 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
                    "camera.json, mesh.obj, landmark_vertices.json, true_height.exr with --wrinkles), a TUM sequence "
                    "or expression scan sets");
     struct Args {
-        std::string rig = "builtin", out, mode = "frame", weights, trajectory = "smooth", expressions = "neutral,smile";
+        std::string rig = "builtin", out, mode = "frame", weights, trajectory = "smooth", expressions = "neutral,smile",
+                    shapes;
         double yaw = 0, pitch = 0, roll = 0, distance = 0.7, focal = 0;
         int frames = 30, width = 0, height = 0;
         bool noNoise = false, wrinkles = false;
@@ -74,6 +75,7 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--focal", a->focal, "focal length, px (0 = Kinect 525); principal point at the image centre")
         ->capture_default_str();
     cmd->add_option("--frames", a->frames, "sequence: frame count")->capture_default_str();
+    cmd->add_option("--shapes", a->shapes, "sequence: comma-separated shapes that move (default: 4 random ones)");
     cmd->add_option("--trajectory", a->trajectory, "sequence: smooth or sweep")->check(CLI::IsMember({"smooth", "sweep"}))
         ->capture_default_str();
     cmd->add_option("--expressions", a->expressions, "scans: comma-separated names (neutral allowed)")->capture_default_str();
@@ -155,6 +157,7 @@ void addCaptureCommand(CLI::App& app, int& exitCode) {
             to.frames = a->frames;
             to.distanceM = a->distance;
             to.seed = a->seed;
+            to.shapes = splitList(a->shapes);
             const Trajectory tr = makeTrajectory(rig, to);
             writeTumSequence(a->out, rig, tr, co, a->seed, terminalProgress());
             std::cout << "facelab capture: " << tr.timestamps.size() << " frames (TUM RGB-D) -> " << a->out << "\n";

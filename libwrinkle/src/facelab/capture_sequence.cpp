@@ -56,7 +56,15 @@ Trajectory makeTrajectory(const Rig& rig, const TrajectoryOptions& o) {
     }
     std::vector<int> active;
     std::vector<double> wPeriod, wPhase;
-    if (o.kind == TrajectoryKind::SmoothRandom && n > 0) {
+    if (o.kind == TrajectoryKind::SmoothRandom && !o.shapes.empty()) {
+        for (const auto& name : o.shapes) {
+            const int k = rig.find(name);
+            if (k < 0) throw InvalidInputError("makeTrajectory: the rig has no shape '" + name + "'");
+            active.push_back(k);
+            wPeriod.push_back(o.periodSeconds * rng.uniform(1.0, 2.5));
+            wPhase.push_back(rng.uniform(0, 2 * M_PI));
+        }
+    } else if (o.kind == TrajectoryKind::SmoothRandom && n > 0) {
         std::vector<int> all(n);
         for (int i = 0; i < n; ++i) all[i] = i;
         for (int i = 0; i < std::min(o.activeShapes, n); ++i) {

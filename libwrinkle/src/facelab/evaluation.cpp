@@ -314,6 +314,10 @@ std::string TrackComparison::report() const {
         os << "; head pose over " << poseFrames << " frames: rotation mean " << fmt("%.2f", meanRotationDeg) << " deg (max "
            << fmt("%.2f", maxRotationDeg) << "), translation mean " << fmt("%.2f", meanTranslationMm) << " mm (max "
            << fmt("%.2f", maxTranslationMm) << ")";
+    if (!perShapeMeanAbs.empty() && perShapeMeanAbs.size() <= 20) {
+        os << "\n  mean |error| per shape:";
+        for (const auto& [n, e] : perShapeMeanAbs) os << " " << n << " " << fmt("%.3f", e);
+    }
     return os.str();
 }
 

@@ -33,6 +33,9 @@ struct TrajectoryOptions {
     double distanceM = 0.7;        ///< head centre distance
     double maxWeight = 0.9;        ///< peak weight
     int activeShapes = 4;          ///< SmoothRandom: shapes that move (random subset)
+    /// SmoothRandom: the shapes that move, by rig name, instead of a random subset
+    /// (e.g. only those a personalized rig has); an unknown name throws InvalidInputError.
+    std::vector<std::string> shapes;
     double maxYawDeg = 12.0, maxPitchDeg = 8.0, maxRollDeg = 4.0;
     double maxTranslationMm = 15.0;
     double periodSeconds = 2.0;    ///< SmoothRandom: shortest period; Sweep: seconds per shape
@@ -45,7 +48,8 @@ struct Trajectory {
     std::vector<Pose> headPoses;           ///< per frame, head -> camera
 };
 
-/// A smooth trajectory for `rig`. Throws InvalidInputError on frames < 1 or fps <= 0.
+/// A smooth trajectory for `rig`. Throws InvalidInputError on frames < 1, fps <= 0 or
+/// an unknown name in options.shapes.
 Trajectory makeTrajectory(const Rig& rig, const TrajectoryOptions& options = {});
 
 /// Renders every frame of `trajectory` and writes the TUM folder `dir` (created).

@@ -102,7 +102,7 @@ struct TrackComparison {
     int poseFrames = 0;              ///< frames with both poses
     double meanRotationDeg = 0, maxRotationDeg = 0;   ///< angle of R_tracked^T R_true
     double meanTranslationMm = 0, maxTranslationMm = 0;
-    std::string report() const;      ///< one line
+    std::string report() const;      ///< one line (+ a per-shape line for up to 20 shapes)
     nlohmann::json toJson() const;
 };
 
