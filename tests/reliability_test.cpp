@@ -279,3 +279,24 @@ TEST(ImageContainer, TruncatedFilesFailBeforeDecodingAndGoodOnesPass) {
     EXPECT_THROW(readDepthPng((d / "depth_cut.png").string(), 0.2), IoError);
     fs::remove_all(d);
 }
+
+TEST(ImageContainer, ExrAttributeLargerThanTheFileIsRefusedBeforeAllocating) {
+    // fuzz_exr slow unit: a 417-byte file whose attribute claimed 1.9 GB, which OpenEXR
+    // allocated (10 s under ASan) before noticing the end of the file
+    const fs::path d = test::tempDir("exr_header");
+    std::string bytes("\x76\x2f\x31\x01\x02\x00\x00\x00", 8);
+    bytes += std::string("channels\0chlist\0", 16) + std::string("\x00\x00\x69\x73", 4) + std::string(64, 'x');
+    { std::ofstream os(d / "big_attr.exr", std::ios::binary); os << bytes; }
+    try {
+        readExr((d / "big_attr.exr").string());
+        ADD_FAILURE() << "accepted";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("attribute 'channels' claims"), std::string::npos) << e.what();
+    }
+    // a good file passes the header walk
+    ExrImage e;
+    e.add("h", cv::Mat(5, 7, CV_32F, cv::Scalar(0.5f)));
+    writeExr((d / "ok.exr").string(), e);
+    EXPECT_EQ(readExr((d / "ok.exr").string()).width(), 7);
+    fs::remove_all(d);
+}

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -162,6 +163,43 @@ void checkHeaderSize(const std::string& path) {
     if (!h.problem.empty()) throw IoError(fileMessage(path, h.problem));
 }
 
+/// Walks an EXR file's (first) header: every attribute's declared size must fit in
+/// the file. OpenEXR itself allocates what an attribute claims (up to 2 GB for a
+/// 400-byte file, found by fuzz_exr) before it notices the end of the file.
+void checkExrHeader(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    in.seekg(0, std::ios::end);
+    const long long size = static_cast<long long>(in.tellg());
+    in.seekg(0);
+    unsigned char magic[8];
+    if (size < 8 || !in.read(reinterpret_cast<char*>(magic), 8) || magic[0] != 0x76 || magic[1] != 0x2f ||
+        magic[2] != 0x31 || magic[3] != 0x01)
+        return;  // not an EXR: OpenEXR says so
+    for (int attr = 0; attr < 10000; ++attr) {
+        std::string name, type;
+        for (int c = in.get(); c != 0; c = in.get()) {
+            if (c == EOF || name.size() > 255) throw IoError(fileMessage(path, "truncated or corrupt EXR header"));
+            name.push_back(static_cast<char>(c));
+        }
+        if (name.empty()) return;  // end of the header
+        for (int c = in.get(); c != 0; c = in.get()) {
+            if (c == EOF || type.size() > 255) throw IoError(fileMessage(path, "truncated or corrupt EXR header"));
+            type.push_back(static_cast<char>(c));
+        }
+        unsigned char b[4];
+        if (!in.read(reinterpret_cast<char*>(b), 4)) throw IoError(fileMessage(path, "truncated EXR header"));
+        const long long n = static_cast<long long>(static_cast<int32_t>(
+            static_cast<uint32_t>(b[0]) | (static_cast<uint32_t>(b[1]) << 8) | (static_cast<uint32_t>(b[2]) << 16) |
+            (static_cast<uint32_t>(b[3]) << 24)));
+        const long long pos = static_cast<long long>(in.tellg());
+        if (n < 0 || pos + n > size)
+            throw IoError(fileMessage(path, "corrupt EXR header: attribute '" + name + "' claims " + std::to_string(n) +
+                                                " bytes, the file has " + std::to_string(size - pos) + " left"));
+        in.seekg(n, std::ios::cur);
+    }
+    throw IoError(fileMessage(path, "corrupt EXR header (too many attributes)"));
+}
+
 }  // namespace
 
 cv::Mat readImageUnchanged(const std::string& path) {
@@ -278,6 +316,7 @@ void ExrImage::add(const std::string& name, const cv::Mat& plane) {
 
 ExrImage readExr(const std::string& path) {
     requireFile(path, "EXR file");
+    checkExrHeader(path);
     ExrImage out;
     try {
         Imf::InputFile file(path.c_str());
