@@ -22,6 +22,7 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 
@@ -298,5 +299,41 @@ TEST(ImageContainer, ExrAttributeLargerThanTheFileIsRefusedBeforeAllocating) {
     e.add("h", cv::Mat(5, 7, CV_32F, cv::Scalar(0.5f)));
     writeExr((d / "ok.exr").string(), e);
     EXPECT_EQ(readExr((d / "ok.exr").string()).width(), 7);
+    fs::remove_all(d);
+}
+
+TEST(Resume, CompletionMarkerAndStaleStagingFolders) {
+    const fs::path d = test::tempDir("resume_marker");
+    WrinkleSynthInput in;
+    in.name = "photo.png";
+    in.image = cv::Mat(6, 8, CV_8UC3, cv::Scalar(100, 110, 120));
+    in.mesh = quad();
+    in.mapping = ImageMapping::throughUv();
+    WrinkleSynthResult r;
+    r.displace.mesh = quad();
+    r.heightMm = cv::Mat::zeros(6, 8, CV_32F);
+    // a stage left by a process that is gone (killed mid-save) and one of a live process (pid 1)
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    ASSERT_GT(child, 0);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    const fs::path out = d / "out";
+    const fs::path dead = out / (".staging-" + std::to_string(child) + "-0"), live = out / ".staging-1-0";
+    fs::create_directories(dead);
+    fs::create_directories(live);
+    { std::ofstream os(dead / "wrinkled.obj"); os << "partial"; }
+    EXPECT_FALSE(wrinkleSynthOutputsComplete(out.string()));
+    const auto names = saveWrinkleSynthOutputs(r, in, out.string());
+    EXPECT_EQ(names.back(), "report.json");  // moved in last: the completion marker
+    EXPECT_FALSE(fs::exists(dead));
+    EXPECT_TRUE(fs::exists(live));
+    EXPECT_TRUE(wrinkleSynthOutputsComplete(out.string()));
+    EXPECT_TRUE(wrinkleSynthOutputsComplete(out.string(), "photo.png"));
+    EXPECT_FALSE(wrinkleSynthOutputsComplete(out.string(), "other.png"));  // another job's folder
+    { std::ofstream os(out / "report.json"); os << "{\"input\": \"photo.png\""; }  // cut short
+    EXPECT_FALSE(wrinkleSynthOutputsComplete(out.string(), "photo.png"));
+    fs::remove(out / "report.json");
+    EXPECT_FALSE(wrinkleSynthOutputsComplete(out.string()));
     fs::remove_all(d);
 }

@@ -106,7 +106,7 @@ void removeStaleStages(const fs::path& folder) {
         if (n.rfind(".staging-", 0) != 0) continue;
         const long pid = std::strtol(n.c_str() + 9, nullptr, 10);
         if (pid <= 0) continue;
-        if (pid == long(::getpid()) || (::kill(pid_t(pid), 0) != 0 && errno == ESRCH)) {
+        if (pid != long(::getpid()) && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) {
             std::error_code rc;
             fs::remove_all(it->path(), rc);
         }
