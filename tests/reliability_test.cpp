@@ -337,3 +337,30 @@ TEST(Resume, CompletionMarkerAndStaleStagingFolders) {
     EXPECT_FALSE(wrinkleSynthOutputsComplete(out.string()));
     fs::remove_all(d);
 }
+
+TEST(ImageContainer, ExrChannelListOverrunningItsSizeIsRefused) {
+    // fuzz_exr timeout unit (377 bytes): the channel list holds more entries than its
+    // size says; OpenEXR follows the entries, lands on garbage and allocates 2 GB
+    const std::string hex =
+        "762f3101020000006368616e6e656c730063686c697374003900000067780002000000000000000001000001000000677900"
+        "0200000000000001000000010000006800020000000000000100000001000000680002000000000000000100000001000000"
+        "00636f6d7273657369706f6e00636f6d7072657373696f6e0001000000006461746157696e646f7700626f78326900100000"
+        "0000000000000000000200000001000000646973706c617957696e646f7700626f7832690010000000000000000000000002"
+        "000000010000006c696e654f72646572006c696e654f762f3101020000006368616e6e656c730063686c69d1d1d1d1d1d1d1"
+        "d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1"
+        "d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d1d17374003900"
+        "0000677800020000000072646572000100000000706978656c4173";
+    std::string bytes;
+    for (size_t i = 0; i + 1 < hex.size(); i += 2) bytes.push_back(char(std::stoi(hex.substr(i, 2), nullptr, 16)));
+    const fs::path d = test::tempDir("exr_chlist");
+    { std::ofstream os(d / "unit.exr", std::ios::binary); os << bytes; }
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        readExr((d / "unit.exr").string());
+        ADD_FAILURE() << "accepted";
+    } catch (const IoError& e) {  // refused by the header walk, before OpenEXR allocates
+        EXPECT_NE(std::string(e.what()).find("corrupt EXR header"), std::string::npos) << e.what();
+    }
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
+    fs::remove_all(d);
+}

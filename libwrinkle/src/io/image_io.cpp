@@ -192,9 +192,27 @@ void checkExrHeader(const std::string& path) {
             static_cast<uint32_t>(b[0]) | (static_cast<uint32_t>(b[1]) << 8) | (static_cast<uint32_t>(b[2]) << 16) |
             (static_cast<uint32_t>(b[3]) << 24)));
         const long long pos = static_cast<long long>(in.tellg());
+        for (char& ch : name)
+            if (static_cast<unsigned char>(ch) < 32 || static_cast<unsigned char>(ch) > 126) ch = '?';
         if (n < 0 || pos + n > size)
             throw IoError(fileMessage(path, "corrupt EXR header: attribute '" + name + "' claims " + std::to_string(n) +
                                                 " bytes, the file has " + std::to_string(size - pos) + " left"));
+        if (type == "chlist") {
+            // OpenEXR reads channel entries up to an empty name, whatever the size says;
+            // follow it so that the next attributes are checked where OpenEXR reads them
+            for (int ch = 0; ch < 10000; ++ch) {
+                std::string cn;
+                for (int c = in.get(); c != 0; c = in.get()) {
+                    if (c == EOF || cn.size() > 255) throw IoError(fileMessage(path, "truncated or corrupt EXR channel list"));
+                    cn.push_back(static_cast<char>(c));
+                }
+                if (cn.empty()) break;
+                in.seekg(16, std::ios::cur);  // pixel type, pLinear, reserved, x/y sampling
+                if (!in || static_cast<long long>(in.tellg()) > size)
+                    throw IoError(fileMessage(path, "truncated or corrupt EXR channel list"));
+            }
+            continue;
+        }
         in.seekg(n, std::ios::cur);
     }
     throw IoError(fileMessage(path, "corrupt EXR header (too many attributes)"));
