@@ -13,11 +13,16 @@ jobs=${WRINKLE_JOBS:-$(nproc)}
 mkdir -p build-asan
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DWRINKLE_SANITIZE=ON -DWRINKLE_BUILD_BENCHMARKS=OFF >build-asan.configure.log
-cmake --build build-asan -j "$jobs"
+# -k 0: build every target that can be built; a test whose executable failed to
+# build shows up as "Not Run" (a failure) in the ctest summary instead of hiding the rest.
+build_ok=0
+cmake --build build-asan -j "$jobs" -- -k 0 || build_ok=$?
 cd build-asan
 # The consumer test builds a separate project without sanitizers: skip it here.
 # halt_on_error: any report fails the test that produced it (children included).
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --output-on-failure -j "${WRINKLE_TEST_JOBS:-$jobs}" --timeout 1800 -E 'example.consumer' "$@" 2>&1 | tee ctest-asan.log
-exit "${PIPESTATUS[0]}"
+rc=${PIPESTATUS[0]}
+[ "$build_ok" -eq 0 ] || { echo "sanitize: some targets failed to build (see above)"; rc=1; }
+exit "$rc"
