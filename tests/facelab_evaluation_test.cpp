@@ -11,6 +11,7 @@
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/facelab/skin_scan.hpp"
 #include "wrinkle/io/json_io.hpp"
@@ -154,4 +155,22 @@ TEST(FacelabEvaluation, CaptureWritesWhatRunNeedsAndCompareScoresIt) {
     EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare 2> /dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare --height x.exr 2> /dev/null").c_str())), 2);
     std::filesystem::remove_all(dir);
+}
+
+TEST(FacelabEvaluation, TrajectoryMovesOnlyTheNamedShapes) {
+    FaceLabOptions fo;
+    fo.columns = 41;
+    fo.rows = 31;
+    const Rig rig = builtinFace(fo);
+    TrajectoryOptions to;
+    to.frames = 60;
+    to.shapes = {"smile", "mouthOpen"};
+    const Trajectory tr = makeTrajectory(rig, to);
+    Eigen::VectorXd peak = Eigen::VectorXd::Zero(rig.numShapes());
+    for (const auto& w : tr.weights) peak = peak.cwiseMax(w);
+    EXPECT_GT(peak[rig.find("smile")], 0.1);
+    EXPECT_GT(peak[rig.find("mouthOpen")], 0.1);
+    EXPECT_DOUBLE_EQ(peak.sum(), peak[rig.find("smile")] + peak[rig.find("mouthOpen")]);
+    to.shapes = {"noSuchShape"};
+    EXPECT_THROW(makeTrajectory(rig, to), InvalidInputError);
 }
