@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets (clang, AddressSanitizer + UBSan) and runs each
 # for a bounded time. Usage: scripts/fuzz.sh [seconds-per-target, default 120] [target ...]
 # Crashes land in out/fuzz/<target>/crash-*; turn each into a regression test
-# (tests/bad_input_test.cpp) once fixed.
+# (tests/reliability_test.cpp, ImageContainer.*) once fixed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-120}
