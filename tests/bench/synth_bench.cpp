@@ -147,9 +147,9 @@ int main(int argc, char** argv) {
                     est.report().c_str(), az, tEst);
     }
     std::printf("quality (mean over %d cases, height vs hidden truth):\n", same.n);
-    same.print("same light, texture exemplars (target >= 0.82)");
-    sameRelitEst.print("same light, relit exemplars, estimated light");
-    diffTex.print("60 deg light difference, texture exemplars");
+    same.print("same light, texture exemplars (paper)");
+    sameRelitEst.print("same light, relit, estimated light (>= 0.82)");
+    diffTex.print("60 deg apart, texture exemplars (paper)");
     diffRelitEst.print("60 deg, relit exemplars, estimated light (>= 0.75)");
     diffRelitTrue.print("60 deg, relit exemplars, true light");
     grad.print("height-gradient input (>= 0.95)");

@@ -20,11 +20,17 @@ void correlate(const cv::Mat& m, const cv::Mat& k, cv::Mat& out) {
 }
 
 // Element-wise loops over continuous CV_32F planes of one size.
+// (in parallel stripes: the planes are large and the loops memory-bound)
+template <class F>
+void par(size_t n, F f) {
+    cv::parallel_for_(cv::Range(0, int(n)), [&](const cv::Range& r) {
+        for (int i = r.start; i < r.end; ++i) f(size_t(i));
+    }, 8);
+}
 template <class F>
 void each(cv::Mat& out, F f) {
     float* o = out.ptr<float>();
-    const size_t n = out.total();
-    for (size_t i = 0; i < n; ++i) o[i] = f(i);
+    par(out.total(), [&](size_t i) { o[i] = f(i); });
 }
 const float* P(const cv::Mat& m) { return m.ptr<float>(); }
 
@@ -164,14 +170,15 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
     auto apply = [&](const cv::Mat& d, cv::Mat& out) {
         model.jacobian(d, jx, jy);
         float *qx = jx.ptr<float>(), *qy = jy.ptr<float>();
-        for (size_t i = 0; i < jx.total(); ++i) {
+        par(jx.total(), [&](size_t i) {
             qx[i] *= pw[i];
             qy[i] *= pw[i];
-        }
+        });
         model.adjoint(jx, jy, out);
         float* po = out.ptr<float>();
         const float* pd = P(d);
-        for (size_t i = 0; i < out.total(); ++i) po[i] += float(mu) * pd[i];
+        const float m = float(mu);
+        par(out.total(), [&](size_t i) { po[i] += m * pd[i]; });
     };
     const int steps = light ? o.gaussNewtonSteps : 1;
     for (int step = 0; step < steps; ++step) {
@@ -197,7 +204,8 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
         {
             float* pr = rhs.ptr<float>();
             const float* ph = P(H);
-            for (size_t i = 0; i < rhs.total(); ++i) pr[i] = -pr[i] - float(mu) * (ph[i] - h0[i]);
+            const float m = float(mu);
+            par(rhs.total(), [&](size_t i) { pr[i] = -pr[i] - m * (ph[i] - h0[i]); });
         }
         delta.setTo(0.0f);
         rhs.copyTo(r);
@@ -211,13 +219,13 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
             const float alpha = float(rr / pAp);
             float *pd = delta.ptr<float>(), *pr = r.ptr<float>(), *pp = p.ptr<float>();
             const float* pap = P(Ap);
-            for (size_t i = 0; i < r.total(); ++i) {
+            par(r.total(), [&](size_t i) {
                 pd[i] += alpha * pp[i];
                 pr[i] -= alpha * pap[i];
-            }
+            });
             const double rrNew = r.dot(r);
             const float beta = float(rrNew / rr);
-            for (size_t i = 0; i < p.total(); ++i) pp[i] = pr[i] + beta * pp[i];
+            par(p.total(), [&](size_t i) { pp[i] = pr[i] + beta * pp[i]; });
             rr = rrNew;
             ++R.cgIterationsRun;
         }

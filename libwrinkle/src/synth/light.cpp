@@ -172,11 +172,33 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
     so.seed = o.seed;
     so.restoreSpread = false;
     so.exemplarGradients = ExemplarGradients::Texture;  // the candidate set is already relit
+    const double exMm = small.exemplars.front().mmPerPixel;
+    std::vector<cv::Mat> gp;
+    cv::split(g, gp);
     auto evaluate = [&](double az, double el) {
-        const ExemplarSet relit = relightExemplarSet(small, lightFromAngles(az, el, o.ambient));
-        const double s = spreadOf(relit);
+        const Light L = lightFromAngles(az, el, o.ambient);
+        const ExemplarSet relit = relightExemplarSet(small, L);
         const SynthResult r = synthesize(g, m, relit, so);
-        return std::make_pair(r.meanPatchDistance / std::max(1e-12, s * s), r.windows);
+        if (!o.rerender) {
+            const double s = spreadOf(relit);
+            return std::make_pair(r.meanPatchDistance / std::max(1e-12, s * s), r.windows);
+        }
+        // Re-render consistency: windows matched independently can each fit a wrong light,
+        // but their voted height then disagrees with itself; shade it under L again and
+        // compare with the (contrast-normalized) input.
+        cv::Mat sx, sy;
+        sobelGradient(shadeHeight(r.height, exMm, L), sx, sy);
+        const float c = float(r.contrastScale);
+        double num = 0, den = 0;
+        for (int y = 2; y < g.rows - 2; ++y)
+            for (int x = 2; x < g.cols - 2; ++x) {
+                if (!m.empty() && !m.at<uchar>(y, x)) continue;
+                const float ax = c * gp[0].at<float>(y, x), ay = c * gp[1].at<float>(y, x);
+                const float dx = sx.at<float>(y, x) - ax, dy = sy.at<float>(y, x) - ay;
+                num += dx * dx + dy * dy;
+                den += ax * ax + ay * ay;
+            }
+        return std::make_pair(num / std::max(1e-30, den), r.windows);
     };
     double bestE = 1e300, bestAz = 0, bestEl = o.elevationsDeg.front();
     long long windows = 0;

@@ -25,9 +25,9 @@ namespace wrinkle {
 struct GradientFitOptions {
     /// mu relative to the operator's squared gain (dimensionless): larger keeps
     /// more of H_s, smaller follows the gradients more. Chosen by synth_bench.
-    double priorWeight = 0.05;
-    int gaussNewtonSteps = 3;   ///< outer linearizations (1 is exact for the linear Sobel model)
-    int cgIterations = 40;      ///< conjugate-gradient iterations per step
+    double priorWeight = 0.005;
+    int gaussNewtonSteps = 2;   ///< outer linearizations (1 is exact for the linear Sobel model)
+    int cgIterations = 30;      ///< conjugate-gradient iterations per step
     double cgTolerance = 1e-4;  ///< stop when the residual norm falls below this share of the first
 };
 

@@ -58,6 +58,8 @@ struct LightSearchOptions {
     std::vector<double> elevationsDeg{35, 60};    ///< elevations tried
     double ambient = 0.35;                        ///< ambient share of the relit exemplars
     int maxSide = 160;                            ///< side of the full-resolution input crop that is searched
+    bool rerender = true;                         ///< score = the voted height re-shaded under the candidate vs the
+                                                  ///< input (false: the windows' matching energy alone)
     int threads = 2;
     unsigned seed = 1;
 };
