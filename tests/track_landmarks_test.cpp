@@ -54,6 +54,8 @@ TEST(TrackerLandmarks, LandmarksRecoverShapesThatDepthBarelySees) {
     // smile and grin are 0.91 collinear in depth (grin's extra is lip parting, along
     // the surface); mouthLeft moves the lips sideways (0.39 mm rms normal motion per
     // unit); eyeBlinkLeft moves the lid 4 mm down, 0.11 mm rms along the normals.
+    // Measured: moving-shape weight error 0.209 -> 0.096, all shapes 0.045 -> 0.024,
+    // vertex 0.54 -> 0.34 mm, rotation 0.33 -> 0.20 deg.
     test::PerformanceOptions po;
     po.frames = 60;
     po.fastTurnDeg = 0;

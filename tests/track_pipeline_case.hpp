@@ -30,6 +30,7 @@ struct PipelineRigOptions {
     int framesPerView = 1;        // scan frames per head pose
     int frames = 60;              // performance length
     double fastTurnDeg = 20;
+    TrackerOptions tracker;       // used for all three rigs
 };
 
 struct RigTrackScore {
@@ -44,10 +45,11 @@ struct PipelineRigResult {
     RigTrackScore truth, pipeline, templ;
 };
 
-inline RigTrackScore trackWithRig(const Performance& perf, const RigCase& c, const Rig& rig, const char* label) {
+inline RigTrackScore trackWithRig(const Performance& perf, const RigCase& c, const Rig& rig, const TrackerOptions& to,
+                                  const char* label) {
     std::vector<int> map(rig.numShapes());
     for (int i = 0; i < rig.numShapes(); ++i) map[i] = c.truth.find(rig.names[i]);
-    Tracker tracker(rig);
+    Tracker tracker(rig, to);
     RigTrackScore s;
     int scored = 0;
     const double m = 0.001;  // both rigs in mm
@@ -95,9 +97,10 @@ inline PipelineRigResult runPipelineRigCase(const PipelineRigOptions& o) {
     const Performance perf(c.truth, po);
     std::printf("pipeline rig (%dx%d grid, %zu expressions, %d scan frames per view, %d-frame performance, %.0f deg turn):\n",
                 o.columns, o.rows, o.expressions.size(), o.framesPerView, o.frames, o.fastTurnDeg);
-    res.truth = trackWithRig(perf, c, c.truth, "true rig:");
-    res.pipeline = trackWithRig(perf, c, built.rig, "built rig (pipeline):");
-    res.templ = trackWithRig(perf, c, rigForExpressions(c.templ.rig, c.truth.names), "template rig (not personal):");
+    res.truth = trackWithRig(perf, c, c.truth, o.tracker, "true rig:");
+    res.pipeline = trackWithRig(perf, c, built.rig, o.tracker, "built rig (pipeline):");
+    res.templ = trackWithRig(perf, c, rigForExpressions(c.templ.rig, c.truth.names), o.tracker,
+                             "template rig (not personal):");
     std::printf("  rig build %.1f s with rendering (%s)\n", res.buildSeconds, res.buildReport.c_str());
     return res;
 }

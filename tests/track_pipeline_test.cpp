@@ -7,8 +7,8 @@
 using namespace wrinkle;
 
 TEST(TrackerPipelineRig, RigBuiltFromRenderedCapturesTracksTheTruePerson) {
-    // Measured (81x67 grid, 1 scan frame per view, 60 frames): true rig 0.047 / 1.01 mm,
-    // built rig 0.051 / 1.12 mm, template rig 0.063 / 2.81 mm.
+    // Measured (81x67 grid, 1 scan frame per view, 60 frames, 5 of 5 shapes moving):
+    // true rig 0.043 / 1.00 mm, built rig 0.046 / 1.08 mm, template rig 0.063 / 2.79 mm.
     const test::PipelineRigResult r = test::runPipelineRigCase({});
     ASSERT_TRUE(r.built) << r.buildReport;
     EXPECT_EQ(r.truth.flagged, 0);

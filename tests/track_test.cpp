@@ -44,8 +44,8 @@ TEST(Tracker, NoiseFreePerformanceIsRecoveredClosely) {
     to.poseFilter.enabled = false;
     const auto s = runPerformance(rig, po, to);
     EXPECT_EQ(s.flagged, 0);
-    // Measured 0.017 / 0.17 mm / 0.11 mm / 0.07 deg with the joint pose + weight step.
-    // Alternating ICP and NNLS (jointIterations = 0) left 0.033 / 0.52 mm / 0.59 mm /
+    // Measured 0.013 / 0.14 mm / 0.09 mm / 0.06 deg with the joint pose + weight step.
+    // Alternating ICP and NNLS (jointIterations = 0) leaves 0.023 / 0.53 mm / 0.57 mm /
     // 0.52 deg: on the built-in face the sideways jaw / mouth shapes trade against
     // head motion, and the alternation stalls along that direction.
     EXPECT_LT(s.weightMae, 0.03);
@@ -62,7 +62,7 @@ TEST(Tracker, KinectNoisePerformanceWithFastTurn) {
     test::PerformanceOptions po;
     po.frames = 90;
     const auto s = runPerformance(rig, po);
-    // Measured 0.036 / 0.58 mm / 0.33 mm / 0.34 deg: the targets (0.05, 1 mm,
+    // Measured 0.026 / 0.55 mm / 0.32 mm / 0.34 deg: the targets (0.05, 1 mm,
     // 1 mm, 0.5 deg) on a 90-frame sequence of the small built-in face.
     EXPECT_EQ(s.flagged, 0);
     EXPECT_LT(s.weightMae, 0.05);

@@ -250,6 +250,7 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--fit-iterations") && i + 1 < argc) topt.fitIterations = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--joint") && i + 1 < argc) topt.jointIterations = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--sparsity") && i + 1 < argc) topt.sparsity = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--reweight") && i + 1 < argc) topt.sparsityReweight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) gSeed = static_cast<unsigned>(std::atoi(argv[++i]));
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
@@ -274,6 +275,7 @@ int main(int argc, char** argv) {
         po.framesPerView = 3;
         po.frames = frames;
         po.fastTurnDeg = gFastTurn;
+        po.tracker = topt;
         po.expressions = {"smile", "mouthOpen", "browRaiser", "browLower", "cheekBlow", "jawLeft", "lipPucker", "eyeBlinkLeft"};
         test::runPipelineRigCase(po);
         return 0;

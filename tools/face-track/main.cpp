@@ -48,8 +48,11 @@ struct RunArgs {
     std::string rig = "builtin", source, out;
     bool obj = false, preview = false, gltf = true, noFilter = false;
     long long maxFrames = -1;
-    int smoothingFrames = 5, fitIterations = 2, samples = 2000;
-    double upperBound = 1.0, smoothness = 0.05, landmarkWeight = 0.0;
+    // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
+    int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
+        jointIterations = TrackerOptions{}.jointIterations, samples = TrackerOptions{}.samples;
+    double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
+           landmarkWeight = 0.0;
 };
 
 std::string csvHeader(const Rig& rig) {
@@ -83,6 +86,8 @@ int runCommand(const RunArgs& a) {
     TrackerOptions opt;
     opt.smoothing.frames = a.smoothingFrames;
     opt.fitIterations = a.fitIterations;
+    opt.jointIterations = a.jointIterations;
+    opt.sparsity = a.sparsity;
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
@@ -182,11 +187,17 @@ int main(int argc, char** argv) {
         run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf");
         run->add_option("--frames", a.maxFrames, "stop after this many frames (-1 = all)");
         run->add_option("--smoothing-frames", a.smoothingFrames, "k of the temporal depth average")->capture_default_str();
-        run->add_option("--fit-iterations", a.fitIterations, "correspondence/NNLS rounds per frame")->capture_default_str();
+        run->add_option("--joint-iterations", a.jointIterations,
+                        "joint pose + weight Gauss-Newton rounds per frame (0 = alternate ICP and NNLS)")
+            ->capture_default_str();
+        run->add_option("--fit-iterations", a.fitIterations, "correspondence/NNLS rounds per pose (joint-iterations 0)")
+            ->capture_default_str();
         run->add_option("--samples", a.samples, "rig vertices sampled for the weight fit")->capture_default_str();
         run->add_option("--upper-bound", a.upperBound, "weights <= this (0 = unbounded)")->capture_default_str();
         run->add_option("--smoothness", a.smoothness, "temporal weight smoothness (mm^2)")->capture_default_str();
-        run->add_option("--landmark-weight", a.landmarkWeight, "2D landmark term weight (needs frame landmarks)");
+        run->add_option("--sparsity", a.sparsity, "L1 prior on the weights (mm^2)")->capture_default_str();
+        run->add_option("--landmark-weight", a.landmarkWeight,
+                        "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks)");
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)

@@ -223,7 +223,13 @@ struct Tracker::Impl {
             t0 = Clock::now();
             G.bottomRightCorner(n, n).diagonal().array() += opt.smoothness + opt.regularization;
             h.tail(n) += opt.smoothness * prev;
-            h.tail(n).array() -= opt.sparsity;  // L1 on alpha >= 0 is linear: lambda_1 * sum(alpha)
+            // L1 on alpha >= 0 is linear: lambda_1 * sum(alpha). Reweighted (Candes, Wakin,
+            // Boyd 2008) by the last frame's weight, so shapes in use are biased less.
+            if (opt.sparsity > 0) {
+                const double eps = opt.sparsityReweight;
+                for (int i = 0; i < n; ++i)
+                    h[P + i] -= eps > 0 ? opt.sparsity * eps / (eps + std::max(0.0, prev[i])) : opt.sparsity;
+            }
             Eigen::MatrixXd Gr = G.bottomRightCorner(n, n);
             Eigen::VectorXd hr = h.tail(n);
             Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt;

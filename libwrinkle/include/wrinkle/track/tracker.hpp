@@ -1,9 +1,11 @@
 /// \file track/tracker.hpp
 /// Real-time facial performance capture (paper 4.1, Eq. 2 and 3): per RGB-D frame,
 /// temporal depth smoothing (k = 5), rigid head pose by projective point-to-plane
-/// ICP warm-started from the last pose, a one-euro pose filter, and blendshape
-/// weights 0 <= alpha <= 1 by NNLS on projective point-to-plane correspondences
-/// (+ optional 2D landmarks) with a temporal smoothness term; E = N + sum alpha_i B_i.
+/// ICP warm-started from the last pose, then a few joint Gauss-Newton steps of the
+/// pose and the blendshape weights 0 <= alpha <= 1 (NNLS on projective
+/// point-to-plane correspondences + optional 2D landmarks, temporal smoothness,
+/// ridge and L1 priors), a pose filter (double exponential by default, one-euro
+/// optional); E = N + sum alpha_i B_i.
 #pragma once
 
 #include <Eigen/Core>
@@ -67,15 +69,20 @@ struct TrackerOptions {
     double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
     double smoothness = 0.1;           ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
     double regularization = 0.02;      ///< lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0)
-    /// lambda_1, mm^2: sum(alpha), an L1 prior (linear since alpha >= 0). The paper
-    /// has none; depth alone cannot tell near-collinear shapes apart (built-in
-    /// smile / grin: cosine 0.91, mostly tangential lip motion) and the ridge
-    /// term splits the weight between them, while noise leaks into invisible
-    /// shapes (eye blinks) that alpha >= 0 cannot cancel. Measured on 300-frame
-    /// Kinect-noise performances (track_bench): 0.01 lowers the weight error from
-    /// 0.052 to 0.034 (built-in, seed 7), 0.059 to 0.048 (seed 11), 0.039 to 0.023
-    /// (ICT) with vertex and pose errors unchanged; 0.03 and more start to hurt.
-    double sparsity = 0.01;
+    /// lambda_1, mm^2: an L1 prior on alpha (linear since alpha >= 0), reweighted
+    /// per shape by the last frame's weight (sparsityReweight). The paper has none;
+    /// depth alone cannot tell near-collinear shapes apart (built-in smile / grin:
+    /// cosine 0.91, mostly tangential lip motion) and the ridge term splits the
+    /// weight between them, while noise leaks into nearly invisible shapes (eye
+    /// blinks) that alpha >= 0 cannot cancel. Measured weight MAE on 300-frame
+    /// Kinect-noise performances with 5 moving shapes (track_bench --seed 7 / 11):
+    /// none 0.052 / 0.059 (built-in), 0.039 / 0.041 (ICT); plain L1 0.01: 0.034 /
+    /// 0.048, 0.023 / 0.022; reweighted 0.02 (default): 0.024 / 0.042, 0.019 /
+    /// 0.016; vertex and pose errors unchanged. The price: when every shape moves
+    /// at once (track_bench --pipeline, 8 of 8) it biases weights down, 0.077 ->
+    /// 0.084 with the true rig (plain L1 0.01: 0.090).
+    double sparsity = 0.02;
+    double sparsityReweight = 0.1;     ///< > 0: shape i's L1 weight is sparsity * e / (e + alpha_prev_i), e = this (0 = plain L1)
     double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
