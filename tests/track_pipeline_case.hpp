@@ -52,6 +52,7 @@ inline RigTrackScore trackWithRig(const Performance& perf, const RigCase& c, con
     Tracker tracker(rig, to);
     RigTrackScore s;
     int scored = 0;
+    Eigen::VectorXd perShape = Eigen::VectorXd::Zero(c.truth.numShapes());
     const double m = 0.001;  // both rigs in mm
     for (int i = 0; i < perf.size(); ++i) {
         const TrackResult r = tracker.track(perf.frame(i));
@@ -62,6 +63,7 @@ inline RigTrackScore trackWithRig(const Performance& perf, const RigCase& c, con
         for (int k = 0; k < rig.numShapes(); ++k)
             if (map[k] >= 0) w[map[k]] = r.weights[k];
         s.weightMae += (w - wt).cwiseAbs().mean();
+        perShape += (w - wt).cwiseAbs();
         const Eigen::MatrixX3d Et = c.truth.reconstruct(wt), Ee = rig.reconstruct(r.weights);
         const Pose pt = perf.pose(i);
         double sum = 0;
@@ -71,8 +73,11 @@ inline RigTrackScore trackWithRig(const Performance& perf, const RigCase& c, con
     }
     s.weightMae /= std::max(1, scored);
     s.vertexMm /= std::max(1, scored);
-    std::printf("  %-30s weight MAE %.4f, face vertex error %.3f mm, flagged %d of %d\n", label, s.weightMae, s.vertexMm,
-                s.flagged, perf.size());
+    std::printf("  %-30s weight MAE %.4f, face vertex error %.3f mm, flagged %d of %d; per shape:", label, s.weightMae,
+                s.vertexMm, s.flagged, perf.size());
+    for (int k = 0; k < c.truth.numShapes(); ++k)
+        std::printf(" %s %.3f", c.truth.names[k].c_str(), perShape[k] / std::max(1, scored));
+    std::printf("\n");
     return s;
 }
 
