@@ -31,6 +31,7 @@ struct PipelineRigOptions {
     int frames = 60;              // performance length
     double fastTurnDeg = 20;
     TrackerOptions tracker;       // used for all three rigs
+    double landmarkNoisePx = -1;  // >= 0: frames carry 2D landmarks (set tracker.landmarkWeight to use them)
 };
 
 struct RigTrackScore {
@@ -99,6 +100,7 @@ inline PipelineRigResult runPipelineRigCase(const PipelineRigOptions& o) {
     po.frames = o.frames;
     po.activeShapes = c.truth.numShapes();  // every expression moves
     po.fastTurnDeg = o.fastTurnDeg;
+    po.landmarkNoisePx = o.landmarkNoisePx;
     const Performance perf(c.truth, po);
     std::printf("pipeline rig (%dx%d grid, %zu expressions, %d scan frames per view, %d-frame performance, %.0f deg turn):\n",
                 o.columns, o.rows, o.expressions.size(), o.framesPerView, o.frames, o.fastTurnDeg);

@@ -276,6 +276,7 @@ int main(int argc, char** argv) {
         po.frames = frames;
         po.fastTurnDeg = gFastTurn;
         po.tracker = topt;
+        po.landmarkNoisePx = gLandmarkNoise;
         po.expressions = {"smile", "mouthOpen", "browRaiser", "browLower", "cheekBlow", "jawLeft", "lipPucker", "eyeBlinkLeft"};
         test::runPipelineRigCase(po);
         return 0;
