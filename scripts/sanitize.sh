@@ -20,9 +20,15 @@ cmake --build build-asan -j "$jobs" -- -k 0 || build_ok=$?
 cd build-asan
 # The consumer test builds a separate project without sanitizers: skip it here.
 # halt_on_error: any report fails the test that produced it (children included).
+# OpenNI2's device drivers (dlopen'ed plugins, unloaded at shutdown) leak a few
+# hundred KB that LeakSanitizer reports from an "<unknown module>": the OpenNI2 test
+# runs with leak detection off (address and UB checks stay on).
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+rc=0
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
-UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --output-on-failure -j "${WRINKLE_TEST_JOBS:-$jobs}" --timeout 1800 -E 'example.consumer' "$@" 2>&1 | tee ctest-asan.log
-rc=${PIPESTATUS[0]}
+  ctest --output-on-failure -j "${WRINKLE_TEST_JOBS:-$jobs}" --timeout 1800 -E 'example.consumer|OpenNI2' "$@" 2>&1 |
+  tee ctest-asan.log || rc=1
+ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:halt_on_error=1 \
+  ctest --output-on-failure -R 'OpenNI2' "$@" 2>&1 | tee -a ctest-asan.log || rc=1
 [ "$build_ok" -eq 0 ] || { echo "sanitize: some targets failed to build (see above)"; rc=1; }
 exit "$rc"
