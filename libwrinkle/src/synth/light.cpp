@@ -179,10 +179,9 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
         const Light L = lightFromAngles(az, el, o.ambient);
         const ExemplarSet relit = relightExemplarSet(small, L);
         const SynthResult r = synthesize(g, m, relit, so);
-        if (!o.rerender) {
-            const double s = spreadOf(relit);
-            return std::make_pair(r.meanPatchDistance / std::max(1e-12, s * s), r.windows);
-        }
+        const double s = spreadOf(relit);
+        const double energy = r.meanPatchDistance / std::max(1e-12, s * s);
+        if (!o.rerender) return std::make_pair(energy, r.windows);
         // Re-render consistency: windows matched independently can each fit a wrong light,
         // but their voted height then disagrees with itself; shade it under L again and
         // compare with the (contrast-normalized) input.
@@ -198,7 +197,9 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
                 num += dx * dx + dy * dy;
                 den += ax * ax + ay * ay;
             }
-        return std::make_pair(num / std::max(1e-30, den), r.windows);
+        // Both must be small: the matching energy alone is nearly flat over +-60 deg of
+        // azimuth, the re-render residual alone is sharper but biased (synth_bench).
+        return std::make_pair(energy * num / std::max(1e-30, den), r.windows);
     };
     double bestE = 1e300, bestAz = 0, bestEl = o.elevationsDeg.front();
     long long windows = 0;
