@@ -52,15 +52,33 @@ ExemplarPlanes cropAndRotate(const ExemplarPlanes& src, const cv::Rect2d& rect, 
                                   p.y() > rect.y + rect.height - 1 + 1e-6))
                 inside.at<uchar>(y, x) = 0;
         }
+    // Only the source window the map reaches (+2 px for bilinear taps) is copied:
+    // cloning the whole 2048^2 planes per crop and rotation dominated extraction.
+    double mnx = 1e300, mny = 1e300, mxx = -1e300, mxy = -1e300;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const cv::Vec2f q = map.at<cv::Vec2f>(y, x);
+            mnx = std::min(mnx, double(q[0]));
+            mny = std::min(mny, double(q[1]));
+            mxx = std::max(mxx, double(q[0]));
+            mxy = std::max(mxy, double(q[1]));
+        }
+    const cv::Rect full(0, 0, src.h.cols, src.h.rows);
+    cv::Rect roi = cv::Rect(cv::Point(int(std::floor(std::max(-1.0, mnx))) - 2, int(std::floor(std::max(-1.0, mny))) - 2),
+                            cv::Point(int(std::ceil(std::min(double(full.width), mxx))) + 3,
+                                      int(std::ceil(std::min(double(full.height), mxy))) + 3)) & full;
+    if (roi.empty()) roi = cv::Rect(0, 0, 1, 1);  // the map lies outside: every sample is border (invalid)
+    map -= cv::Scalar(roi.x, roi.y);
     ExemplarPlanes out;
-    cv::Mat h0 = src.h.clone();
-    h0.setTo(0.0f, src.mask == 0);
+    const cv::Mat srcMask = src.mask(roi);
+    cv::Mat h0 = src.h(roi).clone();
+    h0.setTo(0.0f, srcMask == 0);
     cv::patchNaNs(h0, 0.0);
-    cv::Mat gx0 = src.gx.clone(), gy0 = src.gy.clone();
-    gx0.setTo(0.0f, src.mask == 0);
-    gy0.setTo(0.0f, src.mask == 0);
+    cv::Mat gx0 = src.gx(roi).clone(), gy0 = src.gy(roi).clone();
+    gx0.setTo(0.0f, srcMask == 0);
+    gy0.setTo(0.0f, srcMask == 0);
     cv::Mat m0, mOut;
-    src.mask.convertTo(m0, CV_32F, 1.0 / 255.0);
+    srcMask.convertTo(m0, CV_32F, 1.0 / 255.0);
     cv::remap(h0, out.h, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     cv::Mat rgx, rgy;
     cv::remap(gx0, rgx, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
@@ -78,7 +96,7 @@ ExemplarPlanes cropAndRotate(const ExemplarPlanes& src, const cv::Rect2d& rect, 
     out.gx.setTo(0.0f, out.mask == 0);
     out.gy.setTo(0.0f, out.mask == 0);
     if (!src.texture.empty())
-        cv::remap(src.texture, out.texture, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0));
+        cv::remap(src.texture(roi), out.texture, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0));
     if (!out.texture.empty()) out.texture.setTo(cv::Scalar(0, 0, 0), out.mask == 0);
     return out;
 }
