@@ -58,8 +58,8 @@ struct LightSearchOptions {
     std::vector<double> elevationsDeg{35, 60};    ///< elevations tried
     double ambient = 0.35;                        ///< ambient share of the relit exemplars
     int maxSide = 160;                            ///< side of the full-resolution input crop that is searched
-    bool rerender = true;                         ///< score = the voted height re-shaded under the candidate vs the
-                                                  ///< input (false: the windows' matching energy alone)
+    bool rerender = true;                         ///< score = matching energy x residual of the voted height re-shaded
+                                                  ///< under the candidate vs the input (false: matching energy alone)
     int threads = 2;
     unsigned seed = 1;
 };
@@ -67,7 +67,8 @@ struct LightSearchOptions {
 /// Light from the photo's gradients alone (no mesh): analysis by synthesis. For each
 /// candidate light, relights exemplars (every other one when more than 3) and measures how well their
 /// windows explain the input's (gradient-only nearest-neighbour energy, contrast
-/// normalized) on the crop of the input with the most masked gradient energy;
+/// normalized; times the residual of the voted height re-shaded under the candidate,
+/// see LightSearchOptions::rerender) on the crop of the input with the most masked gradient energy;
 /// returns the best, refined around it in azimuth. Throws InvalidInputError on bad input.
 LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& set,
                                          const LightSearchOptions& options = {});
