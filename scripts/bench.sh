@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every benchmark (tests/bench/*_bench.cpp, built in Release) and writes
-# OUT/report.md and OUT/report.json. Each benchmark prints its own figures and
+# OUT/report.md (a summary table of the headline figures, then every log),
+# OUT/summary.json (those rows) and OUT/report.json. Each benchmark prints its own figures and
 # ratios against baselines measured in the same run; lines it prints that start
 # with '{"bench":' are collected into report.json as they are.
 # Usage: scripts/bench.sh BUILD_DIR OUT_DIR [bench-name ...]
@@ -41,6 +42,18 @@ for b in "${benches[@]}"; do
   done < <(grep '^{"bench":' "$log" || true)
 done
 echo "]" >>"$out/report.json.tmp"
-mv "$md" "$out/report.md"
+# Headline table first (scripts/bench_summary.sh: summary.md + summary.json), then each log.
+bash "$(dirname "$0")/bench_summary.sh" "$out"
+{
+  sed -n '1,/^- paper/p' "$md"
+  echo
+  echo "## Summary"
+  echo
+  cat "$out/summary.md"
+  echo
+  sed -n '/^## /,$p' "$md"
+} >"$md.final"
+rm "$md"
+mv "$md.final" "$out/report.md"
 mv "$out/report.json.tmp" "$out/report.json"
-echo "bench: report in $out/report.md and $out/report.json"
+echo "bench: report in $out/report.md, $out/summary.json and $out/report.json"
