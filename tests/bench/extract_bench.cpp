@@ -2,6 +2,8 @@
 // displacement-map route, forehead + 2 crow's-feet crops x 6 rotations. Prints
 // wall time per stage and the ratio to a baseline measured in the same run (the
 // same extraction at 1024^2). Target: < 3 s on 2 cores. Skips without data.
+#include <algorithm>
+#include <vector>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -49,9 +51,12 @@ int main(int argc, char** argv) {
     };
     std::printf("extract_bench (Lee Perry-Smith, %d threads): input load %.3f s\n", threads, tLoad);
     const double base = run(1024);
-    double best = 1e30;
-    for (int i = 0; i < 3; ++i) best = std::min(best, run(2048));
-    std::printf("extraction 2048^2: best of 3 %.3f s (target < 3 s); ratio to 1024^2 baseline %.2fx; with load %.3f s\n",
-                best, best / base, best + tLoad);
+    std::vector<double> t;
+    for (int i = 0; i < 5; ++i) t.push_back(run(2048));
+    std::sort(t.begin(), t.end());
+    const double median = t[t.size() / 2];
+    std::printf("extraction 2048^2: median of 5 %.3f s, best %.3f s (target < 3 s); ratio to 1024^2 baseline %.2fx; "
+                "with load %.3f s\n",
+                median, t.front(), median / base, median + tLoad);
     return 0;
 }

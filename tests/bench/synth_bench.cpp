@@ -5,6 +5,7 @@
 //   --set-dir  where the exemplar sets are written (k-NN cache lives there)
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -35,6 +36,12 @@ std::string loadAverage() {
     }
     std::string s(buf);
     return s.substr(0, s.find(' '));
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
 }
 
 double peakRssMb() {
@@ -170,15 +177,18 @@ int main(int argc, char** argv) {
         Synthesizer relitSynth(texSet, so);
         relitSynth.run(g, {});  // warm-up
         double best = 1e9, cpu = 1e9;
+        std::vector<double> walls;
         SynthResult r;
-        for (int i = 0; i < 3; ++i) {
+        for (int i = 0; i < 5; ++i) {
             const double c0 = cpuSeconds();
             r = relitSynth.run(g, {});
             cpu = std::min(cpu, cpuSeconds() - c0);
             best = std::min(best, r.timeTotal);
+            walls.push_back(r.timeTotal);
         }
-        std::printf("speed 512x512 vs 6x256x256: wall %.3f s, CPU %.3f s (best of 3; target <= 0.5 s wall; load average %s)\n  %s\n",
-                    best, cpu, loadAverage().c_str(), r.report().c_str());
+        std::printf("speed 512x512 vs 6x256x256: wall median %.3f s, best %.3f s, CPU %.3f s (5 runs; target <= 0.5 s wall; "
+                    "load average %s)\n  %s\n",
+                    median(walls), best, cpu, loadAverage().c_str(), r.report().c_str());
         // 640x480 face-sized image, 30 %% of the pixels in the mask
         cv::Mat face(480, 640, CV_32FC2, cv::Scalar(0, 0)), mask(480, 640, CV_8U, cv::Scalar(0));
         const cv::Mat big = skin::shade(skin::makeHeight([] { skin::CaseOptions q; q.size = 640; q.furrows = 30; q.seed = 9; return q; }()), mm, texLight);
@@ -190,12 +200,17 @@ int main(int argc, char** argv) {
         const double frac = cv::countNonZero(mask) / double(mask.total());
         best = 1e9;
         cpu = 1e9;
-        for (int i = 0; i < 3; ++i) {
+        walls.clear();
+        for (int i = 0; i < 5; ++i) {
             const double c0 = cpuSeconds();
-            best = std::min(best, relitSynth.run(face, mask).timeTotal);
+            const double w = relitSynth.run(face, mask).timeTotal;
+            best = std::min(best, w);
+            walls.push_back(w);
             cpu = std::min(cpu, cpuSeconds() - c0);
         }
-        std::printf("speed 640x480 with %.0f %% masked: wall %.3f s, CPU %.3f s (best of 3; target <= 0.3 s wall)\n", 100 * frac, best, cpu);
+        std::printf("speed 640x480 with %.0f %% masked: wall median %.3f s, best %.3f s, CPU %.3f s (5 runs; target <= 0.3 s "
+                    "wall)\n",
+                    100 * frac, median(walls), best, cpu);
     }
     {
         // exact vs fast on a downsized case, same options otherwise

@@ -8,12 +8,14 @@
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -99,6 +101,7 @@ void speed(const Rig& rig, const std::string& label, int frames) {
     TrackTimings sum;
     int n = 0;
     double cpu = 0;
+    std::vector<double> totals;  // per-frame wall, ms (for the median)
     for (int rep = 0; rep < 3; ++rep) {
         tracker.reset();
         for (int i = 0; i < frames; ++i) {
@@ -112,16 +115,20 @@ void speed(const Rig& rig, const std::string& label, int frames) {
             sum.nnls += r.timings.nnls;
             sum.reconstruction += r.timings.reconstruction;
             sum.total += r.timings.total;
+            totals.push_back(r.timings.total);
             cpu += c1 - c0;
             ++n;
         }
     }
     const double k = 1.0 / std::max(1, n);
+    std::sort(totals.begin(), totals.end());
+    const double median = totals.empty() ? 0.0 : totals[totals.size() / 2];
     std::printf("speed %-30s %2d shapes, %5d vertices, 640x480: smoothing %.3f, icp %.3f, correspondences %.3f, "
-                "nnls %.3f, reconstruction %.3f, total %.3f ms/frame wall = %.0f fps; thread CPU %.3f ms/frame = %.0f fps (%d frames)\n",
+                "nnls %.3f, reconstruction %.3f, total %.3f ms/frame wall = %.0f fps (median %.3f ms); thread CPU %.3f "
+                "ms/frame = %.0f fps (%d frames)\n",
                 label.c_str(), rig.numShapes(), rig.numVertices(), sum.smoothing * k, sum.icp * k,
                 sum.correspondences * k, sum.nnls * k, sum.reconstruction * k, sum.total * k, 1000.0 / (sum.total * k),
-                cpu * k, 1000.0 / (cpu * k), n);
+                median, cpu * k, 1000.0 / (cpu * k), n);
 }
 
 

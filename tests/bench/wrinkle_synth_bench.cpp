@@ -2,6 +2,8 @@
 // 640x480 face-lab photo and a 10k-vertex built-in face mesh: per-stage times, the
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
+#include <algorithm>
+#include <vector>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
@@ -57,13 +59,17 @@ int main(int argc, char** argv) {
     double best0 = 1e9;
     for (const auto& v : vs) {
         double best = 1e9, bestCpu = 1e9;
+        std::vector<double> walls;
         WrinkleSynthResult keep;
         for (int i = 0; i < repeats; ++i) {
             const std::clock_t c0 = std::clock();
             WrinkleSynthResult r = runWrinkleSynth(c.input, v.o);
             bestCpu = std::min(bestCpu, double(std::clock() - c0) / CLOCKS_PER_SEC);
+            walls.push_back(r.seconds);
             if (r.seconds < best) { best = r.seconds; keep = std::move(r); }
         }
+        std::sort(walls.begin(), walls.end());
+        if (!walls.empty()) std::printf("%-28s wall median of %d runs %.3f s\n", v.name, repeats, walls[walls.size() / 2]);
         line(v.name, keep, test::scoreRoundTrip(c, keep));
         std::printf("%-28s process CPU time (all threads) %.3f s; wall %.3f s (wall is inflated when other jobs share the cores)\n", "",
                     bestCpu, best);
