@@ -9,6 +9,7 @@
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/geometry/closest_point.hpp"
 #include "wrinkle/geometry/laplacian_smoothing.hpp"
 #include "wrinkle/geometry/mesh_adjacency.hpp"
@@ -220,4 +221,18 @@ TEST(Subdivision, MaskedIsConformingAndLoopSmooths) {
     EXPECT_GT((subdivide(m, lo).mesh.vertices.topRows(m.numVertices()) - m.vertices).norm(), 1e-3);
     EXPECT_THROW(subdivide(m, lo, mask), InvalidInputError);
     EXPECT_THROW(subdivide(m, o, std::vector<bool>(3, true)), InvalidInputError);
+}
+
+TEST(RigidAlign, RecoversAKnownMotionAndNeverReflects) {
+    Eigen::MatrixX3d A = Eigen::MatrixX3d::Random(40, 3);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, -1.0, 0.4).normalized()).toRotationMatrix();
+    const Eigen::RowVector3d t(0.3, -2.0, 5.0);
+    const Eigen::MatrixX3d B = (A * R.transpose()).rowwise() + t;
+    const Eigen::Isometry3d T = rigidAlign(A, B);
+    EXPECT_LT((T.linear() - R).norm(), 1e-9);
+    EXPECT_LT((T.translation() - t.transpose()).norm(), 1e-9);
+    // A mirrored copy has no rotation that fits exactly: the answer stays a rotation.
+    Eigen::MatrixX3d M = A;
+    M.col(0) *= -1.0;
+    EXPECT_NEAR(rigidAlign(A, M).linear().determinant(), 1.0, 1e-9);
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/blendshape/rig_builder.hpp"
 #include "wrinkle/blendshape/rig_evaluation.hpp"
 #include "wrinkle/blendshape/rig_template.hpp"
@@ -79,13 +80,9 @@ inline std::vector<ShapeScore> scoreRig(const RigCase& c, const Rig& built, bool
             A.row(i) = built.neutral.vertices.row(c.evalVertices[i]);
             B.row(i) = c.truth.neutral.vertices.row(c.evalVertices[i]);
         }
-        const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-        const Eigen::Matrix3d S = (A.rowwise() - ca).transpose() * (B.rowwise() - cb);
-        Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-        if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;
-        R = svd.matrixV() * D * svd.matrixU().transpose();
-        t = cb - ca * R.transpose();
+        const Eigen::Isometry3d T = rigidAlign(A, B);
+        R = T.linear();
+        t = T.translation().transpose();
     }
     auto place = [&](const Eigen::MatrixX3d& X) -> Eigen::MatrixX3d { return (X * R.transpose()).rowwise() + t; };
     std::vector<ShapeScore> out;

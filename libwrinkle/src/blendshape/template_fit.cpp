@@ -1,4 +1,5 @@
 // Template fitting to a fused scan: landmark pose, linear model fit, normal refinement.
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/blendshape/template_fit.hpp"
 
 #include <Eigen/Dense>
@@ -70,14 +71,7 @@ bool poseFromLandmarks(const Eigen::MatrixX3d& V, const std::vector<int>& landma
         A.row(i) = s * V.row(landmarkVertices[ids[i]]);
         B.row(i) = t.landmarks[ids[i]].transpose();
     }
-    const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-    const Eigen::Matrix3d S = (A.rowwise() - ca).transpose() * (B.rowwise() - cb);
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;
-    pose = Pose::Identity();
-    pose.linear() = svd.matrixV() * D * svd.matrixU().transpose();
-    pose.translation() = cb.transpose() - pose.linear() * ca.transpose();
+    pose = rigidAlign(A, B);
     return pose.matrix().allFinite();
 }
 

@@ -1,4 +1,5 @@
 // Ground-truth scoring of pipeline outputs on face-lab cases (see evaluation.hpp).
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
 
 #include <Eigen/Geometry>
@@ -431,13 +432,9 @@ RigComparison compareRigs(const Rig& built, const Rig& truth, bool alignRigid) {
             A.row(static_cast<Eigen::Index>(i)) = built.neutral.vertices.row(eval[i]);
             B.row(static_cast<Eigen::Index>(i)) = truth.neutral.vertices.row(eval[i]);
         }
-        const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-        const Eigen::Matrix3d S = (A.rowwise() - ca).transpose() * (B.rowwise() - cb);
-        Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-        if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;
-        R = svd.matrixV() * D * svd.matrixU().transpose();
-        t = cb - ca * R.transpose();
+        const Eigen::Isometry3d T = rigidAlign(A, B);
+        R = T.linear();
+        t = T.translation().transpose();
     }
     auto place = [&](const Eigen::MatrixX3d& X) -> Eigen::MatrixX3d { return (X * R.transpose()).rowwise() + t; };
     RigComparison c;

@@ -1,3 +1,4 @@
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/registration/nonrigid_registration.hpp"
 
 #include <Eigen/Dense>
@@ -75,19 +76,6 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
     return m;
 }
 
-// Best rigid transform (Kabsch) taking points A onto B (rows), optionally weighted.
-Eigen::Isometry3d kabsch(const Eigen::MatrixX3d& A, const Eigen::MatrixX3d& B) {
-    const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-    const Eigen::Matrix3d S = (A.rowwise() - ca).transpose() * (B.rowwise() - cb);
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;
-    const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = R;
-    T.translation() = cb.transpose() - R * ca.transpose();
-    return T;
-}
 
 double median(std::vector<double> v) {
     if (v.empty()) return 0;
@@ -180,7 +168,7 @@ NonrigidRegistrationResult registerNonrigid(const FaceMesh& source, const FaceMe
                 B.row(l) = landmarks[l].target.transpose();
             }
         }
-        const Eigen::Isometry3d T = kabsch(A, B);
+        const Eigen::Isometry3d T = rigidAlign(A, B);
         for (int c = 0; c < C; ++c) {
             R[c] = T.linear();
             t[c] = T * g[c] - g[c];
