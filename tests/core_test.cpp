@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "test_support.hpp"
 #include "wrinkle/camera.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/face_mesh.hpp"
@@ -10,19 +11,8 @@
 
 using namespace wrinkle;
 
-namespace {
-FaceMesh unitQuad() {
-    FaceMesh m;
-    m.vertices.resize(4, 3);
-    m.vertices << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
-    m.triangles.resize(2, 3);
-    m.triangles << 0, 1, 2, 0, 2, 3;
-    return m;
-}
-}  // namespace
-
 TEST(FaceMesh, NormalsOfPlanarQuadPointUp) {
-    FaceMesh m = unitQuad();
+    FaceMesh m = test::unitQuad();
     updateNormals(m);
     ASSERT_TRUE(m.hasNormals());
     for (int i = 0; i < 4; ++i) EXPECT_NEAR((m.normals.row(i) - Eigen::RowVector3d(0, 0, 1)).norm(), 0.0, 1e-12);
@@ -31,7 +21,7 @@ TEST(FaceMesh, NormalsOfPlanarQuadPointUp) {
 TEST(FaceMesh, ValidateRejectsEmptyNanAndBadIndices) {
     FaceMesh empty;
     EXPECT_THROW(empty.validate(), InvalidInputError);
-    FaceMesh nan = unitQuad();
+    FaceMesh nan = test::unitQuad();
     nan.vertices(2, 1) = std::numeric_limits<double>::quiet_NaN();
     try {
         nan.validate("a.obj");
@@ -40,10 +30,10 @@ TEST(FaceMesh, ValidateRejectsEmptyNanAndBadIndices) {
         EXPECT_NE(std::string(e.what()).find("a.obj"), std::string::npos);
         EXPECT_NE(std::string(e.what()).find("vertex 2"), std::string::npos);
     }
-    FaceMesh bad = unitQuad();
+    FaceMesh bad = test::unitQuad();
     bad.triangles(1, 2) = 7;
     EXPECT_THROW(bad.validate(), InvalidInputError);
-    EXPECT_NO_THROW(unitQuad().validate());
+    EXPECT_NO_THROW(test::unitQuad().validate());
 }
 
 TEST(FaceMesh, Units) {
@@ -89,7 +79,7 @@ TEST(Camera, JsonRoundTripAndErrors) {
 
 TEST(Rig, ReconstructIsNeutralPlusWeightedDeltas) {
     Rig rig;
-    rig.neutral = unitQuad();
+    rig.neutral = test::unitQuad();
     rig.names = {"a", "b"};
     rig.deltas = {Eigen::MatrixX3d::Random(4, 3), Eigen::MatrixX3d::Random(4, 3)};
     Eigen::VectorXd w(2);

@@ -53,14 +53,6 @@ SynthJob synthJob(unsigned seed, NnEngine engine) {
     return j;
 }
 
-FaceMesh quad() {
-    FaceMesh m;
-    m.vertices.resize(4, 3);
-    m.vertices << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
-    m.triangles.resize(2, 3);
-    m.triangles << 0, 1, 2, 0, 2, 3;
-    return m;
-}
 
 }  // namespace
 
@@ -118,7 +110,7 @@ TEST(DiskFull, WritersFailNamingTheFileAndKeepThePreviousVersion) {
     cv::randu(noise, -1.0, 1.0);  // incompressible: does not fit once the disk is full
     ExrImage exr;
     exr.add("h", noise);
-    const FaceMesh m = quad();
+    const FaceMesh m = test::unitQuad();
     cv::Mat bigImg(256, 256, CV_8UC3);
     cv::randu(bigImg, 0, 255);
     FaceMesh big;
@@ -307,10 +299,10 @@ TEST(Resume, CompletionMarkerAndStaleStagingFolders) {
     WrinkleSynthInput in;
     in.name = "photo.png";
     in.image = cv::Mat(6, 8, CV_8UC3, cv::Scalar(100, 110, 120));
-    in.mesh = quad();
+    in.mesh = test::unitQuad();
     in.mapping = ImageMapping::throughUv();
     WrinkleSynthResult r;
-    r.displace.mesh = quad();
+    r.displace.mesh = test::unitQuad();
     r.heightMm = cv::Mat::zeros(6, 8, CV_32F);
     // a stage left by a process that is gone (killed mid-save) and one of a live process (pid 1)
     const pid_t child = ::fork();

@@ -8,6 +8,8 @@
 #include <string>
 #include <unistd.h>
 
+#include "wrinkle/face_mesh.hpp"
+
 namespace wrinkle::test {
 
 /// The real-data folder: $WRINKLE_DATA_DIR, else ../shared/data beside the
@@ -28,6 +30,16 @@ inline std::filesystem::path tempDir(const std::string& name) {
     std::filesystem::remove_all(p);
     std::filesystem::create_directories(p);
     return p;
+}
+
+/// Two triangles on the unit square in z = 0 (counter-clockwise seen from +z).
+inline FaceMesh unitQuad() {
+    FaceMesh m;
+    m.vertices.resize(4, 3);
+    m.vertices << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+    m.triangles.resize(2, 3);
+    m.triangles << 0, 1, 2, 0, 2, 3;
+    return m;
 }
 
 /// Path of a built tool (wrinkle-extract, wrinkle-synth, face-track, facelab).

@@ -217,6 +217,35 @@ cv::Mat heightComparisonPicture(const cv::Mat& photo, const cv::Mat& trueMm, con
     return row;
 }
 
+namespace {
+// The data rows of a CSV file after its header (blank lines skipped), each checked to
+// have the header's field count; `line` is 1-based, for messages.
+struct CsvRow {
+    std::vector<std::string> fields;
+    int line = 0;
+};
+std::vector<CsvRow> dataRows(const std::vector<std::string>& lines, const std::string& path, size_t fields) {
+    std::vector<CsvRow> rows;
+    for (size_t i = 1; i < lines.size(); ++i) {
+        if (lines[i].find_first_not_of(" \r\t") == std::string::npos) continue;
+        CsvRow r{splitCsv(lines[i]), static_cast<int>(i + 1)};
+        if (r.fields.size() != fields)
+            throw InvalidInputError(fileMessage(path, "line " + std::to_string(r.line) + ": " + std::to_string(r.fields.size()) +
+                                                          " fields, the header has " + std::to_string(fields)));
+        rows.push_back(std::move(r));
+    }
+    return rows;
+}
+
+Eigen::MatrixXd rowsToMatrix(const std::vector<std::vector<double>>& rows, size_t cols) {
+    Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols));
+    for (size_t r = 0; r < rows.size(); ++r)
+        for (size_t k = 0; k < cols; ++k) m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) = rows[r][k];
+    return m;
+}
+
+}  // namespace
+
 WeightTrack readTrackingCsv(const std::string& path) {
     const auto lines = readLines(path);
     if (lines.empty()) throw InvalidInputError(fileMessage(path, "empty file"));
@@ -228,23 +257,16 @@ WeightTrack readTrackingCsv(const std::string& path) {
     t.names.assign(head.begin() + fixed.size(), head.end() - 1);
     const int ns = static_cast<int>(t.names.size());
     std::vector<std::vector<double>> rows;
-    for (size_t i = 1; i < lines.size(); ++i) {
-        if (lines[i].find_first_not_of(" \r\t") == std::string::npos) continue;
-        const auto f = splitCsv(lines[i]);
-        const int ln = static_cast<int>(i + 1);
-        if (f.size() != head.size())
-            throw InvalidInputError(fileMessage(path, "line " + std::to_string(ln) + ": " + std::to_string(f.size()) +
-                                                          " fields, the header has " + std::to_string(head.size())));
+    for (const CsvRow& row : dataRows(lines, path, head.size())) {
+        const auto& f = row.fields;
         std::vector<double> v(f.size() - 1);
-        for (size_t k = 1; k + 1 < f.size(); ++k) v[k] = toNumber(f[k], path, ln);
+        for (size_t k = 1; k + 1 < f.size(); ++k) v[k] = toNumber(f[k], path, row.line);
         t.timestamps.push_back(v[1]);
         t.poses.push_back(poseFrom(v[2], v[3], v[4], Eigen::Quaterniond(v[5], v[6], v[7], v[8])));
         t.status.push_back(f.back());
         rows.emplace_back(v.begin() + fixed.size(), v.begin() + fixed.size() + ns);
     }
-    t.weights.resize(static_cast<Eigen::Index>(rows.size()), ns);
-    for (size_t r = 0; r < rows.size(); ++r)
-        for (int k = 0; k < ns; ++k) t.weights(static_cast<Eigen::Index>(r), k) = rows[r][k];
+    t.weights = rowsToMatrix(rows, static_cast<size_t>(ns));
     return t;
 }
 
@@ -258,21 +280,13 @@ WeightTrack readSequenceTruth(const std::string& dir) {
     WeightTrack t;
     t.names.assign(head.begin() + 1, head.end());
     std::vector<std::vector<double>> rows;
-    for (size_t i = 1; i < lines.size(); ++i) {
-        if (lines[i].find_first_not_of(" \r\t") == std::string::npos) continue;
-        const auto f = splitCsv(lines[i]);
-        const int ln = static_cast<int>(i + 1);
-        if (f.size() != head.size())
-            throw InvalidInputError(fileMessage(path, "line " + std::to_string(ln) + ": " + std::to_string(f.size()) +
-                                                          " fields, the header has " + std::to_string(head.size())));
+    for (const CsvRow& row : dataRows(lines, path, head.size())) {
         std::vector<double> v;
-        for (const auto& s : f) v.push_back(toNumber(s, path, ln));
+        for (const auto& f : row.fields) v.push_back(toNumber(f, path, row.line));
         t.timestamps.push_back(v[0]);
         rows.emplace_back(v.begin() + 1, v.end());
     }
-    t.weights.resize(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(t.names.size()));
-    for (size_t r = 0; r < rows.size(); ++r)
-        for (size_t k = 0; k < t.names.size(); ++k) t.weights(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) = rows[r][k];
+    t.weights = rowsToMatrix(rows, t.names.size());
 
     std::ifstream probe(dir + "/groundtruth.txt");
     if (probe) {
