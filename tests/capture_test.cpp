@@ -130,6 +130,23 @@ TEST(TumSource, BadFoldersThrowClearErrors) {
     EXPECT_THROW(openSource(""), InvalidInputError);
 }
 
+// Regression (scripts/fuzz.sh fuzz_tum): a file name longer than NAME_MAX in
+// depth.txt made std::filesystem::exists throw filesystem_error, which escaped
+// the reader as std::terminate. The frame must come back as a dropped frame.
+TEST(TumSource, OverlongFileNameIsAMissingFrame) {
+    const fs::path d = test::tempDir("tum_longname");
+    const std::string longName = "depth/" + std::string(300, 'x') + ".png";
+    std::ofstream(d / "depth.txt") << "# depth\n0.0 " << longName << "\n";
+    std::ofstream(d / "rgb.txt") << "# rgb\n0.0 rgb/" << std::string(300, 'y') << ".png\n";
+    auto src = openTumFolder(d.string());
+    Frame f;
+    ASSERT_TRUE(src->next(f));
+    EXPECT_EQ(f.status, FrameStatus::kDropped);
+    EXPECT_NE(f.message.find("missing"), std::string::npos) << f.message;
+    EXPECT_NE(f.message.find(std::string(300, 'x')), std::string::npos);  // names the file
+    EXPECT_FALSE(src->next(f));
+}
+
 TEST(ImageSequence, ReadsNumberedFilesWithGaps) {
     const fs::path d = test::tempDir("imgseq");
     fs::create_directories(d / "depth");

@@ -127,6 +127,33 @@ TEST(Synthesize, FastEngineMatchesExactDistances) {
     EXPECT_LE(fast.meanPatchDistance, exact.meanPatchDistance * 1.10);
 }
 
+// Regression: with emIterations = 0 and a pyramid, the finer levels ran no pass
+// at all and the result was an empty height (a crash in synth_bench).
+TEST(Synthesize, NoEmIterationsWithPyramidMatchesEveryLevel) {
+    skin::Light light;
+    const ExemplarSet set = skin::makeExemplarSet(64, 0.25, 11, light, 2);
+    skin::CaseOptions co;
+    co.size = 96;  // >= 2 x 8 windows per side at the coarse level
+    co.furrows = 5;
+    const cv::Mat gradient = gradientFromImage(skin::shade(skin::makeHeight(co), 0.25, light));
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
+    o.pyramidLevels = 2;
+    o.emIterations = 0;
+    for (NnEngine e : {NnEngine::Exact, NnEngine::PatchMatch}) {
+        o.engine = e;
+        const SynthResult r = synthesize(gradient, {}, set, o);
+        ASSERT_EQ(r.height.size(), gradient.size());
+        ASSERT_EQ(r.energyLevel.size(), 2u);
+        EXPECT_EQ(r.energyLevel[0], 1);                  // coarse first
+        EXPECT_EQ(r.energyLevel[1], 0);
+        EXPECT_EQ(r.energy.size(), 2u);                  // one gradient-only pass per level
+        EXPECT_GE(r.matchExemplar.at<int>(20, 20), 0);
+        EXPECT_GT(cv::norm(r.height), 0.0);
+        EXPECT_GT(r.meanPatchDistance, 0.0);
+    }
+}
+
 TEST(Synthesize, FastEngineFinalEnergyWithinFivePercent) {
     // EM trajectories of the two engines differ, so the ratio of one case is noisy
     // (0.95-1.10): compare the mean over three cases.

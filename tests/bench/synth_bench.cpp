@@ -93,13 +93,14 @@ struct Row {
 
 int main(int argc, char** argv) {
     std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress is visible when redirected
-    bool quick = false;
+    bool quick = false, compareOnly = false;
     int threads = 2;
     std::string setDir = (std::filesystem::temp_directory_path() / "wrinkle_synth_bench").string();
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--quick")) quick = true;
         else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--set-dir") && i + 1 < argc) setDir = argv[++i];
+        else if (!std::strcmp(argv[i], "--compare-only")) compareOnly = true;
     }
     const double mm = 0.25;
     skin::Light texLight;  // exemplar texture light: from the top-left, 45 deg up
@@ -115,6 +116,7 @@ int main(int argc, char** argv) {
     texSet = ExemplarSet::load(setDir + "/texture");
 
     // --- quality -------------------------------------------------------------
+    if (!compareOnly) {
     Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad;
     double azErr = 0;
     ExemplarSet heightSet = texSet;  // G_e = gradient of H_e, for height-gradient inputs
@@ -212,37 +214,69 @@ int main(int argc, char** argv) {
                     "wall)\n",
                     100 * frac, median(walls), best, cpu);
     }
+    }  // !compareOnly
     {
-        // exact vs fast on a downsized case, same options otherwise
+        // Exact vs fast on downsized cases, same options otherwise. The two engines'
+        // EM trajectories diverge after the first E-step (different matches vote
+        // different heights, and exact EM is not a global minimizer), so the final
+        // energy of one case scatters both ways (measured 0.77..1.29): the figures
+        // are means over several cases, at the library's 1 EM iteration and at 2.
         const int n = quick ? 64 : 96, es = 64;
+        const std::vector<unsigned> seeds = quick ? std::vector<unsigned>{301, 302, 303}
+                                                  : std::vector<unsigned>{301, 302, 303, 304, 305, 306};
         ExemplarSet small = skin::makeExemplarSet(es, mm, 7, texLight, 6);
-        skin::CaseOptions o;
-        o.size = n;
-        o.furrows = 6;
-        o.seed = 301;
-        const cv::Mat truth = skin::makeHeight(o);
-        const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
         SynthOptions so = texOpt;
         so.pyramidLevels = 1;
-        so.engine = NnEngine::Exact;
-        double c0 = cpuSeconds();
-        const SynthResult ex = synthesize(g, {}, small, so);
-        const double cpuExact = cpuSeconds() - c0;
-        so.engine = NnEngine::PatchMatch;
-        Synthesizer fast(small, so);
-        c0 = cpuSeconds();
-        const SynthResult pm = fast.run(g, {});
-        const double cpuFast = cpuSeconds() - c0;
-        so.emIterations = 0;
-        so.engine = NnEngine::Exact;
-        const SynthResult ex0 = synthesize(g, {}, small, so);
-        so.engine = NnEngine::PatchMatch;
-        const SynthResult pm0 = synthesize(g, {}, small, so);
-        std::printf("exact vs patchmatch, %dx%d vs 6x%dx%d, 1 level: exact %.2f s, patchmatch %.3f s (+ k-NN tables %.3f s): "
-                    "speed-up x%.0f (CPU x%.0f); gradient-pass distance ratio %.3f; final energy ratio %.3f; corr exact %.3f fast %.3f\n",
-                    n, n, es, es, ex.timeTotal, pm.timeTotal, fast.preparationSeconds(), ex.timeTotal / pm.timeTotal, cpuExact / cpuFast,
-                    pm0.meanPatchDistance / ex0.meanPatchDistance, pm.energy.back() / ex.energy.back(),
-                    skin::score(ex.height, truth).correlation, skin::score(pm.height, truth).correlation);
+        Synthesizer fast(small, [&] { SynthOptions f = so; f.engine = NnEngine::PatchMatch; return f; }());
+        double tExact = 0, tFast = 0, cExact = 0, cFast = 0, dist = 0, corrEx = 0, corrPm = 0, distMax = 0;
+        double energy[2] = {0, 0}, energyMin[2] = {1e9, 1e9}, energyMax[2] = {0, 0};
+        for (unsigned seed : seeds) {
+            skin::CaseOptions o;
+            o.size = n;
+            o.furrows = 6;
+            o.seed = seed;
+            const cv::Mat truth = skin::makeHeight(o);
+            const cv::Mat g = gradientFromImage(skin::shade(truth, mm, texLight));
+            SynthOptions eo = so;
+            eo.engine = NnEngine::Exact;
+            // the gradient-only pass: the same search problem for both engines
+            eo.emIterations = 0;
+            const SynthResult ex0 = synthesize(g, {}, small, eo);
+            SynthOptions po = eo;
+            po.engine = NnEngine::PatchMatch;
+            const SynthResult pm0 = synthesize(g, {}, small, po);
+            const double d = pm0.meanPatchDistance / ex0.meanPatchDistance;
+            dist += d / seeds.size();
+            distMax = std::max(distMax, d);
+            for (int em = 1; em <= 2; ++em) {
+                eo.emIterations = em;
+                double c0 = cpuSeconds();
+                const SynthResult ex = synthesize(g, {}, small, eo);
+                const double ce = cpuSeconds() - c0;
+                SynthResult pm;
+                c0 = cpuSeconds();
+                if (em == so.emIterations) pm = fast.run(g, {});  // the library default, prepared once
+                else { po.emIterations = em; pm = synthesize(g, {}, small, po); }
+                const double cf = cpuSeconds() - c0;
+                const double r = pm.energy.back() / ex.energy.back();
+                energy[em - 1] += r / seeds.size();
+                energyMin[em - 1] = std::min(energyMin[em - 1], r);
+                energyMax[em - 1] = std::max(energyMax[em - 1], r);
+                if (em == so.emIterations) {
+                    tExact += ex.timeTotal; tFast += pm.timeTotal; cExact += ce; cFast += cf;
+                    corrEx += skin::score(ex.height, truth).correlation / seeds.size();
+                    corrPm += skin::score(pm.height, truth).correlation / seeds.size();
+                }
+            }
+        }
+        std::printf("exact vs patchmatch, %zu cases %dx%d vs 6x%dx%d, 1 level: exact %.2f s, patchmatch %.3f s per case "
+                    "(+ k-NN tables %.3f s once): speed-up x%.0f (CPU x%.0f); corr exact %.3f fast %.3f\n",
+                    seeds.size(), n, n, es, es, tExact / seeds.size(), tFast / seeds.size(), fast.preparationSeconds(),
+                    tExact / tFast, cExact / cFast, corrEx, corrPm);
+        std::printf("accuracy of the fast engine: gradient-pass distance ratio mean %.3f (max %.3f; target <= 1.10); "
+                    "final energy ratio mean %.3f at 1 EM iteration (range %.2f..%.2f), %.3f at 2 (range %.2f..%.2f; "
+                    "target within 5 %%)\n",
+                    dist, distMax, energy[0], energyMin[0], energyMax[0], energy[1], energyMin[1], energyMax[1]);
     }
     std::printf("peak memory (getrusage maxrss): %.0f MB\n", peakRssMb());
     return 0;

@@ -1,4 +1,5 @@
 // Rig construction from capture folders (paper section 4).
+#include "detail/fs_query.hpp"
 #include "wrinkle/blendshape/rig_builder.hpp"
 
 #include <algorithm>
@@ -103,13 +104,13 @@ std::vector<std::string> listCaptures(const std::string& dir) {
 }  // namespace
 
 std::vector<Frame> readCapture(const std::string& dir, int maxFrames) {
-    if (!fs::is_directory(dir)) throw IoError(fileMessage(dir, "capture folder not found"));
+    if (!detail::isDirectory(dir)) throw IoError(fileMessage(dir, "capture folder not found"));
     std::unique_ptr<FrameSource> src = openSource(dir);
     std::vector<Frame> frames;
     Frame f;
     while ((maxFrames <= 0 || static_cast<int>(frames.size()) < maxFrames) && src->next(f)) frames.push_back(f);
-    if (fs::exists(dir + "/landmarks.csv")) attachCsvLandmarks(dir + "/landmarks.csv", frames);
-    if (fs::exists(dir + "/landmarks.json") && !frames.empty()) {
+    if (detail::pathExists(dir + "/landmarks.csv")) attachCsvLandmarks(dir + "/landmarks.csv", frames);
+    if (detail::pathExists(dir + "/landmarks.json") && !frames.empty()) {
         const FaceLandmarks lm = landmarksFromJson(readJson(dir + "/landmarks.json"), dir + "/landmarks.json");
         frames.front().landmarks.clear();
         for (const auto& p : lm.points) frames.front().landmarks.emplace_back(p.x, p.y);
@@ -125,10 +126,10 @@ RigBuildResult buildRig(const std::string& capturesDir, const RigBuildOptions& o
 RigBuildResult buildRig(const RigTemplate& templ, const std::string& capturesDir, const RigBuildOptions& o,
                         const ProgressCallback& progress) {
     const auto t0 = Clock::now();
-    if (!fs::is_directory(capturesDir)) throw InvalidInputError(fileMessage(capturesDir, "captures folder not found"));
+    if (!detail::isDirectory(capturesDir)) throw InvalidInputError(fileMessage(capturesDir, "captures folder not found"));
     templ.rig.validate("template '" + templ.name + "'");
     const std::string neutralDir = capturesDir + "/" + o.neutralName;
-    if (!fs::is_directory(neutralDir))
+    if (!detail::isDirectory(neutralDir))
         throw InvalidInputError(fileMessage(capturesDir, "no '" + o.neutralName + "' capture folder (the neutral is required)"));
     std::vector<std::string> names = o.expressions;
     if (names.empty())

@@ -1,4 +1,5 @@
 // Rig folder (OBJ per shape + manifest.json) read/write with validation.
+#include "detail/fs_query.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 
 #include <cctype>
@@ -77,9 +78,9 @@ void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo&
 }
 
 Rig readRigFolder(const std::string& dir, RigFolderInfo* info) {
-    if (!fs::is_directory(dir)) throw IoError(fileMessage(dir, "rig folder not found"));
+    if (!detail::isDirectory(dir)) throw IoError(fileMessage(dir, "rig folder not found"));
     std::string path = dir + "/manifest.json";
-    const bool facelab = !fs::exists(path) && fs::exists(dir + "/rig.json");
+    const bool facelab = !detail::pathExists(path) && detail::pathExists(dir + "/rig.json");
     if (facelab) path = dir + "/rig.json";
     const nlohmann::json m = readJson(path);
     if (!m.is_object()) throw InvalidInputError(fileMessage(path, "not a JSON object"));

@@ -1,4 +1,5 @@
 // Templates for rig building and the paper's expression list.
+#include "detail/fs_query.hpp"
 #include "wrinkle/blendshape/rig_template.hpp"
 
 #include <cstdlib>
@@ -26,11 +27,11 @@ RigTemplate loadRigTemplate(const std::string& spec) {
         const char* env = std::getenv("WRINKLE_DATA_DIR");
         dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
     }
-    if (fs::exists(dir + "/manifest.json") || fs::exists(dir + "/rig.json")) {
+    if (detail::pathExists(dir + "/manifest.json") || detail::pathExists(dir + "/rig.json")) {
         t.rig = readRigFolder(dir);
         return t;
     }
-    if (!fs::exists(dir + "/generic_neutral_mesh.obj"))
+    if (!detail::pathExists(dir + "/generic_neutral_mesh.obj"))
         throw IoError(fileMessage(dir, "not a template: expected 'builtin', 'ict', an ICT-FaceKit folder or a rig folder"));
     t.rig = loadIctRig(dir);
     t.identityModes = loadIctIdentityModes(dir, 10);

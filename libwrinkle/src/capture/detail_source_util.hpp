@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "detail/fs_query.hpp"
 #include "wrinkle/capture/frame.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/image_io.hpp"
@@ -17,13 +18,13 @@ namespace wrinkle::detail {
 inline Intrinsics resolveIntrinsics(const std::string& dir, const std::optional<Intrinsics>& given) {
     if (given) return *given;
     const std::string path = (std::filesystem::path(dir) / "intrinsics.json").string();
-    if (std::filesystem::exists(path)) return intrinsicsFromJson(readJson(path), path);
+    if (detail::pathExists(path)) return intrinsicsFromJson(readJson(path), path);
     return Intrinsics::kinect();
 }
 
 /// Loads a 16-bit depth PNG (units per metre) into `frame`; sets kDropped/kCorrupt on failure.
 inline void loadDepth(const std::string& path, double unitsPerMetre, Frame& frame) {
-    if (!std::filesystem::exists(path)) {
+    if (!detail::pathExists(path)) {
         frame.status = FrameStatus::kDropped;
         frame.message = fileMessage(path, "depth file missing");
         return;
@@ -48,7 +49,7 @@ inline void loadDepth(const std::string& path, double unitsPerMetre, Frame& fram
 /// rgb empty (the frame stays usable as depth-only) and says why in `message`.
 inline void loadRgb(const std::string& path, Frame& frame) {
     if (path.empty()) return;
-    if (!std::filesystem::exists(path)) {
+    if (!detail::pathExists(path)) {
         frame.message = fileMessage(path, "rgb file missing (depth only)");
         return;
     }

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "detail_source_util.hpp"
+#include "detail/fs_query.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 
 namespace wrinkle {
@@ -18,7 +19,7 @@ std::string formatPath(const std::string& dir, const std::string& pattern, int i
 class ImageSequenceSource final : public FrameSource {
 public:
     ImageSequenceSource(std::string dir, const ImageSequenceOptions& o) : dir_(std::move(dir)), opt_(o) {
-        if (!std::filesystem::is_directory(dir_)) throw IoError(fileMessage(dir_, "not a folder"));
+        if (!detail::isDirectory(dir_)) throw IoError(fileMessage(dir_, "not a folder"));
         if (o.depthPattern.empty() || o.depthPattern.find('%') == std::string::npos)
             throw InvalidInputError("images: depthPattern must contain a printf index such as %06d");
         if (!(o.fps > 0) || !(o.depthPerMetre > 0)) throw InvalidInputError("images: fps and depthPerMetre must be > 0");
@@ -26,8 +27,8 @@ public:
         // The last index with a depth or rgb file; gaps before it are dropped frames.
         int misses = 0;
         for (int i = o.firstIndex; misses < 1000; ++i) {
-            const bool any = std::filesystem::exists(formatPath(dir_, o.depthPattern, i)) ||
-                             (!o.rgbPattern.empty() && std::filesystem::exists(formatPath(dir_, o.rgbPattern, i)));
+            const bool any = detail::pathExists(formatPath(dir_, o.depthPattern, i)) ||
+                             (!o.rgbPattern.empty() && detail::pathExists(formatPath(dir_, o.rgbPattern, i)));
             if (any) {
                 last_ = i;
                 misses = 0;

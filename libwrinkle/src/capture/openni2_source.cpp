@@ -8,6 +8,7 @@
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 
+#include "detail/fs_query.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/error.hpp"
 
@@ -109,7 +110,7 @@ public:
 
 private:
     void open() {
-        const bool file = !opt_.uri.empty() && std::filesystem::exists(opt_.uri);
+        const bool file = !opt_.uri.empty() && detail::pathExists(opt_.uri);
         if (opt_.uri.empty()) {
             openni::Array<openni::DeviceInfo> list;
             openni::OpenNI::enumerateDevices(&list);

@@ -3,6 +3,7 @@
 #include <map>
 #include <mutex>
 
+#include "detail/fs_query.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/error.hpp"
@@ -33,13 +34,13 @@ std::unique_ptr<FrameSource> openSource(const std::string& spec) {
     const auto colon = spec.find(':');
     std::string scheme = colon == std::string::npos ? spec : spec.substr(0, colon);
     const std::string arg = colon == std::string::npos ? std::string() : spec.substr(colon + 1);
-    if (colon == std::string::npos && std::filesystem::exists(std::filesystem::path(spec) / "depth.txt"))
+    if (colon == std::string::npos && detail::pathExists(std::filesystem::path(spec) / "depth.txt"))
         return openTumFolder(spec);
     if (scheme == "tum") return openTumFolder(arg);
     if (scheme == "images") return openImageSequence(arg);
     if (scheme == "oni") {
         if (arg.empty()) throw InvalidInputError("source oni: needs a file, e.g. oni:capture.oni");
-        if (!std::filesystem::exists(arg)) throw IoError(fileMessage(arg, "no such .oni file"));
+        if (!detail::pathExists(arg)) throw IoError(fileMessage(arg, "no such .oni file"));
         OpenNI2Options o;
         o.uri = arg;
         return openOpenNI2(o);

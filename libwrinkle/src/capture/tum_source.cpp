@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "detail_source_util.hpp"
+#include "detail/fs_query.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 
 namespace wrinkle {
@@ -42,7 +43,7 @@ std::vector<Entry> readList(const std::string& path, bool required) {
 class TumSource final : public FrameSource {
 public:
     TumSource(std::string dir, const TumOptions& o) : dir_(std::move(dir)), opt_(o) {
-        if (!std::filesystem::is_directory(dir_)) throw IoError(fileMessage(dir_, "not a folder"));
+        if (!detail::isDirectory(dir_)) throw IoError(fileMessage(dir_, "not a folder"));
         if (!(o.depthPerMetre > 0)) throw InvalidInputError("tum: depthPerMetre must be > 0");
         depth_ = readList((std::filesystem::path(dir_) / "depth.txt").string(), true);
         const auto rgb = readList((std::filesystem::path(dir_) / "rgb.txt").string(), false);

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
+#include "detail/fs_query.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/error.hpp"
@@ -59,7 +60,7 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
     const auto t0 = Clock::now();
     const std::string& path = options.modelPath;
     if (path.empty()) throw InvalidInputError("DlibLandmarkDetector: empty landmark model path");
-    if (!std::filesystem::is_regular_file(path))
+    if (!detail::isRegularFile(path))
         throw IoError(fileMessage(path, "landmark model not found (install Debian package libdlib-data, or pass "
                                         "the path of shape_predictor_68_face_landmarks.dat)"));
     impl_ = std::make_unique<Impl>();

@@ -1,4 +1,5 @@
 // ICT-FaceKit face area as a Rig.
+#include "detail/fs_query.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
 
 #include <algorithm>
@@ -13,7 +14,7 @@ namespace wrinkle {
 namespace fs = std::filesystem;
 
 Rig loadIctRig(const std::string& dir, const IctRigOptions& options) {
-    if (!fs::is_directory(dir)) throw IoError(fileMessage(dir, "ICT-FaceKit folder not found"));
+    if (!detail::isDirectory(dir)) throw IoError(fileMessage(dir, "ICT-FaceKit folder not found"));
     Rig rig;
     const std::string neutralPath = dir + "/generic_neutral_mesh.obj";
     rig.neutral = readMesh(neutralPath, "cm");
@@ -65,7 +66,7 @@ std::vector<Eigen::MatrixX3d> loadIctIdentityModes(const std::string& dir, int m
         char name[32];
         std::snprintf(name, sizeof name, "/identity%03d.obj", k);
         const std::string path = dir + name;
-        if (!fs::exists(path)) break;
+        if (!detail::pathExists(path)) break;
         const FaceMesh m = readMesh(path, "cm");
         if (m.numVertices() != neutral.numVertices())
             throw InvalidInputError(fileMessage(path, "vertex count differs from the neutral"));

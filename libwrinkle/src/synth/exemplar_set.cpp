@@ -1,4 +1,5 @@
 // Exemplar sets on disk: one EXR per exemplar + manifest.json (see exemplar_set.hpp).
+#include "detail/fs_query.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 
 #include <cctype>
@@ -73,7 +74,7 @@ void ExemplarSet::validate(const std::string& what) const {
 ExemplarSet ExemplarSet::load(const std::string& folder) {
     namespace fs = std::filesystem;
     const std::string manifestPath = (fs::path(folder) / "manifest.json").string();
-    if (!fs::is_directory(folder)) throw IoError(fileMessage(folder, "exemplar set folder not found"));
+    if (!detail::isDirectory(folder)) throw IoError(fileMessage(folder, "exemplar set folder not found"));
     const nlohmann::json j = readJson(manifestPath);
     requireKeys(j, {"exemplars"}, manifestPath);
     if (!j["exemplars"].is_array() || j["exemplars"].empty())

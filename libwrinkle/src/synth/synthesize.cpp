@@ -1,5 +1,6 @@
 // Gradient-domain texture optimization, paper 3.3 Eq. 1 (EM after Kwatra et al.
 // 2005 with the paper's changes), coarse to fine over a pyramid.
+#include "detail/fs_query.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 #include "detail_robust_spread.hpp"
 
@@ -136,7 +137,7 @@ void Synthesizer::Impl::prepare(const ExemplarSet& set) {
     if (options.engine == NnEngine::PatchMatch && options.enrichmentK > 0) {
         for (size_t level = 0; level < libs.size(); ++level) {
             std::string cache;
-            if (options.cacheKnn && !set.folder.empty() && std::filesystem::is_directory(set.folder)) {
+            if (options.cacheKnn && !set.folder.empty() && detail::isDirectory(set.folder)) {
                 char name[96];
                 std::snprintf(name, sizeof name, "cache_knn_%016llx_k%d.bin",
                               static_cast<unsigned long long>(libraryHash(libs[level])), options.enrichmentK);
@@ -393,9 +394,12 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
 
         cv::Mat H;
         double prevEnergy = -1;
-        const int iterations = o.emIterations + (coarsest ? 1 : 0);
+        // coarsest: the gradient-only pass + emIterations M-steps; a finer level: emIterations
+        // M-steps, or with emIterations = 0 one gradient-only pass (warm started) so that
+        // every level has matches and heights
+        const int iterations = coarsest ? o.emIterations + 1 : std::max(1, o.emIterations);
         for (int it = 0; it < iterations; ++it) {
-            const bool useH = !(coarsest && it == 0);  // the paper's initialisation: gradients only
+            const bool useH = o.emIterations > 0 && !(coarsest && it == 0);  // the paper's initialisation: gradients only
             const auto ts = Clock::now();
             if (exact) {
                 exactSearch(lib, t, lv.nnf, lv.dist, useH, o.threads);
