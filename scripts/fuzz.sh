@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, AddressSanitizer + UBSan) and runs each
 # for a bounded time. Usage: scripts/fuzz.sh [seconds-per-target, default 120] [target ...]
+#   scripts/fuzz.sh --ledger   minutes and runs per target over every recorded run (out/fuzz/ledger.csv)
 # Crashes land in out/fuzz/<target>/crash-*; turn each into a regression test
 # (tests/reliability_test.cpp, ImageContainer.*) once fixed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--ledger" ]; then  # totals per target over every recorded run
+  awk -F, '{s[$2]+=$3; r[$2]+=$4; c[$2]+=$5} END {for (t in s) printf "%-16s %6.1f min %10d runs %d crash files\n", t, s[t]/60, r[t], c[t]}' out/fuzz/ledger.csv
+  exit 0
+fi
 secs=${1:-120}
 bash scripts/setup-deps.sh --fuzz
 mkdir -p build-fuzz
@@ -60,4 +65,8 @@ for t in "${targets[@]}"; do
     -rss_limit_mb=2048 -max_len=65536 -artifact_prefix="$out/$t/artifacts/" -print_final_stats=1 \
     2>"$out/$t/log.txt" || echo "$t: FOUND A PROBLEM, see $out/$t/log.txt"
   grep -E "stat::number_of_executed_units|Done [0-9]+ runs" "$out/$t/log.txt" | tail -1
+  # ledger of every run (UTC time, target, seconds asked, runs done, crashes kept) for the
+  # "fuzz time per target" report; sum it with: scripts/fuzz.sh --ledger
+  runs=$(grep -oE "Done [0-9]+ runs" "$out/$t/log.txt" | tail -1 | grep -oE "[0-9]+" || echo 0)
+  echo "$(date -u +%FT%TZ),$t,$secs,${runs:-0},$(ls "$out/$t/artifacts" | wc -l)" >> "$out/ledger.csv"
 done
