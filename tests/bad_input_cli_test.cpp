@@ -21,6 +21,7 @@
 #include "test_support.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/geometry/mesh_adjacency.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
@@ -158,6 +159,11 @@ void check(const Row& r) {
     if (refused) {
         const auto at = msg.find(": error: ");
         if (at != std::string::npos) msg = msg.substr(at + 9);
+    } else if (!r.needle.empty() && res.err.find(r.needle) != std::string::npos) {
+        // processed with a note: the note line is the outcome worth listing
+        const size_t at = res.err.rfind('\n', res.err.find(r.needle));
+        const size_t from = at == std::string::npos ? 0 : at + 1;
+        msg = "processed; " + res.err.substr(from, res.err.find('\n', from) - from);
     } else {
         const auto at = msg.rfind("face-track:");
         if (at != std::string::npos) msg = msg.substr(at);
@@ -288,6 +294,66 @@ TEST(BadInputCli, MeshesObjOff) {
         {"mesh without faces (OBJ)", "no_faces.obj"}, {"unsupported mesh format (.stl)", "mesh.stl"},
     };
     for (size_t i = 0; i < cases.size(); ++i) meshRows(cases[i].first, (d / cases[i].second).string(), i < 3);
+}
+
+// Non-manifold meshes (a fin: an edge shared by three triangles; a bow-tie vertex;
+// a duplicate triangle) are legal input: scans often have a few. Every mesh-reading
+// CLI processes them (exit 0, output written) and says so in one note line naming
+// the file.
+TEST(BadInputCli, NonManifoldMeshesAreProcessedWithANote) {
+    const Corpus& c = corpus();
+    FaceMesh m = readMesh(c.mesh, "mm");
+    const int nv = m.numVertices(), nf = int(m.triangles.rows());
+    const bool uvs = m.hasUvs();
+    const Eigen::RowVector3i t = m.triangles.row(nf / 2);
+    m.vertices.conservativeResize(nv + 3, 3);
+    m.vertices.row(nv) = 0.5 * (m.vertices.row(t(0)) + m.vertices.row(t(1))) + Eigen::RowVector3d(0, 0, 2);
+    m.vertices.row(nv + 1) = m.vertices.row(t(2)) + Eigen::RowVector3d(2, 2, 2);
+    m.vertices.row(nv + 2) = m.vertices.row(t(2)) + Eigen::RowVector3d(-2, 2, 2);
+    m.triangles.conservativeResize(nf + 3, 3);
+    m.triangles.row(nf) << t(0), t(1), nv;          // fin on edge (t0, t1)
+    m.triangles.row(nf + 1) << t(2), nv + 1, nv + 2;  // bow-tie at t2
+    m.triangles.row(nf + 2) = m.triangles.row(0);     // duplicate
+    if (uvs) {
+        m.uvTriangles.conservativeResize(nf + 3, 3);
+        const Eigen::RowVector3i u = m.uvTriangles.row(nf / 2);
+        m.uvTriangles.row(nf) << u(0), u(1), u(2);
+        m.uvTriangles.row(nf + 1) << u(2), u(2), u(2);
+        m.uvTriangles.row(nf + 2) = m.uvTriangles.row(0);
+    }
+    m.normals.resize(0, 3);
+    const MeshTopology topo = meshTopology(m.triangles, m.numVertices());
+    ASSERT_EQ(topo.nonManifoldEdges, 2);  // the fin edge + the duplicate's interior edge (corner face)
+    ASSERT_EQ(topo.nonManifoldVertices, 1);
+    ASSERT_EQ(topo.duplicateTriangles, 1);
+    const fs::path d = corpus().dir / "mesh";
+    fs::create_directories(d);
+    const std::string file = (d / "non_manifold.obj").string();
+    writeMesh(file, m);
+    const std::string note = "non_manifold.obj: 2 non-manifold edges, 1 non-manifold vertex, 1 duplicate triangle";
+    const std::string cls = "non-manifold mesh (fin, bow-tie, duplicate)";
+    // one user box over the whole photo: detection finds nothing on the noise photo,
+    // so the box makes synthesis, refinement and displacement run over the defects
+    const std::string box = (d / "whole_photo_box.json").string();
+    writeJson(box, {{"boxes", {{0, 0, 64, 48}}}});
+    std::string o = outPath();
+    check({cls, "wrinkle-synth run", file,
+           {"--image", c.photo, "--mesh", file, "--camera", c.camera, "--exemplars", c.exemplars, "--landmark-vertices",
+            c.landmarks, "--regions", box, "--fill-user-boxes", "--out", o},
+           "", {0}, note});
+    ASSERT_TRUE(fs::exists(fs::path(o) / "wrinkled.obj"));
+    const FaceMesh w = readMesh((fs::path(o) / "wrinkled.obj").string(), "mm");
+    EXPECT_GT(w.numVertices(), m.numVertices());  // refined
+    EXPECT_TRUE(w.vertices.allFinite());
+    EXPECT_GT(meshTopology(w.triangles, w.numVertices()).nonManifoldEdges, 0);  // kept, not "repaired" silently
+    o = outPath();
+    check({cls, "wrinkle-extract", file,
+           {"--mesh", file, "--texture", c.photo, "--smooth", c.mesh, "--units", "mm", "--crop", "200,200,300,300", "--out", o},
+           "", {0}, note});
+    EXPECT_TRUE(fs::exists(fs::path(o) / "manifest.json"));
+    o = outPath(".png");
+    check({cls, "facelab preview", file, {file, "--out", o}, "", {0}, note});
+    EXPECT_TRUE(fs::exists(o));
 }
 
 TEST(BadInputCli, MeshesPly) {

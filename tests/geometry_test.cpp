@@ -236,3 +236,61 @@ TEST(RigidAlign, RecoversAKnownMotionAndNeverReflects) {
     M.col(0) *= -1.0;
     EXPECT_NEAR(rigidAlign(A, M).linear().determinant(), 1.0, 1e-9);
 }
+
+TEST(MeshTopology, CountsBoundaryNonManifoldEdgesBowTiesDuplicatesAndIsolated) {
+    // closed tetrahedron
+    Eigen::MatrixX3i tet(4, 3);
+    tet << 0, 2, 1, 0, 1, 3, 1, 2, 3, 2, 0, 3;
+    MeshTopology t = meshTopology(tet, 4);
+    EXPECT_TRUE(t.manifold());
+    EXPECT_EQ(t.boundaryEdges, 0);
+    EXPECT_EQ(t.report(), "closed manifold");
+    // a quad of two triangles: 4 boundary edges, manifold
+    Eigen::MatrixX3i quad(2, 3);
+    quad << 0, 1, 2, 0, 2, 3;
+    t = meshTopology(quad, 4);
+    EXPECT_TRUE(t.manifold());
+    EXPECT_EQ(t.boundaryEdges, 4);
+    // a fin: three triangles on edge (0, 1)
+    Eigen::MatrixX3i fin(3, 3);
+    fin << 0, 1, 2, 1, 0, 3, 0, 1, 4;
+    t = meshTopology(fin, 5);
+    EXPECT_FALSE(t.manifold());
+    EXPECT_EQ(t.nonManifoldEdges, 1);
+    EXPECT_EQ(t.nonManifoldVertices, 0);  // each end still has one fan
+    EXPECT_EQ(t.boundaryEdges, 6);
+    // a bow-tie: two triangles sharing vertex 0 only, plus an isolated vertex 5 and a duplicate
+    Eigen::MatrixX3i bow(3, 3);
+    bow << 0, 1, 2, 0, 3, 4, 2, 1, 0;
+    t = meshTopology(bow, 6);
+    EXPECT_EQ(t.nonManifoldVertices, 1);
+    EXPECT_EQ(t.nonManifoldEdges, 0);
+    EXPECT_EQ(t.duplicateTriangles, 1);
+    EXPECT_EQ(t.isolatedVertices, 1);
+    EXPECT_EQ(t.report(), "1 non-manifold vertex, 1 duplicate triangle, 1 isolated vertex, 3 boundary edges");
+}
+
+TEST(Subdivision, NonManifoldInputStaysConforming) {
+    // a fin (three triangles on one edge) and a bow-tie vertex: both schemes split the
+    // shared edge once, keep every face finite and the result as non-manifold as the input
+    FaceMesh m;
+    m.vertices.resize(7, 3);
+    m.vertices << 0, 0, 0, 1, 0, 0, 0.5, 1, 0, 0.5, -1, 0, 0.5, 0, 1, -1, 1, 0, -1, -1, 0;
+    m.triangles.resize(4, 3);
+    m.triangles << 0, 1, 2, 1, 0, 3, 0, 1, 4, 0, 5, 6;
+    for (SubdivisionScheme s : {SubdivisionScheme::Midpoint, SubdivisionScheme::Loop}) {
+        SubdivisionOptions o;
+        o.scheme = s;
+        const SubdivisionResult r = subdivide(m, o);
+        ASSERT_EQ(r.mesh.triangles.rows(), 16);
+        EXPECT_EQ(r.mesh.vertices.rows(), 7 + 10);  // 10 distinct edges, the fin's shared once
+        EXPECT_TRUE(r.mesh.vertices.allFinite());
+        const MeshTopology t = meshTopology(r.mesh.triangles, int(r.mesh.vertices.rows()));
+        EXPECT_EQ(t.nonManifoldEdges, 2);           // the fin edge, now in two halves
+        EXPECT_EQ(t.nonManifoldVertices, 1);        // the bow-tie
+        EXPECT_EQ(t.duplicateTriangles, 0);
+        if (s == SubdivisionScheme::Midpoint) {
+            EXPECT_TRUE(r.mesh.vertices.topRows(7).isApprox(m.vertices)) << "midpoint moved an input vertex";
+        }
+    }
+}

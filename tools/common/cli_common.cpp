@@ -10,6 +10,8 @@
 #include <sstream>
 
 #include "wrinkle/error.hpp"
+#include "wrinkle/geometry/mesh_adjacency.hpp"
+#include "wrinkle/io/mesh_io.hpp"
 
 namespace wrinkle::cli {
 
@@ -116,6 +118,13 @@ ProgressCallback interruptibleProgress(ProgressCallback inner) {
         throwIfInterrupted();
         if (inner) inner(stage, fraction);
     };
+}
+
+FaceMesh readMeshNoted(const std::string& tool, const std::string& path, const std::string& units) {
+    FaceMesh m = readMesh(path, units);
+    const MeshTopology t = meshTopology(m.triangles, m.numVertices());
+    if (!t.manifold()) std::cerr << tool << ": note: " << path << ": " << t.report() << " (processed as is)\n";
+    return m;
 }
 
 }  // namespace wrinkle::cli

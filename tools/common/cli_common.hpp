@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "wrinkle/face_mesh.hpp"
 #include "wrinkle/progress.hpp"
 
 namespace wrinkle::cli {
@@ -23,6 +24,11 @@ void parse(CLI::App& app, int argc, char** argv);
 /// A progress callback that draws a one-line bar on stderr when both stdout and
 /// stderr are terminals, and does nothing otherwise (quiet in scripts and logs).
 ProgressCallback terminalProgress();
+
+/// readMesh(path, units), then one "tool: note: PATH: 2 non-manifold edges, ..."
+/// line on stderr when the mesh has topology defects (they are processed as is;
+/// see geometry/mesh_adjacency.hpp MeshTopology).
+FaceMesh readMeshNoted(const std::string& tool, const std::string& path, const std::string& units = "unknown");
 
 /// True when stdout is a terminal.
 bool stdoutIsTerminal();

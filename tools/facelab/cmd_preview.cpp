@@ -1,6 +1,7 @@
 // facelab preview: front + three-quarter preview PNG of any mesh file.
 #include <iostream>
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/preview.hpp"
@@ -16,7 +17,7 @@ void addPreviewCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--yaw", o->threeQuarterYawDeg, "second view's turn, degrees (0 = front only)")->capture_default_str();
     cmd->add_option("--title", o->title);
     cmd->callback([=, &exitCode] {
-        const FaceMesh m = readMesh(*mesh);
+        const FaceMesh m = cli::readMeshNoted("facelab preview", *mesh);
         writePreview(*out, m, *o);
         std::cout << "facelab preview: " << m.numVertices() << " vertices -> " << *out << "\n";
         exitCode = 0;

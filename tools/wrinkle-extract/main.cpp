@@ -124,15 +124,15 @@ int main(int argc, char** argv) {
 
         const auto progress = cli::terminalProgress();
         ExemplarSource src;
-        src.detail = readMesh(mesh, units);
+        src.detail = cli::readMeshNoted("wrinkle-extract", mesh, units);
         src.texture = readColorImage(texture);
         src.provenance = {{"mesh", mesh}, {"texture", texture}};
         if (!smooth.empty()) {
-            src.smooth = readMesh(smooth, units);
+            src.smooth = cli::readMeshNoted("wrinkle-extract", smooth, units);
             src.provenance["smooth"] = smooth;
         }
         if (!neutral.empty()) {
-            src.neutral = readMesh(neutral, units);
+            src.neutral = cli::readMeshNoted("wrinkle-extract", neutral, units);
             src.provenance["neutral"] = neutral;
         }
         if (!displacement.empty()) {

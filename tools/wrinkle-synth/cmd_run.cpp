@@ -141,7 +141,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     WrinkleSynthInput in;
     in.name = f.image;
     in.image = readColorImage(f.image);
-    in.mesh = readMesh(f.mesh, f.units);
+    in.mesh = cli::readMeshNoted("wrinkle-synth", f.mesh, f.units);
     if (f.uv) {
         if (!in.mesh.hasUvs()) throw InvalidInputError(fileMessage(f.mesh, "mesh has no UVs, which --uv needs"));
         in.mapping = ImageMapping::throughUv();

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <deque>
+#include <array>
 #include <map>
+#include <numeric>
+#include <set>
+#include <sstream>
 #include <utility>
 
 namespace wrinkle {
@@ -68,6 +72,71 @@ Eigen::VectorXd featherWeights(const Eigen::MatrixX3i& triangles, int numVertice
     for (int v = 0; v < numVertices; ++v)
         w[v] = d[v] > rings ? 0.0 : 1.0 - static_cast<double>(d[v]) / (rings + 1);
     return w;
+}
+
+std::string MeshTopology::report() const {
+    std::ostringstream s;
+    auto item = [&](int n, const char* one, const char* many) {
+        if (n == 0) return;
+        if (s.tellp() > 0) s << ", ";
+        s << n << ' ' << (n == 1 ? one : many);
+    };
+    item(nonManifoldEdges, "non-manifold edge", "non-manifold edges");
+    item(nonManifoldVertices, "non-manifold vertex", "non-manifold vertices");
+    item(duplicateTriangles, "duplicate triangle", "duplicate triangles");
+    item(isolatedVertices, "isolated vertex", "isolated vertices");
+    item(boundaryEdges, "boundary edge", "boundary edges");
+    return s.tellp() > 0 ? s.str() : "closed manifold";
+}
+
+MeshTopology meshTopology(const Eigen::MatrixX3i& triangles, int numVertices) {
+    MeshTopology t;
+    const int nf = static_cast<int>(triangles.rows());
+    std::map<std::pair<int, int>, int> edgeUse;
+    std::set<std::array<int, 3>> seen;
+    std::vector<std::vector<int>> incident(static_cast<size_t>(numVertices));
+    for (int f = 0; f < nf; ++f) {
+        std::array<int, 3> v{triangles(f, 0), triangles(f, 1), triangles(f, 2)};
+        for (int k = 0; k < 3; ++k) {
+            const int a = v[k], b = v[(k + 1) % 3];
+            ++edgeUse[{std::min(a, b), std::max(a, b)}];
+            incident[static_cast<size_t>(a)].push_back(f);
+        }
+        std::sort(v.begin(), v.end());
+        if (!seen.insert(v).second) ++t.duplicateTriangles;
+    }
+    for (const auto& [e, n] : edgeUse) {
+        if (n == 1) ++t.boundaryEdges;
+        if (n >= 3) ++t.nonManifoldEdges;
+    }
+    // A vertex is manifold when its triangles form one fan: connected through
+    // edges that contain the vertex. Union-find over the incident triangles.
+    std::vector<int> parent;
+    for (int v = 0; v < numVertices; ++v) {
+        const auto& fs = incident[static_cast<size_t>(v)];
+        if (fs.empty()) {
+            ++t.isolatedVertices;
+            continue;
+        }
+        parent.resize(fs.size());
+        std::iota(parent.begin(), parent.end(), 0);
+        auto find = [&](int i) {
+            while (parent[i] != i) i = parent[i] = parent[parent[i]];
+            return i;
+        };
+        std::map<int, int> firstWithOther;  // other vertex of an edge at v -> first triangle index in fs
+        for (int i = 0; i < static_cast<int>(fs.size()); ++i)
+            for (int k = 0; k < 3; ++k) {
+                const int o = triangles(fs[i], k);
+                if (o == v) continue;
+                const auto [it, fresh] = firstWithOther.emplace(o, i);
+                if (!fresh) parent[find(i)] = find(it->second);
+            }
+        int roots = 0;
+        for (int i = 0; i < static_cast<int>(fs.size()); ++i) roots += find(i) == i;
+        if (roots > 1) ++t.nonManifoldVertices;
+    }
+    return t;
 }
 
 }  // namespace wrinkle

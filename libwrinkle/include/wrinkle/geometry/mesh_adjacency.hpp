@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace wrinkle {
@@ -27,5 +28,22 @@ std::vector<int> ringDistance(const std::vector<std::vector<int>>& neighbours, c
 /// outside it (weight = 1 - ring / (featherRings + 1)). Result is #V in [0, 1].
 Eigen::VectorXd featherWeights(const Eigen::MatrixX3i& triangles, int numVertices, const std::vector<bool>& mask,
                                int featherRings);
+
+/// Topology defects of a triangle soup. Every libwrinkle stage accepts them
+/// (refinement splits an edge once however many faces share it, Loop masks fall
+/// back to the midpoint there, smoothing uses one-rings), so the tools only
+/// report them; a non-manifold scan is common and not an error.
+struct MeshTopology {
+    int boundaryEdges = 0;        ///< edges used by one triangle
+    int nonManifoldEdges = 0;     ///< edges used by three or more triangles
+    int nonManifoldVertices = 0;  ///< vertices whose triangles form two or more fans (bow-ties)
+    int isolatedVertices = 0;     ///< vertices used by no triangle
+    int duplicateTriangles = 0;   ///< triangles with the same three vertices as an earlier one
+    bool manifold() const { return nonManifoldEdges == 0 && nonManifoldVertices == 0 && duplicateTriangles == 0; }
+    std::string report() const;   ///< e.g. "2 non-manifold edges, 1 non-manifold vertex, 40 boundary edges"
+};
+
+/// Counts the defects of `triangles` (indices must be in range; see FaceMesh::validate).
+MeshTopology meshTopology(const Eigen::MatrixX3i& triangles, int numVertices);
 
 }  // namespace wrinkle
