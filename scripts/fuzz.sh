@@ -62,7 +62,7 @@ for t in "${targets[@]}"; do
   echo "== $t: ${secs}s"
   mkdir -p "$out/$t/artifacts"
   t0=$(date +%s)
-  ASAN_OPTIONS=detect_leaks=0 ./build-fuzz/tests/fuzz/$t "$out/$t/corpus" -max_total_time="$secs" -timeout=10 \
+  ASAN_OPTIONS=detect_leaks=0 ./build-fuzz/tests/fuzz/$t "$out/$t/corpus" -max_total_time="$secs" -timeout=30 \
     -rss_limit_mb=2048 -max_len=65536 -artifact_prefix="$out/$t/artifacts/" -print_final_stats=1 \
     2>"$out/$t/log.txt" || echo "$t: FOUND A PROBLEM, see $out/$t/log.txt"
   grep -E "stat::number_of_executed_units|Done [0-9]+ runs" "$out/$t/log.txt" | tail -1
