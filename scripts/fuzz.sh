@@ -62,13 +62,15 @@ for t in "${targets[@]}"; do
   echo "== $t: ${secs}s"
   mkdir -p "$out/$t/artifacts"
   t0=$(date +%s)
+  touch "$out/$t/.run-start"
   ASAN_OPTIONS=detect_leaks=0 ./build-fuzz/tests/fuzz/$t "$out/$t/corpus" -max_total_time="$secs" -timeout=30 \
     -rss_limit_mb=2048 -max_len=65536 -artifact_prefix="$out/$t/artifacts/" -print_final_stats=1 \
     2>"$out/$t/log.txt" || echo "$t: FOUND A PROBLEM, see $out/$t/log.txt"
   grep -E "stat::number_of_executed_units|Done [0-9]+ runs" "$out/$t/log.txt" | tail -1
-  # ledger of every run (UTC time, target, seconds run, runs done, crash files kept) for the
+  # ledger of every run (UTC time, target, seconds run, runs done, crash/timeout/oom files this run wrote;
+  # slow-unit files are not counted: on a loaded machine they are stalls, see out/fuzz/*/log.txt) for the
   # "fuzz time per target" report; sum it with: scripts/fuzz.sh --ledger
   runs=$(grep -oE "Done [0-9]+ runs" "$out/$t/log.txt" | tail -1 | grep -oE "[0-9]+" || echo 0)
   [ "${runs:-0}" -gt 0 ] || runs=$(grep -oE "number_of_executed_units: [0-9]+" "$out/$t/log.txt" | grep -oE "[0-9]+$" || echo 0)
-  echo "$(date -u +%FT%TZ),$t,$(( $(date +%s) - t0 )),${runs:-0},$(ls "$out/$t/artifacts" | wc -l)" >> "$out/ledger.csv"
+  echo "$(date -u +%FT%TZ),$t,$(( $(date +%s) - t0 )),${runs:-0},$(find "$out/$t/artifacts" -newer "$out/$t/.run-start" \( -name 'crash-*' -o -name 'timeout-*' -o -name 'oom-*' -o -name 'leak-*' \) | wc -l)" >> "$out/ledger.csv"
 done
