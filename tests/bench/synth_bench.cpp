@@ -1,6 +1,6 @@
 // Synthesis benchmark (issue 6): quality on synthetic wrinkled skin with hidden
 // truth, and speed of the PatchMatch engine against the exact engine measured in
-// the same run. Usage: synth_bench [--quick] [--threads N] [--set-dir DIR]
+// the same run. Usage: synth_bench [--quick] [--threads N] [--set-dir DIR] [--speed-only | --compare-only]
 //   --quick    2 quality cases instead of 4, smaller exact comparison
 //   --set-dir  where the exemplar sets are written (k-NN cache lives there)
 #include <sys/resource.h>
@@ -93,7 +93,7 @@ struct Row {
 
 int main(int argc, char** argv) {
     std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress is visible when redirected
-    bool quick = false, compareOnly = false;
+    bool quick = false, compareOnly = false, speedOnly = false;
     int threads = 2;
     std::string setDir = (std::filesystem::temp_directory_path() / "wrinkle_synth_bench").string();
     for (int i = 1; i < argc; ++i) {
@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--set-dir") && i + 1 < argc) setDir = argv[++i];
         else if (!std::strcmp(argv[i], "--compare-only")) compareOnly = true;
+        else if (!std::strcmp(argv[i], "--speed-only")) speedOnly = true;
     }
     const double mm = 0.25;
     skin::Light texLight;  // exemplar texture light: from the top-left, 45 deg up
@@ -116,7 +117,7 @@ int main(int argc, char** argv) {
     texSet = ExemplarSet::load(setDir + "/texture");
 
     // --- quality -------------------------------------------------------------
-    if (!compareOnly) {
+    if (!compareOnly && !speedOnly) {
     Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad;
     double azErr = 0;
     ExemplarSet heightSet = texSet;  // G_e = gradient of H_e, for height-gradient inputs
@@ -163,9 +164,10 @@ int main(int argc, char** argv) {
     diffRelitTrue.print("60 deg, relit exemplars, true light");
     grad.print("height-gradient input (>= 0.95)");
     std::printf("  mean light azimuth error %.1f deg\n", azErr / same.n);
+    }  // quality
 
     // --- speed ---------------------------------------------------------------
-    {
+    if (!compareOnly) {
         skin::CaseOptions o;
         o.size = 512;
         o.furrows = 24;
@@ -214,8 +216,7 @@ int main(int argc, char** argv) {
                     "wall)\n",
                     100 * frac, median(walls), best, cpu);
     }
-    }  // !compareOnly
-    {
+    if (!speedOnly) {
         // Exact vs fast on downsized cases, same options otherwise. The two engines'
         // EM trajectories diverge after the first E-step (different matches vote
         // different heights, and exact EM is not a global minimizer), so the final
