@@ -2,15 +2,23 @@
 // poses x 3 frames per expression, Kinect noise) of a known person, builds the
 // rig, prints per-expression vertex errors against the true meshes (mm, face
 // area without eyes and mouth interior) and the time per expression for fusion
-// and for the fits. Not run by ctest.
+// and for the fits. With --wrinkles, instead: capture sets with the face lab's true
+// wrinkles (closer, sharper camera) of the expressions that wrinkle, the rig built
+// from them, and the wrinkle stage on each expression (blendshape/rig_wrinkles.hpp):
+// its extra time per expression and the wrinkled shapes scored against the true
+// wrinkle height. Not run by ctest.
 //   rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both]
 //             [--nonrigid] [--captures DIR (reuse / keep)] [--grid C R]
+//             [--only NAME,...] [--dump DIR (per-vertex error CSVs)] [--wrinkles [--exemplars DIR]]
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <string>
 
+#include "displace_fixtures.hpp"
 #include "rig_fixtures.hpp"
 
 using namespace wrinkle;
@@ -20,11 +28,45 @@ namespace {
 struct Config {
     std::string label;
     ExpressionFitOptions expr;
+    std::vector<std::string> only;  ///< build only these expressions (empty = all)
+    std::string dump;               ///< folder for per-vertex error CSVs (empty = none)
 };
+
+// Per evaluation vertex of every shape: the true position, the built one (aligned
+// like scoreRig) and the error, in mm, for looking at where a shape goes wrong.
+void dumpErrors(const test::RigCase& c, const Rig& built, const std::string& dir) {
+    std::filesystem::create_directories(dir);
+    const double mm = millimetresPerUnit(c.truth.neutral.units);
+    Eigen::MatrixX3d A(c.evalVertices.size(), 3), B(c.evalVertices.size(), 3);
+    for (size_t i = 0; i < c.evalVertices.size(); ++i) {
+        A.row(i) = built.neutral.vertices.row(c.evalVertices[i]);
+        B.row(i) = c.truth.neutral.vertices.row(c.evalVertices[i]);
+    }
+    const Eigen::Isometry3d T = rigidAlign(A, B);
+    for (int s = -1; s < built.numShapes(); ++s) {
+        const std::string name = s < 0 ? "neutral" : built.names[s];
+        const int k = s < 0 ? -1 : c.truth.find(name);
+        if (s >= 0 && k < 0) continue;
+        const Eigen::MatrixX3d b = s < 0 ? built.neutral.vertices : Eigen::MatrixX3d(built.neutral.vertices + built.deltas[s]);
+        const Eigen::MatrixX3d t = k < 0 ? c.truth.neutral.vertices : Eigen::MatrixX3d(c.truth.neutral.vertices + c.truth.deltas[k]);
+        std::FILE* f = std::fopen((dir + "/" + name + ".csv").c_str(), "w");
+        if (!f) continue;
+        std::fprintf(f, "vertex,tx,ty,tz,bx,by,bz,error\n");
+        for (int v : c.evalVertices) {
+            const Eigen::Vector3d bv = T * Eigen::Vector3d(b.row(v).transpose());
+            const Eigen::Vector3d tv = t.row(v).transpose();
+            std::fprintf(f, "%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", v, tv.x() * mm, tv.y() * mm, tv.z() * mm,
+                         bv.x() * mm, bv.y() * mm, bv.z() * mm, (bv - tv).norm() * mm);
+        }
+        std::fclose(f);
+    }
+    std::printf("per-vertex errors written to %s/<shape>.csv\n", dir.c_str());
+}
 
 void run(const test::RigCase& c, const std::string& captures, const Config& cfg) {
     RigBuildOptions o;
     o.expression = cfg.expr;
+    o.expressions = cfg.only;
     const auto t0 = std::chrono::steady_clock::now();
     const RigBuildResult r = buildRig(c.templ, captures, o);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -57,13 +99,66 @@ void run(const test::RigCase& c, const std::string& captures, const Config& cfg)
                 cfg.label.c_str(), sumFuse / aligned.size(), sumFit / aligned.size(), total, r.rig.numShapes(),
                 r.neutralFit.report().c_str());
     for (const auto& s : r.skipped) std::printf("  skipped %s\n", s.c_str());
+    if (!cfg.dump.empty()) dumpErrors(c, r.rig, cfg.dump);
+}
+
+// The wrinkle stage on a rig built from wrinkled captures: time per expression and scores.
+void runWrinkles(const test::RigCase& c, const std::string& captures, const ExemplarSet& exemplars) {
+    const CaptureOptions co = test::wrinkledCaptureOptions(c.truth);
+    if (!std::filesystem::exists(captures + "/neutral/depth.txt")) {
+        std::vector<std::string> names{"neutral"};
+        names.insert(names.end(), c.truth.names.begin(), c.truth.names.end());
+        ScanSetOptions scan;
+        scan.distanceM = 0.55;
+        const auto t0 = std::chrono::steady_clock::now();
+        writeScanSet(captures, c.truth, names, scan, co, 7);
+        std::printf("rendered %zu wrinkled capture sets (%dx%d) to %s in %.1f s\n", names.size(), co.intrinsics.width,
+                    co.intrinsics.height, captures.c_str(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    } else {
+        std::printf("reusing wrinkled captures in %s\n", captures.c_str());
+    }
+    const RigBuildResult r = buildRig(c.templ, captures);
+    RigWrinkleOptions wo;
+    wo.synth.synth.threads = 2;
+    const RigWrinkleResult w = synthesizeRigWrinkles(r, exemplars, wo);
+    std::printf("\n== wrinkled expressions (%s template, %d vertices, %d exemplars)\n", c.templ.name.c_str(),
+                r.rig.numVertices(), exemplars.size());
+    std::printf("%-12s %8s %8s %10s %8s %9s %9s %8s %9s\n", "shape", "fuse s", "fit s", "wrinkle s", "regions",
+                "refinedV", "rig disp", "corr", "out mm");
+    double sumBuild = 0, sumWrinkle = 0;
+    size_t s = 0;
+    for (const auto& e : w.expressions) {
+        const CaptureBuildReport* cap = &r.captures.front();
+        for (const auto& cc : r.captures)
+            if (cc.name == e.name) cap = &cc;
+        sumBuild += cap->fusionSeconds + cap->fitSeconds;
+        sumWrinkle += e.seconds;
+        if (!e.ok) {
+            std::printf("%-12s %8.2f %8.2f %10.2f FAILED: %s\n", e.name.c_str(), cap->fusionSeconds, cap->fitSeconds,
+                        e.seconds, e.failure.c_str());
+            continue;
+        }
+        const test::WrinkleScore sc = test::scoreWrinkledShape(c, r.rig, w, s++, co);
+        std::printf("%-12s %8.2f %8.2f %10.2f %8d %9d %9d %8.3f %9.4f\n", e.name.c_str(), cap->fusionSeconds,
+                    cap->fitSeconds, e.seconds, e.regions, e.refinedVertices, e.displacedRigVertices, sc.correlation,
+                    sc.maxOutsideMm);
+    }
+    const double n = std::max<size_t>(1, w.expressions.size());
+    std::printf("wrinkles: extra time per expression %.2f s (mean over %zu) vs %.2f s fusion + fit per expression "
+                "(x%.2f); %s\n",
+                sumWrinkle / n, w.expressions.size(), sumBuild / n, sumWrinkle / std::max(1e-9, sumBuild), w.report().c_str());
+    std::printf("{\"bench\": \"rig_wrinkles\", \"template\": \"%s\", \"expressions\": %zu, \"secondsPerExpression\": %.3f, "
+                "\"buildSecondsPerExpression\": %.3f, \"failed\": %d}\n",
+                c.templ.name.c_str(), w.expressions.size(), sumWrinkle / n, sumBuild / n, w.failed());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string ict, captures, init = "both";
-    bool builtin = false, nonrigid = false;
+    std::string ict, captures, init = "both", exemplarDir, dump;
+    std::vector<std::string> only;
+    bool builtin = false, nonrigid = false, wrinkles = false;
     int expressions = 20, columns = 121, rows = 101;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -73,12 +168,20 @@ int main(int argc, char** argv) {
         else if (a == "--init" && i + 1 < argc) init = argv[++i];
         else if (a == "--nonrigid") nonrigid = true;
         else if (a == "--captures" && i + 1 < argc) captures = argv[++i];
+        else if (a == "--wrinkles") wrinkles = true;
+        else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
+        else if (a == "--only" && i + 1 < argc) {
+            std::stringstream ss(argv[++i]);
+            for (std::string n; std::getline(ss, n, ',');)
+                if (!n.empty()) only.push_back(n);
+        }
+        else if (a == "--exemplars" && i + 1 < argc) exemplarDir = argv[++i];
         else if (a == "--grid" && i + 2 < argc) {
             columns = std::atoi(argv[++i]);
             rows = std::atoi(argv[++i]);
         } else {
             std::fprintf(stderr, "usage: rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both] "
-                                 "[--nonrigid] [--captures DIR] [--grid C R]\n");
+                                 "[--nonrigid] [--captures DIR] [--grid C R] [--only a,b] [--dump DIR] [--wrinkles [--exemplars DIR]]\n");
             return 2;
         }
     }
@@ -92,6 +195,17 @@ int main(int argc, char** argv) {
     else
         for (const auto& r : paperExpressionRecipes()) names.push_back(r.name);
     if (static_cast<int>(names.size()) > expressions) names.resize(expressions);
+    if (wrinkles) {
+        // The expressions the face lab's wrinkles follow (facelab/wrinkle_field.hpp wrinkleActivation).
+        std::vector<std::string> wn;
+        for (const std::string n : {"browRaiser", "browLower", "smile", "grin"})
+            if (std::find(names.begin(), names.end(), n) != names.end()) wn.push_back(n);
+        const test::RigCase c = builtin ? test::builtinCase(columns, rows, wn) : test::ictCase(ict, wn);
+        if (captures.empty()) captures = (std::filesystem::temp_directory_path() / "rig_bench_captures_wrinkled").string();
+        const ExemplarSet ex = exemplarDir.empty() ? test::skinPatchExemplars() : ExemplarSet::load(exemplarDir);
+        runWrinkles(c, captures, ex);
+        return 0;
+    }
     const test::RigCase c = builtin ? test::builtinCase(columns, rows, names) : test::ictCase(ict, names);
     if (captures.empty()) captures = (std::filesystem::temp_directory_path() / "rig_bench_captures").string();
     if (!std::filesystem::exists(captures + "/neutral/depth.txt")) {
@@ -103,14 +217,15 @@ int main(int argc, char** argv) {
         std::printf("reusing captures in %s\n", captures.c_str());
     }
     if (init == "template" || init == "both") {
-        Config cfg{"template-delta init + template weights + normal refinement", {}};
+        Config cfg{"template-delta init + template weights + normal refinement", {}, only, dump};
         cfg.expr.init = ExpressionInit::TemplateDelta;
         cfg.expr.nonrigid = nonrigid;
         if (nonrigid) cfg.label += " + cluster-rigid";
         run(c, captures, cfg);
     }
     if (init == "neutral" || init == "both") {
-        Config cfg{"neutral init (paper: non-rigid warp of the neutral) + normal refinement", {}};
+        Config cfg{"neutral init (paper: non-rigid warp of the neutral) + normal refinement", {}, only,
+                   dump.empty() ? dump : dump + "/neutral-init"};
         cfg.expr.init = ExpressionInit::Neutral;
         cfg.expr.fitTemplateWeights = false;
         cfg.expr.nonrigid = true;

@@ -1,6 +1,8 @@
 // face-track build-rig: a personalized blendshape rig from RGB-D captures of
 // held expressions (paper section 4), written as an OBJ folder + manifest.json
-// and rig.gltf (morph targets).
+// and rig.gltf (morph targets); with --exemplars also the wrinkled version of
+// every expression (wrinkled/<name>.obj, wrinkled/<name>.refined.obj and
+// rig_wrinkled.gltf, blendshape/rig_wrinkles.hpp).
 //   face-track build-rig --captures DIR --out RIG [--template builtin|ict|DIR] [--exemplars DIR]
 #include <iostream>
 #include <memory>
@@ -10,6 +12,7 @@
 #include "commands.hpp"
 #include "wrinkle/blendshape/rig_builder.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/rig_wrinkles.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/json_io.hpp"
 
@@ -19,8 +22,8 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("build-rig", "build a personalized blendshape rig from capture folders (one per expression)");
     struct Args {
         std::string captures, out, templ = "builtin", exemplars, init = "template", expressions;
-        bool nonrigid = false, gltf = true;
-        int maxFrames = 0;
+        bool nonrigid = false, gltf = true, refined = true;
+        int maxFrames = 0, threads = 2;
     };
     auto a = std::make_shared<Args>();
     cmd->add_option("--captures", a->captures, "folder of captures: <name>/ per expression (TUM RGB-D), 'neutral' required")
@@ -28,7 +31,11 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--out", a->out, "output rig folder (manifest.json, neutral.obj, <name>.obj, rig.gltf)")->required();
     cmd->add_option("--template", a->templ, "template: builtin, ict, an ICT-FaceKit folder or a rig folder")
         ->capture_default_str();
-    cmd->add_option("--exemplars", a->exemplars, "exemplar set for wrinkled versions (not used yet: smooth rig only)");
+    cmd->add_option("--exemplars", a->exemplars,
+                    "exemplar set folder (wrinkle-extract): also synthesize the wrinkled version of every expression "
+                    "from its frontal frame (wrinkled/<name>.obj, rig_wrinkled.gltf)");
+    cmd->add_option("--synth-threads", a->threads, "wrinkle synthesis threads")->capture_default_str();
+    cmd->add_flag("!--no-refined", a->refined, "with --exemplars: do not write the refined wrinkled meshes");
     cmd->add_option("--init", a->init, "expression start: template (template delta + weights) or neutral (pure warp)")
         ->check(CLI::IsMember({"template", "neutral"}))
         ->capture_default_str();
@@ -49,8 +56,8 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
             while (std::getline(ss, n, ','))
                 if (!n.empty()) o.expressions.push_back(n);
         }
-        if (!a->exemplars.empty())
-            std::cerr << "face-track build-rig: note: --exemplars is not used yet; the rig holds smooth shapes only\n";
+        ExemplarSet exemplars;
+        if (!a->exemplars.empty()) exemplars = ExemplarSet::load(a->exemplars);  // fail before the build, not after
         const RigTemplate templ = loadRigTemplate(a->templ);
         auto bar = terminalProgress();
         const RigBuildResult r = buildRig(templ, a->captures, o, [&](const std::string& stage, double f) {
@@ -66,10 +73,33 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
             for (size_t k = 0; k < c.frameProblems.size() && k < 3; ++k) std::cout << "      " << c.frameProblems[k] << "\n";
             if (c.frameProblems.size() > 3) std::cout << "      (" << c.frameProblems.size() - 3 << " more)\n";
         }
-        writeRigFolder(a->out, r.rig, r.info);
+        RigFolderInfo info = r.info;
+        RigWrinkleResult wr;
+        if (!exemplars.empty()) {
+            RigWrinkleOptions wo;
+            wo.synth.synth.threads = a->threads;
+            wo.keepRefined = a->refined;
+            wr = synthesizeRigWrinkles(r, exemplars, wo, [&](const std::string& stage, double f) {
+                if (bar) bar("build-rig " + stage, f);
+            });
+            for (const auto& e : wr.expressions) std::cout << "  " << e.line() << "\n";
+            wr.addTo(info);
+            info.build["wrinkles"]["exemplars"] = a->exemplars;
+        }
+        writeRigFolder(a->out, r.rig, info);
+        // glTF morph targets need one topology, and the wrinkle stage's refinement gives
+        // every expression its own, so the wrinkled glTF is a second rig: the same neutral
+        // with the wrinkled shapes at the rig's vertices as its targets (what the rig's
+        // vertex spacing can carry of the wrinkles); the refined meshes, with the full
+        // wrinkle detail, are OBJ files beside them (rig_wrinkles.hpp).
         std::string gltf;
-        if (a->gltf) gltf = "; " + exportGltf(a->out + "/rig.gltf", r.rig).report();
+        if (a->gltf) {
+            gltf = "; " + exportGltf(a->out + "/rig.gltf", r.rig).report();
+            if (!wr.shapes.empty())
+                gltf += "; wrinkled " + exportGltf(a->out + "/rig_wrinkled.gltf", wrinkledRig(r.rig, wr.shapes)).report();
+        }
         std::cout << "face-track build-rig: " << r.report() << gltf << " -> " << a->out << "\n";
+        if (!exemplars.empty()) std::cout << "face-track build-rig: " << wr.report() << "\n";
         exitCode = kExitOk;  // skipped captures are reported above, the rig is complete without them
     });
 }

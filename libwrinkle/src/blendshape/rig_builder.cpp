@@ -202,6 +202,11 @@ RigBuildResult buildRig(const RigTemplate& templ, const std::string& capturesDir
                 res.rig.names.push_back(names[e]);
                 res.rig.deltas.push_back(fit.vertices - res.rig.neutral.vertices);
                 res.info.sources.push_back(rep.source);
+                FrontalView view;
+                view.rgb = scan.rgb;
+                view.camera.intrinsics = scan.intrinsics;
+                view.camera.worldToCamera = fit.pose;
+                res.views.push_back(view);
                 res.expressionFits.push_back(std::move(fit));
                 rep.used = true;
             } catch (const Error& err) {

@@ -39,7 +39,46 @@ std::vector<int> readIndexList(const nlohmann::json& m, const char* key, int nv,
     return out;
 }
 
+// One "wrinkled" entry of the manifest: the rig-topology shape (checked like an
+// expression) and, when listed, the refined mesh.
+WrinkledShape readWrinkled(const std::string& dir, const std::string& name, const nlohmann::json& w,
+                           const FaceMesh& neutral, const std::string& path) {
+    if (!w.is_object() || !w.contains("file") || !w["file"].is_string())
+        throw InvalidInputError(fileMessage(path, "expression '" + name + "': 'wrinkled' needs a \"file\""));
+    WrinkledShape s;
+    s.name = name;
+    const std::string file = dir + "/" + w["file"].get<std::string>();
+    const FaceMesh x = readMesh(file, neutral.units);
+    if (x.numVertices() != neutral.numVertices() || x.triangles != neutral.triangles)
+        throw InvalidInputError(fileMessage(file, "wrinkled '" + name + "' does not share the neutral's topology (" +
+                                                      std::to_string(x.numVertices()) + " vertices, the neutral " +
+                                                      std::to_string(neutral.numVertices()) + ")"));
+    s.vertices = x.vertices;
+    if (w.contains("refinedFile") && w["refinedFile"].is_string()) {
+        const std::string rfile = dir + "/" + w["refinedFile"].get<std::string>();
+        s.refined = readMesh(rfile, neutral.units);
+        if (s.refined.numVertices() < neutral.numVertices())
+            throw InvalidInputError(fileMessage(rfile, "refined wrinkled '" + name + "' has fewer vertices than the neutral"));
+    }
+    if (w.contains("record")) s.record = w["record"];
+    return s;
+}
+
 }  // namespace
+
+Rig wrinkledRig(const Rig& smooth, const std::vector<WrinkledShape>& wrinkled) {
+    Rig r = smooth;
+    for (const auto& w : wrinkled) {
+        const int k = r.find(w.name);
+        if (k < 0) throw InvalidInputError("wrinkledRig: '" + w.name + "' is not an expression of the rig");
+        if (w.vertices.rows() != r.numVertices())
+            throw InvalidInputError("wrinkledRig: '" + w.name + "' has " + std::to_string(w.vertices.rows()) +
+                                    " vertices, the rig " + std::to_string(r.numVertices()));
+        r.deltas[k] = w.vertices - r.neutral.vertices;
+    }
+    r.validate("wrinkled rig");
+    return r;
+}
 
 void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo& info) {
     rig.validate("writeRigFolder");
@@ -47,6 +86,17 @@ void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo&
     for (const auto& n : rig.names) {
         checkName(n, "writeRigFolder");
         if (!seen.insert(n).second) throw InvalidInputError("writeRigFolder: expression '" + n + "' appears twice");
+    }
+    std::vector<const WrinkledShape*> wrinkled(rig.numShapes(), nullptr);
+    for (const auto& w : info.wrinkled) {
+        const int k = rig.find(w.name);
+        if (k < 0) throw InvalidInputError("writeRigFolder: wrinkled shape '" + w.name + "' names no rig expression");
+        if (w.vertices.rows() != rig.numVertices())
+            throw InvalidInputError("writeRigFolder: wrinkled shape '" + w.name + "' has " +
+                                    std::to_string(w.vertices.rows()) + " vertices, the rig " +
+                                    std::to_string(rig.numVertices()));
+        if (!w.vertices.allFinite()) throw InvalidInputError("writeRigFolder: wrinkled shape '" + w.name + "' has NaN");
+        wrinkled[k] = &w;
     }
     ensureDirectory(dir);
     FaceMesh neutral = rig.neutral;
@@ -60,6 +110,22 @@ void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo&
         writeMesh(dir + "/" + file, e);
         nlohmann::json ej{{"name", rig.names[i]}, {"file", file}};
         ej["source"] = i < static_cast<int>(info.sources.size()) ? info.sources[i] : std::string();
+        if (const WrinkledShape* w = wrinkled[i]) {
+            ensureDirectory(dir + "/wrinkled");
+            nlohmann::json wj{{"file", "wrinkled/" + file}, {"record", w->record}};
+            e.vertices = w->vertices;
+            writeMesh(dir + "/" + wj["file"].get<std::string>(), e);
+            if (w->refined.numVertices() > 0) {
+                FaceMesh r = w->refined;
+                r.normals.resize(0, 3);
+                wj["refinedFile"] = "wrinkled/" + rig.names[i] + ".refined.obj";
+                wj["refinedVertices"] = r.numVertices();
+                writeMesh(dir + "/" + wj["refinedFile"].get<std::string>(), r);
+            }
+            ej["wrinkled"] = wj;
+        }
+        for (const auto& [name, why] : info.wrinkledMissing)
+            if (name == rig.names[i] && !wrinkled[i]) ej["wrinkledMissing"] = why;
         exprs.push_back(ej);
     }
     nlohmann::json m{{"format", "libwrinkle-rig"},
@@ -133,6 +199,9 @@ Rig readRigFolder(const std::string& dir, RigFolderInfo* info) {
         rig.names.push_back(name);
         rig.deltas.push_back(x.vertices - rig.neutral.vertices);
         inf.sources.push_back(source);
+        if (e.is_object() && e.contains("wrinkled")) inf.wrinkled.push_back(readWrinkled(dir, name, e["wrinkled"], rig.neutral, path));
+        if (e.is_object() && e.contains("wrinkledMissing") && e["wrinkledMissing"].is_string())
+            inf.wrinkledMissing.emplace_back(name, e["wrinkledMissing"].get<std::string>());
     }
     rig.landmarkVertices = readIndexList(m, "landmarkVertices", nv, path);
     rig.rigidVertices = readIndexList(m, "rigidVertices", nv, path);

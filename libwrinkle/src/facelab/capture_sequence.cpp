@@ -159,6 +159,9 @@ void writeTumSequence(const std::string& dir, const Rig& rig, const Trajectory& 
                   {"exposure", options.rgb.exposure}};
     j["provenance"] = provenance("facelab");
     writeJson(dir + "/capture.json", j);
+    // What the TUM reader looks for (capture/frame_sources.hpp), so a capture with
+    // another camera than the Kinect default reads back with its own intrinsics.
+    writeJson(dir + "/intrinsics.json", toJson(options.intrinsics));
 }
 
 void writeScanSet(const std::string& dir, const Rig& rig, const std::vector<std::string>& expressions,

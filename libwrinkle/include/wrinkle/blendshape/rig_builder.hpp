@@ -46,12 +46,20 @@ struct CaptureBuildReport {
     double fitSeconds = 0;                  ///< template / expression fit
     std::string fusionReport, fitReport;
 };
+/// What a rig shape's capture saw from the front: the frontal colour image and
+/// the camera that maps the fitted shape into it (x_camera = worldToCamera *
+/// (metresPerUnit * x_rig), ImageMapping::throughCamera), for wrinkle synthesis.
+struct FrontalView {
+    cv::Mat rgb;                            ///< CV_8UC3 BGR frontal frame (empty for depth-only sources)
+    Camera camera;                          ///< frontal intrinsics + the fit's head pose
+};
 /// What buildRig() returns: the rig, its provenance record and per-capture reports.
 struct RigBuildResult {
     Rig rig;                                ///< neutral + deltas, template topology/units/frame
     RigFolderInfo info;                     ///< sources + build record (for writeRigFolder)
     NeutralFitResult neutralFit;
     std::vector<ExpressionFitResult> expressionFits;  ///< per rig shape
+    std::vector<FrontalView> views;                   ///< per rig shape (rig.names order)
     std::vector<CaptureBuildReport> captures;         ///< neutral first, then every capture tried
     std::vector<std::string> skipped;       ///< "name: reason" per capture left out
     double seconds = 0;

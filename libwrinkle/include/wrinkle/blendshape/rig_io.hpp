@@ -14,12 +14,22 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wrinkle/camera.hpp"
+#include "wrinkle/face_mesh.hpp"
 #include "wrinkle/rig.hpp"
 
 namespace wrinkle {
+
+/// The wrinkled version of one rig expression (paper 4).
+struct WrinkledShape {
+    std::string name;                 ///< the rig expression it belongs to
+    Eigen::MatrixX3d vertices;        ///< wrinkled expression at the rig's vertices (rig topology and units)
+    FaceMesh refined;                 ///< wrinkled refined mesh (own topology, UVs; may be empty)
+    nlohmann::json record = nlohmann::json::object();  ///< how it was made (free-form, into the manifest)
+};
 
 /// What a rig folder records besides the shapes.
 struct RigFolderInfo {
@@ -27,21 +37,32 @@ struct RigFolderInfo {
     std::vector<std::string> sources;         ///< per expression (rig.names order), may be empty or shorter
     nlohmann::json build = nlohmann::json::object();  ///< free-form build record (options, per-expression errors)
     std::string tool = "libwrinkle";          ///< written into the provenance block
+    std::vector<WrinkledShape> wrinkled;      ///< wrinkled versions of some expressions (names from rig.names)
+    /// Expressions without a wrinkled version and why ("name" -> reason), for the manifest.
+    std::vector<std::pair<std::string, std::string>> wrinkledMissing;
 };
 
 /// Writes `rig` (validated first) to `dir` (created). Every file is written
 /// atomically and the manifest last, so a folder with a manifest is complete.
 /// Throws InvalidInputError for an invalid rig or a name that is empty,
 /// duplicated, "neutral" or has characters outside [A-Za-z0-9_.-]; IoError when
-/// a file cannot be written.
+/// a file cannot be written, a wrinkled shape names no rig expression or its
+/// vertex count differs from the rig's.
 void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo& info = {});
 
 /// Reads DIR/manifest.json (or a facelab `rig.json` folder: "expressions" as a
 /// name list, files <name>.obj) and its OBJ files, in the manifest's units.
 /// Throws IoError (missing/unreadable file) or InvalidInputError naming the file
 /// (an expression whose vertex or triangle count differs from the neutral's,
-/// bad manifest fields, out-of-range landmark or rigid vertices).
+/// bad manifest fields, out-of-range landmark or rigid vertices). The wrinkled
+/// versions are read into info->wrinkled (same checks: rig topology for "file").
 Rig readRigFolder(const std::string& dir, RigFolderInfo* info = nullptr);
+
+/// The wrinkled rig: `smooth` with each expression that has a wrinkled shape
+/// replaced by it (same neutral and topology, so it exports as morph targets);
+/// the others stay smooth. Throws InvalidInputError on a name the rig lacks or a
+/// vertex count mismatch.
+Rig wrinkledRig(const Rig& smooth, const std::vector<WrinkledShape>& wrinkled);
 
 /// An animation of a rig for glTF export (e.g. face-track's tracked performance).
 struct RigAnimation {

@@ -7,7 +7,8 @@
 /// metre, 0 = invalid), rgb.txt and depth.txt ("timestamp path" lines, '#' comments),
 /// groundtruth.txt ("timestamp tx ty tz qx qy qz qw": the HEAD pose in the fixed
 /// camera frame, head -> camera, metres; not a moving-camera pose), weights.csv
-/// ("timestamp,<name>,..."), capture.json (intrinsics, rig names/units, options, seed).
+/// ("timestamp,<name>,..."), capture.json (intrinsics, rig names/units, options, seed),
+/// intrinsics.json (the camera, as the TUM reader reads it).
 #pragma once
 
 #include <Eigen/Core>
