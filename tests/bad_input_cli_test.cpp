@@ -556,4 +556,8 @@ TEST(BadInputCli, TumFolders) {
     o = outPath();
     check({"captures: neutral TUM with every frame missing", "face-track build-rig", "neutral",
            {"--captures", caps2.string(), "--out", o}, o});
+    // the exemplar set for the wrinkled versions is read before any capture, so a bad one costs no build
+    o = outPath();
+    check({"captures: --exemplars folder missing", "face-track build-rig --exemplars", "no_such_exemplars",
+           {"--captures", caps2.string(), "--exemplars", (c.dir / "no_such_exemplars").string(), "--out", o}, o});
 }

@@ -9,7 +9,10 @@
 // wrinkle height. Not run by ctest.
 //   rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both]
 //             [--nonrigid] [--captures DIR (reuse / keep)] [--grid C R]
-//             [--only NAME,...] [--dump DIR (per-vertex error CSVs)] [--wrinkles [--exemplars DIR]]
+//             [--only NAME,...] [--dump DIR (per-vertex error CSVs + fitted weights)]
+//             [--weights-reg X] (the expression weight fit's Tikhonov weight, for A/B runs)
+//             [--truth-scale S] (the person's expression deltas = S x the template's; use its own --captures)
+//             [--wrinkles [--exemplars DIR]]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -99,7 +102,20 @@ void run(const test::RigCase& c, const std::string& captures, const Config& cfg)
                 cfg.label.c_str(), sumFuse / aligned.size(), sumFit / aligned.size(), total, r.rig.numShapes(),
                 r.neutralFit.report().c_str());
     for (const auto& s : r.skipped) std::printf("  skipped %s\n", s.c_str());
-    if (!cfg.dump.empty()) dumpErrors(c, r.rig, cfg.dump);
+    if (!cfg.dump.empty()) {
+        dumpErrors(c, r.rig, cfg.dump);
+        // The largest template-delta weights each expression fit chose (relative to its start).
+        for (size_t e = 0; e < r.expressionFits.size() && e < r.rig.names.size(); ++e) {
+            const Eigen::VectorXd& w = r.expressionFits[e].templateWeights;
+            std::vector<int> idx(static_cast<size_t>(w.size()));
+            for (size_t k = 0; k < idx.size(); ++k) idx[k] = static_cast<int>(k);
+            std::sort(idx.begin(), idx.end(), [&](int a, int b) { return std::abs(w[a]) > std::abs(w[b]); });
+            std::printf("  weights %-12s", r.rig.names[e].c_str());
+            for (size_t k = 0; k < idx.size() && k < 6; ++k)
+                std::printf(" %s %+.2f", c.templ.rig.names[idx[k]].c_str(), w[idx[k]]);
+            std::printf("\n");
+        }
+    }
 }
 
 // The wrinkle stage on a rig built from wrinkled captures: time per expression and scores.
@@ -159,6 +175,7 @@ int main(int argc, char** argv) {
     std::string ict, captures, init = "both", exemplarDir, dump;
     std::vector<std::string> only;
     bool builtin = false, nonrigid = false, wrinkles = false;
+    double weightsReg = -1, truthScale = 1.0;
     int expressions = 20, columns = 121, rows = 101;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -169,6 +186,8 @@ int main(int argc, char** argv) {
         else if (a == "--nonrigid") nonrigid = true;
         else if (a == "--captures" && i + 1 < argc) captures = argv[++i];
         else if (a == "--wrinkles") wrinkles = true;
+        else if (a == "--truth-scale" && i + 1 < argc) truthScale = std::atof(argv[++i]);
+        else if (a == "--weights-reg" && i + 1 < argc) weightsReg = std::atof(argv[++i]);
         else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
         else if (a == "--only" && i + 1 < argc) {
             std::stringstream ss(argv[++i]);
@@ -181,7 +200,8 @@ int main(int argc, char** argv) {
             rows = std::atoi(argv[++i]);
         } else {
             std::fprintf(stderr, "usage: rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both] "
-                                 "[--nonrigid] [--captures DIR] [--grid C R] [--only a,b] [--dump DIR] [--wrinkles [--exemplars DIR]]\n");
+                                 "[--nonrigid] [--captures DIR] [--grid C R] [--only a,b] [--dump DIR] [--weights-reg X] [--truth-scale S] "
+                                 "[--wrinkles [--exemplars DIR]]\n");
             return 2;
         }
     }
@@ -206,7 +226,10 @@ int main(int argc, char** argv) {
         runWrinkles(c, captures, ex);
         return 0;
     }
-    const test::RigCase c = builtin ? test::builtinCase(columns, rows, names) : test::ictCase(ict, names);
+    test::RigCase c = builtin ? test::builtinCase(columns, rows, names) : test::ictCase(ict, names);
+    // A person who expresses more or less strongly than the template (deltas scaled):
+    // the expression fit must then move away from the template delta it starts from.
+    for (auto& d : c.truth.deltas) d *= truthScale;
     if (captures.empty()) captures = (std::filesystem::temp_directory_path() / "rig_bench_captures").string();
     if (!std::filesystem::exists(captures + "/neutral/depth.txt")) {
         const auto t0 = std::chrono::steady_clock::now();
@@ -217,15 +240,22 @@ int main(int argc, char** argv) {
         std::printf("reusing captures in %s\n", captures.c_str());
     }
     if (init == "template" || init == "both") {
-        Config cfg{"template-delta init + template weights + normal refinement", {}, only, dump};
+        Config cfg;
+        cfg.label = "template-delta init + template weights + normal refinement";
+        cfg.only = only;
+        cfg.dump = dump;
         cfg.expr.init = ExpressionInit::TemplateDelta;
         cfg.expr.nonrigid = nonrigid;
+        if (weightsReg >= 0) cfg.expr.weights.regularization = weightsReg;
+        if (weightsReg >= 0) cfg.label += " (weights regularization " + std::to_string(weightsReg) + ")";
         if (nonrigid) cfg.label += " + cluster-rigid";
         run(c, captures, cfg);
     }
     if (init == "neutral" || init == "both") {
-        Config cfg{"neutral init (paper: non-rigid warp of the neutral) + normal refinement", {}, only,
-                   dump.empty() ? dump : dump + "/neutral-init"};
+        Config cfg;
+        cfg.label = "neutral init (paper: non-rigid warp of the neutral) + normal refinement";
+        cfg.only = only;
+        cfg.dump = dump.empty() ? dump : dump + "/neutral-init";
         cfg.expr.init = ExpressionInit::Neutral;
         cfg.expr.fitTemplateWeights = false;
         cfg.expr.nonrigid = true;

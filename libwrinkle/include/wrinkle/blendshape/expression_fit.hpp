@@ -54,7 +54,16 @@ enum class ExpressionInit {
 struct ExpressionFitOptions {
     ExpressionInit init = ExpressionInit::TemplateDelta;
     bool fitTemplateWeights = true;  ///< linear fit of all template deltas (+ pose) before the non-rigid stages
-    ModelFitOptions weights{8, 8.0, 50.0, 1.0, 2e-3, -1.0, 1.0, true, 4000};  ///< coefficients relative to the start
+    /// Coefficients relative to the start. The Tikhonov weight (0.3) keeps them near the
+    /// start unless the scan clearly asks otherwise: the point-to-plane data term does
+    /// not see motion along the surface, so with a weak prior (it was 2e-3) the fit
+    /// "explains" the neutral's misfit and sensor noise with large pairs of shapes that
+    /// the capture does not show (ICT chinRaiser: mouthPucker -1, mouthRollUpper -1,
+    /// mouthFunnel +0.87, eyeLookIn/Out -1), which slides the lips and eyelids (chinRaiser
+    /// 1.21 mm mean error). Measured with rig_bench on ICT people whose expressions are
+    /// 0.7, 1.0 and 1.3 x the template's: 0.3 beats 2e-3 and 0.1 on all three, while
+    /// a very strong prior (100, no adaptation) fails the 0.7 x person.
+    ModelFitOptions weights{8, 8.0, 50.0, 1.0, 0.3, -1.0, 1.0, true, 4000};
     bool nonrigid = false;           ///< cluster-rigid registration onto the scan (always on for init = Neutral)
     NonrigidRegistrationOptions registration;  ///< sharedConnectivity is forced off
     double registrationMaxDistanceMm = 10.0;   ///< vertices farther from the scan stay out of the registration
