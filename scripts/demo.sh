@@ -89,6 +89,14 @@ fi
 stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig builtin --mode scans \
   --expressions neutral,smile,browRaiser,mouthOpen,browLower --out "$out/scans"
 stage rig "personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" --out "$out/rig"
+# Wrinkled blendshapes (paper 4): scan sets with the face lab's true wrinkles, seen by a
+# closer, sharper camera than a Kinect (0.48 mm per pixel, as the photo above); the rig
+# keeps each expression smooth and wrinkled (wrinkled/<name>.obj, rig_wrinkled.gltf).
+stage scans_wrinkled "rendered RGB-D scan sets with true wrinkles (720x900)" "$tools/facelab" capture --rig builtin \
+  --mode scans --wrinkles --width 720 --height 900 --focal 1150 --distance 0.55 \
+  --expressions neutral,browRaiser,smile --out "$out/scans_wrinkled"
+stage rig_wrinkled "personalized rig with wrinkled expressions" "$tools/face-track" build-rig \
+  --captures "$out/scans_wrinkled" --exemplars "$exemplars" --out "$out/rig_wrinkled"
 # The performance moves the shapes the personalized rig has; it is tracked with that rig
 # (paper 4.1) and, for comparison, with the true rig.
 stage sequence "rendered RGB-D performance (90 frames, 4 shapes)" "$tools/facelab" capture --rig builtin \

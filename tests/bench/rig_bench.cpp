@@ -2,17 +2,17 @@
 // poses x 3 frames per expression, Kinect noise) of a known person, builds the
 // rig, prints per-expression vertex errors against the true meshes (mm, face
 // area without eyes and mouth interior) and the time per expression for fusion
-// and for the fits. With --wrinkles, instead: capture sets with the face lab's true
-// wrinkles (closer, sharper camera) of the expressions that wrinkle, the rig built
-// from them, and the wrinkle stage on each expression (blendshape/rig_wrinkles.hpp):
-// its extra time per expression and the wrinkled shapes scored against the true
-// wrinkle height. Not run by ctest.
+// and for the fits. Then (--wrinkles: only this, --no-wrinkles: not) capture sets
+// with the face lab's true wrinkles (closer, sharper camera) of the expressions that
+// wrinkle, the rig built from them, and the wrinkle stage on each expression
+// (blendshape/rig_wrinkles.hpp): its extra time per expression and the wrinkled
+// shapes scored against the true wrinkle height. Not run by ctest.
 //   rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both]
 //             [--nonrigid] [--captures DIR (reuse / keep)] [--grid C R]
 //             [--only NAME,...] [--dump DIR (per-vertex error CSVs + fitted weights)]
 //             [--weights-reg X] (the expression weight fit's Tikhonov weight, for A/B runs)
 //             [--truth-scale S] (the person's expression deltas = S x the template's; use its own --captures)
-//             [--wrinkles [--exemplars DIR]]
+//             [--wrinkles | --no-wrinkles] [--exemplars DIR]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -161,8 +161,8 @@ void runWrinkles(const test::RigCase& c, const std::string& captures, const Exem
                     sc.maxOutsideMm);
     }
     const double n = std::max<size_t>(1, w.expressions.size());
-    std::printf("wrinkles: extra time per expression %.2f s (mean over %zu) vs %.2f s fusion + fit per expression "
-                "(x%.2f); %s\n",
+    std::printf("wrinkles: time per capture for the wrinkle stage %.2f s extra (mean over %zu expressions) vs fusion + "
+                "fit %.2f s (x%.2f); %s\n",
                 sumWrinkle / n, w.expressions.size(), sumBuild / n, sumWrinkle / std::max(1e-9, sumBuild), w.report().c_str());
     std::printf("{\"bench\": \"rig_wrinkles\", \"template\": \"%s\", \"expressions\": %zu, \"secondsPerExpression\": %.3f, "
                 "\"buildSecondsPerExpression\": %.3f, \"failed\": %d}\n",
@@ -174,7 +174,7 @@ void runWrinkles(const test::RigCase& c, const std::string& captures, const Exem
 int main(int argc, char** argv) {
     std::string ict, captures, init = "both", exemplarDir, dump;
     std::vector<std::string> only;
-    bool builtin = false, nonrigid = false, wrinkles = false;
+    bool builtin = false, nonrigid = false, wrinkles = false, noWrinkles = false;
     double weightsReg = -1, truthScale = 1.0;
     int expressions = 20, columns = 121, rows = 101;
     for (int i = 1; i < argc; ++i) {
@@ -186,6 +186,7 @@ int main(int argc, char** argv) {
         else if (a == "--nonrigid") nonrigid = true;
         else if (a == "--captures" && i + 1 < argc) captures = argv[++i];
         else if (a == "--wrinkles") wrinkles = true;
+        else if (a == "--no-wrinkles") noWrinkles = true;
         else if (a == "--truth-scale" && i + 1 < argc) truthScale = std::atof(argv[++i]);
         else if (a == "--weights-reg" && i + 1 < argc) weightsReg = std::atof(argv[++i]);
         else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
@@ -201,7 +202,7 @@ int main(int argc, char** argv) {
         } else {
             std::fprintf(stderr, "usage: rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both] "
                                  "[--nonrigid] [--captures DIR] [--grid C R] [--only a,b] [--dump DIR] [--weights-reg X] [--truth-scale S] "
-                                 "[--wrinkles [--exemplars DIR]]\n");
+                                 "[--wrinkles | --no-wrinkles] [--exemplars DIR]\n");
             return 2;
         }
     }
@@ -215,22 +216,29 @@ int main(int argc, char** argv) {
     else
         for (const auto& r : paperExpressionRecipes()) names.push_back(r.name);
     if (static_cast<int>(names.size()) > expressions) names.resize(expressions);
-    if (wrinkles) {
-        // The expressions the face lab's wrinkles follow (facelab/wrinkle_field.hpp wrinkleActivation).
+    // The wrinkle section: the expressions the face lab's wrinkles follow
+    // (facelab/wrinkle_field.hpp wrinkleActivation), their own wrinkled captures.
+    // Default capture folders name the template, so a builtin run never reuses ICT captures.
+    if (captures.empty())
+        captures = (std::filesystem::temp_directory_path() / (builtin ? "rig_bench_captures_builtin" : "rig_bench_captures_ict"))
+                       .string();
+    const std::string wrinkleCaptures = captures + "_wrinkled";
+    auto wrinkleSection = [&] {
         std::vector<std::string> wn;
         for (const std::string n : {"browRaiser", "browLower", "smile", "grin"})
             if (std::find(names.begin(), names.end(), n) != names.end()) wn.push_back(n);
-        const test::RigCase c = builtin ? test::builtinCase(columns, rows, wn) : test::ictCase(ict, wn);
-        if (captures.empty()) captures = (std::filesystem::temp_directory_path() / "rig_bench_captures_wrinkled").string();
+        const test::RigCase wc = builtin ? test::builtinCase(columns, rows, wn) : test::ictCase(ict, wn);
         const ExemplarSet ex = exemplarDir.empty() ? test::skinPatchExemplars() : ExemplarSet::load(exemplarDir);
-        runWrinkles(c, captures, ex);
+        runWrinkles(wc, wrinkleCaptures, ex);
+    };
+    if (wrinkles) {
+        wrinkleSection();
         return 0;
     }
     test::RigCase c = builtin ? test::builtinCase(columns, rows, names) : test::ictCase(ict, names);
     // A person who expresses more or less strongly than the template (deltas scaled):
     // the expression fit must then move away from the template delta it starts from.
     for (auto& d : c.truth.deltas) d *= truthScale;
-    if (captures.empty()) captures = (std::filesystem::temp_directory_path() / "rig_bench_captures").string();
     if (!std::filesystem::exists(captures + "/neutral/depth.txt")) {
         const auto t0 = std::chrono::steady_clock::now();
         test::writeCaptures(c, captures);
@@ -261,5 +269,6 @@ int main(int argc, char** argv) {
         cfg.expr.nonrigid = true;
         run(c, captures, cfg);
     }
+    if (!noWrinkles) wrinkleSection();
     return 0;
 }
