@@ -118,6 +118,8 @@ void run(const test::RigCase& c, const std::string& captures, const Config& cfg)
     }
 }
 
+constexpr double kWrinkleDistanceM = 0.55;  // wrinkled captures: 0.48 mm per pixel with wrinkledCaptureOptions()
+
 // The wrinkle stage on a rig built from wrinkled captures: time per expression and scores.
 void runWrinkles(const test::RigCase& c, const std::string& captures, const ExemplarSet& exemplars) {
     const CaptureOptions co = test::wrinkledCaptureOptions(c.truth);
@@ -125,7 +127,7 @@ void runWrinkles(const test::RigCase& c, const std::string& captures, const Exem
         std::vector<std::string> names{"neutral"};
         names.insert(names.end(), c.truth.names.begin(), c.truth.names.end());
         ScanSetOptions scan;
-        scan.distanceM = 0.55;
+        scan.distanceM = kWrinkleDistanceM;
         const auto t0 = std::chrono::steady_clock::now();
         writeScanSet(captures, c.truth, names, scan, co, 7);
         std::printf("rendered %zu wrinkled capture sets (%dx%d) to %s in %.1f s\n", names.size(), co.intrinsics.width,
@@ -160,6 +162,22 @@ void runWrinkles(const test::RigCase& c, const std::string& captures, const Exem
                     cap->fitSeconds, e.seconds, e.regions, e.refinedVertices, e.displacedRigVertices, sc.correlation,
                     sc.maxOutsideMm);
     }
+    // The same frames with the true meshes and camera: what synthesis alone reaches,
+    // without the registration's errors (a low figure here is detection / synthesis).
+    std::vector<FrontalView> trueViews;
+    for (const auto& name : c.truth.names) {
+        const int k = r.rig.find(name);
+        FrontalView v;
+        if (k >= 0) v.rgb = r.views[k].rgb;
+        v.camera.intrinsics = co.intrinsics;
+        v.camera.worldToCamera = frontalHeadPose(c.truth, kWrinkleDistanceM);  // the frontal view (yaw 0, pitch 0)
+        trueViews.push_back(v);
+    }
+    const RigWrinkleResult tw = synthesizeRigWrinkles(c.truth, trueViews, exemplars, wo);
+    std::printf("with the true meshes and camera (synthesis alone):");
+    for (size_t k = 0; k < tw.shapes.size(); ++k)
+        std::printf(" %s %.3f", tw.shapes[k].name.c_str(), test::scoreWrinkledShape(c, c.truth, tw, k, co).correlation);
+    std::printf("\n");
     const double n = std::max<size_t>(1, w.expressions.size());
     std::printf("wrinkles: time per capture for the wrinkle stage %.2f s extra (mean over %zu expressions) vs fusion + "
                 "fit %.2f s (x%.2f); %s\n",
