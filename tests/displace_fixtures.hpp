@@ -104,6 +104,9 @@ inline WrinkleSynthOptions faceLabOptions() {
     if (const char* e = std::getenv("WRINKLE_RT_LIGHT")) o.light = parseLightMode(e);
     if (const char* e = std::getenv("WRINKLE_RT_EDGE")) o.displace.targetEdgePx = std::atof(e);
     if (const char* e = std::getenv("WRINKLE_RT_SMOOTH")) o.displace.smoothing.iterations = std::atoi(e);
+    if (const char* e = std::getenv("WRINKLE_RT_TILE")) o.tilePx = std::atoi(e);
+    if (const char* e = std::getenv("WRINKLE_RT_FLAT")) o.flattenRegions = std::atoi(e) != 0;
+    if (const char* e = std::getenv("WRINKLE_RT_OUTLINE")) o.outlineMarginPx = std::atoi(e);
     return o;
 }
 

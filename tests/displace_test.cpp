@@ -12,6 +12,7 @@
 #include "wrinkle/geometry/mesh_adjacency.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
 #include "wrinkle/exemplar/exemplar_extract.hpp"
+#include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include <opencv2/imgcodecs.hpp>
@@ -270,9 +271,15 @@ TEST(WrinkleSynthPipeline, FaceLabRoundTrip) {
     std::cout << "per-region light: " << s.report() << "\n";
     EXPECT_GT(r.displace.addedVertices, 0);
     EXPECT_GT(s.vertices, 500);
-    // Issue target is 0.7; measured 0.54 with these (fast) defaults and 0.63 with k-NN
-    // enrichment of the relit sets (relitEnrichmentK = 4): see the report.
-    EXPECT_GE(s.correlation, 0.45);
+    // Issue target 0.7. Measured 0.76 (was 0.54 before each region was tiled, flattened onto
+    // its tangent plane and the face outline excluded; tests/bench/wrinkle_synth_bench's
+    // loss chain has the steps).
+    EXPECT_GE(s.correlation, 0.7);
+    // the crow's feet at the side of the face are foreshortened about 2x; forehead tiles see different lights
+    double most = 0;
+    for (const auto& g : r.regions) most = std::max(most, g.flattened ? g.foreshortening : 0.0);
+    EXPECT_GT(most, 1.5);
+    EXPECT_GT(r.regions.size(), r.detect.regions.size());
     EXPECT_LT(s.meanDistanceMm, 0.9 * s.baselineMeanMm);  // closer to the truth than the wrinkle-free mesh
     EXPECT_LT(s.p95DistanceMm, 0.9 * s.baselineP95Mm);
     EXPECT_LE(r.displace.maxOutsideMm, 0.1);
@@ -283,6 +290,31 @@ TEST(WrinkleSynthPipeline, FaceLabRoundTrip) {
     const test::RoundTripScore g = test::scoreRoundTrip(fc, runWrinkleSynth(fc.input, global));
     std::cout << "global light:     " << g.report() << "\n";
     EXPECT_GT(s.correlation, g.correlation + 0.05);
+}
+
+// A known light and a given wrinkle mask replace the estimate and the detected lines;
+// a mask of the wrong size is a clear error.
+TEST(WrinkleSynthPipeline, KnownLightAndGivenWrinkleMask) {
+    const test::FaceLabCase fc = test::makeFaceLabCase();
+    WrinkleSynthOptions opt = test::faceLabOptions();
+    opt.knownLight = true;
+    const RenderOptions renderDefaults;  // the face-lab photo's light
+    opt.cameraLight.direction = renderDefaults.lights.front().towardLight.normalized();
+    opt.cameraLight.ambient = renderDefaults.ambient / (renderDefaults.ambient + renderDefaults.lights.front().intensity);
+    WrinkleSynthInput in = fc.input;
+    const RenderResult clean = render(in.mesh, in.mapping.camera, RenderOptions{});
+    cv::Mat field;
+    fc.field.mask.convertTo(field, CV_32F);
+    in.wrinkleMask = heightInImage(in.mesh, clean, field) > 127;
+    const WrinkleSynthResult r = runWrinkleSynth(in, opt);
+    EXPECT_EQ(r.light.method, "given");
+    EXPECT_EQ(cv::countNonZero(r.lineMask != in.wrinkleMask), 0);
+    EXPECT_EQ(cv::countNonZero(in.wrinkleMask & (r.heightMm == 0)), 0) << "every mask pixel synthesized";
+    const test::RoundTripScore s = test::scoreRoundTrip(fc, r);
+    std::cout << "known light, true mask: " << s.report() << "\n";
+    EXPECT_GE(s.correlation, 0.7);
+    in.wrinkleMask = cv::Mat::zeros(10, 10, CV_8U);
+    EXPECT_THROW(runWrinkleSynth(in, opt), InvalidInputError);
 }
 
 // Real data: a Lee Perry-Smith exemplar set (exemplar module, displacement-map route)

@@ -9,7 +9,10 @@
 #include <cstdio>
 #include <iostream>
 
+#include <opencv2/imgproc.hpp>
+
 #include "displace_fixtures.hpp"
+#include "wrinkle/facelab/evaluation.hpp"
 
 using namespace wrinkle;
 
@@ -23,6 +26,107 @@ void line(const char* name, const WrinkleSynthResult& r, const test::RoundTripSc
                 r.displace.secondsRefine, r.displace.secondsMap, r.displace.secondsSmooth, int(r.detect.regions.size()),
                 r.displace.inputVertices, r.displace.mesh.numVertices(), s.correlation, s.meanDistanceMm, s.p95DistanceMm,
                 r.displace.maxOutsideMm);
+}
+
+/// Where the round trip's correlation is lost (issue 7): the synthesized height image
+/// against the true height seen at each photo pixel (image space, before the mesh),
+/// the mesh-level figure, a ceiling (the true image height put through the same
+/// displacement and scoring), and single changes of the default run: the true light,
+/// the true wrinkle mask, the pitch, and each of the face-specific steps switched off.
+void lossChain(const test::FaceLabCase& c) {
+    std::printf("\n== loss chain (correlation of synthesized vs true height) ==\n");
+    const Camera& cam = c.input.mapping.camera;
+    RenderOptions ro;
+    ro.specular = 0;
+    const RenderResult clean = render(c.input.mesh, cam, ro);
+    const cv::Mat trueImage = heightInImage(c.input.mesh, clean, c.trueHeightMm);
+    cv::Mat fieldMask, trueLines;
+    c.field.mask.convertTo(fieldMask, CV_32F);
+    trueLines = heightInImage(c.input.mesh, clean, fieldMask) > 127;
+    const WrinkleSynthOptions base = test::faceLabOptions();
+    const WrinkleSynthResult r = runWrinkleSynth(c.input, base);
+    const cv::Mat hood = r.detect.wrinkleMask;
+    cv::Mat boxes = cv::Mat::zeros(hood.size(), CV_8U);
+    for (const auto& g : r.detect.regions) boxes(g.box & cv::Rect(0, 0, hood.cols, hood.rows)).setTo(255);
+    boxes &= clean.mask;
+    const test::RoundTripScore s = test::scoreRoundTrip(c, r);
+    std::printf("mesh level (the issue's figure; vertices in the region boxes): corr %.3f\n", s.correlation);
+    std::printf("image, detected neighbourhood: %s\n", compareHeights(r.heightMm, trueImage, hood).report().c_str());
+    std::printf("image, region boxes (mesh figure's support): %s\n", compareHeights(r.heightMm, trueImage, boxes).report().c_str());
+    {  // ceiling: perfect synthesis in image space, same displacement and scoring
+        cv::Mat h = cv::Mat::zeros(trueImage.size(), CV_32F);
+        trueImage.copyTo(h, hood);
+        WrinkleSynthResult q = r;
+        DisplaceOptions d = base.displace;
+        d.mmPerUnit = r.displace.mmPerUnit;
+        q.displace = displaceWrinkles(c.input.mesh, h, r.lineMask, c.input.mapping, d);
+        std::printf("ceiling: true image height in the detected neighbourhood -> mesh: corr %.3f\n",
+                    test::scoreRoundTrip(c, q).correlation);
+    }
+    for (const auto& g : r.regions) {
+        cv::Mat m = cv::Mat::zeros(hood.size(), CV_8U);
+        hood(g.box).copyTo(m(g.box));
+        const HeightComparison hc = compareHeights(r.heightMm, trueImage, m);
+        std::printf("  tile %3d,%3d %3dx%3d: foreshortening %.2f, light (region frame) %+.2f %+.2f %+.2f, %5d px, corr %.3f\n",
+                    g.box.x, g.box.y, g.box.width, g.box.height, g.foreshortening, g.light.direction.x(),
+                    g.light.direction.y(), g.light.direction.z(), hc.pixels, hc.correlation);
+    }
+    // pitch: the pipeline's fronto-parallel depth / f vs the skin's pitch along its steepest tilt
+    std::vector<double> tilted;
+    for (int y = 0; y < hood.rows; ++y)
+        for (int x = 0; x < hood.cols; ++x) {
+            if (!hood.at<uchar>(y, x) || !(clean.depth.at<float>(y, x) > 0)) continue;
+            const cv::Vec3f n = clean.normals.at<cv::Vec3f>(y, x);
+            const Eigen::Vector3d ray = cam.intrinsics.unproject(x, y, 1.0).normalized();
+            const double cosine = std::abs(ray.dot(Eigen::Vector3d(n[0], n[1], n[2])));
+            tilted.push_back(1000.0 * clean.depth.at<float>(y, x) / cam.intrinsics.fx / std::max(0.1, cosine));
+        }
+    std::sort(tilted.begin(), tilted.end());
+    if (!tilted.empty())
+        std::printf("pitch: pipeline %.3f mm/px (depth / f); skin along its steepest tilt median %.3f, p90 %.3f mm/px\n",
+                    r.mmPerPixel, tilted[tilted.size() / 2], tilted[tilted.size() * 9 / 10]);
+    // light: estimate vs the face-lab render's light (renderer defaults: one key light, ambient 0.3 of 1.0)
+    const RenderOptions renderDefaults;
+    Light truth;
+    truth.direction = renderDefaults.lights.front().towardLight.normalized();
+    truth.ambient = renderDefaults.ambient / (renderDefaults.ambient + renderDefaults.lights.front().intensity);
+    std::printf("light: estimated %s; true direction %.3f %.3f %.3f, ambient %.2f; angle %.1f deg\n",
+                r.light.report().c_str(), truth.direction.x(), truth.direction.y(), truth.direction.z(), truth.ambient,
+                std::acos(std::clamp(r.light.light.direction.dot(truth.direction), -1.0, 1.0)) * 180.0 / M_PI);
+    // single changes
+    struct Change { const char* name; WrinkleSynthOptions o; cv::Mat mask; };
+    std::vector<Change> changes;
+    WrinkleSynthOptions o = base;
+    o.knownLight = true;
+    o.cameraLight = truth;
+    changes.push_back({"true light", o, {}});
+    changes.push_back({"true wrinkle mask (field furrows)", base, trueLines});
+    for (double f : {0.8, 1.25}) {
+        o = base;
+        o.synth.inputMmPerPixel = f * r.mmPerPixel;
+        changes.push_back({f < 1 ? "pitch x0.8" : "pitch x1.25", o, {}});
+    }
+    o = base;
+    o.tilePx = 0;
+    changes.push_back({"no tiles (one frame per region)", o, {}});
+    o.flattenRegions = false;
+    changes.push_back({"no tiles, no tangent plane", o, {}});
+    o.outlineMarginPx = 0;
+    changes.push_back({"none of the three (before issue 7's fixes)", o, {}});
+    for (const auto& ch : changes) {
+        WrinkleSynthInput in = c.input;
+        in.wrinkleMask = ch.mask;
+        const WrinkleSynthResult q = runWrinkleSynth(in, ch.o);
+        std::printf("%-44s mesh corr %.3f | image corr %.3f over its neighbourhood, %.3f over the true one | %.3f s\n",
+                    ch.name, test::scoreRoundTrip(c, q).correlation,
+                    compareHeights(q.heightMm, trueImage, q.detect.wrinkleMask).correlation,
+                    compareHeights(q.heightMm, trueImage, [&] {
+                        cv::Mat t;
+                        cv::dilate(trueLines, t, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(11, 11)));
+                        return t;
+                    }()).correlation,
+                    q.seconds);
+    }
 }
 
 }  // namespace
@@ -78,5 +182,6 @@ int main(int argc, char** argv) {
     }
     std::printf("target: total < 1 s on 2 cores (paper: about 10 s); best default %.3f s -> %s\n", best0,
                 best0 < 1.0 ? "met" : "NOT met");
+    lossChain(c);
     return 0;
 }

@@ -1,5 +1,6 @@
 // wrinkle-synth run: the whole offline stage for one photo (paper section 3):
-// detect -> synthesize -> displace, or a batch of such jobs (--jobs FILE, - = stdin).
+// detect -> synthesize -> displace, or a batch of such jobs (--jobs FILE, - = stdin). A plain photo
+// without a capture camera: --camera fit (PnP on the 68 landmarks), --mesh builtin for the built-in face.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -9,7 +10,9 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "wrinkle/detect/regions_io.hpp"
+#include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
@@ -26,13 +29,21 @@ struct RunFlags {
                 smoothTarget = "displacement";
     std::string jobs;
     bool uv = false, preview = false, noRefine = false, noResume = false;
+    double focalPx = 0;
     WrinkleSynthOptions options;
 };
 
 void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--image", f.image, "face photo (camera) or texture-space photo (--uv), PNG/JPG");
-    a.add_option("--mesh", f.mesh, "wrinkle-free face mesh (OBJ with UVs, PLY, OFF)");
-    a.add_option("--camera", f.camera, "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres)");
+    a.add_option("--mesh", f.mesh,
+                 "wrinkle-free face mesh (OBJ with UVs, PLY, OFF), or 'builtin': the face lab's built-in face "
+                 "(121x101 grid, mm, with its 68 landmark vertices)");
+    a.add_option("--camera", f.camera,
+                 "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres); or 'fit': for a "
+                 "plain photo, a camera fitted (PnP) to the photo's 68 landmarks (--landmarks, else dlib) through the "
+                 "mesh's landmark vertices (--landmark-vertices, built in for --mesh builtin)");
+    a.add_option("--focal", f.focalPx, "--camera fit: focal length in px (0 = 1.2 x the longer image side)")
+        ->capture_default_str();
     a.add_flag("--uv", f.uv, "the photo lives in the mesh's texture space (no camera)");
     a.add_option("--exemplars", f.exemplars, "exemplar set folder (manifest.json + EXRs, wrinkle-extract)");
     a.add_option("--regions", f.regions, "user wrinkle regions JSON (boxes; a regions.json works)");
@@ -141,18 +152,17 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     WrinkleSynthInput in;
     in.name = f.image;
     in.image = readColorImage(f.image);
-    in.mesh = readMesh(f.mesh, f.units);
-    if (f.uv) {
-        if (!in.mesh.hasUvs()) throw InvalidInputError(fileMessage(f.mesh, "mesh has no UVs, which --uv needs"));
-        in.mapping = ImageMapping::throughUv();
+    std::vector<int> builtinLandmarks;
+    if (f.mesh == "builtin") {
+        FaceLabOptions fo;
+        fo.allExpressions = false;
+        fo.columns = 121;  // about 12k vertices
+        fo.rows = 101;
+        const Rig rig = builtinFace(fo);
+        in.mesh = rig.neutral;
+        builtinLandmarks = rig.landmarkVertices;
     } else {
-        const Camera cam = cameraFromJson(readJson(f.camera), f.camera);
-        if (cam.intrinsics.width != in.image.cols || cam.intrinsics.height != in.image.rows)
-            throw InvalidInputError(fileMessage(f.image, "image is " + std::to_string(in.image.cols) + "x" +
-                                                             std::to_string(in.image.rows) + " but camera " + f.camera +
-                                                             " is " + std::to_string(cam.intrinsics.width) + "x" +
-                                                             std::to_string(cam.intrinsics.height)));
-        in.mapping = ImageMapping::throughCamera(cam);
+        in.mesh = readMesh(f.mesh, f.units);
     }
     if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
     if (!f.landmarkVertices.empty()) {
@@ -166,6 +176,39 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
                     f.landmarkVertices, "landmark " + std::to_string(i) + " is vertex " +
                                             std::to_string(in.landmarkVertices[i]) + ", out of range for " + f.mesh +
                                             " (" + std::to_string(in.mesh.numVertices()) + " vertices)"));
+    } else {
+        in.landmarkVertices = builtinLandmarks;
+    }
+    if (f.uv) {
+        if (!in.mesh.hasUvs()) throw InvalidInputError(fileMessage(f.mesh, "mesh has no UVs, which --uv needs"));
+        in.mapping = ImageMapping::throughUv();
+    } else if (f.camera == "fit") {
+        if (in.landmarkVertices.size() != 68)
+            throw InvalidInputError("run: --camera fit needs the mesh's 68 landmark vertices (--landmark-vertices FILE, "
+                                    "or --mesh builtin)");
+        if (!in.landmarks.found()) {  // the photo's landmarks, found once and passed on to detection
+            DlibLandmarkOptions lo;
+            if (!o.landmarkModel.empty()) lo.modelPath = o.landmarkModel;
+            DlibLandmarkDetector det(lo);
+            in.landmarks = det.detect(in.image);
+            if (!in.landmarks.found())
+                throw InvalidInputError(fileMessage(f.image, "--camera fit: no face landmarks (" + in.landmarks.reason + ")"));
+        }
+        const double mmPerUnit = o.displace.mmPerUnit > 0 ? o.displace.mmPerUnit : millimetresPerUnit(in.mesh.units);
+        double rms = 0;
+        const Camera cam = fitCameraToLandmarks(in.mesh, in.landmarkVertices, in.landmarks, in.image.size(),
+                                                mmPerUnit / 1000.0, f.focalPx, &rms);
+        std::cout << "camera fit: 68 landmarks, reprojection RMS " << rms << " px, focal " << cam.intrinsics.fx
+                  << " px, distance " << cam.worldToCamera.translation().norm() << " m (camera in report.json)\n";
+        in.mapping = ImageMapping::throughCamera(cam);
+    } else {
+        const Camera cam = cameraFromJson(readJson(f.camera), f.camera);
+        if (cam.intrinsics.width != in.image.cols || cam.intrinsics.height != in.image.rows)
+            throw InvalidInputError(fileMessage(f.image, "image is " + std::to_string(in.image.cols) + "x" +
+                                                             std::to_string(in.image.rows) + " but camera " + f.camera +
+                                                             " is " + std::to_string(cam.intrinsics.width) + "x" +
+                                                             std::to_string(cam.intrinsics.height)));
+        in.mapping = ImageMapping::throughCamera(cam);
     }
     if (!std::filesystem::is_directory(f.exemplars))
         throw IoError(fileMessage(f.exemplars, "exemplar folder not found"));

@@ -66,6 +66,7 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     j["provenance"] = provenance("wrinkle-synth run");
     j["input"] = in.name;
     j["mapping"] = in.mapping.space == HeightSpace::Image ? "camera" : "uv";
+    if (in.mapping.space == HeightSpace::Image) j["camera"] = toJson(in.mapping.camera);  // e.g. a fitted one
     j["regions"] = r.detect.regions.size();
     j["mm_per_pixel"] = r.mmPerPixel;
     if (!r.light.method.empty())
@@ -76,6 +77,8 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     for (const auto& g : r.regions)
         regs.push_back({{"box", {g.box.x, g.box.y, g.box.width, g.box.height}},
                         {"relit", g.relit},
+                        {"tangent_plane", g.flattened},
+                        {"foreshortening", g.foreshortening},
                         {"light", {g.light.direction.x(), g.light.direction.y(), g.light.direction.z()}},
                         {"seconds", g.seconds},
                         {"report", g.report}});

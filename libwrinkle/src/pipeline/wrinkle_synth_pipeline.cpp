@@ -1,5 +1,6 @@
 #include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "wrinkle/detect/edge_points.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/exemplar/height_bake.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
@@ -77,6 +79,50 @@ Light toRegionLight(const Light& cameraLight, const Eigen::Matrix3d& frame) {
     return l;
 }
 
+/// Affine map from photo pixels to a region's tangent plane, sampled at `pitchMm` per
+/// pixel: the perspective ray-plane map linearized at the region's centre.
+struct TangentWarp {
+    cv::Mat toFlat;                  ///< 2x3, photo px -> flat px
+    cv::Size size;                   ///< flat canvas covering the region's box
+    double foreshortening = 1.0;     ///< singular value ratio of the px -> mm Jacobian
+    bool ok = false;
+};
+
+TangentWarp tangentWarp(const Intrinsics& K, const Eigen::Vector3d& centreMm, const Eigen::Matrix3d& frame,
+                        const cv::Rect& box, double pitchMm) {
+    TangentWarp w;
+    const Eigen::Vector3d n = frame.row(2).transpose();
+    const double u0 = K.fx * centreMm.x() / centreMm.z() + K.cx, v0 = K.fy * centreMm.y() / centreMm.z() + K.cy;
+    bool finite = true;
+    auto onPlane = [&](double u, double v) {  // tangent coordinates (mm) of the ray through (u, v)
+        const Eigen::Vector3d d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+        const double nd = n.dot(d);
+        if (std::abs(nd) < 1e-6) finite = false;
+        const Eigen::Vector3d X = (n.dot(centreMm) / nd) * d - centreMm;
+        return Eigen::Vector2d(frame.row(0).dot(X), frame.row(1).dot(X));
+    };
+    Eigen::Matrix2d J;
+    J.col(0) = 0.5 * (onPlane(u0 + 1, v0) - onPlane(u0 - 1, v0));
+    J.col(1) = 0.5 * (onPlane(u0, v0 + 1) - onPlane(u0, v0 - 1));
+    if (!finite || !J.allFinite() || !(pitchMm > 0)) return w;
+    const Eigen::Vector2d sv = Eigen::JacobiSVD<Eigen::Matrix2d>(J).singularValues();
+    if (!(sv(1) > 1e-9)) return w;
+    w.foreshortening = sv(0) / sv(1);
+    const Eigen::Matrix2d A = J / pitchMm;
+    Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+    for (int x : {box.x, box.x + box.width})
+        for (int y : {box.y, box.y + box.height}) {
+            const Eigen::Vector2d q = A * Eigen::Vector2d(x - u0, y - v0);
+            lo = lo.cwiseMin(q);
+            hi = hi.cwiseMax(q);
+        }
+    w.size = cv::Size(int(std::ceil(hi.x() - lo.x())) + 2, int(std::ceil(hi.y() - lo.y())) + 2);
+    const Eigen::Vector2d t = -A * Eigen::Vector2d(u0, v0) - lo + Eigen::Vector2d(1, 1);
+    w.toFlat = (cv::Mat_<double>(2, 3) << A(0, 0), A(0, 1), t.x(), A(1, 0), A(1, 1), t.y());
+    w.ok = double(w.size.area()) <= 16.0 * std::max(1, box.area());
+    return w;
+}
+
 }  // namespace
 
 std::string toString(LightMode m) {
@@ -103,7 +149,9 @@ std::string WrinkleSynthResult::report() const {
     if (!light.method.empty()) s << "light: " << light.report() << "\n";
     s << "synth: " << regions.size() << " region(s), pitch " << mmPerPixel << " mm/px, " << secondsSynth << " s\n";
     for (const auto& r : regions)
-        s << "  region " << r.box.x << "," << r.box.y << "," << r.box.width << "," << r.box.height << ": " << r.report << "\n";
+        s << "  region " << r.box.x << "," << r.box.y << "," << r.box.width << "," << r.box.height
+          << (r.flattened ? " (tangent plane, foreshortening " : "") << (r.flattened ? std::to_string(r.foreshortening).substr(0, 4) + ")" : "")
+          << ": " << r.report << "\n";
     s << displace.report() << "\n";
     s << "total " << seconds << " s (landmarks " << secondsLandmarks << ", detect " << secondsDetect << ", light "
       << secondsLight << ", synth " << secondsSynth << ", displace " << secondsDisplace << ")";
@@ -151,11 +199,30 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     }
     res.secondsLandmarks = since(t);
 
+    // the mesh as the camera sees it: outline exclusion, pitch, light and region frames
+    RenderResult view;
+    if (camera) {
+        RenderOptions ro;
+        ro.metresPerUnit = mpu;
+        ro.specular = 0;
+        view = render(in.mesh, in.mapping.camera, ro);
+    }
+
     // detection (paper 3.2)
     reportProgress(progress, "detect", 0.1);
     t = Clock::now();
     DetectOptions dopt = opt.detect;
     dopt.neighbourhood = opt.displace.neighbourhoodPx;
+    if (camera && opt.outlineMarginPx > 0) {
+        // the face's silhouette against the background and the mesh border are strong edges, not wrinkles
+        const int k = 2 * opt.outlineMarginPx + 1;
+        cv::Mat inner, outline;
+        cv::erode(view.mask, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)), cv::Point(-1, -1), 1,
+                  cv::BORDER_CONSTANT, cv::Scalar(0));
+        outline = inner == 0;
+        if (!dopt.excludeMask.empty() && dopt.excludeMask.size() == size) outline |= (dopt.excludeMask != 0);
+        dopt.excludeMask = outline;
+    }
     res.detect = detectWrinkleRegions(image, lm, dopt, progress ? ProgressCallback([&](const std::string& stage, double f) {
         reportProgress(progress, stage, 0.1 + 0.1 * f);
     }) : ProgressCallback{});
@@ -166,6 +233,23 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     if (dopt.fillUserBoxes)
         for (const auto& g : res.detect.regions)
             if (g.source == "user") res.lineMask(g.box & cv::Rect(0, 0, size.width, size.height)).setTo(255);
+    if (!in.wrinkleMask.empty()) {
+        // a given mask replaces the detected lines; its pixels outside every region form one more region
+        if (in.wrinkleMask.size() != size || in.wrinkleMask.type() != CV_8UC1)
+            throw InvalidInputError(what + ": wrinkle mask is " + std::to_string(in.wrinkleMask.cols) + "x" +
+                                    std::to_string(in.wrinkleMask.rows) + ", need CV_8U of the image's size");
+        res.lineMask = in.wrinkleMask != 0;
+        const int k = 2 * dopt.neighbourhood + 1;
+        cv::dilate(res.lineMask, res.detect.wrinkleMask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)));
+        cv::Mat rest = res.lineMask.clone();
+        for (const auto& g : res.detect.regions) rest(g.box & cv::Rect(0, 0, size.width, size.height)).setTo(0);
+        if (cv::countNonZero(rest) > 0) {
+            DetectedRegion g;
+            g.box = cv::boundingRect(rest);
+            g.source = "mask";
+            res.detect.regions.push_back(g);
+        }
+    }
     res.secondsDetect = since(t);
     const cv::Mat hood = res.detect.wrinkleMask.empty() ? cv::Mat::zeros(size, CV_8U) : res.detect.wrinkleMask;
     res.heightMm = cv::Mat::zeros(size, CV_32F);
@@ -174,13 +258,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         // pitch of the photo on the skin and the light
         reportProgress(progress, "light", 0.2);
         t = Clock::now();
-        RenderResult view;
         std::vector<double> pitches;
         if (camera) {
-            RenderOptions ro;
-            ro.metresPerUnit = mpu;
-            ro.specular = 0;
-            view = render(in.mesh, in.mapping.camera, ro);
             const double f = std::sqrt(in.mapping.camera.intrinsics.fx * in.mapping.camera.intrinsics.fy);
             for (int y = 0; y < size.height; ++y)
                 for (int x = 0; x < size.width; ++x)
@@ -205,7 +284,12 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
         Light cameraLight;
         if (mode != LightMode::Exemplar) {
-            if (camera) {
+            if (camera && opt.knownLight) {
+                res.light = LightEstimate{};
+                res.light.light = opt.cameraLight;
+                res.light.method = "given";
+                cameraLight = opt.cameraLight;
+            } else if (camera) {
                 cv::Mat faceMask = view.mask.clone();
                 if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
                 if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
@@ -225,33 +309,67 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
 
         // synthesis (paper 3.3, Eq. 1), one run per region with its own light
         t = Clock::now();
-        struct Job { cv::Rect box; Light light; bool relit; };
+        struct Job {
+            cv::Rect box;      // pixels this job writes
+            Light light;
+            bool relit;
+            TangentWarp flat;  // ok: synthesize on the region's tangent plane
+            cv::Rect context;  // pixels it synthesizes (box + margin for tiles)
+        };
         std::vector<Job> jobs;
         const cv::Rect whole(0, 0, size.width, size.height);
         const Eigen::Matrix3d frontal = regionFrame(Eigen::Vector3d(0, 0, -1));
         if (mode == LightMode::PerRegion) {
             const int grow = opt.displace.neighbourhoodPx + 2;
+            const auto& K = in.mapping.camera.intrinsics;
+            std::vector<std::pair<cv::Rect, cv::Rect>> tiles;  // (box, context)
             for (const auto& g : res.detect.regions) {
-                const cv::Rect box = cv::Rect(g.box.x - grow, g.box.y - grow, g.box.width + 2 * grow, g.box.height + 2 * grow) & whole;
-                Eigen::Vector3d n = Eigen::Vector3d::Zero();
-                for (int y = box.y; y < box.y + box.height; ++y)
-                    for (int x = box.x; x < box.x + box.width; ++x) {
-                        const cv::Vec3f v = view.normals.at<cv::Vec3f>(y, x);
-                        if (view.depth.at<float>(y, x) > 0) n += Eigen::Vector3d(v[0], v[1], v[2]);
+                const cv::Rect region = cv::Rect(g.box.x - grow, g.box.y - grow, g.box.width + 2 * grow, g.box.height + 2 * grow) & whole;
+                // large regions: tiles with their own frame (the light turns with the skin across a forehead)
+                const int nx = opt.tilePx > 0 ? std::max(1, int(std::lround(double(region.width) / opt.tilePx))) : 1;
+                const int ny = opt.tilePx > 0 ? std::max(1, int(std::lround(double(region.height) / opt.tilePx))) : 1;
+                for (int ty = 0; ty < ny; ++ty)
+                    for (int tx = 0; tx < nx; ++tx) {
+                        const int x0 = region.x + region.width * tx / nx, x1 = region.x + region.width * (tx + 1) / nx;
+                        const int y0 = region.y + region.height * ty / ny, y1 = region.y + region.height * (ty + 1) / ny;
+                        const cv::Rect b(x0, y0, x1 - x0, y1 - y0);
+                        const int mg = nx * ny > 1 ? opt.tileMarginPx : 0;
+                        tiles.emplace_back(b, cv::Rect(b.x - mg, b.y - mg, b.width + 2 * mg, b.height + 2 * mg) & whole);
                     }
+            }
+            for (const auto& [box, context] : tiles) {
+                // mean normal and surface point of the region's wrinkle pixels (all its pixels when it has none)
+                Eigen::Vector3d n = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+                int count = 0;
+                for (int pass = 0; pass < 2 && count == 0; ++pass)
+                    for (int y = box.y; y < box.y + box.height; ++y)
+                        for (int x = box.x; x < box.x + box.width; ++x) {
+                            const float z = view.depth.at<float>(y, x);
+                            if (!(z > 0) || (pass == 0 && !hood.at<uchar>(y, x))) continue;
+                            const cv::Vec3f v = view.normals.at<cv::Vec3f>(y, x);
+                            n += Eigen::Vector3d(v[0], v[1], v[2]);
+                            centre += K.unproject(x, y, 1000.0 * z);
+                            ++count;
+                        }
                 const Eigen::Matrix3d F = n.norm() > 0 ? regionFrame(n) : frontal;
-                jobs.push_back({box, toRegionLight(cameraLight, F), true});
+                TangentWarp flat;
+                if (opt.flattenRegions && count > 0 && res.mmPerPixel > 0)
+                    flat = tangentWarp(K, centre / count, F, context, res.mmPerPixel);
+                jobs.push_back({box, toRegionLight(cameraLight, F), true, flat, context});
             }
         } else {
             Light l = res.light.light;
             if (camera && mode == LightMode::Global) l = toRegionLight(cameraLight, frontal);
             if (mode == LightMode::Exemplar) l = Light{};
-            jobs.push_back({cv::boundingRect(hood), l, mode != LightMode::Exemplar});
+            const cv::Rect all = cv::boundingRect(hood);
+            jobs.push_back({all, l, mode != LightMode::Exemplar, TangentWarp{}, all});
         }
         // relit exemplar sets are shared by regions with nearly the same light (lightBinDeg bins)
         std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
         std::unique_ptr<Synthesizer> plain;
         cv::Mat assigned = cv::Mat::zeros(size, CV_8U);
+        cv::Mat lum;  // luminance of the photo, for flattened regions
+        std::string report;
         for (size_t i = 0; i < jobs.size(); ++i) {
             const auto& j = jobs[i];
             if (j.box.empty()) continue;
@@ -270,10 +388,11 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 so.light = j.light;
                 so.cacheKnn = false;
                 so.enrichmentK = opt.relitEnrichmentK;
-                const double az = std::atan2(j.light.direction.y(), j.light.direction.x()) * 180.0 / M_PI;
-                const double el = std::asin(std::clamp(j.light.direction.z(), -1.0, 1.0)) * 180.0 / M_PI;
-                const double bin = std::max(0.1, opt.lightBinDeg);
-                const auto key = std::make_tuple(int(std::lround(az / bin)), int(std::lround(el / bin)),
+                // bins of the direction's tangential part (about lightBinDeg of arc): lights near the
+                // normal share a set whatever their azimuth
+                const double q = std::max(1e-3, opt.lightBinDeg * M_PI / 180.0);
+                const auto key = std::make_tuple(int(std::lround(j.light.direction.x() / q)),
+                                                 int(std::lround(j.light.direction.y() / q)),
                                                  int(std::lround(j.light.ambient * 20)));
                 auto& slot = synths[key];
                 if (!slot) slot = std::make_unique<Synthesizer>(in.exemplars, so);
@@ -287,15 +406,39 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 sub = [&](const std::string&, double f) {
                     reportProgress(progress, "synthesize", 0.3 + 0.5 * (double(i) + f) / double(jobs.size()));
                 };
-            const SynthResult sr = syn->run(gradient(j.box).clone(), m, sub);
             cv::Mat hRoi = res.heightMm(j.box);
-            sr.height.copyTo(hRoi, m);
+            // synthesized: the job's wrinkle pixels and, for tiles, the neighbourhood's pixels in the margin
+            // (context against seams; only `m` is kept)
+            cv::Mat ctx = hood(j.context).clone();
+            ctx(j.box - j.context.tl()).setTo(0);
+            ctx(j.box - j.context.tl()) |= m;
+            if (j.flat.ok) {
+                // photo and mask onto the tangent plane, synthesis there, height back (bilinear)
+                if (lum.empty()) lum = luminance(image);
+                cv::Mat full = cv::Mat::zeros(size, CV_8U), flatLum, flatMask;
+                ctx.copyTo(full(j.context));
+                cv::warpAffine(lum, flatLum, j.flat.toFlat, j.flat.size, cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+                cv::warpAffine(full, flatMask, j.flat.toFlat, j.flat.size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+                cv::dilate(flatMask, flatMask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+                const SynthResult sr = syn->run(gradientFromImage(flatLum), flatMask, sub);
+                cv::Mat back;
+                cv::warpAffine(sr.height, back, j.flat.toFlat, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                               cv::BORDER_CONSTANT, 0);
+                back(j.box).copyTo(hRoi, m);
+                report = sr.report();
+            } else {
+                const SynthResult sr = syn->run(gradient(j.context).clone(), ctx, sub);
+                sr.height(j.box - j.context.tl()).copyTo(hRoi, m);
+                report = sr.report();
+            }
             RegionSynthesis rs;
             rs.box = j.box;
             rs.light = j.light;
             rs.relit = j.relit;
+            rs.flattened = j.flat.ok;
+            rs.foreshortening = j.flat.foreshortening;
             rs.seconds = since(tr);
-            rs.report = sr.report();
+            rs.report = report;
             res.regions.push_back(rs);
         }
         res.heightMm.setTo(0, hood == 0);

@@ -45,7 +45,7 @@ struct DetectOptions {
 /// One wrinkle region: a line set's box (or a user box) and its lines' statistics.
 struct DetectedRegion {
     cv::Rect box;                 ///< pixels, clipped to the image
-    std::string source;           ///< "auto" or "user"
+    std::string source;           ///< "auto" or "user" ("mask": a region runWrinkleSynth added for a given wrinkle mask)
     int lines = 0;                ///< number of kept lines in the box's set
     int pixels = 0;               ///< total edge pixels of those lines
     double meanStrength = 0;      ///< mean |g(p+1)-g(p-1)| over those pixels

@@ -8,6 +8,9 @@
 /// like the photo. With a camera, the photo's light is estimated once from the
 /// rendered mesh normals (camera frame), then expressed in each region's local
 /// surface frame, and the exemplars are relit from their own heights per region.
+/// Each region is also synthesized on its tangent plane (flattenRegions): the photo
+/// of a curved face is foreshortened where the skin turns away from the camera
+/// (crow's feet: about 2x across), the exemplars are not.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -42,6 +45,10 @@ struct WrinkleSynthInput {
     FaceLandmarks landmarks;         ///< optional 68 landmarks in the image; else from landmarkVertices; else dlib
     std::vector<int> landmarkVertices;  ///< optional 68 iBUG mesh vertices (projected or read through the UVs)
     std::string name;                ///< for messages (e.g. the photo's file name)
+    /// Optional CV_8U wrinkle pixels (nonzero; e.g. painted by hand) of the image's size:
+    /// replace the detected lines. Regions still come from detection, plus one region
+    /// around the mask's pixels outside them.
+    cv::Mat wrinkleMask;
 };
 
 struct WrinkleSynthOptions {
@@ -49,18 +56,36 @@ struct WrinkleSynthOptions {
     SynthOptions synth;              ///< synthesis (paper 3.3, Eq. 1); inputMmPerPixel 0 = measured from the mesh
     DisplaceOptions displace;        ///< geometry (paper 3.3 end)
     LightMode light = LightMode::PerRegion;
+    /// Camera: the photo's light in the camera frame is known (e.g. a lab capture):
+    /// `cameraLight` is used instead of the estimate from the rendered mesh normals.
+    bool knownLight = false;
+    Light cameraLight;
     /// k-NN enrichment (SynthOptions::enrichmentK) for relit exemplar sets, which cannot
     /// use the set folder's cached tables (about 1.5 s per 192^2 exemplar to build); 0 = off.
     int relitEnrichmentK = 0;
-    double lightBinDeg = 10.0;       ///< regions whose local lights fall in the same bin share one relit set
+    double lightBinDeg = 10.0;       ///< regions whose local lights are within about this angle share one relit set
+    /// Camera, per-region light: resample each region's photo onto its tangent plane (an
+    /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
+    /// back after it, so exemplars are matched without the curved face's foreshortening.
+    bool flattenRegions = true;
+    /// Per-region light: regions larger than about this many px are split into tiles,
+    /// each with its own surface frame, light and tangent plane (0 = whole regions);
+    /// a tile is synthesized with `tileMarginPx` of its neighbours' pixels as context.
+    int tilePx = 48;
+    int tileMarginPx = 8;
+    /// Camera: pixels off the rendered mesh or within this many px of its outline (the
+    /// face's silhouette and the mesh border) are never wrinkle pixels (0 = off).
+    int outlineMarginPx = 6;
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
 };
 
-/// Per region: the light used and the synthesis report.
+/// Per region (or tile of a region): the light used and the synthesis report.
 struct RegionSynthesis {
-    cv::Rect box;                    ///< synthesized rectangle (region grown by the neighbourhood), px
+    cv::Rect box;                    ///< written rectangle (region grown by the neighbourhood, or one tile of it), px
     Light light;                     ///< light the exemplars were relit with (region frame)
     bool relit = false;
+    bool flattened = false;          ///< synthesized on the region's tangent plane (flattenRegions)
+    double foreshortening = 1.0;     ///< flattened: largest / smallest mm per px of the region's photo (1 = frontal)
     double seconds = 0;
     std::string report;              ///< SynthResult::report()
 };
