@@ -11,6 +11,7 @@
 #include "cli_support.hpp"
 #include "displace_fixtures.hpp"
 #include "test_support.hpp"
+#include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
@@ -298,4 +299,73 @@ TEST(WrinkleSynthCli, UnwritableOrFullOutputFailsThatJobAndKeepsEarlierResults) 
     for (size_t at = r.out.find("exit 3"); at != std::string::npos; at = r.out.find("exit 3", at + 1)) ++threes;
     EXPECT_EQ(threes, size_t(failed)) << r.out;
     if (!tiny.mounted()) GTEST_SKIP() << tiny.skipReason() << " (the other unwritable outputs were checked)";
+}
+
+// A plain photo without a capture camera: --mesh builtin --camera fit fits a camera to
+// the photo's 68 landmarks (here given as JSON: the true mesh's landmarks seen by the
+// true camera) through the built-in face's landmark vertices, and runs the whole stage.
+TEST(WrinkleSynthCli, CameraFitOnTheBuiltinFace) {
+    const Files& f = files();
+    const Camera truth = cameraFromJson(readJson(f.camera), f.camera);
+    const FaceMesh mesh = readMesh(f.mesh);
+    const FaceLandmarks lm = projectMeshLandmarks(mesh.vertices * 0.001, readJson(f.landmarks).get<std::vector<int>>(), truth);
+    ASSERT_TRUE(lm.found());
+    const std::string lmFile = (f.dir / "photo_landmarks.json").string();
+    writeJson(lmFile, toJson(lm));
+    const fs::path out = f.dir / "out_fit";
+    const ToolRun r = run("--image " + f.photo + " --mesh builtin --camera fit --focal 1150 --landmarks " + lmFile +
+                          " --exemplars " + f.exemplars + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("camera fit: 68 landmarks"), std::string::npos) << r.out;
+    const nlohmann::json rep = readJson((out / "report.json").string());
+    const Camera fitted = cameraFromJson(rep["camera"], "report.json camera");
+    // same face shape on a finer grid: the fitted camera is close to the true one
+    EXPECT_LT((fitted.worldToCamera.translation() - truth.worldToCamera.translation()).norm(), 0.02);
+    EXPECT_GT(rep["displace"]["displaced_vertices"].get<int>(), 100);
+    EXPECT_LE(rep["displace"]["max_outside_mm"].get<double>(), 0.1);
+    EXPECT_TRUE(fs::is_regular_file(out / "wrinkled.obj"));
+}
+
+TEST(WrinkleSynthCli, CameraFitNeedsLandmarkVertices) {
+    const Files& f = files();
+    const fs::path out = f.dir / "out_fit_novertices";
+    const ToolRun r = run("--image " + f.photo + " --mesh " + f.mesh + " --camera fit --exemplars " + f.exemplars +
+                          " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--camera fit needs the mesh's 68 landmark vertices"), std::string::npos) << r.err;
+    EXPECT_TRUE(emptyOrAbsent(out));
+}
+
+// Real data: the Biden portrait through the CLI with no camera (dlib landmarks, fitted
+// camera, built-in face) and the Lee Perry-Smith exemplar set made by wrinkle-extract
+// (the demo's command line). It runs, finds a region on the forehead and displaces it.
+TEST(RealData, BidenThroughTheCliWithAFittedCamera) {
+    WRINKLE_REQUIRE_DATA("leeperrysmith");
+    if (!fs::is_regular_file(data + "/photos/biden.jpg")) GTEST_SKIP() << "photos/biden.jpg missing";
+    if (!fs::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib landmark model missing";
+    const fs::path dir = test::tempDir("wrinkle_synth_cli_biden");
+    const std::string lps = data + "/leeperrysmith/";
+    const std::string extract = test::toolPath("wrinkle-extract") + " --mesh " + lps + "LeePerrySmith.obj --texture " + lps +
+                                "Map-COL.jpg --displacement " + lps +
+                                "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg --mm-per-unit 900 --disp-scale 4 "
+                                "--resolution 2048 --crop-uv forehead=0.40,0.77,0.60,0.88 --out " +
+                                (dir / "exemplars").string() + " > " + (dir / "extract.txt").string() + " 2>&1";
+    ASSERT_EQ(std::system(extract.c_str()), 0) << slurp(dir / "extract.txt");
+    const fs::path out = dir / "out";
+    const ToolRun r = run("--image " + data + "/photos/biden.jpg --mesh builtin --camera fit --exemplars " +
+                          (dir / "exemplars").string() + " --out " + out.string() + " --preview");
+    std::printf("%s", r.out.c_str());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    for (const char* n : {"wrinkled.obj", "height.exr", "regions.json", "overlay.png", "preview.png", "report.json"})
+        EXPECT_TRUE(fs::is_regular_file(out / n)) << n;
+    const nlohmann::json reg = readJson((out / "regions.json").string());
+    double browY = 1e9;
+    for (int i = 17; i <= 26; ++i) browY = std::min(browY, reg["landmarks"]["points"][i][1].get<double>());
+    int forehead = 0;
+    for (const auto& g : reg["regions"]) forehead += g["y"].get<double>() + 0.5 * g["height"].get<double>() < browY;
+    EXPECT_GE(forehead, 1) << "no region above the brows";
+    const nlohmann::json rep = readJson((out / "report.json").string());
+    EXPECT_GT(rep["displace"]["displaced_vertices"].get<int>(), 100);
+    EXPECT_LE(rep["displace"]["max_outside_mm"].get<double>(), 0.1);
+    std::printf("outputs in %s\n", out.string().c_str());
 }
