@@ -341,11 +341,7 @@ TEST(RealData, BidenOnTheBuiltinFaceWithLeePerrySmithExemplars) {
     WrinkleSynthInput in;
     in.name = "biden.jpg";
     in.image = readColorImage(data + "/photos/biden.jpg");
-    FaceLabOptions fo;
-    fo.allExpressions = false;
-    fo.columns = 121;  // about 12k vertices
-    fo.rows = 101;
-    const Rig rig = builtinFace(fo);
+    const Rig rig = builtinNeutralFace();  // about 12k vertices
     in.mesh = rig.neutral;
     in.landmarkVertices = rig.landmarkVertices;
     DlibLandmarkDetector det;

@@ -336,6 +336,15 @@ TEST(WrinkleSynthCli, CameraFitNeedsLandmarkVertices) {
     EXPECT_TRUE(emptyOrAbsent(out));
 }
 
+TEST(WrinkleSynthCli, KnownLightDirectionMustBeNonZero) {
+    const Files& f = files();
+    const fs::path out = f.dir / "out_zero_light";
+    const ToolRun r = run(common(out.string()) + " --camera " + f.camera + " --light-direction 0,0,0");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--light-direction must be a non-zero X,Y,Z"), std::string::npos) << r.err;
+    EXPECT_TRUE(emptyOrAbsent(out));
+}
+
 // Real data: the Biden portrait through the CLI with no camera (dlib landmarks, fitted
 // camera, built-in face) and the Lee Perry-Smith exemplar set made by wrinkle-extract
 // (the demo's command line). It runs, finds a region on the forehead and displaces it.

@@ -30,6 +30,7 @@ struct RunFlags {
     std::string jobs;
     bool uv = false, preview = false, noRefine = false, noResume = false;
     double focalPx = 0;
+    std::vector<double> lightDirection;
     WrinkleSynthOptions options;
 };
 
@@ -37,7 +38,7 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--image", f.image, "face photo (camera) or texture-space photo (--uv), PNG/JPG");
     a.add_option("--mesh", f.mesh,
                  "wrinkle-free face mesh (OBJ with UVs, PLY, OFF), or 'builtin': the face lab's built-in face "
-                 "(121x101 grid, mm, with its 68 landmark vertices)");
+                 "(builtinNeutralFace: 121x101 grid, mm, with its 68 landmark vertices)");
     a.add_option("--camera", f.camera,
                  "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres); or 'fit': for a "
                  "plain photo, a camera fitted (PnP) to the photo's 68 landmarks (--landmarks, else dlib) through the "
@@ -57,6 +58,13 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--landmarks-model", f.options.landmarkModel, "dlib 68-point shape predictor");
     a.add_option("--mesh-format", f.meshFormat, "obj (keeps UVs) or ply")->capture_default_str();
     a.add_option("--light", f.light, "exemplar | global | per-region (relight exemplars in each region's frame)")
+        ->capture_default_str();
+    a.add_option("--light-direction", f.lightDirection,
+                 "camera: the photo's light when known, X,Y,Z toward the light in the camera frame (x right, y down, "
+                 "z forward; e.g. 0,-0.5,-1 = from above the camera); default: estimated from the mesh normals")
+        ->delimiter(',')
+        ->expected(3);
+    a.add_option("--light-ambient", f.options.cameraLight.ambient, "with --light-direction: ambient share in [0, 1)")
         ->capture_default_str();
     // detection (paper 3.2)
     a.add_option("--eps-factor", f.options.detect.edges.epsilonSpreadFactor, "edge threshold factor x 1.4826 MAD")
@@ -131,6 +139,14 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     WrinkleSynthOptions o = f.options;
     if (f.noRefine) o.displace.refine = false;
     o.light = parseLightMode(f.light);
+    if (!f.lightDirection.empty()) {
+        const Eigen::Vector3d d(f.lightDirection[0], f.lightDirection[1], f.lightDirection[2]);
+        if (!(d.norm() > 0) || !d.allFinite()) throw InvalidInputError("--light-direction must be a non-zero X,Y,Z");
+        if (!(o.cameraLight.ambient >= 0 && o.cameraLight.ambient < 1))
+            throw InvalidInputError("--light-ambient must be in [0, 1)");
+        o.knownLight = true;
+        o.cameraLight.direction = d.normalized();
+    }
     if (f.engine == "patchmatch") o.synth.engine = NnEngine::PatchMatch;
     else if (f.engine == "exact") o.synth.engine = NnEngine::Exact;
     else throw InvalidInputError("--engine must be patchmatch or exact");
@@ -154,11 +170,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     in.image = readColorImage(f.image);
     std::vector<int> builtinLandmarks;
     if (f.mesh == "builtin") {
-        FaceLabOptions fo;
-        fo.allExpressions = false;
-        fo.columns = 121;  // about 12k vertices
-        fo.rows = 101;
-        const Rig rig = builtinFace(fo);
+        const Rig rig = builtinNeutralFace();
         in.mesh = rig.neutral;
         builtinLandmarks = rig.landmarkVertices;
     } else {

@@ -282,4 +282,12 @@ Rig builtinFace(const FaceLabOptions& o) {
     return rig;
 }
 
+Rig builtinNeutralFace() {
+    FaceLabOptions o;
+    o.allExpressions = false;
+    o.columns = 121;
+    o.rows = 101;
+    return builtinFace(o);
+}
+
 }  // namespace wrinkle

@@ -69,6 +69,7 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     if (in.mapping.space == HeightSpace::Image) j["camera"] = toJson(in.mapping.camera);  // e.g. a fitted one
     j["regions"] = r.detect.regions.size();
     j["mm_per_pixel"] = r.mmPerPixel;
+    j["relit_sets"] = r.relitSets;
     if (!r.light.method.empty())
         j["light"] = {{"method", r.light.method},
                       {"direction", {r.light.light.direction.x(), r.light.light.direction.y(), r.light.light.direction.z()}},

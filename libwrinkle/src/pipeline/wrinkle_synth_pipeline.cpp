@@ -147,7 +147,8 @@ std::string WrinkleSynthResult::report() const {
     s << "landmarks: " << detect.landmarks.report() << "\n";
     s << "detect: " << detect.report() << "\n";
     if (!light.method.empty()) s << "light: " << light.report() << "\n";
-    s << "synth: " << regions.size() << " region(s), pitch " << mmPerPixel << " mm/px, " << secondsSynth << " s\n";
+    s << "synth: " << regions.size() << " region(s) or tile(s), " << relitSets << " relit exemplar set(s), pitch "
+      << mmPerPixel << " mm/px, " << secondsSynth << " s\n";
     for (const auto& r : regions)
         s << "  region " << r.box.x << "," << r.box.y << "," << r.box.width << "," << r.box.height
           << (r.flattened ? " (tangent plane, foreshortening " : "") << (r.flattened ? std::to_string(r.foreshortening).substr(0, 4) + ")" : "")
@@ -441,6 +442,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             rs.report = report;
             res.regions.push_back(rs);
         }
+        res.relitSets = int(synths.size());
         res.heightMm.setTo(0, hood == 0);
         res.secondsSynth = since(t);
     }

@@ -38,6 +38,11 @@ const std::vector<std::string>& builtinExpressionNames();
 /// Throws InvalidInputError on bad units or grid size.
 Rig builtinFace(const FaceLabOptions& options = {});
 
+/// The built-in face's neutral alone (no expression deltas), mm, on a 121x101 grid
+/// (about 12k vertices): the face for a photo without a mesh of its own
+/// (`wrinkle-synth run --mesh builtin`); landmarkVertices as in builtinFace().
+Rig builtinNeutralFace();
+
 /// The grid vertex index of (column, row) in builtinFace()'s mesh.
 inline int builtinGridIndex(const FaceLabOptions& options, int column, int row) {
     return row * options.columns + column;

@@ -98,6 +98,7 @@ struct WrinkleSynthResult {
     std::vector<RegionSynthesis> regions;
     DisplaceResult displace;
     double mmPerPixel = 0;           ///< skin pitch of the photo used for synthesis
+    int relitSets = 0;               ///< relit exemplar sets prepared (one per light bin; each costs a preparation)
     double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDisplace = 0, seconds = 0;
     /// Several lines: one per stage, then "total ... s".
     std::string report() const;
