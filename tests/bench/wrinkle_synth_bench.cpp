@@ -20,10 +20,11 @@ namespace {
 
 void line(const char* name, const WrinkleSynthResult& r, const test::RoundTripScore& s) {
     std::printf("%-28s total %.3f s | landmarks %.3f detect %.3f light %.3f synth %.3f displace %.3f "
-                "(refine %.3f map %.3f smooth %.3f) | %d regions, %d -> %d vertices | corr %.3f, dist mean %.3f p95 %.3f mm, "
+                "(refine %.3f map %.3f smooth %.3f) | %d regions (%d jobs, %d relit sets), %d -> %d vertices | corr %.3f, dist mean %.3f p95 %.3f mm, "
                 "max outside %.4f mm\n",
                 name, r.seconds, r.secondsLandmarks, r.secondsDetect, r.secondsLight, r.secondsSynth, r.secondsDisplace,
                 r.displace.secondsRefine, r.displace.secondsMap, r.displace.secondsSmooth, int(r.detect.regions.size()),
+                int(r.regions.size()), r.relitSets,
                 r.displace.inputVertices, r.displace.mesh.numVertices(), s.correlation, s.meanDistanceMm, s.p95DistanceMm,
                 r.displace.maxOutsideMm);
 }
@@ -154,6 +155,11 @@ int main(int argc, char** argv) {
     WrinkleSynthOptions gl = test::faceLabOptions();
     gl.light = LightMode::Global;
     vs.push_back({"global light", gl});
+    WrinkleSynthOptions before = test::faceLabOptions();  // issue 7's three steps off
+    before.tilePx = 0;
+    before.flattenRegions = false;
+    before.outlineMarginPx = 0;
+    vs.push_back({"baseline: whole regions", before});
     WrinkleSynthOptions nr = test::faceLabOptions();
     nr.displace.refine = false;
     vs.push_back({"baseline: no refinement", nr});
