@@ -369,6 +369,9 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
         std::unique_ptr<Synthesizer> plain;
         cv::Mat assigned = cv::Mat::zeros(size, CV_8U);
+        // heights blended where tiles' margins overlap: weight 1 in a job's box, falling
+        // linearly over its margin, so a furrow crossing a tile border has no step
+        cv::Mat heightSum = cv::Mat::zeros(size, CV_32F), weightSum = cv::Mat::zeros(size, CV_32F);
         cv::Mat lum;  // luminance of the photo, for flattened regions
         std::string report;
         for (size_t i = 0; i < jobs.size(); ++i) {
@@ -407,12 +410,11 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 sub = [&](const std::string&, double f) {
                     reportProgress(progress, "synthesize", 0.3 + 0.5 * (double(i) + f) / double(jobs.size()));
                 };
-            cv::Mat hRoi = res.heightMm(j.box);
             // synthesized: the job's wrinkle pixels and, for tiles, the neighbourhood's pixels in the margin
-            // (context against seams; only `m` is kept)
             cv::Mat ctx = hood(j.context).clone();
             ctx(j.box - j.context.tl()).setTo(0);
             ctx(j.box - j.context.tl()) |= m;
+            cv::Mat h;  // height over the context
             if (j.flat.ok) {
                 // photo and mask onto the tangent plane, synthesis there, height back (bilinear)
                 if (lum.empty()) lum = luminance(image);
@@ -425,13 +427,24 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 cv::Mat back;
                 cv::warpAffine(sr.height, back, j.flat.toFlat, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                                cv::BORDER_CONSTANT, 0);
-                back(j.box).copyTo(hRoi, m);
+                h = back(j.context);
                 report = sr.report();
             } else {
                 const SynthResult sr = syn->run(gradient(j.context).clone(), ctx, sub);
-                sr.height(j.box - j.context.tl()).copyTo(hRoi, m);
+                h = sr.height;
                 report = sr.report();
             }
+            const double ramp = double(std::max(0, opt.tileMarginPx)) + 1.0;
+            for (int y = 0; y < j.context.height; ++y)
+                for (int x = 0; x < j.context.width; ++x) {
+                    if (!ctx.at<uchar>(y, x)) continue;
+                    const int X = j.context.x + x, Y = j.context.y + y;
+                    const int dx = std::max({0, j.box.x - X, X - (j.box.x + j.box.width - 1)});
+                    const int dy = std::max({0, j.box.y - Y, Y - (j.box.y + j.box.height - 1)});
+                    const float w = float(std::max(0.0, 1.0 - std::max(dx, dy) / ramp));
+                    heightSum.at<float>(Y, X) += w * h.at<float>(y, x);
+                    weightSum.at<float>(Y, X) += w;
+                }
             RegionSynthesis rs;
             rs.box = j.box;
             rs.light = j.light;
@@ -443,6 +456,9 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             res.regions.push_back(rs);
         }
         res.relitSets = int(synths.size());
+        cv::Mat covered = weightSum > 0;
+        cv::divide(heightSum, cv::max(weightSum, 1e-6f), res.heightMm);
+        res.heightMm.setTo(0, ~covered);
         res.heightMm.setTo(0, hood == 0);
         res.secondsSynth = since(t);
     }
