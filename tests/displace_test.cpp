@@ -271,7 +271,7 @@ TEST(WrinkleSynthPipeline, FaceLabRoundTrip) {
     std::cout << "per-region light: " << s.report() << "\n";
     EXPECT_GT(r.displace.addedVertices, 0);
     EXPECT_GT(s.vertices, 500);
-    // Issue target 0.7. Measured 0.758 (was 0.54 before each region was tiled, flattened onto
+    // Issue target 0.7. Measured 0.76 (was 0.54 before each region was tiled, flattened onto
     // its tangent plane and the face outline excluded; tests/bench/wrinkle_synth_bench's
     // loss chain has the steps).
     EXPECT_GE(s.correlation, 0.7);

@@ -293,6 +293,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             } else if (camera) {
                 cv::Mat faceMask = view.mask.clone();
                 if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
+                // skin only: eyes, brows, lips and nostrils have their own albedo
+                if (!res.detect.features.labels.empty()) faceMask &= (res.detect.features.labels == 0);
                 if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
                 try {
                     res.light = estimateLightFromNormals(view.normals, image, faceMask);
