@@ -29,6 +29,11 @@ struct FaceLabCase {
     std::vector<TruthWrinkle> truth;    ///< salient wrinkles (effective depth >= minSalientDepthMm)
     cv::Mat truthMask;                  ///< CV_8U: pixels on any furrow (any depth)
     std::vector<TruthWrinkle> faint;    ///< present but below the salient depth (not scored for recall)
+    std::vector<std::string> truthFamily, faintFamily;  ///< wrinkle family of each truth / faint wrinkle (diagnosis)
+    /// Per truth wrinkle: its noise-free contrast in the 8-bit image, the median over
+    /// its centre line of max |luminance with wrinkles - luminance without| within 3 px (levels),
+    /// after exposure and clipping (computed when FaceLabCaseOptions::contrast).
+    std::vector<double> truthContrast;
     /// Outside the rendered mesh, grown by 4 px (the capture path knows its fitted
     /// mesh's coverage): passed as DetectOptions::excludeMask so that the mesh's
     /// cut edges (top of the forehead) are not taken for wrinkles.
@@ -46,6 +51,7 @@ struct FaceLabCaseOptions {
     /// the lit face near 0.55 luminance; at the renderer's 1.0, +1 stop (2.0) clips
     /// most of the lit half to white, where no wrinkle is visible at all.
     double baseExposure = 0.7;
+    bool contrast = false;              ///< fill FaceLabCase::truthContrast (one more render)
 };
 
 /// Case `index` (deterministic): identity index % 4, expression (index / 4) % 5,
@@ -94,6 +100,21 @@ inline FaceLabCase makeFaceLabCase(int index, const FaceLabCaseOptions& co = {})
              " light" + std::to_string(index % 3) + " exposure" + std::to_string(exposure).substr(0, 4) + " noise" +
              std::to_string(static_cast<int>(noise));
     c.image = fr.rgb;
+    cv::Mat contrastImage;  // |wrinkled - plain| luminance, noise-free, 8-bit levels
+    if (co.contrast) {
+        CaptureOptions plain = opt;
+        plain.render.heightMap = composeWrinkleHeight(field, Eigen::Vector4d::Zero());
+        const CaptureFrame fp = renderCapture(rig, w, pose, plain, static_cast<std::uint64_t>(index + 7));
+        RgbNoiseOptions clean = opt.rgb;
+        clean.sigma = 0;
+        cv::Mat a, b;
+        cv::cvtColor(applyRgbNoise(fr.clean.rgb, clean, 1), a, cv::COLOR_BGR2GRAY);
+        cv::cvtColor(applyRgbNoise(fp.clean.rgb, clean, 1), b, cv::COLOR_BGR2GRAY);
+        cv::absdiff(a, b, contrastImage);
+        // A furrow under a slanted light shades its flanks (dark one side, bright the
+        // other), not always its centre: the largest difference within 3 px.
+        cv::dilate(contrastImage, contrastImage, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
+    }
     cv::erode(fr.clean.mask, c.outsideMesh, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(9, 9)));
     c.outsideMesh = c.outsideMesh == 0;
     Camera cam;
@@ -140,7 +161,15 @@ inline FaceLabCase makeFaceLabCase(int index, const FaceLabCaseOptions& co = {})
         all[k].box = boxes[k];
         const auto fam = field.wrinkles[k].family;
         const double a = fam == WrinkleFamily::Patch ? 1.0 : act[static_cast<int>(fam)];
-        (field.wrinkles[k].depthMm * a >= co.minSalientDepthMm ? c.truth : c.faint).push_back(all[k]);
+        const bool salient = field.wrinkles[k].depthMm * a >= co.minSalientDepthMm;
+        (salient ? c.truth : c.faint).push_back(all[k]);
+        (salient ? c.truthFamily : c.faintFamily).push_back(toString(fam));
+        if (salient && !contrastImage.empty()) {
+            std::vector<uchar> v;
+            for (const auto& p : all[k].centreline) v.push_back(contrastImage.at<uchar>(cv::Point(cvRound(p.x), cvRound(p.y))));
+            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+            c.truthContrast.push_back(v[v.size() / 2]);
+        }
     }
     return c;
 }

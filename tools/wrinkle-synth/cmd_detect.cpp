@@ -79,6 +79,12 @@ void addDetectCommand(CLI::App& app, int& exitCode) {
                     "fixed edge threshold on |g(p+1)-g(p-1)| (luminance 0..1 per px); 0 = scale-relative")->capture_default_str();
     sub->add_option("--eps-factor", f->options.edges.epsilonSpreadFactor,
                     "scale-relative epsilon = factor x 1.4826 MAD of the face's gradients")->capture_default_str();
+    sub->add_option("--local-window", f->options.localWindowFace,
+                    "tile size of the local epsilon, fraction of the face width (0 = one epsilon for the image)")->capture_default_str();
+    sub->add_option("--min-contrast", f->options.minLineContrast,
+                    "drop lines whose mean strength / epsilon is below this unless elongated (0 = off)")->capture_default_str();
+    sub->add_option("--cluster-angle", f->options.clusterMaxAngleDeg,
+                    "lines join a line set only when their directions differ by at most this (deg; 90 = off)")->capture_default_str();
     sub->add_option("--smooth", f->options.edges.smoothSigma, "Gaussian smoothing of the luminance (sigma, px)")->capture_default_str();
     sub->add_option("--min-length", f->options.minLineLength, "drop lines shorter than this (px); 0 = relative to the face width")->capture_default_str();
     sub->add_option("--cluster-distance", f->options.clusterDistance, "line-set distance (px); 0 = relative to the face width")->capture_default_str();

@@ -103,44 +103,78 @@ EdgePointResult detectEdgePoints(const cv::Mat& lum, const EdgePointOptions& opt
     }
 
     // Gradient spread inside the ROI (both components pooled), subsampled to ~1M values.
-    {
-        const long long total = static_cast<long long>(W) * H;
-        const int step = static_cast<int>(std::max<long long>(1, total / 500000));
+    const long long total = static_cast<long long>(W) * H;
+    auto spreadIn = [&](const cv::Rect& area, int step) {
         std::vector<float> samples;
-        samples.reserve(static_cast<size_t>(2 * total / step + 2));
-        long long k = 0;
-        for (int y = 1; y + 1 < H; ++y) {
+        samples.reserve(static_cast<size_t>(2 * area.area() / step + 2));
+        long long k = 0, clipped = 0;
+        for (int y = std::max(1, area.y); y < std::min(H - 1, area.y + area.height); ++y) {
             const uchar* m = roi.empty() ? nullptr : roi.ptr<uchar>(y);
             const float* a = gx.ptr<float>(y);
             const float* b = gy.ptr<float>(y);
             const float* raw = lum.ptr<float>(y);
-            for (int x = 1; x + 1 < W; ++x, ++k) {
+            for (int x = std::max(1, area.x); x < std::min(W - 1, area.x + area.width); ++x, ++k) {
                 if (k % step) continue;
                 if (m && !m[x]) continue;
                 // Clipped pixels (over- or under-exposed) carry no gradient: leave them out of the spread.
-                if (raw[x] >= kClipHigh || raw[x] <= kClipLow) continue;
+                if (raw[x] >= kClipHigh || raw[x] <= kClipLow) {
+                    ++clipped;
+                    continue;
+                }
                 samples.push_back(a[x]);
                 samples.push_back(b[x]);
             }
         }
-        r.spread = robustSpread(samples);
-    }
+        const long long n = static_cast<long long>(samples.size() / 2);
+        // Tiles that are partly clipped: the unclipped rest is mostly furrows and
+        // edges, whose spread is no measure of the skin's; report no samples then.
+        if (clipped > (n + clipped) / 10) return std::make_pair(robustSpread(samples), 0LL);
+        return std::make_pair(robustSpread(samples), n);
+    };
+    r.spread = spreadIn(cv::Rect(0, 0, W, H), static_cast<int>(std::max<long long>(1, total / 500000))).first;
     r.epsilon = options.epsilon > 0 ? options.epsilon
                                     : std::max(options.epsilonFloor, options.epsilonSpreadFactor * r.spread);
     if (!(options.hysteresis > 0 && options.hysteresis <= 1))
         throw InvalidInputError("detectEdgePoints: hysteresis must be in (0, 1]");
-    const float eps = static_cast<float>(r.epsilon * options.hysteresis);
-    const float strong = static_cast<float>(r.epsilon);
+    if (!(options.localWindow >= 0) || !std::isfinite(options.localWindow) || !(options.localMinShare >= 0) ||
+        !std::isfinite(options.localMinShare))
+        throw InvalidInputError("detectEdgePoints: localWindow and localMinShare must be finite and >= 0");
+    // Per-pixel epsilon: the global one, or factor x local spread (tiles, bilinear between centres).
+    cv::Mat epsMap;
+    if (options.localWindow > 0 && options.epsilon <= 0) {
+        const int T = std::max(8, static_cast<int>(std::lround(options.localWindow)));
+        const int nx = (W + T - 1) / T, ny = (H + T - 1) / T;
+        cv::Mat grid(ny, nx, CV_32F);
+        for (int ty = 0; ty < ny; ++ty)
+            for (int tx = 0; tx < nx; ++tx) {
+                const auto [sp, n] = spreadIn(cv::Rect(tx * T, ty * T, T, T), 1);
+                // Too few ROI pixels or partly clipped: use the global spread.
+                const double local = n >= static_cast<long long>(T) * T / 8 ? sp : r.spread;
+                grid.at<float>(ty, tx) = static_cast<float>(
+                    std::max(options.epsilonFloor, options.epsilonSpreadFactor * std::max(local, options.localMinShare * r.spread)));
+            }
+        cv::Mat big;
+        cv::resize(grid, big, cv::Size(nx * T, ny * T), 0, 0, cv::INTER_LINEAR);
+        epsMap = big(cv::Rect(0, 0, W, H)).clone();
+        r.epsilonMap = epsMap;
+    }
+    const float weakShare = static_cast<float>(options.hysteresis);
+    const float globalStrong = static_cast<float>(r.epsilon);
+    cv::Mat strongMask = cv::Mat::zeros(lum.size(), CV_8U);  // points above epsilon itself
 
     for (int y = 1; y + 1 < H; ++y) {
         const float* a = gx.ptr<float>(y);
         const float* up = gy.ptr<float>(y - 1);
         const float* dn = gy.ptr<float>(y + 1);
         const uchar* m = roi.empty() ? nullptr : roi.ptr<uchar>(y);
+        const float* em = epsMap.empty() ? nullptr : epsMap.ptr<float>(y);
         uchar* e = r.edges.ptr<uchar>(y);
+        uchar* sm = strongMask.ptr<uchar>(y);
         float* s = r.strength.ptr<float>(y);
         for (int x = 1; x + 1 < W; ++x) {
             if (m && !m[x]) continue;
+            const float strong = em ? em[x] : globalStrong;
+            const float eps = weakShare * strong;
             float best = 0.f;
             uchar code = 0;
             // x rule: gradients at (x-1, y) and (x+1, y); both are interior only when 2 <= x <= W-3.
@@ -158,7 +192,10 @@ EdgePointResult detectEdgePoints(const cv::Mat& lum, const EdgePointOptions& opt
                 e[x] = code;
                 s[x] = best;
                 ++r.count;
-                if (best > strong) ++r.strongCount;
+                if (best > strong) {
+                    ++r.strongCount;
+                    sm[x] = 1;
+                }
             }
         }
     }
@@ -169,9 +206,9 @@ EdgePointResult detectEdgePoints(const cv::Mat& lum, const EdgePointOptions& opt
         std::vector<uchar> hasStrong(static_cast<size_t>(n), 0);
         for (int y = 0; y < H; ++y) {
             const int* l = labels.ptr<int>(y);
-            const float* s = r.strength.ptr<float>(y);
+            const uchar* sm = strongMask.ptr<uchar>(y);
             for (int x = 0; x < W; ++x)
-                if (l[x] > 0 && s[x] > strong) hasStrong[static_cast<size_t>(l[x])] = 1;
+                if (l[x] > 0 && sm[x]) hasStrong[static_cast<size_t>(l[x])] = 1;
         }
         r.count = 0;
         for (int y = 0; y < H; ++y) {

@@ -16,6 +16,7 @@ void updateLineStatistics(EdgeLine& line, const cv::Mat& strength) {
     line.meanStrength = 0;
     line.orientationDeg = 0;
     line.extent = 0;
+    line.elongation = 1;
     if (n == 0) return;
     double sx = 0, sy = 0, ss = 0;
     for (const auto& p : line.points) {
@@ -46,6 +47,10 @@ void updateLineStatistics(EdgeLine& line, const cv::Mat& strength) {
         hi = std::max(hi, t);
     }
     line.extent = hi - lo + 1.0;
+    const double tr = cxx + cyy, det = cxx * cyy - cxy * cxy;
+    const double l1 = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det)), l2 = tr - l1;
+    // A one-pixel-wide straight run has l2 = 0: count each pixel as 1/12 px^2 across (a unit square's variance).
+    line.elongation = l1 > 0 ? std::sqrt(l1 / std::max(l2, n / 12.0)) : 1.0;
 }
 
 std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength) {
@@ -66,36 +71,53 @@ std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength) 
     return lines;
 }
 
-std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size imageSize, double distance) {
+double axialAngleDifference(double aDeg, double bDeg) {
+    double d = std::fmod(std::fabs(aDeg - bDeg), 180.0);
+    return std::min(d, 180.0 - d);
+}
+
+std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size imageSize, double distance, double maxAngleDeg) {
     std::vector<int> ids(lines.size(), -1);
     if (lines.empty()) return ids;
     if (imageSize.width <= 0 || imageSize.height <= 0) throw InvalidInputError("clusterLines: empty image size");
-    cv::Mat mask = cv::Mat::zeros(imageSize, CV_8U);
-    for (const auto& line : lines)
-        for (const auto& p : line.points)
-            if (p.x >= 0 && p.y >= 0 && p.x < imageSize.width && p.y < imageSize.height) mask.at<uchar>(p) = 255;
-    // Disks of radius r around both lines touch (8-adjacency) when the lines are about 2r + 1 apart.
-    const int r = static_cast<int>(std::ceil(std::max(0.0, distance - 1.0) / 2.0));
-    if (r > 0) {
-        const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
-        cv::dilate(mask, mask, k);
-    }
-    cv::Mat labels;
-    cv::connectedComponents(mask, labels, 8, CV_32S);
-    std::map<int, int> renumber;
+    if (!std::isfinite(distance) || !std::isfinite(maxAngleDeg)) throw InvalidInputError("clusterLines: distance and angle must be finite");
+    // Union-find over lines; a pair joins when some pixel of one lies within `distance`
+    // of a pixel of the other (Euclidean, via a distance transform around the first)
+    // and their directions differ by at most maxAngleDeg.
+    std::vector<size_t> parent(lines.size());
+    for (size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+    auto root = [&](size_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    const int R = static_cast<int>(std::ceil(std::max(0.0, distance)));
     for (size_t i = 0; i < lines.size(); ++i) {
         if (lines[i].points.empty()) continue;
-        const cv::Point p = lines[i].points.front();
-        if (p.x < 0 || p.y < 0 || p.x >= imageSize.width || p.y >= imageSize.height) continue;
-        const int l = labels.at<int>(p);
-        auto it = renumber.find(l);
-        if (it == renumber.end()) it = renumber.emplace(l, static_cast<int>(renumber.size())).first;
+        const cv::Rect bi = cv::boundingRect(lines[i].points);
+        const cv::Rect grown(bi.x - R, bi.y - R, bi.width + 2 * R, bi.height + 2 * R);
+        cv::Mat dist;
+        for (size_t j = i + 1; j < lines.size(); ++j) {
+            if (lines[j].points.empty() || root(i) == root(j)) continue;
+            if (axialAngleDifference(lines[i].orientationDeg, lines[j].orientationDeg) > maxAngleDeg) continue;
+            if ((cv::boundingRect(lines[j].points) & grown).empty()) continue;
+            if (dist.empty()) {
+                cv::Mat notLine(grown.size(), CV_8U, cv::Scalar(255));
+                for (const auto& p : lines[i].points) notLine.at<uchar>(p - grown.tl()) = 0;
+                cv::distanceTransform(notLine, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+            }
+            for (const auto& p : lines[j].points)
+                if (grown.contains(p) && dist.at<float>(p - grown.tl()) <= distance) {
+                    parent[root(j)] = root(i);
+                    break;
+                }
+        }
+    }
+    std::map<size_t, int> renumber;
+    for (size_t i = 0; i < lines.size(); ++i) {
+        auto it = renumber.find(root(i));
+        if (it == renumber.end()) it = renumber.emplace(root(i), static_cast<int>(renumber.size())).first;
         ids[i] = it->second;
     }
-    // Lines entirely outside the image get their own sets.
-    int next = static_cast<int>(renumber.size());
-    for (int& id : ids)
-        if (id < 0) id = next++;
     return ids;
 }
 

@@ -121,7 +121,7 @@ cv::Mat drawDetectOverlay(const cv::Mat& image, const DetectResult& r) {
                 if (r.edges.edges.at<uchar>(y, x)) out.at<cv::Vec3b>(y, x) = cv::Vec3b(140, 60, 20);  // dark blue
     for (const auto& l : r.removedLines) {
         cv::Vec3b c(0, 0, 230);                                          // red: facial features
-        if (l.removedBy == "short") c = cv::Vec3b(0, 140, 255);          // orange
+        if (l.removedBy == "short" || l.removedBy == "faint") c = cv::Vec3b(0, 140, 255);  // orange
         else if (l.removedBy == "excluded" || l.removedBy == "outside-face") c = cv::Vec3b(160, 160, 160);
         for (const auto& p : l.points) put(p, c);
     }
@@ -146,7 +146,7 @@ cv::Mat drawDetectOverlay(const cv::Mat& image, const DetectResult& r) {
     const double fs = 0.4 * scale;
     const int lineH = static_cast<int>(16 * scale);
     if (H > 2 * lineH && W > 40) {
-        const std::string s1 = "green kept  red feature  orange short  blue edges  yellow region  cyan landmarks";
+        const std::string s1 = "green kept  red feature  orange short/faint  blue edges  yellow region  cyan landmarks";
         cv::rectangle(out, cv::Rect(0, 0, W, 2 * lineH + 4), cv::Scalar(0, 0, 0), cv::FILLED);
         cv::putText(out, s1, cv::Point(4, lineH - 3), cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
         std::ostringstream s2;

@@ -46,6 +46,11 @@ void validateOptions(const DetectOptions& o, cv::Size size) {
         throw InvalidInputError("detect: cluster distance must be finite and >= 0");
     if (!std::isfinite(o.regionMargin) || !std::isfinite(o.regionMarginFace) || o.regionMarginFace < 0)
         throw InvalidInputError("detect: region margin must be finite and >= 0");
+    if (!(o.localWindowFace >= 0) || !std::isfinite(o.localWindowFace)) throw InvalidInputError("detect: localWindowFace must be finite and >= 0");
+    if (!(o.minLineContrast >= 0) || !std::isfinite(o.minLineContrast) || !(o.faintElongation >= 0))
+        throw InvalidInputError("detect: minLineContrast and faintElongation must be >= 0");
+    if (!(o.clusterMaxAngleDeg >= 0) || !std::isfinite(o.clusterMaxAngleDeg))
+        throw InvalidInputError("detect: clusterMaxAngleDeg must be finite and >= 0");
     if (o.neighbourhood < 0 || o.neighbourhood > 1000) throw InvalidInputError("detect: neighbourhood must be in [0, 1000] px");
     if (!o.excludeMask.empty() && (o.excludeMask.size() != size || o.excludeMask.type() != CV_8UC1))
         throw InvalidInputError("detect: exclude mask is " + std::to_string(o.excludeMask.cols) + "x" +
@@ -53,6 +58,17 @@ void validateOptions(const DetectOptions& o, cv::Size size) {
                                 std::to_string(size.height) + ")");
     for (const auto& b : o.userBoxes)
         if (b.width <= 0 || b.height <= 0) throw InvalidInputError("detect: user boxes need positive width and height");
+}
+
+// Mean of strength / epsilon over the line's points (epsilon per pixel when there is a map).
+double lineContrast(const EdgeLine& l, const EdgePointResult& e) {
+    if (l.points.empty() || e.strength.empty()) return 0;
+    double s = 0;
+    for (const auto& p : l.points) {
+        const double eps = e.epsilonMap.empty() ? e.epsilon : e.epsilonMap.at<float>(p);
+        s += e.strength.at<float>(p) / std::max(1e-12, eps);
+    }
+    return s / static_cast<double>(l.points.size());
 }
 
 DetectedRegion regionOf(const std::vector<const EdgeLine*>& lines) {
@@ -145,6 +161,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     }
     // Spread from the face only (not the user boxes), then the rule over the search area.
     EdgePointOptions eo = o.edges;
+    if (eo.localWindow <= 0 && o.localWindowFace > 0 && haveFace) eo.localWindow = o.localWindowFace * fw;
     if (eo.epsilon <= 0 && !spreadArea.empty() && !userBoxes.empty() && haveFace) {
         const EdgePointResult probe = detectEdgePoints(lum, eo, spreadArea);
         eo.epsilon = probe.epsilon;
@@ -193,10 +210,13 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
                 pieces.push_back(std::move(piece));
             }
         }
-        bool anyKept = false;
+        bool anyKept = false, faintSeen = false;
         for (auto& piece : pieces) {
             updateLineStatistics(piece, res.edges.strength);
-            if (piece.extent >= res.minLineLengthUsed &&
+            piece.contrast = lineContrast(piece, res.edges);
+            const bool faint = piece.contrast < o.minLineContrast && piece.elongation < o.faintElongation;
+            if (faint) faintSeen = true;
+            if (piece.extent >= res.minLineLengthUsed && !faint &&
                 (o.maxPixelsPerLength <= 0 || piece.length() <= o.maxPixelsPerLength * piece.extent)) {
                 res.keptLines.push_back(std::move(piece));
                 anyKept = true;
@@ -206,6 +226,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
         }
         if (!anyKept) {
             line.removedBy = dominant.empty() ? (line.length() > o.maxPixelsPerLength * line.extent && o.maxPixelsPerLength > 0 ? "blob" : "short") : dominant;
+            if (dominant.empty() && faintSeen) line.removedBy = "faint";
             res.removedLines.push_back(std::move(line));
             continue;
         }
@@ -236,7 +257,7 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             autoIndex.push_back(i);
         }
     }
-    const std::vector<int> sets = clusterLines(autoLines, image.size(), res.clusterDistanceUsed);
+    const std::vector<int> sets = clusterLines(autoLines, image.size(), res.clusterDistanceUsed, o.clusterMaxAngleDeg);
     const int numSets = sets.empty() ? 0 : *std::max_element(sets.begin(), sets.end()) + 1;
     std::vector<std::vector<const EdgeLine*>> members(static_cast<size_t>(numSets));
     for (size_t i = 0; i < autoLines.size(); ++i) members[static_cast<size_t>(sets[i])].push_back(&res.keptLines[autoIndex[i]]);

@@ -19,7 +19,7 @@ struct EdgePointOptions {
     /// components (gx and gy pooled) inside the region of interest: robust to
     /// exposure changes, which scale gradients and wrinkles alike. Clipped pixels
     /// (luminance >= 0.985 or <= 0.015) are left out of the MAD.
-    double epsilonSpreadFactor = 3.0;
+    double epsilonSpreadFactor = 2.5;
     /// Lower bound of the scale-relative epsilon (luminance per pixel), so that a
     /// nearly flat image does not turn 8-bit quantisation into edges.
     double epsilonFloor = 1.0 / 255.0;
@@ -29,13 +29,24 @@ struct EdgePointOptions {
     /// the rule with hysteresis * epsilon are kept when 8-connected to a point that
     /// passes it with epsilon, which bridges faint stretches of a furrow. 1 = paper.
     double hysteresis = 0.7;
+    /// Locally scale-relative epsilon (an extension): > 0 = the gradient spread is
+    /// also measured in tiles of this size (px) and interpolated between tile centres,
+    /// and epsilon at a pixel = epsilonSpreadFactor * max(local spread,
+    /// localMinShare * global spread). Shading turns a normal's tilt into luminance
+    /// with a gain that varies over a face (large where the light grazes, small where
+    /// it falls head-on), for pores and wrinkles alike; the local spread follows that
+    /// gain, so grazing-lit skin texture no longer chains into long lines. 0 = one
+    /// epsilon for the whole image (the paper).
+    double localWindow = 0.0;
+    double localMinShare = 0.5;  ///< lower bound of the local spread, share of the global one
 };
 /// Edge points of an image, the epsilon used and the gradient spread it was derived from.
 struct EdgePointResult {
     cv::Mat edges;       ///< CV_8U: 1 = x rule, 2 = y rule, 3 = both, 0 = none
     cv::Mat strength;    ///< CV_32F: max |g(p+1) - g(p-1)| over the rules that fired (0 elsewhere)
     int strongCount = 0; ///< edge pixels above epsilon itself (the rest passed hysteresis * epsilon)
-    double epsilon = 0;  ///< threshold used
+    double epsilon = 0;  ///< threshold used (the global one when localWindow > 0)
+    cv::Mat epsilonMap;  ///< CV_32F per-pixel epsilon when localWindow > 0, else empty (epsilon everywhere)
     double spread = 0;   ///< 1.4826 * MAD of the gradient components inside the ROI
     int count = 0;       ///< number of edge pixels
     std::string report() const;

@@ -16,7 +16,9 @@ struct EdgeLine {
     double meanStrength = 0;        ///< mean edge strength (|g(p+1)-g(p-1)|) over the points
     double orientationDeg = 0;      ///< principal direction, degrees in [0, 180) (0 = horizontal, 90 = vertical)
     double extent = 0;              ///< length along the principal direction (px)
-    std::string removedBy;          ///< "" when kept; else "short", "outside-face", "excluded", "brows", "eyes", "nose", "mouth"
+    double elongation = 1;          ///< sqrt of the ratio of the pixel covariance's eigenvalues (1 = round blob; straight lines: large)
+    double contrast = 0;            ///< mean of strength / epsilon over the points (set by detectWrinkleRegions; 0 = unknown)
+    std::string removedBy;          ///< "" when kept; else "short", "faint", "blob", "outside-face", "excluded", "brows", "eyes", "nose", "mouth"
 
     int length() const { return static_cast<int>(points.size()); }
 };
@@ -26,11 +28,17 @@ struct EdgeLine {
 /// first pixel in raster order.
 std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength = cv::Mat());
 
-/// Fills box, meanStrength, orientationDeg and extent of `line` from its points.
+/// Fills box, meanStrength, orientationDeg, extent and elongation of `line` from its points.
 void updateLineStatistics(EdgeLine& line, const cv::Mat& strength = cv::Mat());
 
-/// Groups lines whose pixels come within `distance` px of each other (single
-/// linkage). Returns one set id per line, ids 0..n-1 in order of first appearance.
-std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size imageSize, double distance);
+/// Difference of two line directions in degrees, in [0, 90] (directions are axial: 0 = 180).
+double axialAngleDifference(double aDeg, double bDeg);
+
+/// Groups lines whose pixels come within `distance` px of each other (Euclidean,
+/// single linkage) and whose directions (orientationDeg) differ by at most
+/// `maxAngleDeg` (>= 90: direction ignored, the paper's spatial adjacency). Returns
+/// one set id per line, ids 0..n-1 in order of first appearance.
+std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size imageSize, double distance,
+                              double maxAngleDeg = 90.0);
 
 }  // namespace wrinkle

@@ -31,7 +31,7 @@ std::vector<cv::Rect> readUserBoxes(const std::string& path);
 cv::Rect parseBox(const std::string& text, const std::string& what = "--box");
 
 /// Debug overlay (CV_8UC3) on the dimmed grey image: edge points dark blue,
-/// kept lines green, removed lines red (features), orange (short) or grey
+/// kept lines green, removed lines red (features), orange (short, faint) or grey
 /// (outside face / excluded), feature outlines magenta, landmarks cyan, auto
 /// regions yellow boxes, user boxes blue boxes, and a legend line.
 cv::Mat drawDetectOverlay(const cv::Mat& image, const DetectResult& result);

@@ -29,9 +29,24 @@ struct DetectOptions {
     /// renders furrow lines are thick, both flanks plus hysteresis, and any useful
     /// limit cost more recall than it gained precision).
     double maxPixelsPerLength = 0.0;
+    /// Lines whose contrast (mean edge strength / epsilon at their pixels) is below
+    /// this are dropped as "faint", unless their elongation is at least
+    /// faintElongation (a long straight faint furrow is kept; noise that chained into
+    /// a clump just above epsilon is not). 0 = off.
+    double minLineContrast = 1.12;
+    double faintElongation = 5.0;
     /// Lines closer than this are one line set. <= 0: clusterDistanceFace * face width (at least 4 px).
     double clusterDistance = 0;
     double clusterDistanceFace = 0.05;
+    /// Tile size of the locally scale-relative epsilon (EdgePointOptions::localWindow)
+    /// as a fraction of the face width, used when edges.localWindow is 0 (0 = global epsilon).
+    double localWindowFace = 0.2;
+    /// Lines join a set only when their directions differ by at most this (degrees;
+    /// >= 90 = the paper's purely spatial adjacency). Wrinkles of one set run roughly
+    /// parallel (forehead lines); a perpendicular neighbour (a frown line below the
+    /// forehead lines, a lip-corner line beside a nasolabial fold) starts its own set
+    /// instead of stretching one box over empty skin.
+    double clusterMaxAngleDeg = 30.0;
     /// Margin added around each line set's bounding box (px). < 0: regionMarginFace * face width.
     double regionMargin = -1;
     double regionMarginFace = 0.015;
