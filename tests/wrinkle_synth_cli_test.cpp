@@ -65,9 +65,10 @@ std::string slurp(const fs::path& p) {
     return s.str();
 }
 
-ToolRun run(const std::string& args, const std::string& stdinFile = "") {
+// `wrinkle-synth <subcommand> <args>`.
+ToolRun tool(const std::string& subcommand, const std::string& args, const std::string& stdinFile = "") {
     const fs::path d = files().dir;
-    const std::string cmd = test::toolPath("wrinkle-synth") + " run " + args + " > " + (d / "stdout.txt").string() + " 2> " +
+    const std::string cmd = test::toolPath("wrinkle-synth") + " " + subcommand + " " + args + " > " + (d / "stdout.txt").string() + " 2> " +
                             (d / "stderr.txt").string() + (stdinFile.empty() ? "" : " < " + stdinFile);
     ToolRun r;
     const int s = std::system(cmd.c_str());
@@ -76,6 +77,8 @@ ToolRun run(const std::string& args, const std::string& stdinFile = "") {
     r.err = slurp(d / "stderr.txt");
     return r;
 }
+
+ToolRun run(const std::string& args, const std::string& stdinFile = "") { return tool("run", args, stdinFile); }
 
 std::string common(const std::string& out) {
     const Files& f = files();
@@ -118,6 +121,53 @@ TEST(WrinkleSynthCli, MismatchedImageAndCameraIsAClearErrorWithNoOutputs) {
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("480x600 but camera"), std::string::npos) << r.err;
     EXPECT_TRUE(emptyOrAbsent(out));
+}
+
+TEST(WrinkleSynthCli, DetectWithMeshLandmarksWritesRegionsMaskAndOverlay) {
+    // The capture path: landmarks are the fitted mesh's landmark vertices seen by its camera (no dlib).
+    const Files& f = files();
+    const fs::path out = f.dir / "detect_ok";
+    const ToolRun r = tool("detect", "--image " + f.photo + " --mesh " + f.mesh + " --camera " + f.camera +
+                                         " --landmark-vertices " + f.landmarks + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("mesh: 68 landmarks"), std::string::npos) << r.out;
+    for (const char* n : {"regions.json", "wrinkle_mask.png", "overlay.png", "landmarks.json"})
+        EXPECT_TRUE(fs::is_regular_file(out / n)) << n;
+    const nlohmann::json j = readJson((out / "regions.json").string());
+    EXPECT_GT(j["regions"].size(), 0u) << j.dump();
+    EXPECT_EQ(j["landmarks"]["source"], "mesh");
+    const cv::Mat photo = readColorImage(f.photo), overlay = readColorImage((out / "overlay.png").string());
+    const cv::Mat mask = readGrayImage((out / "wrinkle_mask.png").string());
+    EXPECT_EQ(overlay.size(), photo.size());
+    EXPECT_EQ(mask.size(), photo.size());
+    EXPECT_GT(cv::countNonZero(mask), 0);
+}
+
+TEST(WrinkleSynthCli, DetectBadMeshInputsAreClearErrorsWithNoOutputs) {
+    const Files& f = files();
+    const fs::path bad = f.dir / "lmv_short.json";
+    writeJson(bad.string(), nlohmann::json({1, 2, 3}));
+    struct Row {
+        std::string args, file, needle;
+    };
+    const std::string base = "--image " + f.photo + " --mesh " + f.mesh;
+    for (const Row& row : std::vector<Row>{
+             {base + " --camera " + f.wrongCamera + " --landmark-vertices " + f.landmarks, f.photo, "but camera"},
+             {base + " --camera " + f.camera + " --landmark-vertices " + bad.string(), bad.string(), "expected 68 landmark vertices"},
+             {base + " --camera " + (f.dir / "missing_camera.json").string() + " --landmark-vertices " + f.landmarks,
+              (f.dir / "missing_camera.json").string(), "missing_camera.json"},
+             {base + " --landmark-vertices " + f.landmarks, "", "--mesh and --camera go together"},
+             {base + " --camera " + f.camera, "", "--mesh needs --landmark-vertices"}}) {
+        const fs::path out = f.dir / "detect_bad";
+        fs::remove_all(out);
+        const ToolRun r = tool("detect", row.args + " --out " + out.string());
+        EXPECT_NE(r.code, 0) << row.args;
+        EXPECT_NE(r.err.find(row.needle), std::string::npos) << row.args << ": " << r.err;
+        if (!row.file.empty()) {
+            EXPECT_NE(r.err.find(fs::path(row.file).filename().string()), std::string::npos) << r.err;
+        }
+        EXPECT_TRUE(emptyOrAbsent(out)) << row.args;
+    }
 }
 
 TEST(WrinkleSynthCli, UvModeNeedsAMeshWithUvs) {

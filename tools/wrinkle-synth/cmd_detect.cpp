@@ -13,6 +13,7 @@
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
 
 namespace wrinkle::cli {
 
@@ -20,6 +21,7 @@ namespace {
 
 struct DetectFlags {
     std::string image, out, model = defaultLandmarkModelPath(), landmarksJson, boxesJson, excludeMask;
+    std::string mesh, camera, landmarkVertices, units = "mm";
     std::vector<std::string> boxes;
     DetectOptions options;
     bool wholeImage = false;
@@ -37,10 +39,31 @@ int runDetect(const DetectFlags& f) {
         if (o.excludeMask.size() != image.size())
             throw InvalidInputError(fileMessage(f.excludeMask, "exclude mask size differs from the image's"));
     }
+    // Landmarks: image points from JSON, or a fitted mesh's landmark vertices seen by
+    // its camera (capture path, renders dlib may not detect), or dlib on the photo.
+    if (!f.landmarksJson.empty() && !f.mesh.empty())
+        throw InvalidInputError("detect: give --landmarks or --mesh/--camera, not both");
+    if (f.mesh.empty() != f.camera.empty())
+        throw InvalidInputError("detect: --mesh and --camera go together (the mesh's landmark vertices are projected with the camera)");
+    if (!f.mesh.empty() && f.landmarkVertices.empty())
+        throw InvalidInputError("detect: --mesh needs --landmark-vertices (68 iBUG vertex indices of the mesh, JSON)");
     FaceLandmarks lm;
     double loadSeconds = 0;
     if (!f.landmarksJson.empty()) {
         lm = landmarksFromJson(readJson(f.landmarksJson), f.landmarksJson);
+    } else if (!f.mesh.empty()) {
+        FaceMesh mesh = readMesh(f.mesh, f.units);
+        const Camera cam = cameraFromJson(readJson(f.camera), f.camera);
+        std::vector<int> vertices = landmarkVerticesFromJson(readJson(f.landmarkVertices), f.landmarkVertices, mesh.numVertices());
+        const auto& k = cam.intrinsics;
+        if (k.width != image.cols || k.height != image.rows)
+            throw InvalidInputError(fileMessage(f.image, "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                                             " but camera " + f.camera + " is " + std::to_string(k.width) + "x" +
+                                                             std::to_string(k.height)));
+        mesh.vertices *= millimetresPerUnit(mesh.units) / 1000.0;  // the camera's translation is in metres
+        MeshLandmarkDetector detector(std::move(mesh), std::move(vertices), cam);
+        lm = detector.detect(image);
+        if (!lm.found()) throw InvalidInputError(fileMessage(f.mesh, "no landmarks from the mesh: " + lm.reason));
     } else {
         DlibLandmarkOptions lo;
         lo.modelPath = f.model;
@@ -75,6 +98,11 @@ void addDetectCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--out,-o", f->out, "output folder: regions.json, wrinkle_mask.png, overlay.png, landmarks.json")->required();
     sub->add_option("--landmarks-model", f->model, "dlib 68-point shape predictor")->capture_default_str();
     sub->add_option("--landmarks", f->landmarksJson, "68 landmarks as JSON ({\"points\": [[x,y],...]}) instead of dlib");
+    sub->add_option("--mesh", f->mesh, "fitted face mesh (OBJ, PLY, OFF): its landmark vertices, projected, instead of dlib");
+    sub->add_option("--camera", f->camera, "camera JSON of the photo (with --mesh): fx, fy, cx, cy, width, height, rotation, translation (m)");
+    sub->add_option("--landmark-vertices", f->landmarkVertices,
+                    "68 iBUG mesh vertex indices (with --mesh): JSON array or {\"idx_to_landmark_verts\": [...]}");
+    sub->add_option("--units", f->units, "mesh units: mm, cm or m")->capture_default_str();
     sub->add_option("--eps", f->options.edges.epsilon,
                     "fixed edge threshold on |g(p+1)-g(p-1)| (luminance 0..1 per px); 0 = scale-relative")->capture_default_str();
     sub->add_option("--eps-factor", f->options.edges.epsilonSpreadFactor,

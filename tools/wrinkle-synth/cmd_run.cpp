@@ -83,23 +83,6 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
         ->capture_default_str();
 }
 
-std::vector<int> readLandmarkVertices(const std::string& path) {
-    const nlohmann::json j = readJson(path);
-    const nlohmann::json* a = &j;
-    if (j.is_object()) {
-        if (j.contains("idx_to_landmark_verts")) a = &j["idx_to_landmark_verts"];
-        else if (j.contains("landmarks")) a = &j["landmarks"];
-        else throw InvalidInputError(fileMessage(path, "expected an array or 'idx_to_landmark_verts'"));
-    }
-    if (!a->is_array()) throw InvalidInputError(fileMessage(path, "landmark vertices must be an array of integers"));
-    std::vector<int> v;
-    for (const auto& x : *a) {
-        if (!x.is_number_integer()) throw InvalidInputError(fileMessage(path, "landmark vertices must be integers"));
-        v.push_back(x.get<int>());
-    }
-    return v;
-}
-
 class ExemplarCache {
 public:
     const ExemplarSet& get(const std::string& folder) {
@@ -156,16 +139,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     }
     if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
     if (!f.landmarkVertices.empty()) {
-        in.landmarkVertices = readLandmarkVertices(f.landmarkVertices);
-        if (in.landmarkVertices.size() != 68)
-            throw InvalidInputError(fileMessage(f.landmarkVertices, "expected 68 landmark vertices (iBUG order), got " +
-                                                                        std::to_string(in.landmarkVertices.size())));
-        for (size_t i = 0; i < in.landmarkVertices.size(); ++i)
-            if (in.landmarkVertices[i] < 0 || in.landmarkVertices[i] >= in.mesh.numVertices())
-                throw InvalidInputError(fileMessage(
-                    f.landmarkVertices, "landmark " + std::to_string(i) + " is vertex " +
-                                            std::to_string(in.landmarkVertices[i]) + ", out of range for " + f.mesh +
-                                            " (" + std::to_string(in.mesh.numVertices()) + " vertices)"));
+        in.landmarkVertices = landmarkVerticesFromJson(readJson(f.landmarkVertices), f.landmarkVertices, in.mesh.numVertices());
     }
     if (!std::filesystem::is_directory(f.exemplars))
         throw IoError(fileMessage(f.exemplars, "exemplar folder not found"));

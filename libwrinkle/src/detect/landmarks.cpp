@@ -102,6 +102,29 @@ nlohmann::json toJson(const FaceLandmarks& lm) {
     return j;
 }
 
+std::vector<int> landmarkVerticesFromJson(const nlohmann::json& j, const std::string& what, int numVertices) {
+    const nlohmann::json* a = &j;
+    if (j.is_object()) {
+        if (j.contains("idx_to_landmark_verts")) a = &j["idx_to_landmark_verts"];
+        else if (j.contains("landmarks")) a = &j["landmarks"];
+        else throw InvalidInputError(what + ": expected an array or 'idx_to_landmark_verts'");
+    }
+    if (!a->is_array()) throw InvalidInputError(what + ": landmark vertices must be an array of integers");
+    std::vector<int> v;
+    for (const auto& x : *a) {
+        if (!x.is_number_integer()) throw InvalidInputError(what + ": landmark vertices must be integers");
+        v.push_back(x.get<int>());
+    }
+    if (static_cast<int>(v.size()) != kNumFaceLandmarks)
+        throw InvalidInputError(what + ": expected 68 landmark vertices (iBUG order), got " + std::to_string(v.size()));
+    if (numVertices > 0)
+        for (size_t i = 0; i < v.size(); ++i)
+            if (v[i] < 0 || v[i] >= numVertices)
+                throw InvalidInputError(what + ": landmark " + std::to_string(i) + " is vertex " + std::to_string(v[i]) +
+                                        ", out of range for a mesh of " + std::to_string(numVertices) + " vertices");
+    return v;
+}
+
 FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what) {
     const nlohmann::json* pts = &j;
     if (j.is_object()) {

@@ -97,6 +97,14 @@ private:
     Camera camera_;
 };
 
+/// 68 iBUG mesh vertex indices from JSON: a bare array of integers,
+/// {"idx_to_landmark_verts": [...]} (ICT-FaceKit vertex_indices.json) or
+/// {"landmarks": [...]}. With numVertices > 0 every index must lie in
+/// [0, numVertices). Throws InvalidInputError whose message starts with `what`
+/// (a file name) for another form, a count other than 68 or an index out of range.
+std::vector<int> landmarkVerticesFromJson(const nlohmann::json& j, const std::string& what = "landmark vertices",
+                                          int numVertices = 0);
+
 /// JSON: {"points": [[x,y] x 68], "face_box": [x,y,w,h], "source": ...}.
 nlohmann::json toJson(const FaceLandmarks& landmarks);
 /// Accepts the form above or a bare array of 68 [x,y] pairs; throws
