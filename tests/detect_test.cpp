@@ -127,9 +127,10 @@ TEST(Detect, SyntheticFaceRecallAndPrecision) {
                          " | " + r.report());
             EXPECT_GE(s.recall, 0.9);
             EXPECT_GE(s.precision, 0.6);
-            // 0.874 / 0.886 at noise 3 with the default epsilon factor 2.5 (0.935 / 0.945
-            // at 3.0); the factor was lowered for the face-lab recall target (issue 5).
-            EXPECT_GE(s.maskPrecision, noise > 0 ? 0.85 : 0.9);
+            // Measured at noise 3, exposure 0.5 / 1 / 2: 0.842 / 0.883 / 0.961 (0.935 / 0.945 /
+            // 0.97 before, with epsilon factor 3.0 and no fragment chaining; both were
+            // changed for the face-lab recall target of issue 5).
+            EXPECT_GE(s.maskPrecision, noise > 0 ? 0.8 : 0.9);
             EXPECT_TRUE(r.reason.empty());
         }
 }

@@ -237,6 +237,9 @@ int main(int argc, char** argv) {
         else if (a == "--local-face") num(defaults.localWindowFace);
         else if (a == "--local-min") num(defaults.edges.localMinShare);
         else if (a == "--min-contrast") num(defaults.minLineContrast);
+        else if (a == "--chain-gap") num(defaults.chainGapFace);
+        else if (a == "--chain-min") num(defaults.chainMinShare);
+        else if (a == "--chain-angle") num(defaults.chainMaxAngleDeg);
         else if (a == "--faint-elongation") num(defaults.faintElongation);
         else if (a == "--diagnose") {
             diagnoseOn = true;

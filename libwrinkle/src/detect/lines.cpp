@@ -71,6 +71,102 @@ std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength) 
     return lines;
 }
 
+namespace {
+
+struct Axis {
+    cv::Point2d c, u, e0, e1;  // centroid, unit direction, end points along it
+};
+
+Axis axisOf(const EdgeLine& l) {
+    Axis a;
+    for (const auto& p : l.points) a.c += cv::Point2d(p.x, p.y);
+    a.c *= 1.0 / static_cast<double>(l.points.size());
+    const double t = l.orientationDeg * M_PI / 180.0;
+    a.u = cv::Point2d(std::cos(t), std::sin(t));
+    double lo = 1e300, hi = -1e300;
+    for (const auto& p : l.points) {
+        const double s = (p.x - a.c.x) * a.u.x + (p.y - a.c.y) * a.u.y;
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+    }
+    a.e0 = a.c + a.u * lo;
+    a.e1 = a.c + a.u * hi;
+    return a;
+}
+
+double offsetFromAxis(const Axis& a, const cv::Point2d& p) {
+    const cv::Point2d d = p - a.c;
+    return std::fabs(d.x * a.u.y - d.y * a.u.x);
+}
+
+}  // namespace
+
+std::vector<EdgeLine> chainCollinearLines(std::vector<EdgeLine> lines, double minExtent, double maxGap, double maxAngleDeg,
+                                          double maxOffset, const cv::Mat& strength) {
+    if (!(maxGap > 0) || !(maxAngleDeg >= 0) || !(maxOffset >= 0)) return lines;
+    std::vector<size_t> cand;
+    for (size_t i = 0; i < lines.size(); ++i)
+        if (!lines[i].points.empty() && lines[i].extent >= minExtent && lines[i].elongation >= 2.0) cand.push_back(i);
+    std::vector<Axis> axes;
+    axes.reserve(cand.size());
+    for (size_t i : cand) axes.push_back(axisOf(lines[i]));
+    std::vector<size_t> parent(cand.size());
+    for (size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+    auto root = [&](size_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    for (size_t a = 0; a < cand.size(); ++a)
+        for (size_t b = a + 1; b < cand.size(); ++b) {
+            const EdgeLine &la = lines[cand[a]], &lb = lines[cand[b]];
+            // Cheap reject: boxes farther apart than the gap.
+            const cv::Rect ga(la.box.x - static_cast<int>(maxGap) - 1, la.box.y - static_cast<int>(maxGap) - 1,
+                              la.box.width + 2 * static_cast<int>(maxGap) + 2, la.box.height + 2 * static_cast<int>(maxGap) + 2);
+            if ((ga & lb.box).empty()) continue;
+            if (axialAngleDifference(la.orientationDeg, lb.orientationDeg) > maxAngleDeg) continue;
+            const Axis &A = axes[a], &B = axes[b];
+            double gap = 1e300;
+            cv::Point2d pa, pb;
+            for (const auto& x : {A.e0, A.e1})
+                for (const auto& y : {B.e0, B.e1})
+                    if (cv::norm(x - y) < gap) {
+                        gap = cv::norm(x - y);
+                        pa = x;
+                        pb = y;
+                    }
+            if (gap > maxGap) continue;
+            // End to end, not side by side: the facing end points lie near each other's axis,
+            // and the two pieces do not overlap much along the direction.
+            if (offsetFromAxis(A, pb) > maxOffset || offsetFromAxis(B, pa) > maxOffset) continue;
+            const double sb = (B.c - A.c).dot(A.u);
+            const double halfA = 0.5 * cv::norm(A.e1 - A.e0), halfB = 0.5 * cv::norm(B.e1 - B.e0);
+            if (std::fabs(sb) < 0.5 * (halfA + halfB)) continue;
+            parent[root(b)] = root(a);
+        }
+    std::map<size_t, size_t> target;  // chain root -> index of its first line
+    std::vector<bool> drop(lines.size(), false), joined(lines.size(), false);
+    for (size_t k = 0; k < cand.size(); ++k) {
+        const size_t r = root(k);
+        auto it = target.find(r);
+        if (it == target.end()) {
+            target.emplace(r, cand[k]);
+            continue;
+        }
+        auto& into = lines[it->second].points;
+        into.insert(into.end(), lines[cand[k]].points.begin(), lines[cand[k]].points.end());
+        drop[cand[k]] = true;
+        joined[it->second] = true;
+    }
+    std::vector<EdgeLine> out;
+    out.reserve(lines.size());
+    for (size_t i = 0; i < lines.size(); ++i) {
+        if (drop[i]) continue;
+        if (joined[i]) updateLineStatistics(lines[i], strength);
+        out.push_back(std::move(lines[i]));
+    }
+    return out;
+}
+
 double axialAngleDifference(double aDeg, double bDeg) {
     double d = std::fmod(std::fabs(aDeg - bDeg), 180.0);
     return std::min(d, 180.0 - d);

@@ -174,6 +174,9 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
 
     // Lines, then removal of short ones, excluded pixels and facial features (clipped).
     std::vector<EdgeLine> lines = traceLines(res.edges.edges, res.edges.strength);
+    if (o.chainGapFace > 0)
+        lines = chainCollinearLines(std::move(lines), std::max(3.0, o.chainMinShare * res.minLineLengthUsed), o.chainGapFace * fw,
+                                    o.chainMaxAngleDeg, o.chainMaxOffset, res.edges.strength);
     cv::Mat userMask = cv::Mat::zeros(image.size(), CV_8U);
     for (const auto& b : userBoxes) userMask(b).setTo(255);
     const cv::Mat& labels = res.features.labels;

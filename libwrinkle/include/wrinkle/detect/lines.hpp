@@ -31,6 +31,15 @@ std::vector<EdgeLine> traceLines(const cv::Mat& edges, const cv::Mat& strength =
 /// Fills box, meanStrength, orientationDeg, extent and elongation of `line` from its points.
 void updateLineStatistics(EdgeLine& line, const cv::Mat& strength = cv::Mat());
 
+/// Joins collinear fragments into one line each (an extension of the paper's
+/// 8-adjacency): lines with extent >= minExtent and elongation >= 2 whose
+/// directions differ by at most maxAngleDeg, whose nearest end points are at most
+/// maxGap px apart and whose end points lie within maxOffset px of the other's
+/// axis. A furrow that noise or skin texture broke into pieces becomes one line
+/// again; other lines pass unchanged. Order: joined lines at their first member's place.
+std::vector<EdgeLine> chainCollinearLines(std::vector<EdgeLine> lines, double minExtent, double maxGap, double maxAngleDeg,
+                                          double maxOffset, const cv::Mat& strength = cv::Mat());
+
 /// Difference of two line directions in degrees, in [0, 90] (directions are axial: 0 = 180).
 double axialAngleDifference(double aDeg, double bDeg);
 

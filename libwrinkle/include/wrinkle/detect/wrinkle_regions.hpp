@@ -33,8 +33,16 @@ struct DetectOptions {
     /// this are dropped as "faint", unless their elongation is at least
     /// faintElongation (a long straight faint furrow is kept; noise that chained into
     /// a clump just above epsilon is not). 0 = off.
-    double minLineContrast = 1.12;
+    double minLineContrast = 1.15;
     double faintElongation = 5.0;
+    /// Collinear fragments are joined into one line before the length test
+    /// (chainCollinearLines): gap up to chainGapFace x face width (0 = off), pieces
+    /// of at least chainMinShare x the minimum length, directions within
+    /// chainMaxAngleDeg, end points within chainMaxOffset px of the other's axis.
+    double chainGapFace = 0.015;
+    double chainMinShare = 0.3;
+    double chainMaxAngleDeg = 20.0;
+    double chainMaxOffset = 3.0;
     /// Lines closer than this are one line set. <= 0: clusterDistanceFace * face width (at least 4 px).
     double clusterDistance = 0;
     double clusterDistanceFace = 0.05;
