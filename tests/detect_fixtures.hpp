@@ -185,6 +185,7 @@ inline SyntheticFace makeSyntheticFace(const SyntheticFaceOptions& o = {}) {
 }  // namespace wrinkle::test
 
 #include "wrinkle/detect/detection_score.hpp"
+#include "wrinkle/detect/wrinkle_regions.hpp"
 
 namespace wrinkle::test {
 
@@ -205,6 +206,30 @@ inline std::vector<TruthWrinkle> truthOf(const SyntheticFace& f) {
         t.box = cv::Rect(box.x - g, box.y - g, box.width + 2 * g, box.height + 2 * g);
         out.push_back(t);
     }
+    return out;
+}
+
+/// One of the six synthetic-face cases (3 exposures x 2 noise levels) detected with `options` and scored.
+struct SyntheticFaceScore {
+    double exposure = 1, noise = 0;
+    DetectResult result;
+    DetectionScore score;
+};
+inline std::vector<SyntheticFaceScore> scoreSyntheticFaces(const DetectOptions& options = {}) {
+    std::vector<SyntheticFaceScore> out;
+    for (double exposure : {0.5, 1.0, 2.0})
+        for (double noise : {0.0, 3.0}) {
+            SyntheticFaceOptions so;
+            so.exposure = exposure;
+            so.noiseSigma = noise;
+            const SyntheticFace f = makeSyntheticFace(so);
+            SyntheticFaceScore c;
+            c.exposure = exposure;
+            c.noise = noise;
+            c.result = detectWrinkleRegions(f.image, f.landmarks, options);
+            c.score = scoreDetection(c.result, truthOf(f), f.furrowMask);
+            out.push_back(std::move(c));
+        }
     return out;
 }
 

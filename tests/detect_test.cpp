@@ -113,26 +113,40 @@ TEST(Lines, ClusteringByDirection) {
     EXPECT_NE(parallel[0], parallel[2]);
 }
 
+TEST(Lines, CollinearFragmentsAreChained) {
+    // A horizontal furrow broken into three 10 px pieces by 4 px gaps, a parallel
+    // piece 6 px below (side by side, not end to end) and a perpendicular one.
+    cv::Mat e = cv::Mat::zeros(60, 80, CV_8U);
+    for (int k = 0; k < 3; ++k)
+        for (int i = 0; i < 10; ++i) e.at<uchar>(20, 10 + 14 * k + i) = 1;
+    for (int i = 0; i < 10; ++i) e.at<uchar>(26, 24 + i) = 1;
+    for (int i = 0; i < 10; ++i) e.at<uchar>(35 + i, 70) = 2;
+    const auto lines = chainCollinearLines(traceLines(e), 5.0, 6.0, 20.0, 3.0);
+    ASSERT_EQ(lines.size(), 3u);
+    EXPECT_EQ(lines[0].length(), 30);
+    EXPECT_NEAR(lines[0].extent, 38.0, 1e-6);
+    EXPECT_EQ(lines[1].length(), 10);
+    EXPECT_EQ(lines[2].length(), 10);
+    // Gaps wider than maxGap stay apart.
+    EXPECT_EQ(chainCollinearLines(traceLines(e), 5.0, 3.0, 20.0, 3.0).size(), 5u);
+}
+
 TEST(Detect, SyntheticFaceRecallAndPrecision) {
     // 3 exposures x 2 noise levels; every furrow must be covered, regions must lie on furrows.
-    for (double exposure : {0.5, 1.0, 2.0})
-        for (double noise : {0.0, 3.0}) {
-            test::SyntheticFaceOptions so;
-            so.exposure = exposure;
-            so.noiseSigma = noise;
-            const auto f = test::makeSyntheticFace(so);
-            const DetectResult r = detectWrinkleRegions(f.image, f.landmarks);
-            const DetectionScore s = scoreDetection(r, test::truthOf(f), f.furrowMask);
-            SCOPED_TRACE("exposure " + std::to_string(exposure) + " noise " + std::to_string(noise) + ": " + s.report() +
-                         " | " + r.report());
-            EXPECT_GE(s.recall, 0.9);
-            EXPECT_GE(s.precision, 0.6);
-            // Measured at noise 3, exposure 0.5 / 1 / 2: 0.842 / 0.883 / 0.961 (0.935 / 0.945 /
-            // 0.97 before, with epsilon factor 3.0 and no fragment chaining; both were
-            // changed for the face-lab recall target of issue 5).
-            EXPECT_GE(s.maskPrecision, noise > 0 ? 0.8 : 0.9);
-            EXPECT_TRUE(r.reason.empty());
-        }
+    for (const auto& c : test::scoreSyntheticFaces()) {
+        const double noise = c.noise;
+        const DetectionScore& s = c.score;
+        const DetectResult& r = c.result;
+        SCOPED_TRACE("exposure " + std::to_string(c.exposure) + " noise " + std::to_string(noise) + ": " + s.report() + " | " +
+                     r.report());
+        EXPECT_GE(s.recall, 0.9);
+        EXPECT_GE(s.precision, 0.6);
+        // Measured at noise 3, exposure 0.5 / 1 / 2: 0.842 / 0.883 / 0.961 (0.935 / 0.945 /
+        // 0.973 with epsilon factor 3.0 and no fragment chaining; both were changed
+        // for the face-lab recall target of issue 5).
+        EXPECT_GE(s.maskPrecision, noise > 0 ? 0.8 : 0.9);
+        EXPECT_TRUE(r.reason.empty());
+    }
 }
 
 TEST(Detect, FeatureLinesAreRemoved) {

@@ -298,16 +298,8 @@ int main(int argc, char** argv) {
                 (ours.precision / ours.n) / (base.precision / base.n));
 
     // The unit test's synthetic faces (tests/detect_fixtures.hpp): 3 exposures x 2 noise levels.
-    for (double exposure : {0.5, 1.0, 2.0})
-        for (double noise : {0.0, 3.0}) {
-            test::SyntheticFaceOptions so;
-            so.exposure = exposure;
-            so.noiseSigma = noise;
-            const auto f = test::makeSyntheticFace(so);
-            const DetectResult r = detectWrinkleRegions(f.image, f.landmarks, defaults);
-            const DetectionScore s = scoreDetection(r, test::truthOf(f), f.furrowMask);
-            std::printf("synthetic face exposure %.1f noise %.0f: %s\n", exposure, noise, s.report().c_str());
-        }
+    for (const auto& c : test::scoreSyntheticFaces(defaults))
+        std::printf("synthetic face exposure %.1f noise %.0f: %s\n", c.exposure, c.noise, c.score.report().c_str());
     std::printf("\n");
     if (!timing) return 0;
     // Timing: landmarks (dlib HOG + shape predictor) vs the rest of detection.
