@@ -222,7 +222,9 @@ int main(int argc, char** argv) {
     bool timing = true;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        // Option overrides for sweeps: --smooth S --eps-factor F --hysteresis H --min-length-face L --cluster-face C
+        // Option overrides for sweeps (DetectOptions fields): --smooth --eps-factor --hysteresis --min-length-face
+        // --cluster-face --cluster-angle --local-face --local-min --min-contrast --faint-elongation --chain-gap
+        // --chain-min --chain-angle; --no-timing skips the dlib timing
         auto num = [&](double& v) {
             if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
             v = std::atof(argv[++i]);
@@ -254,11 +256,16 @@ int main(int argc, char** argv) {
     DetectOptions paper;  // library defaults with the paper's single threshold (no hysteresis)
     paper.edges.hysteresis = 1.0;
     std::printf("# detect_bench: %d face-lab cases (built-in face, 960x720, ~2.8 px/mm)\n", cases);
-    std::printf("defaults: eps = %.1f x 1.4826 MAD(gradients) (floor %.4f), smooth sigma %.1f px, hysteresis %.2f, "
-                "min line %.2f x face width, cluster %.2f x face width and %.0f deg, margin %.3f x face width, neighbourhood %d px\n",
-                defaults.edges.epsilonSpreadFactor, defaults.edges.epsilonFloor, defaults.edges.smoothSigma,
-                defaults.edges.hysteresis, defaults.minLineLengthFace, defaults.clusterDistanceFace, defaults.clusterMaxAngleDeg, defaults.regionMarginFace,
-                defaults.neighbourhood);
+    const DetectOptions& d = defaults;
+    std::printf("defaults: eps = %.2f x 1.4826 MAD(gradients) (floor %.4f), local in tiles of %.2f x face width (>= %.1f x "
+                "the global spread; 0 = global), smooth sigma %.1f px, hysteresis %.2f, min line %.2f x face width, "
+                "fragments chained over gaps <= %.3f x face width (pieces >= %.1f x min line, within %.0f deg, %.0f px), "
+                "faint line: contrast < %.2f and elongation < %.1f, cluster %.2f x face width and %.0f deg, margin %.3f x "
+                "face width, neighbourhood %d px\n",
+                d.edges.epsilonSpreadFactor, d.edges.epsilonFloor, d.localWindowFace, d.edges.localMinShare, d.edges.smoothSigma,
+                d.edges.hysteresis, d.minLineLengthFace, d.chainGapFace, d.chainMinShare, d.chainMaxAngleDeg, d.chainMaxOffset,
+                d.minLineContrast, d.faintElongation, d.clusterDistanceFace, d.clusterMaxAngleDeg, d.regionMarginFace,
+                d.neighbourhood);
     std::printf("recall: a wrinkle (effective depth >= 0.1 mm) is found when >= 50%% of its visible centre line is inside "
                 "auto regions; precision: share of auto-region area on wrinkle boxes grown by 5 px; mask precision: share "
                 "of the wrinkle mask within 7 px of furrow pixels\n\n");
