@@ -136,6 +136,8 @@ TEST(WrinkleSynthCli, DetectWithMeshLandmarksWritesRegionsMaskAndOverlay) {
     const nlohmann::json j = readJson((out / "regions.json").string());
     EXPECT_GT(j["regions"].size(), 0u) << j.dump();
     EXPECT_EQ(j["landmarks"]["source"], "mesh");
+    EXPECT_GT(j["local_epsilon_window"].get<double>(), 0.0);
+    EXPECT_GT(j["chain_gap"].get<double>(), 0.0);
     const cv::Mat photo = readColorImage(f.photo), overlay = readColorImage((out / "overlay.png").string());
     const cv::Mat mask = readGrayImage((out / "wrinkle_mask.png").string());
     EXPECT_EQ(overlay.size(), photo.size());

@@ -30,6 +30,10 @@ nlohmann::json toJson(const DetectResult& r) {
     j["min_line_length"] = r.minLineLengthUsed;
     j["cluster_distance"] = r.clusterDistanceUsed;
     j["region_margin"] = r.regionMarginUsed;
+    j["local_epsilon_window"] = r.localWindowUsed;
+    j["chain_gap"] = r.chainGapUsed;
+    j["min_line_contrast"] = r.minLineContrastUsed;
+    j["cluster_max_angle_deg"] = r.clusterMaxAngleUsed;
     j["wrinkle_mask_pixels"] = r.wrinkleMask.empty() ? 0 : cv::countNonZero(r.wrinkleMask);
     j["reason"] = r.reason;
     j["seconds"] = r.seconds;

@@ -162,6 +162,8 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     // Spread from the face only (not the user boxes), then the rule over the search area.
     EdgePointOptions eo = o.edges;
     if (eo.localWindow <= 0 && o.localWindowFace > 0 && haveFace) eo.localWindow = o.localWindowFace * fw;
+    res.minLineContrastUsed = o.minLineContrast;
+    res.clusterMaxAngleUsed = o.clusterMaxAngleDeg;
     if (eo.epsilon <= 0 && !spreadArea.empty() && !userBoxes.empty() && haveFace) {
         const EdgePointResult probe = detectEdgePoints(lum, eo, spreadArea);
         eo.epsilon = probe.epsilon;
@@ -170,10 +172,13 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
     } else {
         res.edges = detectEdgePoints(lum, eo, searchArea);
     }
+    // With user boxes the epsilon comes from the face alone and is one number (no local map).
+    res.localWindowUsed = res.edges.epsilonMap.empty() ? 0.0 : eo.localWindow;
     reportProgress(progress, "detect: lines", 0.5);
 
     // Lines, then removal of short ones, excluded pixels and facial features (clipped).
     std::vector<EdgeLine> lines = traceLines(res.edges.edges, res.edges.strength);
+    res.chainGapUsed = o.chainGapFace > 0 ? o.chainGapFace * fw : 0.0;
     if (o.chainGapFace > 0)
         lines = chainCollinearLines(std::move(lines), std::max(3.0, o.chainMinShare * res.minLineLengthUsed), o.chainGapFace * fw,
                                     o.chainMaxAngleDeg, o.chainMaxOffset, res.edges.strength);

@@ -16,7 +16,8 @@ namespace wrinkle {
 /// {"image": {"width","height"}, "regions": [{"x","y","width","height","source",
 /// "lines","pixels","mean_strength","orientation_deg","longest_line"}], "epsilon",
 /// "gradient_spread", "edge_points", "lines_kept", "lines_removed" {by reason},
-/// "min_line_length", "cluster_distance", "region_margin", "reason", "landmarks"}.
+/// "min_line_length", "cluster_distance", "region_margin", "local_epsilon_window",
+/// "chain_gap", "min_line_contrast", "cluster_max_angle_deg", "reason", "landmarks"}.
 nlohmann::json toJson(const DetectResult& result);
 
 /// Writes toJson(result) plus a provenance block (tool name) atomically.

@@ -87,6 +87,9 @@ struct DetectResult {
     cv::Size imageSize;
     int minLineLengthUsed = 0;
     double clusterDistanceUsed = 0, regionMarginUsed = 0;
+    double localWindowUsed = 0;      ///< px tile of the local epsilon (0 = one epsilon)
+    double chainGapUsed = 0;         ///< px gap over which collinear fragments were joined (0 = none)
+    double minLineContrastUsed = 0, clusterMaxAngleUsed = 0;  ///< as in DetectOptions
     std::string reason;                   ///< why there are no automatic regions ("" when there are)
     double seconds = 0;                   ///< wall time of the detection (landmarks excluded)
 
