@@ -1,7 +1,10 @@
 // Files of the wrinkle-synth pipeline: staged, then moved into place together.
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
@@ -29,8 +32,89 @@ cv::Mat label(cv::Mat img, const std::string& text) {
     return img;
 }
 
+/// The close-up window: centred on the largest user box (the person said "wrinkles
+/// here"), else on the region with the most kept-line pixels, at
+/// least 0.3 face widths (or a third of the image without landmarks) and 1.6x the
+/// region, clipped to the image. Empty when there is no region.
+cv::Rect closeUpBox(const WrinkleSynthResult& r, cv::Size image) {
+    const DetectedRegion* best = nullptr;
+    for (const auto& g : r.detect.regions)
+        if (g.source == "user" && (!best || g.box.area() > best->box.area())) best = &g;
+    if (!best)
+        for (const auto& g : r.detect.regions)
+            if (!best || g.pixels > best->pixels) best = &g;
+    if (!best || best->box.area() == 0) return {};
+    const double face = r.detect.landmarks.found() ? r.detect.landmarks.faceWidth() : image.width / 3.0;
+    const double side = std::max({0.3 * face, 1.6 * best->box.width, 1.6 * best->box.height, 16.0});
+    const cv::Point2d c(best->box.x + best->box.width / 2.0, best->box.y + best->box.height / 2.0);
+    const cv::Rect box(int(std::lround(c.x - side / 2)), int(std::lround(c.y - side / 2)), int(std::lround(side)),
+                       int(std::lround(side)));
+    return box & cv::Rect(0, 0, image.width, image.height);
+}
+
+/// Height (mm) as blue (negative) - white (0) - red (positive), saturating at +-range.
+cv::Mat colourHeight(const cv::Mat& h, double range) {
+    cv::Mat out(h.size(), CV_8UC3);
+    for (int y = 0; y < h.rows; ++y)
+        for (int x = 0; x < h.cols; ++x) {
+            const double t = std::clamp(h.at<float>(y, x) / range, -1.0, 1.0);
+            const auto fade = cv::saturate_cast<uchar>(255.0 * (1.0 - std::abs(t)));
+            out.at<cv::Vec3b>(y, x) = t >= 0 ? cv::Vec3b(fade, fade, 255) : cv::Vec3b(255, fade, fade);
+        }
+    return out;
+}
+
+/// Camera mapping: the close-up window rendered at `scale` x the photo's resolution
+/// (the camera's intrinsics cropped and scaled) under a raking light from above, which
+/// shows furrows a tenth of a millimetre deep that the face-sized views are too coarse
+/// to show (a portrait's pixel is about 0.5 mm of skin). Two rows: the photo and the
+/// synthesized height; the mesh before and after, same light.
+cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width) {
+    const cv::Rect box = closeUpBox(r, in.image.size());
+    if (box.area() == 0 || r.heightMm.empty()) return {};
+    const int tile = width / 2;
+    const double scale = double(tile) / std::max(box.width, box.height);
+    Camera cam = in.mapping.camera;
+    Intrinsics& k = cam.intrinsics;
+    k.fx *= scale;
+    k.fy *= scale;
+    k.cx = (k.cx - box.x) * scale + (scale - 1.0) / 2.0;  // pixel centres stay pixel centres
+    k.cy = (k.cy - box.y) * scale + (scale - 1.0) / 2.0;
+    k.width = std::max(1, int(std::lround(box.width * scale)));
+    k.height = std::max(1, int(std::lround(box.height * scale)));
+    RenderOptions ro;
+    ro.metresPerUnit = r.displace.mmPerUnit / 1000.0;
+    ro.specular = 0.02;
+    ro.ambient = 0.25;
+    ro.lights = {DirectionalLight{Eigen::Vector3d(-0.25, -0.8, -0.55), 0.8}};
+    const RenderResult b = render(in.mesh, cam, ro);
+    const RenderResult a = render(r.displace.mesh, cam, ro);
+    const cv::Size sz(k.width, k.height);
+    cv::Mat photo = in.image(box).clone();
+    if (photo.channels() == 1) cv::cvtColor(photo, photo, cv::COLOR_GRAY2BGR);
+    cv::resize(photo, photo, sz, 0, 0, cv::INTER_CUBIC);
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(r.heightMm(box), &lo, &hi);
+    const double range = std::max({std::abs(lo), std::abs(hi), 1e-3});
+    cv::Mat height;
+    cv::resize(colourHeight(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
+    char heightText[64];
+    std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm", range);
+    auto pad = [&](cv::Mat m) {  // to tile x tile (the window may be clipped to a non-square)
+        cv::Mat t(tile, tile, CV_8UC3, cv::Scalar(36, 30, 28));
+        m(cv::Rect(0, 0, std::min(m.cols, tile), std::min(m.rows, tile))).copyTo(t(cv::Rect(0, 0, std::min(m.cols, tile), std::min(m.rows, tile))));
+        return t;
+    };
+    cv::Mat top, bottom, out;
+    cv::hconcat(std::vector<cv::Mat>{label(pad(photo), "photo, close-up"), label(pad(height), heightText)}, top);
+    cv::hconcat(std::vector<cv::Mat>{label(pad(b.rgb), "before, raking light"), label(pad(a.rgb), "after, raking light")}, bottom);
+    cv::vconcat(top, bottom, out);
+    return out;
+}
+
 /// Before / after renders (same light, same view): modelling-frame views, and for a
-/// camera mapping the capture view beside the photo, cropped to the face.
+/// camera mapping the capture view beside the photo, cropped to the face, then a
+/// close-up of the strongest region (makeCloseUp).
 cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
     PreviewOptions po;
     po.title = "before";
@@ -58,7 +142,11 @@ cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
                s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     cv::Mat all;  // not in place: vconcat would release `out` while reading it
     cv::vconcat(out, row, all);
-    return all;
+    const cv::Mat close = makeCloseUp(r, in, all.cols);
+    if (close.empty()) return all;
+    cv::Mat withCloseUp;
+    cv::vconcat(all, close, withCloseUp);
+    return withCloseUp;
 }
 
 nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
