@@ -317,6 +317,34 @@ TEST(WrinkleSynthPipeline, KnownLightAndGivenWrinkleMask) {
     EXPECT_THROW(runWrinkleSynth(in, opt), InvalidInputError);
 }
 
+// Photo smoothing (photoSmoothMm) band-limits the gradients the exemplars are matched
+// to: the synthesized height loses fine detail (the face lab's furrows are fine, so its
+// score drops: wrinkle_synth_bench measures 0.770 -> 0.704 at 0.5 mm); out-of-range
+// values are refused.
+TEST(WrinkleSynthPipeline, PhotoSmoothingBandLimitsTheSynthesizedHeight) {
+    const test::FaceLabCase fc = test::makeFaceLabCase();
+    WrinkleSynthOptions opt = test::faceLabOptions();
+    const WrinkleSynthResult plain = runWrinkleSynth(fc.input, opt);
+    opt.photoSmoothMm = 1.0;
+    const WrinkleSynthResult smooth = runWrinkleSynth(fc.input, opt);
+    ASSERT_EQ(cv::countNonZero(plain.heightMm != 0), cv::countNonZero(smooth.heightMm != 0)) << "same regions";
+    // fine detail = height minus its 1.5 px blur, over the synthesized pixels
+    auto fineRms = [](const cv::Mat& h) {
+        cv::Mat b;
+        cv::GaussianBlur(h, b, cv::Size(), 1.5);
+        const cv::Mat d = h - b;
+        return std::sqrt(cv::mean(d.mul(d), h != 0)[0]);
+    };
+    std::cout << "fine-detail RMS: plain " << fineRms(plain.heightMm) << " mm, smoothed photo " << fineRms(smooth.heightMm)
+              << " mm\n";
+    EXPECT_LT(fineRms(smooth.heightMm), 0.8 * fineRms(plain.heightMm));
+    EXPECT_LE(smooth.displace.maxOutsideMm, 0.1);
+    for (const double bad : {-1.0, 25.0, std::nan("")}) {
+        opt.photoSmoothMm = bad;
+        EXPECT_THROW(runWrinkleSynth(fc.input, opt), InvalidInputError) << bad;
+    }
+}
+
 // Real data: a Lee Perry-Smith exemplar set (exemplar module, displacement-map route)
 // and the Biden portrait on the built-in face with a camera fitted to dlib's landmarks.
 // Writes the outputs (with preview.png) to $TMPDIR/wrinkle_test_biden_<pid>/.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <opencv2/imgproc.hpp>
 #include <sys/wait.h>
 
 #include "cli_support.hpp"
@@ -114,6 +115,17 @@ TEST(WrinkleSynthCli, RunsTheWholeStageAndWritesEveryOutput) {
     EXPECT_LE(rep["displace"]["max_outside_mm"].get<double>(), 0.1);
     EXPECT_TRUE(emptyOrAbsent(out / ".staging"));
     for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename().string().rfind(".staging", 0), std::string::npos);
+    // preview: two 560-px rows of views, the camera row, then the close-up (2 x 2 tiles of
+    // half the width); under its raking light the wrinkled mesh differs from the smooth one
+    const cv::Mat pv = readColorImage((out / "preview.png").string());
+    ASSERT_GE(pv.rows, 2 * 560 + pv.cols) << pv.cols << "x" << pv.rows;
+    const int t = pv.cols / 2;
+    cv::Mat before, after, diff;
+    cv::cvtColor(pv(cv::Rect(0, pv.rows - t, t, t)), before, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(pv(cv::Rect(t, pv.rows - t, t, t)), after, cv::COLOR_BGR2GRAY);
+    cv::absdiff(before(cv::Rect(0, 30, t, t - 30)), after(cv::Rect(0, 30, t, t - 30)), diff);  // below the labels
+    EXPECT_GT(cv::mean(diff)[0], 0.3) << "close-up before and after look the same";
+    EXPECT_GT(cv::countNonZero(diff > 8), t * t / 200) << "no visible furrow in the close-up";
 }
 
 TEST(WrinkleSynthCli, MismatchedImageAndCameraIsAClearErrorWithNoOutputs) {

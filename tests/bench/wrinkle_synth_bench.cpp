@@ -166,6 +166,11 @@ int main(int argc, char** argv) {
     WrinkleSynthOptions ns = test::faceLabOptions();
     ns.displace.smoothing.iterations = 0;
     vs.push_back({"no smoothing", ns});
+    for (const double mm : {0.5, 1.0}) {  // photo band-limited before its gradients (Biden needs ~1 mm)
+        WrinkleSynthOptions ps = test::faceLabOptions();
+        ps.photoSmoothMm = mm;
+        vs.push_back({mm == 0.5 ? "photo smoothing 0.5 mm" : "photo smoothing 1.0 mm", ps});
+    }
     double best0 = 1e9;
     for (const auto& v : vs) {
         double best = 1e9, bestCpu = 1e9;

@@ -83,6 +83,10 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--seed", f.options.synth.seed, "PatchMatch seed")->capture_default_str();
     a.add_option("--pitch", f.options.synth.inputMmPerPixel, "photo pitch on the skin (mm/px); 0 = from the mesh")
         ->capture_default_str();
+    a.add_option("--photo-smooth", f.options.photoSmoothMm,
+                 "Gaussian smoothing of the photo before its gradients, sigma in mm of skin (0 = off; real photos: "
+                 "pores and JPEG noise otherwise lead the matching)")
+        ->capture_default_str();
     // displacement (paper 3.3, last paragraph)
     a.add_option("--neighbourhood", f.options.displace.neighbourhoodPx, "wrinkle neighbourhood radius (px)")
         ->capture_default_str();

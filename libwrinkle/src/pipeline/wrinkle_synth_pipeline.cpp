@@ -167,6 +167,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     in.mesh.validate(what + ": mesh");
     opt.displace.validate();
     opt.synth.validate();
+    if (!std::isfinite(opt.photoSmoothMm) || opt.photoSmoothMm < 0 || opt.photoSmoothMm > 20)
+        throw InvalidInputError("photo smoothing must be in [0, 20] mm, got " + std::to_string(opt.photoSmoothMm));
     in.exemplars.validate(what + ": exemplar set");
     cv::Mat image = in.image;
     if (image.type() == CV_8UC1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
@@ -280,7 +282,13 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         SynthOptions sopt = opt.synth;
         if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
 
-        const cv::Mat gradient = gradientFromImage(image);
+        // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
+        cv::Mat smoothed = image;
+        if (opt.photoSmoothMm > 0 && res.mmPerPixel > 0) {
+            const double sigma = opt.photoSmoothMm / res.mmPerPixel;
+            if (sigma >= 0.2) cv::GaussianBlur(image, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+        }
+        const cv::Mat gradient = gradientFromImage(smoothed);
         LightMode mode = opt.light;
         if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
         Light cameraLight;
@@ -419,7 +427,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             cv::Mat h;  // height over the context
             if (j.flat.ok) {
                 // photo and mask onto the tangent plane, synthesis there, height back (bilinear)
-                if (lum.empty()) lum = luminance(image);
+                if (lum.empty()) lum = luminance(smoothed);
                 cv::Mat full = cv::Mat::zeros(size, CV_8U), flatLum, flatMask;
                 ctx.copyTo(full(j.context));
                 cv::warpAffine(lum, flatLum, j.flat.toFlat, j.flat.size, cv::INTER_CUBIC, cv::BORDER_REPLICATE);

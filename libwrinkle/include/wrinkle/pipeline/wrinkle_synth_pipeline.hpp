@@ -76,6 +76,12 @@ struct WrinkleSynthOptions {
     /// Camera: pixels off the rendered mesh or within this many px of its outline (the
     /// face's silhouette and the mesh border) are never wrinkle pixels (0 = off).
     int outlineMarginPx = 6;
+    /// Gaussian smoothing of the photo before its gradients are taken, sigma in mm of
+    /// skin (divided by the measured pitch; 0 = off). Beyond the paper: a real photo's
+    /// pores, hair and JPEG noise have gradients as strong as a forehead line's, so the
+    /// exemplar matching follows them and the height comes out as texture; band-limiting
+    /// the photo to the scale of a furrow (a few mm wide) lets the lines lead.
+    double photoSmoothMm = 0.0;
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
 };
 
