@@ -83,6 +83,14 @@ if [ -d "$out/exemplars_lps" ]; then run_synth _lps "$out/exemplars_lps" "Lee Pe
 if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
   stage detect_biden "salient wrinkle regions on the Biden portrait" "$tools/wrinkle-synth" detect \
     --image "$data/photos/biden.jpg" --out "$out/detect_biden"
+  # The whole stage on the portrait: no capture camera, so one is fitted to dlib's 68
+  # landmarks through the built-in face's landmark vertices; preview.png ends with a
+  # close-up of the strongest region under a raking light.
+  if [ -d "$out/exemplars_lps" ]; then
+    stage run_biden "Biden portrait -> wrinkled built-in face (fitted camera, Lee Perry-Smith exemplars)" \
+      "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" --mesh builtin --camera fit \
+      --exemplars "$out/exemplars_lps" --out "$out/run_biden" --preview
+  fi
 fi
 
 # Personalized rig (paper 4) from rendered RGB-D scan sets, then tracking (4.1).
