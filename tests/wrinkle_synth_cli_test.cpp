@@ -409,6 +409,32 @@ TEST(WrinkleSynthCli, KnownLightDirectionMustBeNonZero) {
     EXPECT_TRUE(emptyOrAbsent(out));
 }
 
+// --edge-smooth reaches the detector (fewer edge points on a smoother luminance);
+// --photo-smooth out of range is a one-line error with nothing written.
+TEST(WrinkleSynthCli, EdgeAndPhotoSmoothingFlags) {
+    const Files& f = files();
+    auto edgePoints = [](const std::string& out) {
+        const size_t at = out.find(" edge points");
+        if (at == std::string::npos) return -1L;
+        size_t from = out.rfind(' ', at - 1);
+        return std::stol(out.substr(from + 1, at - from - 1));
+    };
+    const ToolRun plain = run(common((f.dir / "out_edge1").string()) + " --camera " + f.camera);
+    const ToolRun smooth =
+        run(common((f.dir / "out_edge3").string()) + " --camera " + f.camera + " --edge-smooth 3 --photo-smooth 0.5");
+    ASSERT_EQ(plain.code, 0) << plain.err;
+    ASSERT_EQ(smooth.code, 0) << smooth.err;
+    const long a = edgePoints(plain.out), b = edgePoints(smooth.out);
+    ASSERT_GT(a, 0) << plain.out;
+    EXPECT_GE(b, 0) << smooth.out;
+    EXPECT_LT(b, a / 2) << "default " << a << ", --edge-smooth 3: " << b;
+    const fs::path out = f.dir / "out_bad_photo_smooth";
+    const ToolRun bad = run(common(out.string()) + " --camera " + f.camera + " --photo-smooth -1");
+    EXPECT_EQ(bad.code, 2) << bad.err;
+    EXPECT_NE(bad.err.find("photo smoothing must be in [0, 20] mm"), std::string::npos) << bad.err;
+    EXPECT_TRUE(emptyOrAbsent(out));
+}
+
 // Real data: the Biden portrait through the CLI with no camera (dlib landmarks, fitted
 // camera, built-in face) and the Lee Perry-Smith exemplar set made by wrinkle-extract
 // (the demo's command line). It runs, finds a region on the forehead and displaces it.

@@ -69,6 +69,9 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     // detection (paper 3.2)
     a.add_option("--eps-factor", f.options.detect.edges.epsilonSpreadFactor, "edge threshold factor x 1.4826 MAD")
         ->capture_default_str();
+    a.add_option("--edge-smooth", f.options.detect.edges.smoothSigma,
+                 "Gaussian smoothing of the luminance before edge detection (sigma, px; detect --smooth)")
+        ->capture_default_str();
     a.add_option("--min-length", f.options.detect.minLineLength, "drop shorter lines (px); 0 = relative")->capture_default_str();
     a.add_option("--cluster-distance", f.options.detect.clusterDistance, "line-set distance (px); 0 = relative")
         ->capture_default_str();
