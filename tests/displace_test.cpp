@@ -326,7 +326,10 @@ TEST(WrinkleSynthPipeline, PhotoSmoothingBandLimitsTheSynthesizedHeight) {
     WrinkleSynthOptions opt = test::faceLabOptions();
     const WrinkleSynthResult plain = runWrinkleSynth(fc.input, opt);
     opt.photoSmoothMm = 1.0;
+    const cv::Mat photoBefore = fc.input.image.clone();
     const WrinkleSynthResult smooth = runWrinkleSynth(fc.input, opt);
+    EXPECT_EQ(cv::norm(photoBefore, fc.input.image, cv::NORM_INF), 0.0) << "the caller's photo was changed";
+    EXPECT_EQ(smooth.light.light.direction, plain.light.light.direction) << "the light is estimated from the photo as it is";
     ASSERT_EQ(cv::countNonZero(plain.heightMm != 0), cv::countNonZero(smooth.heightMm != 0)) << "same regions";
     // fine detail = height minus its 1.5 px blur, over the synthesized pixels
     auto fineRms = [](const cv::Mat& h) {

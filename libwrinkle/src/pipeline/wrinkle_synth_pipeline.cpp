@@ -283,11 +283,11 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
 
         // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
-        cv::Mat smoothed = image;
-        if (opt.photoSmoothMm > 0 && res.mmPerPixel > 0) {
-            const double sigma = opt.photoSmoothMm / res.mmPerPixel;
-            if (sigma >= 0.2) cv::GaussianBlur(image, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-        }
+        // (a fresh buffer: `image` shares the caller's pixels, which must stay as they are)
+        cv::Mat smoothed;
+        const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
+        if (sigma >= 0.2) cv::GaussianBlur(image, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+        else smoothed = image;
         const cv::Mat gradient = gradientFromImage(smoothed);
         LightMode mode = opt.light;
         if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
