@@ -84,12 +84,18 @@ if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
   stage detect_biden "salient wrinkle regions on the Biden portrait" "$tools/wrinkle-synth" detect \
     --image "$data/photos/biden.jpg" --out "$out/detect_biden"
   # The whole stage on the portrait: no capture camera, so one is fitted to dlib's 68
-  # landmarks through the built-in face's landmark vertices; preview.png ends with a
-  # close-up of the strongest region under a raking light.
+  # landmarks through the face mesh's landmark vertices: the ICT neutral face (an adult's
+  # shape; the built-in face without it), with the real-photo smoothing flags (README).
+  # preview.png ends with a close-up of the strongest region under a raking light.
   if [ -d "$out/exemplars_lps" ]; then
-    stage run_biden "Biden portrait -> wrinkled built-in face (fitted camera, Lee Perry-Smith exemplars)" \
-      "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" --mesh builtin --camera fit \
-      --exemplars "$out/exemplars_lps" --out "$out/run_biden" --preview
+    face=(--mesh builtin)
+    if [ -f "$data/ict-facekit/generic_neutral_mesh.obj" ]; then
+      face=(--mesh "$data/ict-facekit/generic_neutral_mesh.obj" --units cm
+            --landmark-vertices "$data/ict-facekit/vertex_indices.json")
+    fi
+    stage run_biden "Biden portrait -> wrinkled face mesh (fitted camera, Lee Perry-Smith exemplars)" \
+      "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" "${face[@]}" --camera fit \
+      --edge-smooth 1.5 --photo-smooth 1 --exemplars "$out/exemplars_lps" --out "$out/run_biden" --preview
   fi
 fi
 

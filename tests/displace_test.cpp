@@ -319,7 +319,7 @@ TEST(WrinkleSynthPipeline, KnownLightAndGivenWrinkleMask) {
 
 // Photo smoothing (photoSmoothMm) band-limits the gradients the exemplars are matched
 // to: the synthesized height loses fine detail (the face lab's furrows are fine, so its
-// score drops: wrinkle_synth_bench measures 0.770 -> 0.704 at 0.5 mm); out-of-range
+// score drops: wrinkle_synth_bench measures 0.770 -> 0.691 at 0.5 mm, 0.467 at 1 mm); out-of-range
 // values are refused.
 TEST(WrinkleSynthPipeline, PhotoSmoothingBandLimitsTheSynthesizedHeight) {
     const test::FaceLabCase fc = test::makeFaceLabCase();

@@ -467,4 +467,63 @@ TEST(RealData, BidenThroughTheCliWithAFittedCamera) {
     EXPECT_GT(rep["displace"]["displaced_vertices"].get<int>(), 100);
     EXPECT_LE(rep["displace"]["max_outside_mm"].get<double>(), 0.1);
     std::printf("outputs in %s\n", out.string().c_str());
+    // "Lines where the photo has them": above the brows, the synthesized height re-shaded
+    // under the estimated light should look like the photo's band-passed luminance (blur
+    // 0.5 mm minus blur 3 mm of skin): shading varies as -(dh/dx lx + dh/dy ly) for a light
+    // (lx, ly, lz) in the camera frame (x right, y down, as the image).
+    const cv::Mat photoLum = [&] {
+        cv::Mat g, f;
+        cv::cvtColor(readColorImage(data + "/photos/biden.jpg"), g, cv::COLOR_BGR2GRAY);
+        g.convertTo(f, CV_32F, 1.0 / 255.0);
+        return f;
+    }();
+    auto reshadedCorrelation = [&](const fs::path& folder) {
+        const ExrImage h = readExr((folder / "height.exr").string(), {"h", "mask"});
+        const cv::Mat hm = h.channel("h");
+        const double pitch = readJson((folder / "report.json").string())["mm_per_pixel"].get<double>();
+        cv::Mat fine, coarse;
+        cv::GaussianBlur(photoLum, fine, cv::Size(), 0.5 / pitch);
+        cv::GaussianBlur(photoLum, coarse, cv::Size(), 3.0 / pitch);
+        const cv::Mat band = fine - coarse;
+        const nlohmann::json light = readJson((folder / "report.json").string())["light"]["direction"];
+        const double lx = light[0].get<double>(), ly = light[1].get<double>();
+        double sh = 0, sb = 0, shh = 0, sbb = 0, shb = 0;
+        long n = 0;
+        for (int y = 1; y + 1 < hm.rows && y < browY; ++y)
+            for (int x = 1; x + 1 < hm.cols; ++x) {
+                if (hm.at<float>(y, x) == 0) continue;
+                const double hx = 0.5 * (hm.at<float>(y, x + 1) - hm.at<float>(y, x - 1));
+                const double hy = 0.5 * (hm.at<float>(y + 1, x) - hm.at<float>(y - 1, x));
+                const double a = -(hx * lx + hy * ly);
+                const double b = band.at<float>(y, x);
+                sh += a, sb += b, shh += a * a, sbb += b * b, shb += a * b, ++n;
+            }
+        if (n < 2) return 0.0;
+        const double cov = shb / n - sh / n * sb / n, vh = shh / n - sh / n * sh / n, vb = sbb / n - sb / n * sb / n;
+        return vh > 0 && vb > 0 ? cov / std::sqrt(vh * vb) : 0.0;
+    };
+    const double builtin = reshadedCorrelation(out);
+    std::printf("forehead: re-shaded height vs the photo, built-in face, defaults: corr %.3f\n", builtin);
+    // The ICT neutral face (an adult's shape: camera fit 9.5 px instead of 15.7, a light
+    // estimate from the upper left at 41 deg instead of a grazing one) with the real-photo
+    // smoothing flags.
+    const std::string ict = data + "/ict-facekit/";
+    if (!fs::is_regular_file(ict + "generic_neutral_mesh.obj")) return;
+    auto runIct = [&](const std::string& name, const std::string& flags) {
+        const fs::path o = dir / name;
+        const ToolRun ri = run("--image " + data + "/photos/biden.jpg --mesh " + ict + "generic_neutral_mesh.obj --units cm " +
+                               "--landmark-vertices " + ict + "vertex_indices.json --camera fit --exemplars " +
+                               (dir / "exemplars").string() + " --out " + o.string() + " --preview" + flags);
+        std::printf("%s", ri.out.c_str());
+        EXPECT_EQ(ri.code, 0) << ri.out << ri.err;
+        return ri.code == 0 ? reshadedCorrelation(o) : 0.0;
+    };
+    const double ictDefaults = runIct("out_ict", "");
+    std::printf("forehead: re-shaded height vs the photo, ICT neutral, defaults: corr %.3f\n", ictDefaults);
+    const double ictSmooth = runIct("out_ict_smooth", " --edge-smooth 1.5 --photo-smooth 1");
+    std::printf("forehead: re-shaded height vs the photo, ICT neutral, --edge-smooth 1.5 --photo-smooth 1: corr %.3f\n",
+                ictSmooth);
+    // measured 0.755 (built-in face with defaults 0.603): the README's route for portraits
+    EXPECT_GE(ictSmooth, 0.65);
+    EXPECT_GT(ictSmooth, builtin);
 }
