@@ -6,7 +6,7 @@
 // every CLI that reads that kind of file run on it. Each refusal must be one line
 // on stderr naming the file, a documented exit code (2 bad input, 3 unreadable
 // file), and no output left behind. The table is printed and written to
-// <build>/bad_input_table.md.
+// <build>/bad_input_table/<test>.md (header: | input class | tool | exit | message |).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -114,12 +114,17 @@ std::string abridge(std::string s, size_t n = 110) {
     return s;
 }
 
+// One file per test (ctest runs each test in its own process, so one shared file would
+// keep only the last test's rows): <build>/bad_input_table/<Suite.Test>.md; the whole
+// table is `cat <build>/bad_input_table/*.md`.
 void tableLine(const std::string& line) {
-    static bool first = true;
-    const fs::path p = fs::path(WRINKLE_BUILD_DIR) / "bad_input_table.md";
-    std::ofstream os(p, first ? std::ios::trunc : std::ios::app);
-    if (first) os << "| input class | tool | exit | message (abridged) |\n| --- | --- | --- | --- |\n";
-    first = false;
+    static std::set<std::string> started;
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "rows";
+    const fs::path dir = fs::path(WRINKLE_BUILD_DIR) / "bad_input_table";
+    fs::create_directories(dir);
+    const bool first = started.insert(name).second;
+    std::ofstream os(dir / (name + ".md"), first ? std::ios::trunc : std::ios::app);
     os << line << "\n";
     std::printf("%s\n", line.c_str());
 }
