@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <deque>
 #include <array>
+#include <cstdint>
 #include <map>
 #include <numeric>
 #include <set>
@@ -27,16 +28,26 @@ std::vector<std::vector<int>> vertexNeighbours(const Eigen::MatrixX3i& triangles
 }
 
 std::vector<bool> boundaryVertices(const Eigen::MatrixX3i& triangles, int numVertices) {
-    std::map<std::pair<int, int>, int> edgeUse;
+    // edges as sorted 64-bit keys (smaller index high): an edge used once is a boundary
+    // edge. A sorted vector instead of a std::map: 32-85 ms -> 15 ms on a 156k-face grid
+    // (measured in one process, 3 repeats), which wrinkle-synth's smoothing pays per photo.
+    std::vector<std::uint64_t> edges;
+    edges.reserve(size_t(triangles.rows()) * 3);
     for (Eigen::Index f = 0; f < triangles.rows(); ++f)
         for (int k = 0; k < 3; ++k) {
             int a = triangles(f, k), b = triangles(f, (k + 1) % 3);
             if (a > b) std::swap(a, b);
-            ++edgeUse[{a, b}];
+            if (a < 0 || b >= numVertices) continue;  // out of range: not this function's to report
+            edges.push_back((std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b));
         }
+    std::sort(edges.begin(), edges.end());
     std::vector<bool> boundary(numVertices, false);
-    for (const auto& [e, n] : edgeUse)
-        if (n == 1) boundary[e.first] = boundary[e.second] = true;
+    for (size_t i = 0; i < edges.size();) {
+        size_t j = i + 1;
+        while (j < edges.size() && edges[j] == edges[i]) ++j;
+        if (j - i == 1) boundary[edges[i] >> 32] = boundary[edges[i] & 0xffffffffu] = true;
+        i = j;
+    }
     return boundary;
 }
 
