@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/render/height_colours.hpp"
 #include "wrinkle/render/kinect_noise.hpp"
 #include "wrinkle/render/preview.hpp"
 #include "wrinkle/render/renderer.hpp"
@@ -326,4 +328,21 @@ TEST(KinectNoise, RgbExposureAndNoise) {
     EXPECT_NEAR(mean[2], 100, 0.3);
     EXPECT_NEAR(sd[1], 2.0, 0.2);
     EXPECT_THROW(applyRgbNoise(cv::Mat(4, 4, CV_32F), o, 1), InvalidInputError);
+}
+
+// The shared height colour map: grey at 0, blue at -range (furrow), red at +range and
+// beyond (ridge, saturated), NaN drawn as 0; bad input refused.
+TEST(HeightColours, GreyBlueRedAndSaturation) {
+    cv::Mat h = (cv::Mat_<float>(1, 5) << 0.f, -0.2f, 0.2f, 0.8f, std::numeric_limits<float>::quiet_NaN());
+    const cv::Mat c = heightColours(h, 0.2);
+    ASSERT_EQ(c.type(), CV_8UC3);
+    EXPECT_EQ(c.at<cv::Vec3b>(0, 0), cv::Vec3b(200, 200, 200));
+    EXPECT_EQ(c.at<cv::Vec3b>(0, 1), cv::Vec3b(160, 40, 10));
+    EXPECT_EQ(c.at<cv::Vec3b>(0, 2), cv::Vec3b(20, 30, 200));
+    EXPECT_EQ(c.at<cv::Vec3b>(0, 3), cv::Vec3b(20, 30, 200));
+    EXPECT_EQ(c.at<cv::Vec3b>(0, 4), cv::Vec3b(200, 200, 200));
+    const cv::Mat half = heightColours(cv::Mat(1, 1, CV_32F, cv::Scalar(-0.1)), 0.2);
+    EXPECT_EQ(half.at<cv::Vec3b>(0, 0), cv::Vec3b(180, 120, 105));
+    EXPECT_THROW(heightColours(cv::Mat(2, 2, CV_8U, cv::Scalar(0)), 1.0), InvalidInputError);
+    EXPECT_THROW(heightColours(h, 0.0), InvalidInputError);
 }

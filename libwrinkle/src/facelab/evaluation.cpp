@@ -1,6 +1,7 @@
 // Ground-truth scoring of pipeline outputs on face-lab cases (see evaluation.hpp).
 #include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
+#include "wrinkle/render/height_colours.hpp"
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -188,19 +189,7 @@ cv::Mat heightComparisonPicture(const cv::Mat& photo, const cv::Mat& trueMm, con
         for (int x = crop.x; x < crop.br().x; ++x)
             if (const float h = trueMm.at<float>(y, x); h != 0 && std::isfinite(h)) mags.push_back(std::abs(h));
     const double range = std::max(1e-3, percentile(mags, 0.995));
-    auto colour = [&](const cv::Mat& h) {
-        cv::Mat out(crop.size(), CV_8UC3);
-        for (int y = 0; y < crop.height; ++y)
-            for (int x = 0; x < crop.width; ++x) {
-                const float v = h.at<float>(y + crop.y, x + crop.x);
-                const double t = std::isfinite(v) ? std::clamp(double(v) / range, -1.0, 1.0) : 0.0;
-                const cv::Vec3d grey(200, 200, 200), blue(160, 40, 10), red(20, 30, 200);  // BGR
-                const cv::Vec3d c = t < 0 ? grey * (1 + t) + blue * (-t) : grey * (1 - t) + red * t;
-                out.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]),
-                                                    cv::saturate_cast<uchar>(c[2]));
-            }
-        return out;
-    };
+    auto colour = [&](const cv::Mat& h) { return heightColours(h(crop), range); };
     const double s = double(tileHeight) / crop.height;
     const cv::Size tile(std::max(1, int(std::lround(crop.width * s))), tileHeight);
     auto labelled = [&](cv::Mat img, const std::string& text) {

@@ -17,6 +17,7 @@
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
+#include "wrinkle/render/height_colours.hpp"
 #include "wrinkle/render/preview.hpp"
 #include "wrinkle/render/renderer.hpp"
 
@@ -52,18 +53,6 @@ cv::Rect closeUpBox(const WrinkleSynthResult& r, cv::Size image) {
     return box & cv::Rect(0, 0, image.width, image.height);
 }
 
-/// Height (mm) as blue (negative) - white (0) - red (positive), saturating at +-range.
-cv::Mat colourHeight(const cv::Mat& h, double range) {
-    cv::Mat out(h.size(), CV_8UC3);
-    for (int y = 0; y < h.rows; ++y)
-        for (int x = 0; x < h.cols; ++x) {
-            const double t = std::clamp(h.at<float>(y, x) / range, -1.0, 1.0);
-            const auto fade = cv::saturate_cast<uchar>(255.0 * (1.0 - std::abs(t)));
-            out.at<cv::Vec3b>(y, x) = t >= 0 ? cv::Vec3b(fade, fade, 255) : cv::Vec3b(255, fade, fade);
-        }
-    return out;
-}
-
 /// Camera mapping: the close-up window rendered at `scale` x the photo's resolution
 /// (the camera's intrinsics cropped and scaled) under a raking light from above, which
 /// shows furrows a tenth of a millimetre deep that the face-sized views are too coarse
@@ -97,12 +86,13 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
     cv::minMaxLoc(r.heightMm(box), &lo, &hi);
     const double range = std::max({std::abs(lo), std::abs(hi), 1e-3});
     cv::Mat height;
-    cv::resize(colourHeight(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
+    cv::resize(heightColours(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
     char heightText[64];
     std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm", range);
-    auto pad = [&](cv::Mat m) {  // to tile x tile (the window may be clipped to a non-square)
+    auto pad = [&](const cv::Mat& m) {  // to tile x tile (the window may be clipped to a non-square)
         cv::Mat t(tile, tile, CV_8UC3, cv::Scalar(36, 30, 28));
-        m(cv::Rect(0, 0, std::min(m.cols, tile), std::min(m.rows, tile))).copyTo(t(cv::Rect(0, 0, std::min(m.cols, tile), std::min(m.rows, tile))));
+        const cv::Rect part(0, 0, std::min(m.cols, tile), std::min(m.rows, tile));
+        m(part).copyTo(t(part));
         return t;
     };
     cv::Mat top, bottom, out;
