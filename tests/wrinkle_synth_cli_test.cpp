@@ -480,13 +480,13 @@ TEST(RealData, BidenThroughTheCliWithAFittedCamera) {
     auto reshadedCorrelation = [&](const fs::path& folder) {
         const ExrImage h = readExr((folder / "height.exr").string(), {"h", "mask"});
         const cv::Mat hm = h.channel("h");
-        const double pitch = readJson((folder / "report.json").string())["mm_per_pixel"].get<double>();
+        const nlohmann::json report = readJson((folder / "report.json").string());
+        const double pitch = report["mm_per_pixel"].get<double>();
         cv::Mat fine, coarse;
         cv::GaussianBlur(photoLum, fine, cv::Size(), 0.5 / pitch);
         cv::GaussianBlur(photoLum, coarse, cv::Size(), 3.0 / pitch);
         const cv::Mat band = fine - coarse;
-        const nlohmann::json light = readJson((folder / "report.json").string())["light"]["direction"];
-        const double lx = light[0].get<double>(), ly = light[1].get<double>();
+        const double lx = report["light"]["direction"][0].get<double>(), ly = report["light"]["direction"][1].get<double>();
         double sh = 0, sb = 0, shh = 0, sbb = 0, shb = 0;
         long n = 0;
         for (int y = 1; y + 1 < hm.rows && y < browY; ++y)
