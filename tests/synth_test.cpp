@@ -292,6 +292,51 @@ TEST(Light, RelitExemplarGradientIsShadedHeightGradient) {
     EXPECT_NEAR(flat.at<float>(4, 4), 1.0f, 1e-6);  // facing the light: ambient + diffuse = 1
 }
 
+TEST(Synthesize, RunUnderALightReformsTheRelitGradients) {
+    const SmallCase c = smallCase();
+    SynthOptions o;  // relit, no light given: each run names its light
+    const Light a = lightFromAngles(-60, 45), b = lightFromAngles(30, 60, 0.25);
+    const cv::Mat photo = gradientFromImage(shadeHeight(c.truth, 0.25, b));
+    Synthesizer s(c.set, o);
+    const SynthResult underA = s.run(photo, {}, a);
+    const SynthResult underB = s.run(photo, {}, b);  // light changed: gradients re-formed in place
+    EXPECT_EQ(underB.light.method, "given");
+    EXPECT_GT(cv::norm(underA.height, underB.height, cv::NORM_INF), 0.0);
+    SynthOptions fresh = o;
+    fresh.hasLight = true;
+    fresh.light = b;
+    const SynthResult direct = synthesize(photo, {}, c.set, fresh);
+    EXPECT_EQ(cv::norm(direct.height, underB.height, cv::NORM_INF), 0.0) << "the light before must leave no trace";
+    // The linear re-forming (no attached shadow at 60 deg over these slopes) against the
+    // direct relighting of every exemplar (shadeHeight + Sobel), with the engine's own
+    // post-steps off so that only the exemplar gradients differ; and a grazing light
+    // (8 deg), under which furrow walls face away: those exemplars take the direct way.
+    for (const Light& l : {b, lightFromAngles(120, 8, 0.3)}) {
+        SynthOptions plain = o;
+        plain.restoreSpread = false;
+        plain.fitGradients = false;
+        const cv::Mat g = gradientFromImage(shadeHeight(c.truth, 0.25, l));
+        Synthesizer relit(c.set, plain);
+        const SynthResult viaBasis = relit.run(g, {}, l);
+        plain.exemplarGradients = ExemplarGradients::Texture;
+        const SynthResult viaSet = synthesize(g, {}, relightExemplarSet(c.set, l), plain);
+        EXPECT_GT(skin::score(viaBasis.height, viaSet.height).correlation, 0.999) << l.direction.transpose();
+        const double same = cv::countNonZero(viaBasis.matchExemplar == viaSet.matchExemplar) / double(g.total());
+        EXPECT_GT(same, 0.98) << l.direction.transpose();
+    }
+    // a light only means something to a relit synthesizer, and must be a light
+    SynthOptions tex = o;
+    tex.exemplarGradients = ExemplarGradients::Texture;
+    Synthesizer texture(c.set, tex);
+    EXPECT_THROW(texture.run(photo, {}, a), InvalidInputError);
+    Light bad = a;
+    bad.direction.setZero();
+    EXPECT_THROW(s.run(photo, {}, bad), InvalidInputError);
+    bad = a;
+    bad.ambient = 1.0;
+    EXPECT_THROW(s.run(photo, {}, bad), InvalidInputError);
+}
+
 TEST(Synthesize, KnnTablesAreCachedBesideTheSet) {
     SmallCase c = smallCase();
     const auto dir = test::tempDir("knncache");

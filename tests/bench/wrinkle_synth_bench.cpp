@@ -2,11 +2,13 @@
 // 640x480 face-lab photo and a 10k-vertex built-in face mesh: per-stage times, the
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
+// Usage: wrinkle_synth_bench [REPEATS] [--default-only]
 #include <algorithm>
 #include <vector>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 
 #include <opencv2/imgproc.hpp>
@@ -133,7 +135,12 @@ void lossChain(const test::FaceLabCase& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const int repeats = argc > 1 ? std::atoi(argv[1]) : 3;
+    int repeats = 3;
+    bool defaultOnly = false;  // --default-only: the default variant alone, no loss chain (profiling, quick timing)
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--default-only")) defaultOnly = true;
+        else repeats = std::max(1, std::atoi(argv[i]));
+    }
     test::FaceLabCaseOptions co;
     co.width = 640;
     co.height = 480;
@@ -171,6 +178,7 @@ int main(int argc, char** argv) {
         ps.photoSmoothMm = mm;
         vs.push_back({mm == 0.5 ? "photo smoothing 0.5 mm" : "photo smoothing 1.0 mm", ps});
     }
+    if (defaultOnly) vs.resize(1);
     double best0 = 1e9;
     for (const auto& v : vs) {
         double best = 1e9, bestCpu = 1e9;
@@ -193,6 +201,6 @@ int main(int argc, char** argv) {
     }
     std::printf("target: total < 1 s on 2 cores (paper: about 10 s); best default %.3f s -> %s\n", best0,
                 best0 < 1.0 ? "met" : "NOT met");
-    lossChain(c);
+    if (!defaultOnly) lossChain(c);
     return 0;
 }

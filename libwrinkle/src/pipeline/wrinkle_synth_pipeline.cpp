@@ -375,9 +375,10 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             const cv::Rect all = cv::boundingRect(hood);
             jobs.push_back({all, l, mode != LightMode::Exemplar, TangentWarp{}, all});
         }
-        // relit exemplar sets are shared by regions with nearly the same light (lightBinDeg bins)
-        std::map<std::tuple<int, int, int>, std::unique_ptr<Synthesizer>> synths;
-        std::unique_ptr<Synthesizer> plain;
+        // one relit synthesizer for all regions: a new light re-forms its relit gradients (a pass
+        // over the texels); regions with nearly the same light (lightBinDeg bins) share the bin's light
+        std::map<std::tuple<int, int, int>, Light> binLights;
+        std::unique_ptr<Synthesizer> plain, relitSyn;
         cv::Mat assigned = cv::Mat::zeros(size, CV_8U);
         // heights blended where tiles' margins overlap: weight 1 in a job's box, falling
         // linearly over its margin, so a furrow crossing a tile border has no step
@@ -391,6 +392,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             if (cv::countNonZero(m) == 0) continue;
             assigned(j.box) |= m;
             Synthesizer* syn = nullptr;
+            const Light* jobLight = nullptr;  // relit with a camera: the light of the job's bin
             SynthOptions so = sopt;
             if (!j.relit) {
                 so.exemplarGradients = ExemplarGradients::Texture;  // the exemplars' own (texture) gradients
@@ -398,8 +400,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 syn = plain.get();
             } else {
                 so.exemplarGradients = ExemplarGradients::Relit;
-                so.hasLight = camera;  // UV: estimated from the gradients by the synth module
-                so.light = j.light;
+                so.hasLight = false;  // camera: the bin's light per run; UV: estimated from the gradients
                 so.cacheKnn = false;
                 so.enrichmentK = opt.relitEnrichmentK;
                 // bins of the direction's tangential part (about lightBinDeg of arc): lights near the
@@ -408,9 +409,9 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 const auto key = std::make_tuple(int(std::lround(j.light.direction.x() / q)),
                                                  int(std::lround(j.light.direction.y() / q)),
                                                  int(std::lround(j.light.ambient * 20)));
-                auto& slot = synths[key];
-                if (!slot) slot = std::make_unique<Synthesizer>(in.exemplars, so);
-                syn = slot.get();
+                if (camera) jobLight = &binLights.emplace(key, j.light).first->second;
+                if (!relitSyn) relitSyn = std::make_unique<Synthesizer>(in.exemplars, so);
+                syn = relitSyn.get();
             }
             reportProgress(progress, "synthesize", 0.3 + 0.5 * double(i) / double(jobs.size()));
             const auto tr = Clock::now();
@@ -433,14 +434,17 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 cv::warpAffine(lum, flatLum, j.flat.toFlat, j.flat.size, cv::INTER_CUBIC, cv::BORDER_REPLICATE);
                 cv::warpAffine(full, flatMask, j.flat.toFlat, j.flat.size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
                 cv::dilate(flatMask, flatMask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
-                const SynthResult sr = syn->run(gradientFromImage(flatLum), flatMask, sub);
+                const cv::Mat flatGradient = gradientFromImage(flatLum);
+                const SynthResult sr = jobLight ? syn->run(flatGradient, flatMask, *jobLight, sub)
+                                                : syn->run(flatGradient, flatMask, sub);
                 cv::Mat back;
                 cv::warpAffine(sr.height, back, j.flat.toFlat, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                                cv::BORDER_CONSTANT, 0);
                 h = back(j.context);
                 report = sr.report();
             } else {
-                const SynthResult sr = syn->run(gradient(j.context).clone(), ctx, sub);
+                const cv::Mat g = gradient(j.context).clone();
+                const SynthResult sr = jobLight ? syn->run(g, ctx, *jobLight, sub) : syn->run(g, ctx, sub);
                 h = sr.height;
                 report = sr.report();
             }
@@ -465,7 +469,7 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
             rs.report = report;
             res.regions.push_back(rs);
         }
-        res.relitSets = int(synths.size());
+        res.relitSets = int(binLights.size());
         cv::Mat covered = weightSum > 0;
         cv::divide(heightSum, cv::max(weightSum, 1e-6f), res.heightMm);
         res.heightMm.setTo(0, ~covered);

@@ -44,6 +44,7 @@ struct ExemplarLevel {
     int W = 0, H = 0;
     std::vector<float> data;       ///< H*W*kChannels
     std::vector<uint8_t> valid;    ///< 1 where a full window centred there is valid
+    std::vector<uint8_t> texel;    ///< 1 where the texel itself is valid (its channels are data, else 0)
     std::vector<int32_t> centres;  ///< y*W+x of valid centres
     cv::Mat h;                     ///< CV_32F heights, mm
     bool isValid(int x, int y) const { return x >= 0 && y >= 0 && x < W && y < H && valid[size_t(y) * W + x]; }

@@ -20,9 +20,14 @@ void correlate(const cv::Mat& m, const cv::Mat& k, cv::Mat& out) {
 }
 
 // Element-wise loops over continuous CV_32F planes of one size.
-// (in parallel stripes: the planes are large and the loops memory-bound)
+// (in parallel stripes when the planes are large; a region of a face photo is
+// small, and there waking the thread pool ~1000 times per fit cost more than the loops)
 template <class F>
 void par(size_t n, F f) {
+    if (n < (size_t(1) << 16)) {
+        for (size_t i = 0; i < n; ++i) f(i);
+        return;
+    }
     cv::parallel_for_(cv::Range(0, int(n)), [&](const cv::Range& r) {
         for (int i = r.start; i < r.end; ++i) f(size_t(i));
     }, 8);

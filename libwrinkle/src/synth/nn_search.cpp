@@ -102,6 +102,15 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
     const float hw = p.useHeight ? 1.f : 0.f;
     const size_t ts = t.stride();
     const int bands = bandCount(t);
+    // random-search radii per exemplar, from half its side down to 1 (geometric)
+    std::vector<std::vector<int>> radii(lib.ex.size());
+    for (size_t e = 0; e < lib.ex.size(); ++e) {
+        const float rmax = 0.5f * float(std::max(lib.ex[e].W, lib.ex[e].H));
+        for (int s = 0; s < p.searchSteps; ++s) {
+            const float f = p.searchSteps > 1 ? float(s) / float(p.searchSteps - 1) : 1.f;
+            radii[e].push_back(std::max(1, int(std::pow(rmax, 1.f - f))));
+        }
+    }
     for (int sweep = 0; sweep < p.sweeps; ++sweep) {
         const std::vector<Match> snapshot = nnf;
         const bool fwd = sweep % 2 == 0;
@@ -156,10 +165,9 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                     // random search around the current match, radii from half the side down to 1
                     {
                         const ExemplarLevel& L = lib.ex[best.e];
-                        const float rmax = 0.5f * float(std::max(L.W, L.H));
+                        const std::vector<int>& radius = radii[size_t(best.e)];
                         for (int s = 0; s < p.searchSteps; ++s) {
-                            const float f = p.searchSteps > 1 ? float(s) / float(p.searchSteps - 1) : 1.f;
-                            const int R = std::max(1, int(std::pow(rmax, 1.f - f)));
+                            const int R = radius[size_t(s)];
                             const Match c = best;
                             Match m = c;
                             m.x = int16_t(std::clamp(c.x + rng.below(2 * R + 1) - R, lib.r, L.W - 1 - lib.r));

@@ -20,10 +20,12 @@ void addExemplar(PatchLibrary& lib, const cv::Mat& gx, const cv::Mat& gy, const 
     L.H = h.rows;
     L.h = h.clone();
     L.data.assign(size_t(L.W) * L.H * kChannels, 0.f);
+    L.texel.assign(size_t(L.W) * L.H, 0);
     for (int y = 0; y < L.H; ++y)
         for (int x = 0; x < L.W; ++x) {
             float* d = &L.data[(size_t(y) * L.W + x) * kChannels];
             const bool ok = valid.at<uchar>(y, x) != 0;
+            L.texel[size_t(y) * L.W + x] = ok;
             d[0] = ok ? gx.at<float>(y, x) : 0.f;
             d[1] = ok ? gy.at<float>(y, x) : 0.f;
             d[2] = ok ? lib.sqrtLambda * h.at<float>(y, x) : 0.f;

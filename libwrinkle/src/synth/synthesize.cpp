@@ -5,6 +5,7 @@
 #include "detail_robust_spread.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -85,15 +86,54 @@ struct Synthesizer::Impl {
     enum GradModel { kTexture, kHeight, kRelit };
     GradModel gradModel = kTexture;  // how the prepared exemplar gradients relate to their heights
     double prepSeconds = 0;
+    // Relit sets: per level and exemplar, the level's gradients of the unit normal's three
+    // components, interleaved (dx nx, dy nx, dx ny, dy ny, dx nz, dy nz per texel). Without
+    // attached shadows (n . l > 0 everywhere) shading is linear in the light, so the relit
+    // gradients of any light are (1 - ambient) * sum_c l_c * grad(n_c): a new light costs a
+    // pass over the texels instead of a new pyramid (the per-region lights of wrinkle-synth).
+    std::vector<std::vector<cv::Mat>> normalGrad;              // [level][exemplar], CV_32FC(6)
+    std::vector<std::array<cv::Mat, 3>> normals;               // full resolution, per exemplar (shadow test)
 
-    void prepare(const ExemplarSet& s);
+    void prepare(const ExemplarSet& s, bool knn = true);
     void prepareFor(const Light* light);
+    void buildKnnTables();
+    void buildNormalGradients();
+    void relight(const Light& light);
+    SynthResult run(const cv::Mat& gradientXY, const cv::Mat& mask, const Light* light, const ProgressCallback& progress);
 };
 
-void Synthesizer::Impl::prepare(const ExemplarSet& set) {
+namespace {
+
+// A plane of an exemplar resampled to a library level (factor f = 0.5^level * pitch);
+// derivative planes are divided by f (per larger pixel).
+cv::Mat toLevel(const cv::Mat& plane, double f, bool derivative) {
+    if (std::fabs(f - 1.0) <= 1e-6) return plane;
+    const cv::Size sz(std::max(1, int(std::lround(plane.cols * f))), std::max(1, int(std::lround(plane.rows * f))));
+    cv::Mat out;
+    cv::resize(plane, out, sz, 0, 0, f < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    if (derivative) out /= f;
+    return out;
+}
+
+// Appends gx, gy of about 4k valid texels of one exemplar level (strided) for the
+// gradient spread of contrast normalization: 1.4826 MAD to about 1 %, where all
+// texels made the median selection most of a relit set's preparation.
+void spreadSamples(const ExemplarLevel& L, std::vector<float>& samples) {
+    const size_t n = size_t(L.W) * L.H, stride = std::max<size_t>(1, n / 4096);
+    for (size_t i = 0; i < n; i += stride)
+        if (L.texel[i]) {
+            samples.push_back(L.data[i * kChannels]);
+            samples.push_back(L.data[i * kChannels + 1]);
+        }
+}
+
+}  // namespace
+
+void Synthesizer::Impl::prepare(const ExemplarSet& set, bool knn) {
     const auto t0 = Clock::now();
     const SynthOptions& options = opt;
     libs.clear();
+    normalGrad.clear();
     const int w = options.patchSize;
     for (int level = 0; level < options.pyramidLevels; ++level) {
         PatchLibrary lib;
@@ -102,29 +142,15 @@ void Synthesizer::Impl::prepare(const ExemplarSet& set) {
         lib.sqrtLambda = float(std::sqrt(options.lambda));
         std::vector<float> samples;
         for (const Exemplar& ex : set.exemplars) {
-            cv::Mat gx = ex.gx, gy = ex.gy, h = ex.h, valid;
+            cv::Mat valid;
             ex.validMask().convertTo(valid, CV_32F, 1.0 / 255.0);
-            const double pitch = ex.mmPerPixel / exMm;  // resample to the set's common pitch
-            double f = std::ldexp(1.0, -level) * pitch;
-            if (std::fabs(f - 1.0) > 1e-6) {
-                const cv::Size sz(std::max(1, int(std::lround(h.cols * f))), std::max(1, int(std::lround(h.rows * f))));
-                const int interp = f < 1 ? cv::INTER_AREA : cv::INTER_LINEAR;
-                cv::resize(gx, gx, sz, 0, 0, interp);
-                cv::resize(gy, gy, sz, 0, 0, interp);
-                cv::resize(h, h, sz, 0, 0, interp);
-                cv::resize(valid, valid, sz, 0, 0, interp);
-                gx = gx / f;  // derivative per (larger) pixel
-                gy = gy / f;
-            }
+            const double f = std::ldexp(1.0, -level) * ex.mmPerPixel / exMm;  // resample to the set's common pitch
+            const cv::Mat gx = toLevel(ex.gx, f, true), gy = toLevel(ex.gy, f, true), h = toLevel(ex.h, f, false);
+            valid = toLevel(valid, f, false);
             cv::Mat v8;
             cv::compare(valid, 0.999, v8, cv::CMP_GE);
             addExemplar(lib, gx, gy, h, v8);
-            const int stride = std::max(1, int(gx.total() / 200000));
-            for (int i = 0; i < int(gx.total()); i += stride)
-                if (v8.data[i]) {
-                    samples.push_back(gx.at<float>(i));
-                    samples.push_back(gy.at<float>(i));
-                }
+            spreadSamples(lib.ex.back(), samples);
         }
         if (lib.cum.back() == 0) {
             if (level == 0) throw InvalidInputError("synthesize: no exemplar has a valid " + std::to_string(w) + "x" +
@@ -134,19 +160,111 @@ void Synthesizer::Impl::prepare(const ExemplarSet& set) {
         lib.gradientSpread = robustSpread(std::move(samples));
         libs.push_back(std::move(lib));
     }
-    if (options.engine == NnEngine::PatchMatch && options.enrichmentK > 0) {
-        for (size_t level = 0; level < libs.size(); ++level) {
-            std::string cache;
-            if (options.cacheKnn && !set.folder.empty() && detail::isDirectory(set.folder)) {
-                char name[96];
-                std::snprintf(name, sizeof name, "cache_knn_%016llx_k%d.bin",
-                              static_cast<unsigned long long>(libraryHash(libs[level])), options.enrichmentK);
-                cache = (std::filesystem::path(set.folder) / name).string();
-            }
-            buildKnn(libs[level], options.enrichmentK, options.threads, mixSeed(options.seed, level, 0xC0FFEE), cache);
-        }
-    }
+    if (knn) buildKnnTables();
     prepared = true;
+    prepSeconds = since(t0);
+}
+
+void Synthesizer::Impl::buildKnnTables() {
+    const SynthOptions& options = opt;
+    if (options.engine != NnEngine::PatchMatch || options.enrichmentK <= 0) return;
+    for (size_t level = 0; level < libs.size(); ++level) {
+        std::string cache;
+        if (options.cacheKnn && !set.folder.empty() && detail::isDirectory(set.folder)) {
+            char name[96];
+            std::snprintf(name, sizeof name, "cache_knn_%016llx_k%d.bin",
+                          static_cast<unsigned long long>(libraryHash(libs[level])), options.enrichmentK);
+            cache = (std::filesystem::path(set.folder) / name).string();
+        }
+        buildKnn(libs[level], options.enrichmentK, options.threads, mixSeed(options.seed, level, 0xC0FFEE), cache);
+    }
+}
+
+void Synthesizer::Impl::buildNormalGradients() {
+    normals.assign(set.exemplars.size(), {});
+    normalGrad.assign(libs.size(), std::vector<cv::Mat>(set.exemplars.size()));
+    parallelFor(int(set.exemplars.size()), opt.threads, [&](int e) {
+        const Exemplar& ex = set.exemplars[size_t(e)];
+        cv::Mat sx, sy;
+        sobelGradient(ex.h, sx, sy);  // as shadeHeight: slopes = Sobel / pitch
+        const double inv = 1.0 / ex.mmPerPixel;
+        sx *= inv;
+        sy *= inv;
+        std::array<cv::Mat, 3>& n = normals[size_t(e)];
+        cv::Mat len;
+        cv::sqrt(sx.mul(sx) + sy.mul(sy) + 1.0, len);
+        cv::divide(1.0, len, n[2]);
+        n[0] = -sx.mul(n[2]);
+        n[1] = -sy.mul(n[2]);
+        std::vector<cv::Mat> g(6);  // d/dx, d/dy of each component
+        for (int c = 0; c < 3; ++c) sobelGradient(n[c], g[2 * c], g[2 * c + 1]);
+        for (size_t level = 0; level < libs.size(); ++level) {
+            const double f = std::ldexp(1.0, -int(level)) * ex.mmPerPixel / exMm;
+            std::vector<cv::Mat> gl(6);
+            for (int c = 0; c < 6; ++c) gl[c] = toLevel(g[c], f, true);
+            cv::merge(gl, normalGrad[level][size_t(e)]);  // CV_32FC(6), continuous
+        }
+    });
+}
+
+void Synthesizer::Impl::relight(const Light& light) {
+    const auto t0 = Clock::now();
+    const Eigen::Vector3d ld = light.direction.normalized();
+    const float lx = float(ld.x()), ly = float(ld.y()), lz = float(ld.z()), s = float(1.0 - light.ambient);
+    const int E = int(set.exemplars.size());
+    // an exemplar with attached shadow (n . l <= 0 somewhere, the clamp of the shading model)
+    // is relit the direct way, shadeHeight + Sobel + resampling: the same result, slower
+    std::vector<std::array<cv::Mat, 2>> direct(static_cast<size_t>(E));
+    parallelFor(E, opt.threads, [&](int e) {
+        const std::array<cv::Mat, 3>& n = normals[size_t(e)];
+        bool shadow = false;
+        for (int y = 0; y < n[0].rows && !shadow; ++y) {
+            const float *a = n[0].ptr<float>(y), *b = n[1].ptr<float>(y), *c = n[2].ptr<float>(y);
+            for (int x = 0; x < n[0].cols; ++x)
+                if (a[x] * lx + b[x] * ly + c[x] * lz <= 0.f) { shadow = true; break; }
+        }
+        if (shadow) {
+            const Exemplar& ex = set.exemplars[size_t(e)];
+            sobelGradient(shadeHeight(ex.h, ex.mmPerPixel, light), direct[size_t(e)][0], direct[size_t(e)][1]);
+        }
+    });
+    for (size_t level = 0; level < libs.size(); ++level) {
+        PatchLibrary& lib = libs[level];
+        std::vector<std::vector<float>> samples(static_cast<size_t>(E));
+        parallelFor(E, opt.threads, [&](int e) {
+            ExemplarLevel& L = lib.ex[size_t(e)];
+            const size_t n = size_t(L.W) * L.H;
+            cv::Mat dgx, dgy;
+            if (!direct[size_t(e)][0].empty()) {
+                const Exemplar& ex = set.exemplars[size_t(e)];
+                const double f = std::ldexp(1.0, -int(level)) * ex.mmPerPixel / exMm;
+                dgx = toLevel(direct[size_t(e)][0], f, true);
+                dgy = toLevel(direct[size_t(e)][1], f, true);
+            }
+            const float* g = normalGrad[level][size_t(e)].ptr<float>();
+            const float cx = s * lx, cy = s * ly, cz = s * lz;
+            float* d = L.data.data();
+            const uint8_t* ok = L.texel.data();
+            // texels outside the exemplar's mask keep the 0 that addExemplar wrote
+            if (dgx.empty()) {
+                for (size_t i = 0; i < n; ++i, d += kChannels, g += 6)
+                    if (ok[i]) {
+                        d[0] = cx * g[0] + cy * g[2] + cz * g[4];
+                        d[1] = cx * g[1] + cy * g[3] + cz * g[5];
+                    }
+            } else {
+                const float *a = dgx.ptr<float>(), *b = dgy.ptr<float>();  // continuous (fresh resize / Sobel output)
+                for (size_t i = 0; i < n; ++i, d += kChannels)
+                    if (ok[i]) { d[0] = a[i]; d[1] = b[i]; }
+            }
+            spreadSamples(L, samples[size_t(e)]);
+        });
+        std::vector<float> all;
+        for (const auto& v : samples) all.insert(all.end(), v.begin(), v.end());
+        lib.gradientSpread = robustSpread(std::move(all));
+    }
+    preparedLight = light;
+    gradModel = kRelit;
     prepSeconds = since(t0);
 }
 
@@ -164,13 +282,17 @@ void Synthesizer::Impl::prepareFor(const Light* light) {
         }
         return;
     }
-    if (prepared && (preparedLight.direction - light->direction).norm() < 1e-9 && preparedLight.ambient == light->ambient)
+    if (prepared && gradModel == kRelit && (preparedLight.direction - light->direction).norm() < 1e-9 &&
+        preparedLight.ambient == light->ambient)
         return;
-    ExemplarSet relit = relightExemplarSet(set, *light);
-    relit.folder = set.folder;  // k-NN tables of relit sets are cached beside the set too (by content hash)
-    prepare(relit);
-    preparedLight = *light;
-    gradModel = kRelit;
+    const auto t0 = Clock::now();
+    if (normalGrad.empty()) {  // first light: the light-independent pyramid (heights, masks, windows)
+        prepare(set, false);
+        buildNormalGradients();
+    }
+    relight(*light);
+    buildKnnTables();  // light-dependent; cached beside the set by content hash
+    prepSeconds = since(t0);
 }
 
 Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : impl_(new Impl) {
@@ -286,8 +408,22 @@ double meanOf(const std::vector<float>& d) {
 }  // namespace
 
 SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const ProgressCallback& progress) {
+    return impl_->run(gradientXY, maskIn, impl_->opt.hasLight ? &impl_->opt.light : nullptr, progress);
+}
+
+SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const Light& light,
+                             const ProgressCallback& progress) {
+    if (impl_->opt.exemplarGradients != ExemplarGradients::Relit)
+        throw InvalidInputError("Synthesizer::run: a light is only used with relit exemplar gradients");
+    if (!light.direction.allFinite() || !(light.direction.norm() > 0) || !(light.ambient >= 0 && light.ambient < 1))
+        throw InvalidInputError("Synthesizer::run: the light needs a finite nonzero direction and ambient in [0, 1)");
+    return impl_->run(gradientXY, maskIn, &light, progress);
+}
+
+SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const Light* givenLight,
+                                   const ProgressCallback& progress) {
     const auto t0 = Clock::now();
-    Impl& I = *impl_;
+    Impl& I = *this;
     const SynthOptions& o = I.opt;
     if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");
     if (gradientXY.type() != CV_32FC2) throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
@@ -310,8 +446,8 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
     if (o.exemplarGradients == ExemplarGradients::Relit) {
         const auto tl = Clock::now();
         R.relit = true;
-        if (o.hasLight) {
-            R.light.light = o.light;
+        if (givenLight) {
+            R.light.light = *givenLight;
             R.light.method = "given";
         } else {
             LightSearchOptions ls = o.lightSearch;
@@ -438,7 +574,7 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
     R.meanPatchDistance = meanOf(f.dist);
     R.contrastScale = f.contrast;
     // (skipped with an estimated light: measured in synth_bench, a wrong light makes the gain overshoot)
-    if (o.restoreSpread && (I.gradModel == Impl::kHeight || (I.gradModel == Impl::kRelit && o.hasLight))) {
+    if (o.restoreSpread && (I.gradModel == Impl::kHeight || (I.gradModel == Impl::kRelit && givenLight))) {
         // Gain: the least-squares factor s making the exemplars' gradient operator applied
         // to s*H_s match the (contrast-normalized) input, over the mask. The operator is
         // known for relit sets (shade + Sobel) and height-gradient sets (Sobel); it

@@ -63,7 +63,7 @@ struct WrinkleSynthOptions {
     /// k-NN enrichment (SynthOptions::enrichmentK) for relit exemplar sets, which cannot
     /// use the set folder's cached tables (about 1.5 s per 192^2 exemplar to build); 0 = off.
     int relitEnrichmentK = 0;
-    double lightBinDeg = 10.0;       ///< regions whose local lights are within about this angle share one relit set
+    double lightBinDeg = 10.0;       ///< regions whose local lights are within about this angle share one light
     /// Camera, per-region light: resample each region's photo onto its tangent plane (an
     /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
     /// back after it, so exemplars are matched without the curved face's foreshortening.
@@ -104,7 +104,7 @@ struct WrinkleSynthResult {
     std::vector<RegionSynthesis> regions;
     DisplaceResult displace;
     double mmPerPixel = 0;           ///< skin pitch of the photo used for synthesis
-    int relitSets = 0;               ///< relit exemplar sets prepared (one per light bin; each costs a preparation)
+    int relitSets = 0;               ///< distinct relit lights (one per light bin; each re-forms the relit gradients)
     double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDisplace = 0, seconds = 0;
     /// Several lines: one per stage, then "total ... s".
     std::string report() const;

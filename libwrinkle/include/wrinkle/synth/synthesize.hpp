@@ -115,6 +115,14 @@ public:
     Synthesizer& operator=(const Synthesizer&) = delete;
 
     SynthResult run(const cv::Mat& gradientXY, const cv::Mat& mask, const ProgressCallback& progress = {});
+    /// Relit sets: run under `light` (as hasLight with this light), e.g. one region's local
+    /// light after another's. The light-independent pyramid is kept; a new light only
+    /// re-forms the relit gradients, a pass over the texels (n . l > 0 everywhere: shading is
+    /// linear in the light; an exemplar with attached shadow is relit directly), plus the
+    /// k-NN tables when enrichmentK > 0. Throws InvalidInputError for a Texture synthesizer
+    /// or a bad light.
+    SynthResult run(const cv::Mat& gradientXY, const cv::Mat& mask, const Light& light,
+                    const ProgressCallback& progress = {});
     const SynthOptions& options() const;
     /// Pyramid + k-NN tables (or cache load) of the last preparation; with
     /// Relit and no given light, preparation is redone when the estimated light changes.
