@@ -215,6 +215,28 @@ int main(int argc, char** argv) {
         std::printf("speed 640x480 with %.0f %% masked: wall median %.3f s, best %.3f s, CPU %.3f s (5 runs; target <= 0.3 s "
                     "wall)\n",
                     100 * frac, median(walls), best, cpu);
+        // a new light on a prepared relit synthesizer (wrinkle-synth: one light per face
+        // region) against preparing a relit synthesizer afresh for it, same options
+        SynthOptions lo = opt;
+        lo.enrichmentK = 0;  // as wrinkle-synth's relit regions
+        lo.cacheKnn = false;
+        Synthesizer shared(texSet, lo);
+        const cv::Mat tiny = g(cv::Rect(0, 0, 16, 16)).clone();
+        std::vector<double> change, fresh;
+        for (int i = 0; i < 9; ++i) {
+            const Light l = lightFromAngles(-120 + 15 * i, 50, 0.3);
+            const double tl = shared.run(tiny, {}, l).timeLight;
+            if (i > 0) change.push_back(tl);  // the first light also builds the normal-gradient planes
+            SynthOptions fo = lo;
+            fo.hasLight = true;
+            fo.light = l;
+            const auto t0 = std::chrono::steady_clock::now();
+            Synthesizer once(texSet, fo);
+            fresh.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::printf("relit light change (6 x 256^2, no k-NN): %.1f ms median vs %.1f ms for a fresh relit synthesizer "
+                    "(x%.1f faster)\n",
+                    1e3 * median(change), 1e3 * median(fresh), median(fresh) / median(change));
     }
     if (!speedOnly) {
         // Exact vs fast on downsized cases, same options otherwise. The two engines'

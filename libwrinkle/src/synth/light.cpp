@@ -167,6 +167,7 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
     so.pyramidLevels = 1;
     so.emIterations = 0;
     so.enrichmentK = 0;
+    so.randomCandidates = 1;  // no k-NN tables here: the random candidates are the only jumps between exemplars
     so.pmIterationsFirst = 4;
     so.threads = o.threads;
     so.seed = o.seed;

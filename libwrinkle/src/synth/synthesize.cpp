@@ -336,6 +336,9 @@ void buildTarget(Level& L, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& 
     t.rowStart.assign(size_t(t.H) + 1, 0);
     t.centreAt.assign(size_t(t.W) * t.H, -1);
     std::vector<float> samples;
+    // the input's spread from at most ~64k pixels (strided; the median selection over a
+    // whole 512^2 input cost 10 ms, the spread moves by well under 1 %)
+    const int sampleStride = std::max(1, t.W * t.H / 65536);
     for (int y = 0; y < t.H; ++y) {
         t.rowStart[y] = int(t.centres.size());
         for (int x = 0; x < t.W; ++x) {
@@ -343,7 +346,7 @@ void buildTarget(Level& L, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& 
                 t.centreAt[size_t(y) * t.W + x] = int(t.centres.size());
                 t.centres.push_back(y * t.W + x);
             }
-            if (mask.at<uchar>(y, x)) {
+            if (mask.at<uchar>(y, x) && (y * t.W + x) % sampleStride == 0) {
                 samples.push_back(gx.at<float>(y, x));
                 samples.push_back(gy.at<float>(y, x));
             }

@@ -27,7 +27,7 @@ struct GradientFitOptions {
     /// more of H_s, smaller follows the gradients more. Chosen by synth_bench.
     double priorWeight = 0.005;
     int gaussNewtonSteps = 2;   ///< outer linearizations (1 is exact for the linear Sobel model)
-    int cgIterations = 30;      ///< conjugate-gradient iterations per step
+    int cgIterations = 15;      ///< conjugate-gradient iterations per step (30: +0.0007 correlation in synth_bench, 1.7x the time)
     double cgTolerance = 1e-4;  ///< stop when the residual norm falls below this share of the first
 };
 

@@ -56,10 +56,13 @@ struct SynthOptions {
     // PatchMatch engine
     int pmIterationsFirst = 4;    ///< PatchMatch sweeps of the gradient-only pass at the coarsest level
     int pmIterationsLevel = 1;    ///< sweeps of the first M-step at a finer level (warm start)
-    int pmIterationsEm = 2;       ///< sweeps per later M-step (warm start from the previous one)
+    int pmIterationsEm = 4;       ///< sweeps per later M-step (warm start from the previous one; 4: final energy
+                                  ///< within 5 % of the exact engine, synth_bench --compare-only)
     int enrichmentK = 8;          ///< k nearest exemplar windows per exemplar window (0 = off)
-    int randomCandidates = 1;     ///< uniformly random candidates over all exemplars per pixel per sweep
-    int searchSteps = 8;          ///< random-search radii per sweep (max side, halved each step)
+    int randomCandidates = 0;     ///< uniformly random candidates over all exemplars per pixel per sweep (0: measured
+                                  ///< no worse in synth_bench and ~25 % faster search: each is a cache miss; the
+                                  ///< random initialisation and the k-NN enrichment already jump between exemplars)
+    int searchSteps = 8;          ///< random-search radii per sweep (geometric, from half the exemplar side to 1 px)
     bool cacheKnn = true;         ///< keep the k-NN tables in the set's folder (cache_knn_*.bin)
     // Light (beyond the paper). Relit is the default because it measured better than Texture
     // in tests/bench/synth_bench (same light and 60 deg apart; see the synth notes in the commit log)
