@@ -13,12 +13,6 @@ namespace wrinkle {
 
 namespace {
 
-// Correlation into a preallocated `out` (no allocation: fresh 1 MB temporaries
-// cost more than the 3x3 filters themselves).
-void correlate(const cv::Mat& m, const cv::Mat& k, cv::Mat& out) {
-    cv::filter2D(m, out, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-}
-
 // Element-wise loops over continuous CV_32F planes of one size.
 // (in parallel stripes when the planes are large; a region of a face photo is
 // small, and there waking the thread pool ~1000 times per fit cost more than the loops)
@@ -39,81 +33,110 @@ void each(cv::Mat& out, F f) {
 }
 const float* P(const cv::Mat& m) { return m.ptr<float>(); }
 
+// The Sobel / 8 pair of synth/gradient.hpp with zero borders, fused with a per-pixel
+// step: f(i, Dx(p)[i], Dy(q)[i]) for every flat index i (p and q continuous CV_32F of
+// one size; p == q for the gradient of one plane). Per row, the vertical [1 2 1] sum
+// of p and the vertical difference of q, then the horizontal difference / [1 2 1]:
+//   Dx = ([-1 0 1] x [1 2 1]^T) / 8,  Dy = ([1 2 1] x [-1 0 1]^T) / 8.
+// Both kernels are antisymmetric, so each adjoint is the negated operator. One pass
+// per fused step instead of a filter2D per plane plus element-wise passes.
+template <class F>
+void sobelEach(const cv::Mat& p, const cv::Mat& q, F f) {
+    const int W = p.cols, H = p.rows;
+    auto rows = [&](int y0, int y1) {
+        std::vector<float> zero(size_t(W), 0.f), sb(size_t(W) + 2, 0.f), db(size_t(W) + 2, 0.f);
+        float* sv = sb.data() + 1;  // sv[-1] = sv[W] = 0: the zero border
+        float* dv = db.data() + 1;
+        for (int y = y0; y < y1; ++y) {
+            const float* pu = y > 0 ? p.ptr<float>(y - 1) : zero.data();
+            const float* pm = p.ptr<float>(y);
+            const float* pd = y + 1 < H ? p.ptr<float>(y + 1) : zero.data();
+            const float* qu = y > 0 ? q.ptr<float>(y - 1) : zero.data();
+            const float* qd = y + 1 < H ? q.ptr<float>(y + 1) : zero.data();
+            for (int x = 0; x < W; ++x) {
+                sv[x] = pu[x] + 2.f * pm[x] + pd[x];
+                dv[x] = qd[x] - qu[x];
+            }
+            const size_t row = size_t(y) * size_t(W);
+            for (int x = 0; x < W; ++x)
+                f(row + size_t(x), 0.125f * (sv[x + 1] - sv[x - 1]), 0.125f * (dv[x - 1] + 2.f * dv[x] + dv[x + 1]));
+        }
+    };
+    if (size_t(W) * size_t(H) < (size_t(1) << 16)) rows(0, H);
+    else cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& r) { rows(r.start, r.end); }, 8);
+}
+
 // The gradient model linearized at one height, with its own workspace.
 struct Model {
     const Light* light = nullptr;
     double mm = 1.0;
-    cv::Mat kx, ky, kxT, kyT;  // Sobel / 8 and their 180-degree turns (adjoints)
-    cv::Mat a, b;              // relit: d shade / d (Dx H), d shade / d (Dy H) per pixel
-    cv::Mat t1, t2, t3, t4;    // scratch
+    cv::Mat a, b;  // relit: d shade / d (Dx H), d shade / d (Dy H) per pixel
+    cv::Mat t3, t4;  // scratch
 
     Model(const Light* l, double mmPerPixel, cv::Size size) : light(l), mm(mmPerPixel) {
-        kx = (cv::Mat_<float>(3, 3) << -1, 0, 1, -2, 0, 2, -1, 0, 1) / 8.0f;
-        ky = (cv::Mat_<float>(3, 3) << -1, -2, -1, 0, 0, 0, 1, 2, 1) / 8.0f;
-        cv::flip(kx, kxT, -1);
-        cv::flip(ky, kyT, -1);
-        for (cv::Mat* m : {&a, &b, &t1, &t2, &t3, &t4}) m->create(size, CV_32F);
+        for (cv::Mat* m : {&a, &b, &t3, &t4}) m->create(size, CV_32F);
     }
 
     // (Gx, Gy) = G(H); stores the derivatives for jacobian()/adjoint().
     void linearize(const cv::Mat& H, cv::Mat& Gx, cv::Mat& Gy) {
-        correlate(H, kx, t1);
-        correlate(H, ky, t2);
+        float *gx = Gx.ptr<float>(), *gy = Gy.ptr<float>();
         if (!light) {
-            t1.copyTo(Gx);
-            t2.copyTo(Gy);
+            sobelEach(H, H, [&](size_t i, float dx, float dy) { gx[i] = dx; gy[i] = dy; });
             return;
         }
         const Eigen::Vector3d l = light->direction.normalized();
         const float lx = float(l.x()), ly = float(l.y()), lz = float(l.z()), amb = float(light->ambient);
         const float inv = float(1.0 / mm);
-        const float *sx = P(t1), *sy = P(t2);
-        float *pa = a.ptr<float>(), *pb = b.ptr<float>();
-        each(t3, [&](size_t i) {
-            const float u = sx[i] * inv, v = sy[i] * inv;
+        float *pa = a.ptr<float>(), *pb = b.ptr<float>(), *shade = t3.ptr<float>();
+        sobelEach(H, H, [&](size_t i, float sx, float sy) {
+            const float u = sx * inv, v = sy * inv;
             const float n = std::sqrt(u * u + v * v + 1.f);
             const float d = (-u * lx - v * ly + lz) / n;
             if (d <= 0) {
                 pa[i] = pb[i] = 0.f;
-                return amb;
+                shade[i] = amb;
+                return;
             }
             // d(d)/du = (-lx - d u / n) / n, chained through u = Dx(H) / mm
             pa[i] = (1.f - amb) * (-lx - d * u / n) / n * inv;
             pb[i] = (1.f - amb) * (-ly - d * v / n) / n * inv;
-            return amb + (1.f - amb) * d;
+            shade[i] = amb + (1.f - amb) * d;
         });
-        correlate(t3, kx, Gx);
-        correlate(t3, ky, Gy);
+        sobelEach(t3, t3, [&](size_t i, float dx, float dy) { gx[i] = dx; gy[i] = dy; });
     }
-    // (Jx, Jy) = J d
-    void jacobian(const cv::Mat& d, cv::Mat& Jx, cv::Mat& Jy) {
+    // (Jx, Jy) = w * J d  (w: the data weights, or null for none)
+    void jacobian(const cv::Mat& d, cv::Mat& Jx, cv::Mat& Jy, const float* w = nullptr) {
+        float *jx = Jx.ptr<float>(), *jy = Jy.ptr<float>();
+        auto store = [&](size_t i, float dx, float dy) {
+            const float s = w ? w[i] : 1.f;
+            jx[i] = s * dx;
+            jy[i] = s * dy;
+        };
         if (!light) {
-            correlate(d, kx, Jx);
-            correlate(d, ky, Jy);
-            return;
-        }
-        correlate(d, kx, t1);
-        correlate(d, ky, t2);
-        const float *p1 = P(t1), *p2 = P(t2), *pa = P(a), *pb = P(b);
-        each(t3, [&](size_t i) { return pa[i] * p1[i] + pb[i] * p2[i]; });
-        correlate(t3, kx, Jx);
-        correlate(t3, ky, Jy);
-    }
-    // out = J^T (px, py)
-    void adjoint(const cv::Mat& px, const cv::Mat& py, cv::Mat& out) {
-        correlate(px, kxT, t1);
-        correlate(py, kyT, t2);
-        const float *p1 = P(t1), *p2 = P(t2);
-        if (!light) {
-            each(out, [&](size_t i) { return p1[i] + p2[i]; });
+            sobelEach(d, d, store);
             return;
         }
         const float *pa = P(a), *pb = P(b);
-        each(t3, [&](size_t i) { return pa[i] * (p1[i] + p2[i]); });
-        each(t4, [&](size_t i) { return pb[i] * (p1[i] + p2[i]); });
-        correlate(t3, kxT, t1);
-        correlate(t4, kyT, t2);
-        each(out, [&](size_t i) { return p1[i] + p2[i]; });
+        float* u = t3.ptr<float>();
+        sobelEach(d, d, [&](size_t i, float dx, float dy) { u[i] = pa[i] * dx + pb[i] * dy; });
+        sobelEach(t3, t3, store);
+    }
+    // out = J^T (px, py) (+ m * add when add is given)
+    void adjoint(const cv::Mat& px, const cv::Mat& py, cv::Mat& out, const float* add = nullptr, float m = 0.f) {
+        float* o = out.ptr<float>();
+        auto finish = [&](size_t i, float dx, float dy) { o[i] = -(dx + dy) + (add ? m * add[i] : 0.f); };
+        if (!light) {
+            sobelEach(px, py, finish);
+            return;
+        }
+        const float *pa = P(a), *pb = P(b);
+        float *u = t3.ptr<float>(), *v = t4.ptr<float>();
+        sobelEach(px, py, [&](size_t i, float dx, float dy) {
+            const float s = -(dx + dy);
+            u[i] = pa[i] * s;
+            v[i] = pb[i] * s;
+        });
+        sobelEach(t3, t4, finish);
     }
 };
 
@@ -173,17 +196,8 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
     // A d = J^T W J d + mu d   (W = diag(w), w in {0, 1})
     double mu = 0;
     auto apply = [&](const cv::Mat& d, cv::Mat& out) {
-        model.jacobian(d, jx, jy);
-        float *qx = jx.ptr<float>(), *qy = jy.ptr<float>();
-        par(jx.total(), [&](size_t i) {
-            qx[i] *= pw[i];
-            qy[i] *= pw[i];
-        });
-        model.adjoint(jx, jy, out);
-        float* po = out.ptr<float>();
-        const float* pd = P(d);
-        const float m = float(mu);
-        par(out.total(), [&](size_t i) { po[i] += m * pd[i]; });
+        model.jacobian(d, jx, jy, pw);
+        model.adjoint(jx, jy, out, P(d), float(mu));
     };
     const int steps = light ? o.gaussNewtonSteps : 1;
     for (int step = 0; step < steps; ++step) {

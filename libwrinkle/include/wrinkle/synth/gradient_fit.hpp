@@ -27,7 +27,8 @@ struct GradientFitOptions {
     /// more of H_s, smaller follows the gradients more. Chosen by synth_bench.
     double priorWeight = 0.005;
     int gaussNewtonSteps = 2;   ///< outer linearizations (1 is exact for the linear Sobel model)
-    int cgIterations = 15;      ///< conjugate-gradient iterations per step (30: +0.0007 correlation in synth_bench, 1.7x the time)
+    int cgIterations = 20;      ///< conjugate-gradient iterations per step (30: the same to 1e-4 in synth_bench
+                                ///< and on an exemplar's own relit gradient, 1.4x the time; 15: 0.9899 there)
     double cgTolerance = 1e-4;  ///< stop when the residual norm falls below this share of the first
 };
 
