@@ -112,7 +112,12 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
         }
     }
     for (int sweep = 0; sweep < p.sweeps; ++sweep) {
-        const std::vector<Match> snapshot = nnf;
+        // (reused buffer: a fresh 2 MB copy per sweep was mostly page faults)
+        // (the workers read the caller's buffer through this reference: a thread_local named
+        // inside the lambda would be each worker's own, empty one)
+        static thread_local std::vector<Match> snapshotBuffer;
+        std::vector<Match>& snapshot = snapshotBuffer;
+        snapshot.assign(nnf.begin(), nnf.end());
         const bool fwd = sweep % 2 == 0;
         const int dir = fwd ? 1 : -1;
         parallelFor(bands, p.threads, [&](int b) {

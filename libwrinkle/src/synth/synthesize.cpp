@@ -93,6 +93,7 @@ struct Synthesizer::Impl {
     // pass over the texels instead of a new pyramid (the per-region lights of wrinkle-synth).
     std::vector<std::vector<cv::Mat>> normalGrad;              // [level][exemplar], CV_32FC(6)
     std::vector<std::array<cv::Mat, 3>> normals;               // full resolution, per exemplar (shadow test)
+    std::vector<Level> levelBuffers;                           // run()'s per-level state, reused
 
     void prepare(const ExemplarSet& s, bool knn = true);
     void prepareFor(const Light* light);
@@ -481,7 +482,10 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
     const bool exact = o.engine == NnEngine::Exact;
     const int totalSteps = std::max(1, levels * (o.emIterations + 1));
     int step = 0;
-    std::vector<Level> L(levels);
+    // the levels' buffers are kept between runs: fresh multi-MB vectors cost page faults
+    // (10 % of a 512^2 run on these VMs); every field is reassigned below
+    std::vector<Level>& L = I.levelBuffers;
+    L.resize(size_t(levels));
     cv::Mat Hprev;  // coarser level's unpadded height
     for (int l = levels - 1; l >= 0; --l) {
         const auto tp = Clock::now();
