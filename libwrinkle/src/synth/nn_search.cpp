@@ -112,9 +112,9 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
         }
     }
     for (int sweep = 0; sweep < p.sweeps; ++sweep) {
-        // (reused buffer: a fresh 2 MB copy per sweep was mostly page faults)
-        // (the workers read the caller's buffer through this reference: a thread_local named
-        // inside the lambda would be each worker's own, empty one)
+        // A reused buffer (a fresh 2 MB copy per sweep was mostly page faults). The workers
+        // read it through the reference: a thread_local named inside the lambda would be
+        // each worker's own, empty one.
         static thread_local std::vector<Match> snapshotBuffer;
         std::vector<Match>& snapshot = snapshotBuffer;
         snapshot.assign(nnf.begin(), nnf.end());
