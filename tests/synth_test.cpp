@@ -244,6 +244,38 @@ TEST(Synthesize, BadInputErrors) {
     EXPECT_THROW(synthesize(c.gradient, {}, tiny), InvalidInputError);
 }
 
+TEST(Synthesize, SetsBeyondThePackedMatchLimitsAreClearErrors) {
+    // matches are packed in 4 bytes (detail_patches.hpp): <= 127 exemplars, sides <= 4096 px
+    const SmallCase c = smallCase();
+    ExemplarSet many;
+    for (int i = 0; i < 128; ++i) many.exemplars.push_back(makeExemplar(8, unsigned(i + 1), "e" + std::to_string(i)));
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Texture;
+    o.pyramidLevels = 1;
+    o.cacheKnn = false;
+    try {
+        synthesize(c.gradient, {}, many, o);
+        ADD_FAILURE() << "128 exemplars accepted";
+    } catch (const InvalidInputError& e) {
+        EXPECT_NE(std::string(e.what()).find("at most 127 exemplars"), std::string::npos) << e.what();
+    }
+    many.exemplars.resize(127);
+    EXPECT_NO_THROW(synthesize(c.gradient, {}, many, o));
+    ExemplarSet wide;
+    Exemplar strip = makeExemplar(8, 1, "strip");
+    cv::resize(strip.h, strip.h, cv::Size(4100, 8));
+    strip.gx = cv::Mat::zeros(strip.h.size(), CV_32F);
+    strip.gy = cv::Mat::zeros(strip.h.size(), CV_32F);
+    strip.mask = cv::Mat();
+    wide.exemplars.push_back(strip);
+    try {
+        synthesize(c.gradient, {}, wide, o);
+        ADD_FAILURE() << "a 4100 px wide exemplar accepted";
+    } catch (const InvalidInputError& e) {
+        EXPECT_NE(std::string(e.what()).find("4100x8"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Light, NormalsLeastSquaresRecoversTheLight) {
     // a hemisphere of normals shaded with a known light (attached shadows included)
     const Light truth = lightFromAngles(-120, 40, 0.3);

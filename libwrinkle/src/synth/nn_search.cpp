@@ -58,7 +58,7 @@ void randomInit(const PatchLibrary& lib, const TargetLevel& t, std::vector<Match
 void computeDistances(const PatchLibrary& lib, const TargetLevel& t, const std::vector<Match>& nnf,
                       std::vector<float>& dist, bool useHeight, int threads) {
     dist.assign(t.centres.size(), 0.f);
-    const float hw = useHeight ? 1.f : 0.f;
+    const DistanceWeights hw(lib, useHeight);
     const float inf = std::numeric_limits<float>::infinity();
     parallelFor(bandCount(t), threads, [&](int b) {
         const int y0 = b * kBandRows, y1 = std::min(t.H, y0 + kBandRows);
@@ -69,13 +69,13 @@ void computeDistances(const PatchLibrary& lib, const TargetLevel& t, const std::
 
 void exactSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector<Match>& nnf, std::vector<float>& dist,
                  bool useHeight, int threads) {
-    const float hw = useHeight ? 1.f : 0.f;
+    const DistanceWeights hw(lib, useHeight);
     if (nnf.size() != t.centres.size()) randomInit(lib, t, nnf, 1, threads);
     computeDistances(lib, t, nnf, dist, useHeight, threads);  // exact: a warm start only tightens the bound
     parallelFor(static_cast<int>(t.centres.size() + 63) / 64, threads, [&](int chunk) {
         const size_t i0 = size_t(chunk) * 64, i1 = std::min(t.centres.size(), i0 + 64);
         for (size_t i = i0; i < i1; ++i) {
-            const float* tw = t.window(int(i));
+            const int16_t* tw = t.window(int(i));
             Match best = nnf[i];
             float bd = dist[i];
             for (int e = 0; e < int(lib.ex.size()); ++e) {
@@ -83,7 +83,7 @@ void exactSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector<Matc
                 const size_t es = lib.stride(e);
                 for (int c : L.centres) {
                     const int x = c % L.W, y = c / L.W;
-                    const float* ew = L.data.data() + (size_t(y - lib.r) * L.W + (x - lib.r)) * kChannels;
+                    const int16_t* ew = L.q.data() + (size_t(y - lib.r) * L.W + (x - lib.r)) * kChannels;
                     const float d = windowDistance(tw, t.stride(), ew, es, lib.w, hw, bd);
                     if (d < bd) {
                         bd = d;
@@ -99,9 +99,10 @@ void exactSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector<Matc
 
 void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector<Match>& nnf,
                       std::vector<float>& dist, const SearchParams& p) {
-    const float hw = p.useHeight ? 1.f : 0.f;
+    const DistanceWeights hw(lib, p.useHeight);
     const size_t ts = t.stride();
     const int bands = bandCount(t);
+
     // random-search radii per exemplar, from half its side down to 1 (geometric)
     std::vector<std::vector<int>> radii(lib.ex.size());
     for (size_t e = 0; e < lib.ex.size(); ++e) {
@@ -129,7 +130,7 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                 for (int k = 0; k < rb - ra; ++k) {
                     const int i = fwd ? ra + k : rb - 1 - k;
                     const int x = t.centres[i] % t.W;
-                    const float* tw = t.window(i);
+                    const int16_t* tw = t.window(i);
                     Match best = nnf[i];
                     float bd = dist[i];
                     auto tryMatch = [&](const Match& m) {

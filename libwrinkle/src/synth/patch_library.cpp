@@ -10,11 +10,17 @@
 #include <opencv2/imgproc.hpp>
 
 #include "synth/detail_patches.hpp"
+#include "wrinkle/error.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 
 namespace wrinkle::synth_detail {
 
 void addExemplar(PatchLibrary& lib, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& h, const cv::Mat& valid) {
+    if (int(lib.ex.size()) >= kMaxExemplars)
+        throw InvalidInputError("synthesize: at most " + std::to_string(kMaxExemplars) + " exemplars per set");
+    if (h.cols > kMaxExemplarSide || h.rows > kMaxExemplarSide)
+        throw InvalidInputError("synthesize: an exemplar of " + std::to_string(h.cols) + "x" + std::to_string(h.rows) +
+                                " px at the set's pitch; at most " + std::to_string(kMaxExemplarSide) + " per side");
     ExemplarLevel L;
     L.W = h.cols;
     L.H = h.rows;
@@ -44,6 +50,26 @@ void addExemplar(PatchLibrary& lib, const cv::Mat& gx, const cv::Mat& gy, const 
     lib.ex.push_back(std::move(L));
 }
 
+void quantizeLibrary(PatchLibrary& lib) {
+    float gmax = 0, hmax = 0;
+    for (const ExemplarLevel& L : lib.ex)
+        for (size_t i = 0; i < L.data.size(); i += kChannels) {
+            gmax = std::max({gmax, std::fabs(L.data[i]), std::fabs(L.data[i + 1])});
+            hmax = std::max(hmax, std::fabs(L.data[i + 2]));
+        }
+    lib.gradScale = gmax > 0 && std::isfinite(gmax) ? float(kQuantMax) / gmax : 1.f;
+    lib.heightScale = hmax > 0 && std::isfinite(hmax) ? float(kQuantMax) / hmax : 1.f;
+    for (ExemplarLevel& L : lib.ex) {
+        L.q.resize(L.data.size());
+        for (size_t i = 0; i < L.data.size(); i += kChannels) {
+            L.q[i] = quantize(L.data[i], lib.gradScale);
+            L.q[i + 1] = quantize(L.data[i + 1], lib.gradScale);
+            L.q[i + 2] = quantize(L.data[i + 2], lib.heightScale);
+            L.q[i + 3] = 0;
+        }
+    }
+}
+
 uint64_t libraryHash(const PatchLibrary& lib) {
     uint64_t h = 1469598103934665603ull;
     auto eat = [&](const void* p, size_t n) {
@@ -64,7 +90,7 @@ uint64_t libraryHash(const PatchLibrary& lib) {
 namespace {
 
 constexpr uint32_t kMagic = 0x4E4E4B57;  // "WKNN"
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;  // 3: 4-byte Match
 
 bool loadCache(PatchLibrary& lib, int k, uint64_t hash, const std::string& file) {
     std::ifstream in(file, std::ios::binary);
@@ -74,7 +100,7 @@ bool loadCache(PatchLibrary& lib, int k, uint64_t hash, const std::string& file)
     in.read(reinterpret_cast<char*>(&magic), 4).read(reinterpret_cast<char*>(&version), 4);
     in.read(reinterpret_cast<char*>(&hh), 8).read(reinterpret_cast<char*>(&n), 4).read(reinterpret_cast<char*>(&kk), 4);
     if (!in || magic != kMagic || version != kVersion || hh != hash || n != lib.ex.size() || int(kk) != k) return false;
-    std::vector<std::vector<Match>> tables(n);
+    std::vector<KnnTable> tables(n);
     for (uint32_t e = 0; e < n; ++e) {
         tables[e].resize(size_t(lib.ex[e].W) * lib.ex[e].H * k);
         in.read(reinterpret_cast<char*>(tables[e].data()), std::streamsize(tables[e].size() * sizeof(Match)));
@@ -110,9 +136,10 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
     if (!cacheFile.empty() && loadCache(lib, k, hash, cacheFile)) return true;
 
     const int E = int(lib.ex.size());
-    std::vector<std::vector<Match>> tab(E);
+    std::vector<KnnTable> tab(E);
     std::vector<std::vector<float>> dst(E);
     const float inf = std::numeric_limits<float>::infinity();
+    const DistanceWeights weights(lib, true);
     for (int e = 0; e < E; ++e) {
         tab[e].assign(size_t(lib.ex[e].W) * lib.ex[e].H * k, Match{});
         dst[e].assign(tab[e].size(), inf);
@@ -124,7 +151,7 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
 
     const int sweeps = 2;  // + the random initialisation; enough for enrichment candidates
     for (int sweep = 0; sweep <= sweeps; ++sweep) {
-        const std::vector<std::vector<Match>> snap = tab;
+        const std::vector<KnnTable> snap = tab;
         const bool fwd = sweep % 2 == 0;
         const int dir = fwd ? 1 : -1;
         parallelFor(int(tasks.size()), threads, [&](int ti) {
@@ -139,7 +166,7 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
                     if (!L.isValid(x, y)) continue;
                     Match self;
                     self.e = int16_t(e); self.x = int16_t(x); self.y = int16_t(y);
-                    const float* sw = lib.window(self);
+                    const int16_t* sw = lib.window(self);
                     const size_t ss = lib.stride(e);
                     Match* list = &tab[e][(size_t(y) * L.W + x) * k];
                     float* ld = &dst[e][(size_t(y) * L.W + x) * k];
@@ -147,7 +174,7 @@ bool buildKnn(PatchLibrary& lib, int k, int threads, uint64_t seed, const std::s
                         if (m.e < 0 || !lib.ex[m.e].isValid(m.x, m.y)) return;
                         if (m.e == e && std::abs(m.x - x) < lib.w && std::abs(m.y - y) < lib.w) return;
                         for (int q = 0; q < k; ++q) if (list[q] == m) return;
-                        const float d = windowDistance(sw, ss, lib.window(m), lib.stride(m.e), lib.w, 1.f, ld[k - 1]);
+                        const float d = windowDistance(sw, ss, lib.window(m), lib.stride(m.e), lib.w, weights, ld[k - 1]);
                         if (d >= ld[k - 1]) return;
                         int q = k - 1;
                         while (q > 0 && ld[q - 1] > d) { ld[q] = ld[q - 1]; list[q] = list[q - 1]; --q; }

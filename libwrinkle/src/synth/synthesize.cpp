@@ -159,6 +159,7 @@ void Synthesizer::Impl::prepare(const ExemplarSet& set, bool knn) {
             break;  // exemplars too small for this level: fewer levels
         }
         lib.gradientSpread = robustSpread(std::move(samples));
+        quantizeLibrary(lib);
         libs.push_back(std::move(lib));
     }
     if (knn) buildKnnTables();
@@ -263,6 +264,7 @@ void Synthesizer::Impl::relight(const Light& light) {
         std::vector<float> all;
         for (const auto& v : samples) all.insert(all.end(), v.begin(), v.end());
         lib.gradientSpread = robustSpread(std::move(all));
+        quantizeLibrary(lib);
     }
     preparedLight = light;
     gradModel = kRelit;
@@ -359,14 +361,16 @@ void buildTarget(Level& L, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& 
         const double s = robustSpread(std::move(samples));
         if (s > 1e-12 && lib.gradientSpread > 0) L.contrast = lib.gradientSpread / s;
     }
-    t.data.assign(size_t(t.W) * t.H * kChannels, 0.f);
+    t.q.assign(size_t(t.W) * t.H * kChannels, 0);
     const float c = float(L.contrast);
-    for (int y = 0; y < t.H; ++y)
-        for (int x = 0; x < t.W; ++x) {
-            float* d = &t.data[(size_t(y) * t.W + x) * kChannels];
-            d[0] = c * gx.at<float>(y, x);
-            d[1] = c * gy.at<float>(y, x);
+    for (int y = 0; y < t.H; ++y) {
+        const float *a = gx.ptr<float>(y), *b = gy.ptr<float>(y);
+        int16_t* d = &t.q[size_t(y) * t.W * kChannels];
+        for (int x = 0; x < t.W; ++x, d += kChannels) {
+            d[0] = quantize(c * a[x], lib.gradScale);
+            d[1] = quantize(c * b[x], lib.gradScale);
         }
+    }
 }
 
 // E-step: each pixel's height = (weighted) average of the matched windows covering it.
@@ -393,7 +397,7 @@ cv::Mat vote(const PatchLibrary& lib, Level& L, bool robust, int threads) {
                 }
             }
             row[X] = wsum > 0 ? float(sum / wsum) : 0.f;
-            t.data[(size_t(Y) * t.W + X) * kChannels + 2] = lib.sqrtLambda * row[X];
+            t.q[(size_t(Y) * t.W + X) * kChannels + 2] = quantize(lib.sqrtLambda * row[X], lib.heightScale);
         }
     });
     return H;
@@ -402,7 +406,7 @@ cv::Mat vote(const PatchLibrary& lib, Level& L, bool robust, int threads) {
 void setHeight(const PatchLibrary& lib, TargetLevel& t, const cv::Mat& H) {
     for (int Y = 0; Y < t.H; ++Y)
         for (int X = 0; X < t.W; ++X)
-            t.data[(size_t(Y) * t.W + X) * kChannels + 2] = lib.sqrtLambda * H.at<float>(Y, X);
+            t.q[(size_t(Y) * t.W + X) * kChannels + 2] = quantize(lib.sqrtLambda * H.at<float>(Y, X), lib.heightScale);
 }
 
 double meanOf(const std::vector<float>& d) {
