@@ -119,6 +119,12 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
         static thread_local std::vector<Match> snapshotBuffer;
         std::vector<Match>& snapshot = snapshotBuffer;
         snapshot.assign(nnf.begin(), nnf.end());
+        // enriched[i]: pixel i's match had its k-NN list tried in this call (this target):
+        // when the match is still the same, those candidates lost before and lose again
+        // (bd only falls), so the list is skipped; the result is the same, for less work
+        static thread_local std::vector<uint8_t> enrichedBuffer;
+        std::vector<uint8_t>& enriched = enrichedBuffer;
+        if (sweep == 0) enriched.assign(nnf.size(), 0);
         const bool fwd = sweep % 2 == 0;
         const int dir = fwd ? 1 : -1;
         parallelFor(bands, p.threads, [&](int b) {
@@ -131,7 +137,8 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                     const int i = fwd ? ra + k : rb - 1 - k;
                     const int x = t.centres[i] % t.W;
                     const int16_t* tw = t.window(i);
-                    Match best = nnf[i];
+                    const Match start = nnf[i];
+                    Match best = start;
                     float bd = dist[i];
                     auto tryMatch = [&](const Match& m) {
                         if (m == best) return;
@@ -142,8 +149,13 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                     // across the band boundary use the sweep's snapshot (determinism)
                     for (int side = 0; side < (p.bothSides ? 2 : 1); ++side) {
                         const int d = side == 0 ? dir : -dir;
+                        // After the first sweep, the next pixel and the next row of this band
+                        // still hold the previous sweep's final matches, which that sweep (the
+                        // other direction) already tried here as its previous side: they lost
+                        // and lose again (bd only falls), so only other bands' rows are tried.
+                        const bool tried = side == 1 && sweep > 0;
                         const int nx = x - d;
-                        if (nx >= 0 && nx < t.W) {
+                        if (!tried && nx >= 0 && nx < t.W) {
                             const int j = t.centreAt[size_t(y) * t.W + nx];
                             if (j >= 0) {
                                 Match m = nnf[j];
@@ -152,7 +164,7 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                             }
                         }
                         const int ny = y - d;
-                        if (ny >= 0 && ny < t.H) {
+                        if (ny >= 0 && ny < t.H && !(tried && ny >= y0 && ny < y1)) {
                             const int j = t.centreAt[size_t(ny) * t.W + x];
                             if (j >= 0) {
                                 Match m = (ny >= y0 && ny < y1) ? nnf[j] : snapshot[j];
@@ -162,8 +174,9 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                         }
                     }
                     // enrichment: the k exemplar windows most similar to the current match
-                    if (p.enrichment && lib.k > 0) {
-                        const Match cur = best;
+                    const Match cur = best;
+                    const bool enrich = p.enrichment && lib.k > 0;
+                    if (enrich && !(enriched[i] && cur == start)) {
                         const Match* nb = lib.neighbours(cur);
                         for (int q = 0; q < lib.k; ++q)
                             if (nb[q].e >= 0) tryMatch(nb[q]);
@@ -182,6 +195,7 @@ void patchMatchSearch(const PatchLibrary& lib, const TargetLevel& t, std::vector
                         }
                     }
                     for (int q = 0; q < p.randomCandidates; ++q) tryMatch(lib.randomCentre(rng));
+                    enriched[i] = enrich && best == cur;
                     nnf[i] = best;
                     dist[i] = bd;
                 }
