@@ -100,3 +100,40 @@ TEST(GradientFit, RejectsBadInput) {
     o.priorWeight = 0;
     EXPECT_THROW(fitHeightToGradient(h, g, g, {}, kMm, nullptr, o), InvalidInputError);
 }
+
+TEST(GradientFit, WorkspaceGivesTheSameResultsAndOwnOutputs) {
+    const Light light = lightFromAngles(-120, 45, 0.35);
+    const cv::Mat big = truthHeight(7, 30);
+    const cv::Mat small = big(cv::Rect(10, 20, 80, 64)).clone();
+    auto inputs = [&](const cv::Mat& truth, cv::Mat& gx, cv::Mat& gy) {
+        sobelGradient(shadeHeight(truth, kMm, light), gx, gy);
+        return emLike(truth);
+    };
+    cv::Mat bgx, bgy, sgx, sgy;
+    const cv::Mat bh = inputs(big, bgx, bgy), sh = inputs(small, sgx, sgy);
+    cv::Mat mask(small.size(), CV_8U, cv::Scalar(0));
+    mask(cv::Rect(8, 8, 50, 40)).setTo(255);  // a region: the fit works in its box
+    const GradientFitResult freshBig = fitHeightToGradient(bh, bgx, bgy, {}, kMm, &light);
+    const GradientFitResult freshSmall = fitHeightToGradient(sh, sgx, sgy, mask, kMm, &light);
+
+    GradientFitWorkspace ws;
+    const GradientFitResult a = fitHeightToGradient(bh, bgx, bgy, {}, kMm, &light, {}, ws);
+    const cv::Mat aCopy = a.height.clone();
+    // another input of the same size: every plane is reused
+    cv::Mat ogx, ogy;
+    const cv::Mat other = truthHeight(8, 50);
+    const cv::Mat oh = inputs(other, ogx, ogy);
+    const GradientFitResult d = fitHeightToGradient(oh, ogx, ogy, {}, kMm, &light, {}, ws);
+    const GradientFitResult b = fitHeightToGradient(sh, sgx, sgy, mask, kMm, &light, {}, ws);  // another size
+    const GradientFitResult c = fitHeightToGradient(bh, bgx, bgy, {}, kMm, &light, {}, ws);
+    EXPECT_FALSE(ws.planes.empty());
+    EXPECT_EQ(cv::norm(a.height, freshBig.height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(d.height, fitHeightToGradient(oh, ogx, ogy, {}, kMm, &light).height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(b.height, freshSmall.height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(c.height, freshBig.height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(a.cgIterationsRun, c.cgIterationsRun);
+    // results are the caller's planes: later fits with the workspace leave them alone
+    EXPECT_GT(cv::norm(a.height, d.height, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(a.height, aCopy, cv::NORM_INF), 0.0);
+    for (const cv::Mat& p : ws.planes) EXPECT_NE(p.data, c.height.data);
+}

@@ -73,8 +73,13 @@ struct Model {
     cv::Mat a, b;  // relit: d shade / d (Dx H), d shade / d (Dy H) per pixel
     cv::Mat t3, t4;  // scratch
 
-    Model(const Light* l, double mmPerPixel, cv::Size size) : light(l), mm(mmPerPixel) {
-        for (cv::Mat* m : {&a, &b, &t3, &t4}) m->create(size, CV_32F);
+    Model(const Light* l, double mmPerPixel, cv::Size size, std::vector<cv::Mat>& planes) : light(l), mm(mmPerPixel) {
+        // headers sharing the workspace's planes 0-3 (create() keeps a plane of the right size)
+        int k = 0;
+        for (cv::Mat* m : {&a, &b, &t3, &t4}) {
+            planes[size_t(k)].create(size, CV_32F);
+            *m = planes[size_t(k++)];
+        }
     }
 
     // (Gx, Gy) = G(H); stores the derivatives for jacobian()/adjoint().
@@ -144,6 +149,13 @@ struct Model {
 
 GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask,
                                       double mmPerPixel, const Light* light, const GradientFitOptions& o) {
+    GradientFitWorkspace workspace;
+    return fitHeightToGradient(heightMm, gx, gy, mask, mmPerPixel, light, o, workspace);
+}
+
+GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask,
+                                      double mmPerPixel, const Light* light, const GradientFitOptions& o,
+                                      GradientFitWorkspace& ws) {
     if (heightMm.empty() || heightMm.type() != CV_32FC1) throw InvalidInputError("fitHeightToGradient: need a CV_32F height");
     if (gx.size() != heightMm.size() || gy.size() != heightMm.size() || gx.type() != CV_32FC1 || gy.type() != CV_32FC1)
         throw InvalidInputError("fitHeightToGradient: gx, gy must be CV_32F of the height's size");
@@ -160,30 +172,41 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
         const cv::Rect roi = cv::Rect(box.x - 4, box.y - 4, box.width + 8, box.height + 8) & cv::Rect(cv::Point(), heightMm.size());
         if (roi.size() != heightMm.size()) {
             GradientFitResult sub = fitHeightToGradient(heightMm(roi).clone(), gx(roi).clone(), gy(roi).clone(),
-                                                        mask(roi).clone(), mmPerPixel, light, o);
+                                                        mask(roi).clone(), mmPerPixel, light, o, ws);
             cv::Mat full = heightMm.clone();
             sub.height.copyTo(full(roi));
             sub.height = full;
             return sub;
         }
     }
+    const cv::Size sz = heightMm.size();
+    ws.planes.resize(17);
+    int next = 4;  // planes 0-3: the Model's
+    auto plane = [&]() -> cv::Mat {
+        cv::Mat& m = ws.planes[size_t(next++)];
+        m.create(sz, CV_32F);
+        return m;  // a header on the workspace's plane
+    };
     // Data weights: the mask without the 2-pixel image rim (zero borders there).
-    cv::Mat w(heightMm.size(), CV_32F, cv::Scalar(0));
+    cv::Mat w = plane();
+    w.setTo(0.0f);
     if (heightMm.cols > 4 && heightMm.rows > 4) w(cv::Rect(2, 2, heightMm.cols - 4, heightMm.rows - 4)).setTo(1.0f);
     if (!mask.empty()) w.setTo(0.0f, mask == 0);
     const double count = cv::sum(w)[0];
     GradientFitResult R;
-    R.height = heightMm.clone();
-    if (count < 1) return R;
+    if (count < 1) {
+        R.height = heightMm.clone();
+        return R;
+    }
 
-    const cv::Size sz = heightMm.size();
-    Model model(light, mmPerPixel, sz);
-    cv::Mat H = heightMm.clone();
+    Model model(light, mmPerPixel, sz, ws.planes);
+    cv::Mat H = plane();
+    heightMm.copyTo(H);
     const cv::Mat H0 = heightMm.isContinuous() ? heightMm : heightMm.clone();
     const float* h0 = P(H0);
     const float* pw = P(w);
-    cv::Mat Gx(sz, CV_32F), Gy(sz, CV_32F), rx(sz, CV_32F), ry(sz, CV_32F), jx(sz, CV_32F), jy(sz, CV_32F);
-    cv::Mat rhs(sz, CV_32F), delta(sz, CV_32F), r(sz, CV_32F), p(sz, CV_32F), Ap(sz, CV_32F);
+    cv::Mat Gx = plane(), Gy = plane(), rx = plane(), ry = plane(), jx = plane(), jy = plane();
+    cv::Mat rhs = plane(), delta = plane(), r = plane(), p = plane(), Ap = plane();
     const cv::Mat gxc = gx.isContinuous() ? gx : gx.clone(), gyc = gy.isContinuous() ? gy : gy.clone();
     const float *pgx = P(gxc), *pgy = P(gyc);
     auto dataTerm = [&]() {
@@ -251,8 +274,9 @@ GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx
         H += delta;
     }
     R.dataAfter = dataTerm();
-    // Keep the EM result if the fit made the data term worse (it should not).
-    R.height = R.dataAfter <= R.dataBefore ? H : heightMm.clone();
+    // Keep the EM result if the fit made the data term worse (it should not). The result
+    // is the caller's own plane, not the workspace's.
+    R.height = (R.dataAfter <= R.dataBefore ? H : heightMm).clone();
     return R;
 }
 

@@ -94,6 +94,8 @@ struct Synthesizer::Impl {
     std::vector<std::vector<cv::Mat>> normalGrad;              // [level][exemplar], CV_32FC(6)
     std::vector<std::array<cv::Mat, 3>> normals;               // full resolution, per exemplar (shadow test)
     std::vector<Level> levelBuffers;                           // run()'s per-level state, reused
+    GradientFitWorkspace fitWorkspace;                         // ... and the fit's planes
+    std::array<cv::Mat, 5> scratch;                            // ... and run()'s finest-level temporaries
 
     void prepare(const ExemplarSet& s, bool knn = true);
     void prepareFor(const Light* light);
@@ -604,19 +606,21 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
         // known for relit sets (shade + Sobel) and height-gradient sets (Sobel); it
         // corrects the flattening of EM (FINDINGS: spread 0.75-0.95 of the truth).
         double gain = 1.0;
+        cv::Mat &Hs = I.scratch[0], &sx = I.scratch[1], &sy = I.scratch[2];  // reused: fresh planes are page faults
         for (int it = 0; it < (I.gradModel == Impl::kRelit ? 3 : 1); ++it) {
-            cv::Mat sx, sy;
-            const cv::Mat Hs = H * gain;
+            H.convertTo(Hs, CV_32F, gain);
             if (I.gradModel == Impl::kRelit) sobelGradient(shadeHeight(Hs, I.exMm, I.preparedLight), sx, sy);
             else sobelGradient(Hs, sx, sy);
             double num = 0, den = 0;
-            for (int y = 0; y < H.rows; ++y)
+            for (int y = 0; y < H.rows; ++y) {
+                const uchar* m = f.mask.ptr<uchar>(y);
+                const float *a = sx.ptr<float>(y), *b = sy.ptr<float>(y), *u = g[0].ptr<float>(y), *v = g[1].ptr<float>(y);
                 for (int x = 0; x < H.cols; ++x)
-                    if (f.mask.at<uchar>(y, x)) {
-                        const double a = sx.at<float>(y, x), b = sy.at<float>(y, x);
-                        num += a * f.contrast * g[0].at<float>(y, x) + b * f.contrast * g[1].at<float>(y, x);
-                        den += a * a + b * b;
+                    if (m[x]) {
+                        num += double(a[x]) * f.contrast * u[x] + double(b[x]) * f.contrast * v[x];
+                        den += double(a[x]) * a[x] + double(b[x]) * b[x];
                     }
+            }
             if (!(den > 0) || !(num > 0)) break;
             gain = std::clamp(gain * num / den, 1.0, 1.5);  // EM only flattens (0.7-0.95 of the truth)
         }
@@ -625,10 +629,12 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
     }
     if (o.fitGradients && (I.gradModel == Impl::kHeight || I.gradModel == Impl::kRelit)) {
         const auto tf = Clock::now();
-        const cv::Mat ngx = g[0] * f.contrast, ngy = g[1] * f.contrast;
+        cv::Mat &ngx = I.scratch[3], &ngy = I.scratch[4];
+        g[0].convertTo(ngx, CV_32F, f.contrast);
+        g[1].convertTo(ngy, CV_32F, f.contrast);
         const GradientFitResult fit = fitHeightToGradient(H, ngx, ngy, f.mask, I.exMm,
                                                           I.gradModel == Impl::kRelit ? &I.preparedLight : nullptr,
-                                                          o.gradientFit);
+                                                          o.gradientFit, I.fitWorkspace);
         H = fit.height;
         R.fitted = true;
         R.fitResidualBefore = fit.dataBefore;

@@ -16,6 +16,8 @@
 /// frequencies, which Sobel of shading annihilates).
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "wrinkle/synth/light.hpp"
@@ -39,6 +41,14 @@ struct GradientFitResult {
     int cgIterationsRun = 0;    ///< summed over the Gauss-Newton steps
 };
 
+/// Reusable planes of fitHeightToGradient. Repeated fits of one size that pass the
+/// same workspace allocate nothing but the result: fresh multi-MB planes are page
+/// faults, measured at a third of a 512x512 fit on the 2-core VMs. Not thread-safe:
+/// one workspace per thread.
+struct GradientFitWorkspace {
+    std::vector<cv::Mat> planes;
+};
+
 /// Refines `heightMm` (CV_32F, mm; the EM result) so that its gradient model
 /// matches `gx`, `gy` (CV_32F, same size, synth/gradient.hpp scale) inside `mask`
 /// (CV_8U, nonzero = data; empty = everywhere). `light` = nullptr: the Sobel model
@@ -47,5 +57,9 @@ struct GradientFitResult {
 /// mismatch, a non-positive pitch or bad options.
 GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask,
                                       double mmPerPixel, const Light* light, const GradientFitOptions& options = {});
+/// The same, with the planes taken from (and left in) `workspace`.
+GradientFitResult fitHeightToGradient(const cv::Mat& heightMm, const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask,
+                                      double mmPerPixel, const Light* light, const GradientFitOptions& options,
+                                      GradientFitWorkspace& workspace);
 
 }  // namespace wrinkle
