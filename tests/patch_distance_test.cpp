@@ -128,3 +128,33 @@ TEST(PatchDistance, LargestWindowAtFullScaleDoesNotOverflow) {
                                      DistanceWeights(lib, true), std::numeric_limits<float>::infinity());
     EXPECT_NEAR(got, expected, 1e-6 * expected);
 }
+
+TEST(PatchDistance, AHotPixelDoesNotCoarsenTheOtherTexels) {
+    // a library of 400 random texels plus one gradient 500x their spread (a specular hot
+    // pixel): the scale follows the 99.9th percentile, so ordinary windows keep their
+    // precision and only the outlier clamps
+    const Windows r = makeWindows(5, 21);
+    PatchLibrary lib = r.lib;
+    ExemplarLevel big;
+    big.W = 20;
+    big.H = 20;
+    cv::RNG rng(5);
+    big.data.resize(size_t(big.W) * big.H * kChannels, 0.f);
+    for (size_t i = 0; i < big.data.size(); i += kChannels) {
+        big.data[i] = float(rng.gaussian(1.0));
+        big.data[i + 1] = float(rng.gaussian(1.0));
+        big.data[i + 2] = float(rng.gaussian(0.5));
+    }
+    big.data[40] = 500.f;
+    lib.ex.push_back(big);
+    quantizeLibrary(lib);
+    EXPECT_GT(lib.gradScale, float(kQuantMax) / 20.f);  // from the bulk, not from the 500
+    EXPECT_EQ(lib.ex[1].q[40], kQuantMax);             // the outlier clamps
+    const size_t n = size_t(r.w) * r.w * kChannels, stride = size_t(r.w) * kChannels;
+    const std::vector<int16_t> qa(lib.ex[0].q.begin(), lib.ex[0].q.begin() + long(n)),
+        qb(lib.ex[0].q.begin() + long(n), lib.ex[0].q.end());
+    const double f = floatDistance(r, true);
+    const float q = windowDistance(qa.data(), stride, qb.data(), stride, r.w, DistanceWeights(lib, true),
+                                   std::numeric_limits<float>::infinity());
+    EXPECT_NEAR(q, f, 2e-3 * f);
+}

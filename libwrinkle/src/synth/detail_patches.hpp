@@ -22,7 +22,8 @@ namespace wrinkle::synth_detail {
 /// (the values) and as 16-bit integers (what the searches read: a 5-wide window row is
 /// 40 bytes instead of 80, and SSE2's madd squares and pairs them; FINDINGS: the search
 /// is memory-latency bound). Integers are value * scale, scales per library level from
-/// the exemplars' largest |gx|, |gy| and |sqrt(lambda) h|, clamped to +-kQuantMax.
+/// the exemplars' largest |gx|, |gy| and |sqrt(lambda) h| (at most 4x their 99.9th
+/// percentile), clamped to +-kQuantMax.
 constexpr int kChannels = 4;
 /// +-4095 (13 bits): a squared difference pair fits a madd lane, and a window row of
 /// up to 15 pixels sums to < 2^31 in int32; steps of 1/4095 of the exemplars' range.

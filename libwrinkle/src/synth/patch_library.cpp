@@ -51,12 +51,35 @@ void addExemplar(PatchLibrary& lib, const cv::Mat& gx, const cv::Mat& gy, const 
 }
 
 void quantizeLibrary(PatchLibrary& lib) {
+    // Scales from the largest |value|, unless a few outliers (a specular hot pixel in a
+    // scan's texture) lie beyond 4x the 99.9th percentile: then from that bound, and the
+    // outliers clamp, so that they do not coarsen every other texel's steps. On the Lee
+    // Perry-Smith and built-in sets (texture and relit) the largest value is 1.4-2.5x the
+    // 99.9th percentile: the bound changes nothing there.
+    size_t total = 0;
+    for (const ExemplarLevel& L : lib.ex) total += L.data.size() / kChannels;
+    const size_t stride = std::max<size_t>(1, total / 32768);
+    std::vector<float> g, h;
     float gmax = 0, hmax = 0;
     for (const ExemplarLevel& L : lib.ex)
-        for (size_t i = 0; i < L.data.size(); i += kChannels) {
-            gmax = std::max({gmax, std::fabs(L.data[i]), std::fabs(L.data[i + 1])});
-            hmax = std::max(hmax, std::fabs(L.data[i + 2]));
+        for (size_t i = 0, t = 0; i < L.data.size(); i += kChannels, ++t) {
+            const float a = std::fabs(L.data[i]), b = std::fabs(L.data[i + 1]), c = std::fabs(L.data[i + 2]);
+            gmax = std::max({gmax, a, b});
+            hmax = std::max(hmax, c);
+            if (t % stride == 0) {
+                g.push_back(a);
+                g.push_back(b);
+                h.push_back(c);
+            }
         }
+    auto bound = [](std::vector<float>& v, float largest) {
+        if (v.empty()) return largest;
+        auto k = v.begin() + std::ptrdiff_t(double(v.size() - 1) * 0.999);
+        std::nth_element(v.begin(), k, v.end());
+        return *k > 0 ? std::min(largest, 4.f * *k) : largest;
+    };
+    gmax = bound(g, gmax);
+    hmax = bound(h, hmax);
     lib.gradScale = gmax > 0 && std::isfinite(gmax) ? float(kQuantMax) / gmax : 1.f;
     lib.heightScale = hmax > 0 && std::isfinite(hmax) ? float(kQuantMax) / hmax : 1.f;
     for (ExemplarLevel& L : lib.ex) {
