@@ -95,7 +95,7 @@ struct Synthesizer::Impl {
     std::vector<std::array<cv::Mat, 3>> normals;               // full resolution, per exemplar (shadow test)
     std::vector<Level> levelBuffers;                           // run()'s per-level state, reused
     GradientFitWorkspace fitWorkspace;                         // ... and the fit's planes
-    std::array<cv::Mat, 5> scratch;                            // ... and run()'s finest-level temporaries
+    std::array<cv::Mat, 3> scratch;                            // ... and run()'s finest-level temporaries
 
     void prepare(const ExemplarSet& s, bool knn = true);
     void prepareFor(const Light* light);
@@ -606,8 +606,9 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
         // known for relit sets (shade + Sobel) and height-gradient sets (Sobel); it
         // corrects the flattening of EM (FINDINGS: spread 0.75-0.95 of the truth).
         double gain = 1.0;
-        cv::Mat &Hs = I.scratch[0], &sx = I.scratch[1], &sy = I.scratch[2];  // reused: fresh planes are page faults
+        cv::Mat& Hs = I.scratch[0];  // reused: fresh planes are page faults (sobelGradient's outputs are always fresh)
         for (int it = 0; it < (I.gradModel == Impl::kRelit ? 3 : 1); ++it) {
+            cv::Mat sx, sy;
             H.convertTo(Hs, CV_32F, gain);
             if (I.gradModel == Impl::kRelit) sobelGradient(shadeHeight(Hs, I.exMm, I.preparedLight), sx, sy);
             else sobelGradient(Hs, sx, sy);
@@ -629,7 +630,7 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
     }
     if (o.fitGradients && (I.gradModel == Impl::kHeight || I.gradModel == Impl::kRelit)) {
         const auto tf = Clock::now();
-        cv::Mat &ngx = I.scratch[3], &ngy = I.scratch[4];
+        cv::Mat &ngx = I.scratch[1], &ngy = I.scratch[2];
         g[0].convertTo(ngx, CV_32F, f.contrast);
         g[1].convertTo(ngy, CV_32F, f.contrast);
         const GradientFitResult fit = fitHeightToGradient(H, ngx, ngy, f.mask, I.exMm,
