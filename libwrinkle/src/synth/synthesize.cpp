@@ -97,7 +97,9 @@ struct Synthesizer::Impl {
     GradientFitWorkspace fitWorkspace;                         // ... and the fit's planes
     std::array<cv::Mat, 3> scratch;                            // ... and run()'s finest-level temporaries
 
-    void prepare(const ExemplarSet& s, bool knn = true);
+    // gradientsFinal = false: the relit path, where relight() then writes and quantizes the
+    // gradients and prepareFor() builds the k-NN tables (so neither is done twice)
+    void prepare(const ExemplarSet& s, bool gradientsFinal = true);
     void prepareFor(const Light* light);
     void buildKnnTables();
     void buildNormalGradients();
@@ -132,7 +134,7 @@ void spreadSamples(const ExemplarLevel& L, std::vector<float>& samples) {
 
 }  // namespace
 
-void Synthesizer::Impl::prepare(const ExemplarSet& set, bool knn) {
+void Synthesizer::Impl::prepare(const ExemplarSet& set, bool gradientsFinal) {
     const auto t0 = Clock::now();
     const SynthOptions& options = opt;
     libs.clear();
@@ -161,10 +163,10 @@ void Synthesizer::Impl::prepare(const ExemplarSet& set, bool knn) {
             break;  // exemplars too small for this level: fewer levels
         }
         lib.gradientSpread = robustSpread(std::move(samples));
-        quantizeLibrary(lib);
+        if (gradientsFinal) quantizeLibrary(lib);
         libs.push_back(std::move(lib));
     }
-    if (knn) buildKnnTables();
+    if (gradientsFinal) buildKnnTables();
     prepared = true;
     prepSeconds = since(t0);
 }
