@@ -409,7 +409,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
                 const auto key = std::make_tuple(int(std::lround(j.light.direction.x() / q)),
                                                  int(std::lround(j.light.direction.y() / q)),
                                                  int(std::lround(j.light.ambient * 20)));
-                if (camera) jobLight = &binLights.emplace(key, j.light).first->second;
+                const Light& binLight = binLights.emplace(key, j.light).first->second;
+                if (camera) jobLight = &binLight;
                 if (!relitSyn) relitSyn = std::make_unique<Synthesizer>(in.exemplars, so);
                 syn = relitSyn.get();
             }
