@@ -614,7 +614,8 @@ TEST(BadInputCli, TumFolders) {
     run("TUM: rgb timestamps unmatched", t, "", {0}, "unmatched 3");
     t = tumFolder("tum_all_missing", 3);
     for (int i = 0; i < 3; ++i) fs::remove(t / "depth" / (std::to_string(i) + ".png"));
-    run("TUM: every depth file missing", t, "", {0}, "dropped 3");
+    // nothing trackable: refused with the reason (issue 19), the summary still counts the frames
+    run("TUM: every depth file missing", t, "tum_all_missing", {2}, "dropped 3");
     // build-rig on capture folders
     const fs::path caps = c.dir / "captures_no_neutral";
     fs::create_directories(caps / "smile");

@@ -147,6 +147,40 @@ TEST(TumSource, OverlongFileNameIsAMissingFrame) {
     EXPECT_FALSE(src->next(f));
 }
 
+// Issue 19/20: depth images of another size than intrinsics.json.
+TEST(TumSource, DepthOfAnotherSizeThanTheIntrinsicsIsScaledWithANoteOrAClearError) {
+    const fs::path d = test::tempDir("tum_sizes");
+    fs::create_directories(d / "rgb");
+    fs::create_directories(d / "depth");
+    std::ofstream(d / "depth.txt") << "1.0 depth/a.png\n1.1 depth/b.png\n1.2 depth/c.png\n";
+    std::ofstream(d / "rgb.txt") << "1.0 rgb/a.png\n1.1 rgb/b.png\n1.2 rgb/c.png\n";
+    cv::imwrite((d / "depth/a.png").string(), depth16(16, 12, 0.8, 5000));  // half of 32x24
+    cv::imwrite((d / "rgb/a.png").string(), cv::Mat(12, 16, CV_8UC3, cv::Scalar(1, 2, 3)));
+    cv::imwrite((d / "depth/b.png").string(), depth16(16, 12, 0.8, 5000));  // rgb still 32x24
+    cv::imwrite((d / "rgb/b.png").string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar(1, 2, 3)));
+    cv::imwrite((d / "depth/c.png").string(), depth16(20, 12, 0.8, 5000));  // another aspect ratio
+    cv::imwrite((d / "rgb/c.png").string(), cv::Mat(12, 20, CV_8UC3, cv::Scalar(1, 2, 3)));
+    Intrinsics k;
+    k.width = 32, k.height = 24, k.fx = k.fy = 30, k.cx = 15.5, k.cy = 11.5;
+    std::ofstream(d / "intrinsics.json") << toJson(k).dump();
+    auto src = openSource("tum:" + d.string());
+    Frame a, b, c;
+    ASSERT_TRUE(src->next(a) && src->next(b) && src->next(c));
+    ASSERT_TRUE(a.ok()) << a.message;
+    EXPECT_EQ(a.intrinsics, k.scaled(0.5));
+    EXPECT_EQ(a.intrinsics.width, 16);
+    ASSERT_EQ(src->stats().notes.size(), 1u);
+    const std::string note = src->stats().notes[0];
+    for (const char* part : {"depth/a.png", "16x12", "intrinsics.json", "32x24", "scaled by 0.5"})
+        EXPECT_NE(note.find(part), std::string::npos) << part << " missing in: " << note;
+    EXPECT_EQ(b.status, FrameStatus::kCorrupt);
+    for (const char* part : {"rgb/b.png", "32x24", "depth/b.png", "16x12"})
+        EXPECT_NE(b.message.find(part), std::string::npos) << part << " missing in: " << b.message;
+    EXPECT_EQ(c.status, FrameStatus::kCorrupt);
+    for (const char* part : {"depth/c.png", "20x12", "intrinsics.json", "32x24", "aspect ratio"})
+        EXPECT_NE(c.message.find(part), std::string::npos) << part << " missing in: " << c.message;
+}
+
 TEST(ImageSequence, ReadsNumberedFilesWithGaps) {
     const fs::path d = test::tempDir("imgseq");
     fs::create_directories(d / "depth");

@@ -7,5 +7,6 @@
 namespace wrinkle::cli {
 
 void addBuildRigCommand(CLI::App& app, int& exitCode);  // cmd_build_rig.cpp: personalized rig from captures (paper 4)
+void addRecordCommand(CLI::App& app, int& exitCode);    // cmd_record.cpp: an OpenNI2 device into an .oni file
 
 }  // namespace wrinkle::cli

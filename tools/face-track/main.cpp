@@ -1,5 +1,6 @@
 // face-track: real-time facial performance capture from an RGB-D stream (paper 4.1).
-//   face-track run --rig RIG --source tum:DIR|images:DIR|oni:FILE|openni2 --out DIR
+//   face-track run --rig RIG --source tum:DIR|images:DIR|oni:FILE|openni2[:URI] --out DIR
+//   face-track record --source openni2[:URI] --out FILE.oni (cmd_record.cpp)
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -46,7 +48,7 @@ Rig loadRig(const std::string& spec) {
 
 struct RunArgs {
     std::string rig = "builtin", source, out;
-    bool obj = false, preview = false, gltf = true, noFilter = false;
+    bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
@@ -60,6 +62,31 @@ std::string csvHeader(const Rig& rig) {
     for (const auto& n : rig.names) h += "," + n;
     return h + ",status";
 }
+
+// Prints the source's notes (once each) and its first problems on stdout as they
+// appear (stderr stays for the one error line of a failed run).
+class SourceReporter {
+public:
+    explicit SourceReporter(const FrameSource& s) : source_(s) {}
+    void update(bool tty) {
+        const SourceStats& st = source_.stats();
+        for (; notes_ < st.notes.size(); ++notes_) line(tty, "note: " + st.notes[notes_]);
+        for (; problems_ < st.problems.size() && problems_ < 5; ++problems_) line(tty, st.problems[problems_]);
+        if (problems_ == 5 && st.problems.size() > 5 && !more_) {
+            more_ = true;
+            line(tty, "more frame problems are counted in the summary");
+        }
+    }
+
+private:
+    static void line(bool tty, const std::string& text) {
+        if (tty) std::fprintf(stderr, "\r\033[K");  // clear the progress line
+        std::cout << "face-track: " << text << std::endl;
+    }
+    const FrameSource& source_;
+    size_t notes_ = 0, problems_ = 0;
+    bool more_ = false;
+};
 
 cv::Mat previewImage(const Frame& f, const Rig& rig, const TrackResult& r, double metresPerUnit) {
     const cv::Size size(f.intrinsics.width, f.intrinsics.height);
@@ -95,28 +122,41 @@ int runCommand(const RunArgs& a) {
     opt.poseFilter.enabled = !a.noFilter;
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
-    auto source = openSource(a.source);
+    SourceOptions so;
+    so.realtime = a.realtime;
+    auto source = openSource(a.source, so);
     std::error_code ec;
     const bool outExisted = std::filesystem::exists(a.out, ec);
     ensureDirectory(a.out);
+    const bool meshesExisted = std::filesystem::exists(a.out + "/meshes", ec),
+               previewExisted = std::filesystem::exists(a.out + "/preview", ec);
     if (a.obj) ensureDirectory(a.out + "/meshes");
     if (a.preview) ensureDirectory(a.out + "/preview");
+    auto removeOutputs = [&] {  // what this run created
+        if (!outExisted) std::filesystem::remove_all(a.out, ec);
+        if (outExisted && a.obj && !meshesExisted) std::filesystem::remove_all(a.out + "/meshes", ec);
+        if (outExisted && a.preview && !previewExisted) std::filesystem::remove_all(a.out + "/preview", ec);
+    };
     cli::installInterruptHandler();
 
     std::ostringstream csv;
     csv << csvHeader(rig) << "\n" << std::setprecision(9);
     RigAnimation anim;
-    long long frames = 0, flagged = 0;
+    long long frames = 0, flagged = 0, withDepth = 0;
     TrackTimings sum;
     const bool tty = cli::stdoutIsTerminal();
     const auto t0 = std::chrono::steady_clock::now();
     std::cout << "face-track: tracking " << source->describe() << " (Ctrl-C stops and keeps the frames tracked)"
               << std::endl;
     Frame f;
+    SourceReporter reporter(*source);
+    std::map<std::string, long long> flaggedBy;  // status -> frames
     while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
         const TrackResult r = tracker.track(f);
         ++frames;
-        if (!r.tracked) ++flagged;
+        if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
+        if (f.ok()) ++withDepth;
+        reporter.update(tty);
         sum.total += r.timings.total;
         const Eigen::Quaterniond q(r.pose.linear());
         const Eigen::Vector3d t = r.pose.translation();
@@ -144,8 +184,22 @@ int runCommand(const RunArgs& a) {
                          frames / std::max(1e-9, wall), sum.total / frames, flagged, trackStatusString(r.status).c_str());
     }
     if (tty) std::fprintf(stderr, "\n");
+    reporter.update(false);
+    std::string why;  // "no-face+held 20, no-depth+held 2"
+    for (const auto& [status, n] : flaggedBy) why += (why.empty() ? "" : ", ") + status + " " + std::to_string(n);
+    if (frames > 0 && withDepth == 0 && !cli::interrupted() && source->stats().endReason.empty()) {
+        // Not one frame with usable depth (all missing or unreadable): a failed run, nothing is written.
+        // (Frames with depth but no face are results: flagged in the CSV, the run succeeds.)
+        removeOutputs();
+        std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged ("
+                  << why << "); source: " << source->stats().report() << std::endl;
+        const auto& problems = source->stats().problems;
+        throw InvalidInputError("no frame of " + a.source + " has usable depth (" + std::to_string(frames) + " of " +
+                                std::to_string(frames) + " missing or unreadable)" +
+                                (problems.empty() ? std::string() : "; first problem: " + problems.front()));
+    }
     if (frames == 0) {
-        if (!outExisted) std::filesystem::remove_all(a.out, ec);  // nothing was written into it
+        removeOutputs();  // nothing was written into it
         if (cli::interrupted()) throw CancelledError("interrupted before the first frame");
         throw InvalidInputError("source '" + a.source + "' delivered no frames");
     }
@@ -161,11 +215,15 @@ int runCommand(const RunArgs& a) {
         gltfNote = ", " + g.report();
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged
-              << " flagged, tracker " << (frames ? sum.total / frames : 0.0) << " ms/frame, " << frames / std::max(1e-9, wall)
-              << " fps overall; source: " << source->stats().report() << gltfNote << "\nwrote " << a.out
-              << "/tracking.csv\n";
-    return cli::interrupted() ? kExitInterrupted : kExitOk;
+    std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged"
+              << (why.empty() ? "" : " (" + why + ")") << ", tracker " << (frames ? sum.total / frames : 0.0)
+              << " ms/frame, " << frames / std::max(1e-9, wall) << " fps overall; source: " << source->stats().report()
+              << gltfNote << "\nwrote " << a.out << "/tracking.csv" << std::endl;
+    if (cli::interrupted()) return kExitInterrupted;
+    // A stream that ended early (a device gone, a recording cut short) fails the run; what was tracked is kept.
+    if (!source->stats().endReason.empty())
+        throw IoError(source->stats().endReason + " (the " + std::to_string(frames) + " frames before it are written)");
+    return kExitOk;
 }
 
 }  // namespace
@@ -180,7 +238,10 @@ int main(int argc, char** argv) {
         auto* run = app.add_subcommand("run", "track a stream: per-frame weights + pose CSV, glTF animation, meshes");
         run->add_option("--rig", a.rig, "rig: builtin, ict[:DIR], a rig folder (manifest.json) or .gltf/.glb")
             ->capture_default_str();
-        run->add_option("--source", a.source, "tum:DIR | images:DIR | oni:FILE | openni2[:URI]")->required();
+        run->add_option("--source", a.source, "tum:DIR | images:DIR | oni:FILE | openni2[:URI] (openni2:Dummy = OpenNI2's test device)")
+            ->required();
+        run->add_flag("--realtime", a.realtime,
+                      "oni:FILE: deliver frames at the recorded rate (default: as fast as the tracker runs; every frame either way)");
         run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, meshes/, preview/)")->required();
         run->add_flag("--obj", a.obj, "write the tracked mesh E of every frame as meshes/NNNNNN.obj");
         run->add_flag("--preview", a.preview, "write preview/NNNNNN.png: input beside the rendered tracked face");
@@ -201,6 +262,7 @@ int main(int argc, char** argv) {
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)
+        wrinkle::cli::addRecordCommand(app, exitCode);    // cmd_record.cpp (issue 20)
         wrinkle::cli::parse(app, argc, argv);
         return exitCode;
     });

@@ -1,6 +1,8 @@
 // Private helpers shared by the file-based frame sources.
 #pragma once
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -14,13 +16,24 @@
 
 namespace wrinkle::detail {
 
-/// The intrinsics given, else DIR/intrinsics.json, else Kinect defaults.
-inline Intrinsics resolveIntrinsics(const std::string& dir, const std::optional<Intrinsics>& given) {
-    if (given) return *given;
+/// The intrinsics given, else DIR/intrinsics.json, else Kinect defaults; `from`
+/// says which, for messages ("DIR/intrinsics.json", ...).
+inline Intrinsics resolveIntrinsics(const std::string& dir, const std::optional<Intrinsics>& given,
+                                    std::string* from = nullptr) {
     const std::string path = (std::filesystem::path(dir) / "intrinsics.json").string();
-    if (detail::pathExists(path)) return intrinsicsFromJson(readJson(path), path);
+    if (given) {
+        if (from) *from = "the given intrinsics";
+        return *given;
+    }
+    if (detail::pathExists(path)) {
+        if (from) *from = path;
+        return intrinsicsFromJson(readJson(path), path);
+    }
+    if (from) *from = "the default Kinect intrinsics (no " + path + ")";
     return Intrinsics::kinect();
 }
+
+inline std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 /// Loads a 16-bit depth PNG (units per metre) into `frame`; sets kDropped/kCorrupt on failure.
 inline void loadDepth(const std::string& path, double unitsPerMetre, Frame& frame) {
@@ -60,35 +73,47 @@ inline void loadRgb(const std::string& path, Frame& frame) {
     }
 }
 
-/// Final checks: sizes agree with each other and with the intrinsics; failures -> kCorrupt.
-inline void checkFrame(Frame& frame) {
+/// Final checks: sizes agree with each other and with the intrinsics. A depth
+/// image of another size than the intrinsics but the same aspect ratio is the same
+/// camera at another resolution: the intrinsics are scaled and `stats` gets a note
+/// naming the file, both sizes and where the intrinsics came from (`intrinsicsFrom`).
+/// Other mismatches make the frame kCorrupt with a message naming the file(s) and
+/// both sizes.
+inline void checkFrame(Frame& frame, const std::string& depthPath, const std::string& rgbPath,
+                       const std::string& intrinsicsFrom, SourceStats& stats) {
     if (frame.status != FrameStatus::kOk) {
         frame.depth.release();
         return;
     }
     if (frame.depth.empty()) {
         frame.status = FrameStatus::kDropped;
-        frame.message = "no depth";
+        frame.message = fileMessage(depthPath, "no depth");
         return;
     }
+    const std::string depthSize = sizeText(frame.depth.cols, frame.depth.rows);
     if (!frame.rgb.empty() && frame.rgb.size() != frame.depth.size()) {
         frame.status = FrameStatus::kCorrupt;
-        frame.message = "rgb " + std::to_string(frame.rgb.cols) + "x" + std::to_string(frame.rgb.rows) +
-                        " and depth " + std::to_string(frame.depth.cols) + "x" + std::to_string(frame.depth.rows) +
-                        " sizes differ";
+        frame.message = "rgb " + rgbPath + " is " + sizeText(frame.rgb.cols, frame.rgb.rows) + " but depth " +
+                        depthPath + " is " + depthSize + ": sizes differ";
         frame.depth.release();
         frame.rgb.release();
         return;
     }
-    if (frame.depth.cols != frame.intrinsics.width || frame.depth.rows != frame.intrinsics.height) {
-        // Same camera at another resolution: rescale the intrinsics.
-        const double s = static_cast<double>(frame.depth.cols) / frame.intrinsics.width;
-        if (std::abs(frame.intrinsics.height * s - frame.depth.rows) < 1.0) {
-            frame.intrinsics = frame.intrinsics.scaled(s);
+    const Intrinsics& k = frame.intrinsics;
+    if (frame.depth.cols != k.width || frame.depth.rows != k.height) {
+        const std::string both = "depth " + depthPath + " is " + depthSize + " but " + intrinsicsFrom + " is for " +
+                                 sizeText(k.width, k.height);
+        const double s = static_cast<double>(frame.depth.cols) / k.width;
+        if (k.width > 0 && k.height > 0 && std::abs(k.height * s - frame.depth.rows) < 1.0) {
+            frame.intrinsics = k.scaled(s);
+            char factor[32];
+            std::snprintf(factor, sizeof factor, "%g", s);
+            stats.note(both + ": intrinsics scaled by " + factor + " for the frames of this size");
         } else {
             frame.status = FrameStatus::kCorrupt;
-            frame.message = "depth size does not match the intrinsics";
+            frame.message = both + " (another aspect ratio: fix the intrinsics or the images)";
             frame.depth.release();
+            frame.rgb.release();
         }
     }
 }

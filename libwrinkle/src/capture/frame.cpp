@@ -17,7 +17,15 @@ std::string SourceStats::report() const {
     std::ostringstream os;
     os << "delivered " << delivered << ", dropped " << dropped << ", corrupt " << corrupt << ", unmatched "
        << unmatched << ", no rgb " << noRgb;
+    if (skipped > 0) os << ", skipped " << skipped;
     return os.str();
+}
+
+void SourceStats::note(const std::string& line) {
+    if (notes.size() >= 100) return;
+    for (const auto& n : notes)
+        if (n == line) return;
+    notes.push_back(line);
 }
 
 void FrameSource::count(const Frame& frame) {

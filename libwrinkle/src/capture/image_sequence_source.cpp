@@ -23,7 +23,7 @@ public:
         if (o.depthPattern.empty() || o.depthPattern.find('%') == std::string::npos)
             throw InvalidInputError("images: depthPattern must contain a printf index such as %06d");
         if (!(o.fps > 0) || !(o.depthPerMetre > 0)) throw InvalidInputError("images: fps and depthPerMetre must be > 0");
-        intrinsics_ = detail::resolveIntrinsics(dir_, o.intrinsics);
+        intrinsics_ = detail::resolveIntrinsics(dir_, o.intrinsics, &intrinsicsFrom_);
         // The last index with a depth or rgb file; gaps before it are dropped frames.
         int misses = 0;
         for (int i = o.firstIndex; misses < 1000; ++i) {
@@ -48,9 +48,10 @@ public:
         f.index = i - opt_.firstIndex;
         f.timestamp = f.index / opt_.fps;
         f.intrinsics = intrinsics_;
-        detail::loadDepth(formatPath(dir_, opt_.depthPattern, i), opt_.depthPerMetre, f);
-        if (f.status == FrameStatus::kOk) detail::loadRgb(formatPath(dir_, opt_.rgbPattern, i), f);
-        detail::checkFrame(f);
+        const std::string depthPath = formatPath(dir_, opt_.depthPattern, i), rgbPath = formatPath(dir_, opt_.rgbPattern, i);
+        detail::loadDepth(depthPath, opt_.depthPerMetre, f);
+        if (f.status == FrameStatus::kOk) detail::loadRgb(rgbPath, f);
+        detail::checkFrame(f, depthPath, rgbPath, intrinsicsFrom_, stats_);
         count(f);
         return true;
     }
@@ -61,6 +62,7 @@ private:
     std::string dir_;
     ImageSequenceOptions opt_;
     Intrinsics intrinsics_;
+    std::string intrinsicsFrom_;
     int last_ = -1;
     int pos_ = 0;
 };

@@ -1,123 +1,285 @@
 // OpenNI2 frame source: a live sensor or an .oni recording (through libOniFile).
 // Compiled only when CMake found OpenNI2 (WRINKLE_HAVE_OPENNI2).
-#include <OpenNI.h>
-
+//
+// Live: one wait on depth + colour at a time; a depth frame is paired with the
+// newest colour frame. Playback: the player runs in manual mode (one record per
+// poke), so every depth frame is read in file order; a depth frame is held until
+// the next one (or the last) is read, then paired with the nearest colour frame
+// read around it. All frame data is copied out of OpenNI before next() returns:
+// no VideoFrameRef outlives a call, so streams can be stopped at any time.
+#include <atomic>
+#include <chrono>
 #include <cmath>
-#include <cstring>
+#include <cstdio>
+#include <deque>
 #include <filesystem>
-#include <mutex>
 #include <opencv2/imgproc.hpp>
+#include <thread>
+#include <unistd.h>
 
 #include "detail/fs_query.hpp"
+#include "detail_openni2.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
+#include "wrinkle/capture/oni_file.hpp"
 #include "wrinkle/error.hpp"
 
 namespace wrinkle {
 namespace {
 
-std::mutex gMutex;
-int gUsers = 0;  // OpenNI::initialize/shutdown reference count
+using Clock = std::chrono::steady_clock;
 
-void acquireOpenNI() {
-    std::lock_guard<std::mutex> lock(gMutex);
-    if (gUsers == 0 && openni::OpenNI::initialize() != openni::STATUS_OK)
-        throw IoError(std::string("openni2: initialization failed: ") + openni::OpenNI::getExtendedError());
-    ++gUsers;
-}
-void releaseOpenNI() {
-    std::lock_guard<std::mutex> lock(gMutex);
-    if (--gUsers == 0) openni::OpenNI::shutdown();
-}
+std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-Intrinsics intrinsicsOf(const openni::VideoStream& s, int w, int h) {
-    Intrinsics k;
-    k.width = w;
-    k.height = h;
-    const double hfov = s.getHorizontalFieldOfView(), vfov = s.getVerticalFieldOfView();
-    k.fx = hfov > 0 ? 0.5 * w / std::tan(0.5 * hfov) : 525.0 * w / 640.0;
-    k.fy = vfov > 0 ? 0.5 * h / std::tan(0.5 * vfov) : k.fx;
-    k.cx = 0.5 * (w - 1);
-    k.cy = 0.5 * (h - 1);
-    return k;
-}
+// Ends the stream when OpenNI reports our device as gone (called on a driver thread).
+class DisconnectWatch final : public openni::OpenNI::DeviceDisconnectedListener {
+public:
+    std::string uri;
+    std::atomic<bool> gone{false};
+    void onDeviceDisconnected(const openni::DeviceInfo* info) override {
+        if (info && uri == info->getUri()) gone = true;
+    }
+};
+
+struct ColorFrame {
+    cv::Mat bgr;
+    unsigned long long ts = 0;  // microseconds
+};
 
 class OpenNI2Source final : public FrameSource {
 public:
-    explicit OpenNI2Source(const OpenNI2Options& o) : opt_(o) {
-        acquireOpenNI();
+    explicit OpenNI2Source(const OpenNI2Options& o) : opt_(o), depthGuard_(depth_), colorGuard_(color_) {
+        detail::acquireOpenNI();
         try {
             open();
         } catch (...) {
             close();
-            releaseOpenNI();
+            detail::releaseOpenNI();
             throw;
         }
     }
     ~OpenNI2Source() override {
         close();
-        releaseOpenNI();
+        detail::releaseOpenNI();
     }
 
-    bool next(Frame& f) override {
-        if (ended_) return false;
-        if (playback_ && total_ >= 0 && read_ >= total_) return (ended_ = true, false);
-        f = Frame{};
-        f.index = read_;
-        openni::VideoStream* streams[] = {&depth_};
+    bool next(Frame& f) override { return playback_ ? nextPlayback(f) : nextLive(f); }
+    long long size() const override { return playback_ ? total_ : -1; }
+    std::string describe() const override {
+        if (playback_) return "oni:" + opt_.uri + " (" + std::to_string(total_) + " depth frames" + (hasColor_ ? " + colour" : "") + ")";
+        return "openni2:" + uri_ + (hasColor_ ? " (depth + colour)" : " (depth only)");
+    }
+
+private:
+    // --- reading -------------------------------------------------------------
+    enum class Got { kDepth, kColor, kTimeout, kError };
+
+    // Waits up to timeoutMs for a frame of either stream and copies it out.
+    Got readAny(int timeoutMs, Frame& depth, ColorFrame& color, unsigned& driverIndex) {
+        openni::VideoStream* streams[2] = {&depth_, &color_};
         int ready = -1;
-        if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, opt_.waitMilliseconds) != openni::STATUS_OK) {
-            if (playback_) return (ended_ = true, false);
-            ++read_;
-            f.status = FrameStatus::kDropped;
-            f.message = "openni2: no depth frame within " + std::to_string(opt_.waitMilliseconds) + " ms";
+        if (openni::OpenNI::waitForAnyStream(streams, hasColor_ ? 2 : 1, &ready, std::max(0, timeoutMs)) !=
+            openni::STATUS_OK)
+            return Got::kTimeout;
+        openni::VideoFrameRef ref;
+        if (streams[ready]->readFrame(&ref) != openni::STATUS_OK || !ref.isValid()) {
+            depth.status = FrameStatus::kCorrupt;
+            depth.message = std::string("openni2: ") + (ready == 0 ? "depth" : "colour") +
+                            " read failed: " + openni::OpenNI::getExtendedError();
+            return ready == 0 ? Got::kError : Got::kColor;  // a failed colour read leaves `color` empty
+        }
+        if (ready == 1) {
+            color.ts = ref.getTimestamp();
+            std::string why;
+            if (!detail::copyColorFrame(ref, color.bgr, why)) stats_.note("openni2: " + why + ": depth only");
+            return Got::kColor;
+        }
+        driverIndex = static_cast<unsigned>(ref.getFrameIndex());
+        if (detail::copyDepthFrame(ref, depth)) depth.intrinsics = intrinsicsFor(depth.depth.cols, depth.depth.rows);
+        return Got::kDepth;
+    }
+
+    // Intrinsics of a w x h depth image (recomputed when a device changes size).
+    Intrinsics intrinsicsFor(int w, int h) {
+        if (w != kSize_.width || h != kSize_.height) {
+            std::string note;
+            k_ = detail::intrinsicsFromFov(registered_ ? color_ : depth_, w, h, &note);
+            kSize_ = cv::Size(w, h);
+            stats_.note("openni2: " + sizeText(w, h) + " depth: " + note);
+        }
+        return k_;
+    }
+
+    // Puts `c` into `f` when it is close enough in time; resizes or drops it on a size mismatch.
+    void attachColor(Frame& f, const ColorFrame& c, double toleranceS) {
+        if (c.bgr.empty() || std::abs(double(c.ts) * 1e-6 - f.timestamp) > toleranceS) return;
+        if (c.bgr.size() == f.depth.size()) {
+            f.rgb = c.bgr;
+            return;
+        }
+        const cv::Size cs = c.bgr.size(), ds = f.depth.size();
+        if (static_cast<long long>(cs.width) * ds.height == static_cast<long long>(cs.height) * ds.width) {
+            cv::resize(c.bgr, f.rgb, ds, 0, 0, cs.width > ds.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+            stats_.note("openni2: colour " + sizeText(cs.width, cs.height) + " resized to the depth size " +
+                        sizeText(ds.width, ds.height));
+        } else {
+            stats_.note("openni2: colour " + sizeText(cs.width, cs.height) + " and depth " + sizeText(ds.width, ds.height) +
+                        " have different aspect ratios: depth only");
+        }
+    }
+
+    bool endStream(const std::string& reason) {
+        ended_ = true;
+        stats_.endReason = reason;
+        return false;
+    }
+
+    bool nextLive(Frame& f) {
+        if (ended_) return false;
+        const auto start = Clock::now();
+        const auto dropAt = start + std::chrono::milliseconds(opt_.waitMilliseconds);
+        for (;;) {
+            if (disconnect_.gone)
+                return endStream("openni2: device " + uri_ + " was disconnected after " + std::to_string(read_) + " frames");
+            const auto now = Clock::now();
+            const auto lostAt = lastDepthAt_ + std::chrono::milliseconds(opt_.lostAfterMilliseconds);
+            if (now >= lostAt)
+                return endStream("openni2: no depth frame from " + uri_ + " for " + std::to_string(opt_.lostAfterMilliseconds) +
+                                 " ms after " + std::to_string(read_) + " frames (device disconnected or stalled)");
+            if (now >= dropAt) {
+                f = Frame{};
+                f.index = read_++;
+                f.status = FrameStatus::kDropped;
+                f.message = "openni2: no depth frame within " + std::to_string(opt_.waitMilliseconds) + " ms";
+                count(f);
+                return true;
+            }
+            const auto until = std::min(dropAt, lostAt);
+            const int waitMs =
+                std::max(1, int(std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count()));
+            Frame d;
+            ColorFrame c;
+            unsigned idx = 0;
+            const Got got = readAny(waitMs, d, c, idx);
+            if (got == Got::kTimeout) continue;
+            if (got == Got::kColor) {
+                if (!c.bgr.empty()) latestColor_ = c;
+                continue;
+            }
+            lastDepthAt_ = Clock::now();
+            if (got == Got::kDepth && lastIndex_ > 0 && idx > lastIndex_ + 1) stats_.skipped += idx - lastIndex_ - 1;
+            if (idx > 0) lastIndex_ = idx;
+            f = std::move(d);
+            f.index = read_++;
+            if (f.status == FrameStatus::kOk && hasColor_) attachColor(f, latestColor_, 0.1);
             count(f);
             return true;
         }
-        openni::VideoFrameRef d;
-        if (depth_.readFrame(&d) != openni::STATUS_OK || !d.isValid()) {
-            ++read_;
-            f.status = FrameStatus::kCorrupt;
-            f.message = std::string("openni2: depth read failed: ") + openni::OpenNI::getExtendedError();
-            count(f);
+    }
+
+    // Reads the next depth frame of the recording, keeping the colour frames read on the way.
+    bool readPlaybackDepth(Frame& out) {
+        for (;;) {
+            Frame d;
+            ColorFrame c;
+            unsigned idx = 0;
+            const Got got = readAny(opt_.waitMilliseconds, d, c, idx);
+            if (got == Got::kTimeout) return false;
+            if (got == Got::kColor) {
+                maxColorTs_ = std::max(maxColorTs_, c.ts);
+                if (!c.bgr.empty()) {
+                    colorHistory_.push_back(std::move(c));
+                    if (colorHistory_.size() > 16) colorHistory_.pop_front();
+                }
+                continue;
+            }
+            ++depthRead_;
+            out = std::move(d);
             return true;
         }
-        ++read_;
-        const int w = d.getWidth(), h = d.getHeight();
-        const auto fmt = d.getVideoMode().getPixelFormat();
-        const double scale = fmt == openni::PIXEL_FORMAT_DEPTH_100_UM ? 1e-4 : 1e-3;
-        cv::Mat raw(h, w, CV_16U, const_cast<void*>(d.getData()), static_cast<size_t>(d.getStrideInBytes()));
-        raw.convertTo(f.depth, CV_32F, scale);
-        f.timestamp = static_cast<double>(d.getTimestamp()) * 1e-6;
-        f.intrinsics = intrinsicsOf(depth_, w, h);
-        if (hasColor_) {
-            openni::VideoFrameRef c;
-            // Colour is best effort: a missing colour frame leaves a depth-only frame.
-            openni::VideoStream* cs[] = {&color_};
-            if (openni::OpenNI::waitForAnyStream(cs, 1, &ready, playback_ ? 0 : 100) == openni::STATUS_OK &&
-                color_.readFrame(&c) == openni::STATUS_OK && c.isValid() &&
-                c.getVideoMode().getPixelFormat() == openni::PIXEL_FORMAT_RGB888) {
-                cv::Mat rgb(c.getHeight(), c.getWidth(), CV_8UC3, const_cast<void*>(c.getData()),
-                            static_cast<size_t>(c.getStrideInBytes()));
-                cv::cvtColor(rgb, f.rgb, cv::COLOR_RGB2BGR);
-                if (f.rgb.size() != f.depth.size()) cv::resize(f.rgb, f.rgb, f.depth.size(), 0, 0, cv::INTER_AREA);
+    }
+
+    // The oldest held depth frame can be paired: a colour frame at or after its time
+    // has been read (colour is recorded in time order), or enough depth frames follow.
+    bool frontResolved() const {
+        const Frame& f = pendingDepth_.front();
+        return !hasColor_ || f.status != FrameStatus::kOk || double(maxColorTs_) * 1e-6 >= f.timestamp ||
+               pendingDepth_.size() >= 4;
+    }
+
+    bool nextPlayback(Frame& f) {
+        if (ended_) return false;
+        if (read_ >= total_) return (ended_ = true, false);
+        // Read ahead (never past the last depth frame: that would poke the player into its
+        // next loop) until the oldest held frame's colour has been seen.
+        while ((pendingDepth_.empty() || !frontResolved()) && depthRead_ < total_ && !stalled_) {
+            Frame d;
+            if (!readPlaybackDepth(d)) {
+                stalled_ = true;
+                stats_.endReason = stalled();
+                break;
+            }
+            pendingDepth_.push_back(std::move(d));
+        }
+        if (pendingDepth_.empty()) return (ended_ = true, false);
+        f = std::move(pendingDepth_.front());
+        pendingDepth_.pop_front();
+        f.index = read_++;
+        if (f.status == FrameStatus::kOk && hasColor_) {
+            // The nearest colour frame within 20 ms.
+            const ColorFrame* best = nullptr;
+            double bestDt = 0.02;
+            for (const auto& c : colorHistory_) {
+                const double dt = std::abs(double(c.ts) * 1e-6 - f.timestamp);
+                if (dt <= bestDt) best = &c, bestDt = dt;
+            }
+            if (best) attachColor(f, *best, 0.02);
+        }
+        if (stalled_ && pendingDepth_.empty()) ended_ = true;  // the frames read before the stall are delivered
+        if (opt_.realtime) {
+            if (!paced_) {
+                paced_ = true;
+                wallStart_ = Clock::now();
+                firstTs_ = f.timestamp;
+            } else {
+                std::this_thread::sleep_until(wallStart_ + std::chrono::duration_cast<Clock::duration>(
+                                                               std::chrono::duration<double>(f.timestamp - firstTs_)));
             }
         }
         count(f);
         return true;
     }
-    long long size() const override { return playback_ ? total_ : -1; }
-    std::string describe() const override { return "openni2:" + uri_; }
 
-private:
+    std::string stalled() const {
+        return fileMessage(opt_.uri, "OpenNI2's player delivered no frame for " + std::to_string(opt_.waitMilliseconds) +
+                                         " ms after " + std::to_string(depthRead_) + " of " + std::to_string(total_) +
+                                         " depth frames");
+    }
+
+    // --- opening and closing ------------------------------------------------
     void open() {
         const bool file = !opt_.uri.empty() && detail::pathExists(opt_.uri);
-        if (opt_.uri.empty()) {
+        std::string playPath = opt_.uri;
+        if (file) {
+            const OniFileInfo info = inspectOniFile(opt_.uri);  // clear errors for non-.oni / truncated / unfinished
+            if (info.needsCroppingRepair()) {
+                // OpenNI2's player drops every frame of a stream without a cropping property.
+                static std::atomic<int> counter{0};
+                repaired_ = (std::filesystem::temp_directory_path() /
+                             ("wrinkle-oni-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".oni"))
+                                .string();
+                addOniCropping(opt_.uri, repaired_);
+                playPath = repaired_;
+                stats_.note(fileMessage(opt_.uri, "recorded without the cropping property OpenNI2's player needs; "
+                                                  "playing a repaired copy (face-track record writes it)"));
+            }
+        } else if (opt_.uri.empty()) {
             openni::Array<openni::DeviceInfo> list;
             openni::OpenNI::enumerateDevices(&list);
             if (list.getSize() == 0)
-                throw IoError("openni2: no device found (connect a depth sensor, or play a recording with oni:FILE)");
+                throw IoError("openni2: no device found (connect a depth sensor, use openni2:Dummy for OpenNI2's test "
+                              "device, or play a recording with oni:FILE)");
         }
-        const char* uri = opt_.uri.empty() ? openni::ANY_DEVICE : opt_.uri.c_str();
+        const char* uri = opt_.uri.empty() ? openni::ANY_DEVICE : playPath.c_str();
         if (device_.open(uri) != openni::STATUS_OK) {
             const std::string why = openni::OpenNI::getExtendedError();
             if (file) throw IoError(fileMessage(opt_.uri, "cannot open as an OpenNI2 recording: " + why));
@@ -125,42 +287,85 @@ private:
         }
         deviceOpen_ = true;
         uri_ = device_.getDeviceInfo().getUri();
-        if (!device_.hasSensor(openni::SENSOR_DEPTH)) throw IoError("openni2: " + uri_ + " has no depth sensor");
-        if (depth_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK)
-            throw IoError("openni2: cannot create the depth stream: " + std::string(openni::OpenNI::getExtendedError()));
         playback_ = device_.isFile();
+        if (!device_.hasSensor(openni::SENSOR_DEPTH)) throw IoError("openni2: " + describeUri() + " has no depth sensor");
+        if (depth_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK)
+            throw IoError("openni2: " + describeUri() + ": cannot create the depth stream: " + openni::OpenNI::getExtendedError());
+        if (!playback_) detail::preferDepthMode(depth_);
         if (playback_) {
             auto* pc = device_.getPlaybackControl();
-            pc->setRepeatEnabled(false);
-            pc->setSpeed(-1.0f);  // manual: a frame per read
+            // Repeat on, although the file is played once (next() stops after the last depth
+            // frame): with repeat off, OpenNI2's player thread spins at the end of the file
+            // over its stream list, and destroying a stream then races with it (a SIGSEGV in
+            // libOniFile in about 1 of 40 playbacks read to the end). With repeat on it waits
+            // for the next poke at the first frame instead, and we never poke again.
+            pc->setRepeatEnabled(true);
+            pc->setSpeed(-1.0f);  // manual: the player reads one record per poke, so no frame is skipped
             total_ = pc->getNumberOfFrames(depth_);
         }
-        if (opt_.color && device_.hasSensor(openni::SENSOR_COLOR) &&
-            color_.create(device_, openni::SENSOR_COLOR) == openni::STATUS_OK) {
-            hasColor_ = true;
-            if (!playback_ && device_.isImageRegistrationModeSupported(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR))
-                device_.setImageRegistrationMode(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR);
-            if (!playback_) device_.setDepthColorSyncEnabled(true);
+        if (opt_.color) {
+            std::string note;
+            hasColor_ = detail::setUpColor(device_, depth_, color_, registered_, note);
+            if (!hasColor_) stats_.note("openni2: " + note);
         }
-        if (depth_.start() != openni::STATUS_OK)
-            throw IoError("openni2: cannot start the depth stream: " + std::string(openni::OpenNI::getExtendedError()));
-        if (hasColor_ && color_.start() != openni::STATUS_OK) hasColor_ = false;
+        if (depthGuard_.start() != openni::STATUS_OK)
+            throw IoError("openni2: " + describeUri() + ": cannot start the depth stream: " + openni::OpenNI::getExtendedError());
+        if (hasColor_ && colorGuard_.start() != openni::STATUS_OK) {
+            stats_.note("openni2: the colour stream of " + describeUri() + " does not start (" +
+                        openni::OpenNI::getExtendedError() + "): depth only");
+            color_.destroy();
+            hasColor_ = false;
+        }
+        if (!playback_) {
+            disconnect_.uri = uri_;
+            if (openni::OpenNI::addDeviceDisconnectedListener(&disconnect_) == openni::STATUS_OK) listening_ = true;
+        }
+        stats_.note("openni2: " + describeUri() + ": " + detail::describeMode(depth_.getVideoMode(), "depth") +
+                    (hasColor_ ? ", " + detail::describeMode(color_.getVideoMode(), "colour") : std::string(", no colour")) +
+                    (registered_ ? ", registered depth->colour" : ""));
+        lastDepthAt_ = Clock::now();
     }
+
+    std::string describeUri() const { return playback_ ? opt_.uri : uri_; }
+
     void close() {
-        if (hasColor_) color_.stop();
+        if (listening_) openni::OpenNI::removeDeviceDisconnectedListener(&disconnect_);
+        listening_ = false;
+        // Stop both streams and let the drivers' threads end before anything is destroyed.
+        colorGuard_.stop();
+        depthGuard_.stop();
         color_.destroy();
-        depth_.stop();
         depth_.destroy();
         if (deviceOpen_) device_.close();
         deviceOpen_ = false;
+        if (!repaired_.empty()) {
+            std::error_code ec;
+            std::filesystem::remove(repaired_, ec);
+            repaired_.clear();
+        }
     }
 
     OpenNI2Options opt_;
     openni::Device device_;
     openni::VideoStream depth_, color_;
-    bool deviceOpen_ = false, hasColor_ = false, playback_ = false, ended_ = false;
-    long long total_ = -1, read_ = 0;
-    std::string uri_;
+    detail::StreamGuard depthGuard_, colorGuard_;
+    DisconnectWatch disconnect_;
+    bool deviceOpen_ = false, hasColor_ = false, playback_ = false, ended_ = false, registered_ = false,
+         listening_ = false;
+    long long total_ = -1, read_ = 0, depthRead_ = 0;
+    unsigned lastIndex_ = 0;
+    Clock::time_point lastDepthAt_ = Clock::now();
+    std::string uri_, repaired_;
+    Intrinsics k_;
+    cv::Size kSize_{0, 0};
+    ColorFrame latestColor_;
+    std::deque<ColorFrame> colorHistory_;
+    std::deque<Frame> pendingDepth_;
+    unsigned long long maxColorTs_ = 0;
+    bool stalled_ = false;
+    bool paced_ = false;
+    Clock::time_point wallStart_;
+    double firstTs_ = 0;
 };
 
 }  // namespace

@@ -29,7 +29,7 @@ void registerSourceScheme(const std::string& scheme, Factory factory) {
     registry()[scheme] = std::move(factory);
 }
 
-std::unique_ptr<FrameSource> openSource(const std::string& spec) {
+std::unique_ptr<FrameSource> openSource(const std::string& spec, const SourceOptions& options) {
     if (spec.empty()) throw InvalidInputError("source: empty specification (use tum:DIR, images:DIR, oni:FILE or openni2)");
     const auto colon = spec.find(':');
     std::string scheme = colon == std::string::npos ? spec : spec.substr(0, colon);
@@ -41,13 +41,16 @@ std::unique_ptr<FrameSource> openSource(const std::string& spec) {
     if (scheme == "oni") {
         if (arg.empty()) throw InvalidInputError("source oni: needs a file, e.g. oni:capture.oni");
         if (!detail::pathExists(arg)) throw IoError(fileMessage(arg, "no such .oni file"));
+        if (detail::isDirectory(arg)) throw IoError(fileMessage(arg, "is a folder, not an .oni recording"));
         OpenNI2Options o;
         o.uri = arg;
+        o.realtime = options.realtime;
         return openOpenNI2(o);
     }
     if (scheme == "openni2") {
         OpenNI2Options o;
         o.uri = arg;
+        o.realtime = options.realtime;
         return openOpenNI2(o);
     }
     Factory f;

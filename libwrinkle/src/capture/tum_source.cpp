@@ -47,7 +47,7 @@ public:
         if (!(o.depthPerMetre > 0)) throw InvalidInputError("tum: depthPerMetre must be > 0");
         depth_ = readList((std::filesystem::path(dir_) / "depth.txt").string(), true);
         const auto rgb = readList((std::filesystem::path(dir_) / "rgb.txt").string(), false);
-        intrinsics_ = detail::resolveIntrinsics(dir_, o.intrinsics);
+        intrinsics_ = detail::resolveIntrinsics(dir_, o.intrinsics, &intrinsicsFrom_);
         associate(rgb);
     }
 
@@ -71,7 +71,8 @@ public:
                     f.message = "depth " + depth_[i].file + ": no rgb within tolerance (depth only)";
             }
         }
-        detail::checkFrame(f);
+        detail::checkFrame(f, (root / depth_[i].file).string(), match_[i].empty() ? "" : (root / match_[i]).string(),
+                           intrinsicsFrom_, stats_);
         count(f);
         return true;
     }
@@ -114,6 +115,7 @@ private:
     std::string dir_;
     TumOptions opt_;
     Intrinsics intrinsics_;
+    std::string intrinsicsFrom_;
     std::vector<Entry> depth_;
     std::vector<std::string> match_;  // rgb file per depth entry ("" = none)
     size_t pos_ = 0;

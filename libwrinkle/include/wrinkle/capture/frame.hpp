@@ -43,10 +43,19 @@ struct SourceStats {
     long long corrupt = 0;     ///< of which kCorrupt
     long long unmatched = 0;   ///< source-specific: e.g. TUM depth entries with no rgb within tolerance
     long long noRgb = 0;       ///< ok frames delivered without a colour image (missing/undecodable/unmatched)
+    long long skipped = 0;     ///< live devices: frames the device produced that were never read (reader too slow)
     std::vector<std::string> problems;  ///< one line per non-ok frame (first 100)
+    /// One line per fact the user should know once, e.g. "depth 320x240, intrinsics.json
+    /// 640x480: intrinsics scaled by 0.5" or where the intrinsics came from (first 100).
+    std::vector<std::string> notes;
+    /// Why the stream ended before its natural end ("" = it did not): a device that
+    /// stopped delivering, a recording that stops early.
+    std::string endReason;
 
-    /// "delivered 300, dropped 2, corrupt 1, unmatched 0, no rgb 0"
+    /// "delivered 300, dropped 2, corrupt 1, unmatched 0, no rgb 0" (+ ", skipped N" when N > 0)
     std::string report() const;
+    /// Adds a note once (an identical note is not repeated).
+    void note(const std::string& line);
 };
 
 /// A stream of frames. Implementations never throw from next() for a bad frame:

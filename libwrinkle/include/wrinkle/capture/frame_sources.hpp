@@ -43,25 +43,43 @@ std::unique_ptr<FrameSource> openImageSequence(const std::string& dir, const Ima
 
 /// Options of the OpenNI2 source.
 struct OpenNI2Options {
-    std::string uri;             ///< "" = first device; else a device URI or an .oni file
+    std::string uri;             ///< "" = first device; else a device URI ("Dummy", a sensor's URI) or an .oni file
     bool color = true;           ///< open the colour stream too (registered depth->colour when supported)
-    int waitMilliseconds = 2000; ///< a wait longer than this ends an .oni playback / drops a live frame
+    int waitMilliseconds = 2000; ///< live: no depth frame for this long gives a kDropped frame
+    /// Live: no depth frame for this long (or the device reported as disconnected)
+    /// ends the stream, with stats().endReason saying why.
+    int lostAfterMilliseconds = 5000;
+    /// Playback: deliver each frame no earlier than its recorded time after the
+    /// first (a slower reader falls behind, no frame is skipped); false = as fast
+    /// as the reader reads. Every recorded depth frame is delivered either way.
+    bool realtime = false;
 };
 
 /// True when this build has the OpenNI2 backend (WRINKLE_HAVE_OPENNI2).
 bool openni2Available();
 
 /// Opens a live OpenNI2 device or an .oni recording (played once, no repeat).
+/// Live: depth (and colour, best effort: a colour stream that is missing, fails to
+/// start, has another aspect ratio or an unsupported format leaves depth-only
+/// frames and a note), intrinsics from the device's field of view (Kinect-like
+/// defaults with a note when it reports none), registration depth->colour and
+/// depth/colour sync where supported. Playback: every depth frame in file order
+/// with its recorded timestamp, paired with the nearest colour frame within 20 ms.
 /// Throws IoError "openni2: no device found ..." when no sensor is connected,
-/// IoError naming the file for an unreadable .oni, and InvalidInputError when the
-/// build has no OpenNI2.
+/// IoError naming the file for a non-.oni, truncated or unfinished recording
+/// (capture/oni_file.hpp), and InvalidInputError when the build has no OpenNI2.
 std::unique_ptr<FrameSource> openOpenNI2(const OpenNI2Options& options = {});
+
+/// Options openSource passes to the sources that use them.
+struct SourceOptions {
+    bool realtime = false;  ///< oni:FILE playback paced at the recorded rate (OpenNI2Options::realtime)
+};
 
 /// Opens "tum:DIR", "images:DIR", "oni:FILE", "openni2" or "openni2:URI", or a
 /// scheme registered with registerSourceScheme (e.g. the face lab's "facelab:...").
 /// A bare existing folder with depth.txt is read as TUM. Throws InvalidInputError
 /// for an unknown scheme.
-std::unique_ptr<FrameSource> openSource(const std::string& spec);
+std::unique_ptr<FrameSource> openSource(const std::string& spec, const SourceOptions& options = {});
 
 /// Adds a scheme to openSource (e.g. registerSourceScheme("facelab", fn)); the
 /// function receives the text after "scheme:". Replaces an earlier registration.
