@@ -99,7 +99,7 @@ inline void checkFrame(Frame& frame, const std::string& depthPath, const std::st
         frame.rgb.release();
         return;
     }
-    const Intrinsics& k = frame.intrinsics;
+    const Intrinsics k = frame.intrinsics;  // a copy: frame.intrinsics may be replaced below
     if (frame.depth.cols != k.width || frame.depth.rows != k.height) {
         const std::string both = "depth " + depthPath + " is " + depthSize + " but " + intrinsicsFrom + " is for " +
                                  sizeText(k.width, k.height);
@@ -108,7 +108,12 @@ inline void checkFrame(Frame& frame, const std::string& depthPath, const std::st
             frame.intrinsics = k.scaled(s);
             char factor[32];
             std::snprintf(factor, sizeof factor, "%g", s);
-            stats.note(both + ": intrinsics scaled by " + factor + " for the frames of this size");
+            // One note per size (naming the first file of that size).
+            const std::string sizes = " is " + depthSize + " but " + intrinsicsFrom + " is for " + sizeText(k.width, k.height);
+            bool noted = false;
+            for (const auto& n : stats.notes) noted = noted || n.find(sizes) != std::string::npos;
+            if (!noted)
+                stats.note(both + ": intrinsics scaled by " + factor + " for this and every later frame of this size");
         } else {
             frame.status = FrameStatus::kCorrupt;
             frame.message = both + " (another aspect ratio: fix the intrinsics or the images)";
