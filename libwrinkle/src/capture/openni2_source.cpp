@@ -48,7 +48,13 @@ struct ColorFrame {
 class OpenNI2Source final : public FrameSource {
 public:
     explicit OpenNI2Source(const OpenNI2Options& o) : opt_(o), depthGuard_(depth_), colorGuard_(color_) {
-        detail::acquireOpenNI();
+        checkFile();  // a bad .oni is refused before OpenNI is loaded
+        try {
+            detail::acquireOpenNI();
+        } catch (...) {
+            removeRepaired();
+            throw;
+        }
         try {
             open();
         } catch (...) {
@@ -256,23 +262,31 @@ private:
     }
 
     // --- opening and closing ------------------------------------------------
+    // An .oni file: clear errors for non-.oni / truncated / unfinished files; a
+    // repaired temporary copy when OpenNI2's player would drop its frames.
+    void checkFile() {
+        if (opt_.uri.empty() || !detail::pathExists(opt_.uri)) return;
+        const OniFileInfo info = inspectOniFile(opt_.uri);
+        if (!info.needsCroppingRepair()) return;
+        static std::atomic<int> counter{0};
+        repaired_ = (std::filesystem::temp_directory_path() /
+                     ("wrinkle-oni-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".oni"))
+                        .string();
+        try {
+            addOniCropping(opt_.uri, repaired_);
+        } catch (...) {
+            std::error_code ec;
+            std::filesystem::remove(repaired_, ec);
+            throw;
+        }
+        stats_.note(fileMessage(opt_.uri, "recorded without the cropping property OpenNI2's player needs; "
+                                          "playing a repaired copy (face-track record writes it)"));
+    }
+
     void open() {
         const bool file = !opt_.uri.empty() && detail::pathExists(opt_.uri);
-        std::string playPath = opt_.uri;
-        if (file) {
-            const OniFileInfo info = inspectOniFile(opt_.uri);  // clear errors for non-.oni / truncated / unfinished
-            if (info.needsCroppingRepair()) {
-                // OpenNI2's player drops every frame of a stream without a cropping property.
-                static std::atomic<int> counter{0};
-                repaired_ = (std::filesystem::temp_directory_path() /
-                             ("wrinkle-oni-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".oni"))
-                                .string();
-                addOniCropping(opt_.uri, repaired_);
-                playPath = repaired_;
-                stats_.note(fileMessage(opt_.uri, "recorded without the cropping property OpenNI2's player needs; "
-                                                  "playing a repaired copy (face-track record writes it)"));
-            }
-        } else if (opt_.uri.empty()) {
+        const std::string playPath = repaired_.empty() ? opt_.uri : repaired_;
+        if (!file && opt_.uri.empty()) {
             openni::Array<openni::DeviceInfo> list;
             openni::OpenNI::enumerateDevices(&list);
             if (list.getSize() == 0)
@@ -338,11 +352,14 @@ private:
         depth_.destroy();
         if (deviceOpen_) device_.close();
         deviceOpen_ = false;
-        if (!repaired_.empty()) {
-            std::error_code ec;
-            std::filesystem::remove(repaired_, ec);
-            repaired_.clear();
-        }
+        removeRepaired();
+    }
+
+    void removeRepaired() {
+        if (repaired_.empty()) return;
+        std::error_code ec;
+        std::filesystem::remove(repaired_, ec);
+        repaired_.clear();
     }
 
     OpenNI2Options opt_;
