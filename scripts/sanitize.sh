@@ -8,6 +8,7 @@
 # the sanitizers, with the same reports (line numbers from -g, frame pointers kept).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
 bash scripts/setup-deps.sh
 jobs=${WRINKLE_JOBS:-$(nproc)}
 mkdir -p build-asan
@@ -20,15 +21,17 @@ cmake --build build-asan -j "$jobs" -- -k 0 || build_ok=$?
 cd build-asan
 # The consumer test builds a separate project without sanitizers: skip it here.
 # halt_on_error: any report fails the test that produced it (children included).
-# OpenNI2's device drivers (dlopen'ed plugins, unloaded at shutdown) leak a few
-# hundred KB that LeakSanitizer reports from an "<unknown module>": the OpenNI2 test
-# runs with leak detection off (address and UB checks stay on).
+# The OpenNI2 tests (suites OpenNI2, OpenNI2Dummy, OpenNI2Cli: the Dummy device,
+# recording, playback, face-track on them) run apart, one at a time, with what
+# OpenNI2 and its drivers still hold at exit suppressed (libwrinkle never shuts
+# OpenNI2 down, see libwrinkle/src/capture/detail_openni2.hpp); leaks of
+# libwrinkle's own allocations in them are still reported.
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 rc=0
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
   ctest --output-on-failure -j "${WRINKLE_TEST_JOBS:-$jobs}" --timeout 1800 -E 'example.consumer|OpenNI2' "$@" 2>&1 |
   tee ctest-asan.log || rc=1
-ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:halt_on_error=1 \
-  ctest --output-on-failure -R 'OpenNI2' "$@" 2>&1 | tee -a ctest-asan.log || rc=1
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 LSAN_OPTIONS=suppressions=$root/scripts/lsan-openni2.supp \
+  ctest --output-on-failure --timeout 600 -R 'OpenNI2' "$@" 2>&1 | tee -a ctest-asan.log || rc=1
 [ "$build_ok" -eq 0 ] || { echo "sanitize: some targets failed to build (see above)"; rc=1; }
 exit "$rc"

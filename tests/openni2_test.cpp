@@ -22,9 +22,6 @@
 #include "wrinkle/capture/oni_file.hpp"
 #include "wrinkle/capture/oni_recorder.hpp"
 #include "wrinkle/error.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
-#include "wrinkle/facelab/capture_sequence.hpp"
-#include "wrinkle/io/json_io.hpp"
 
 using namespace wrinkle;
 namespace fs = std::filesystem;

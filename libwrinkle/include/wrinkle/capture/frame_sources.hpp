@@ -45,7 +45,9 @@ std::unique_ptr<FrameSource> openImageSequence(const std::string& dir, const Ima
 struct OpenNI2Options {
     std::string uri;             ///< "" = first device; else a device URI ("Dummy", a sensor's URI) or an .oni file
     bool color = true;           ///< open the colour stream too (registered depth->colour when supported)
-    int waitMilliseconds = 2000; ///< live: no depth frame for this long gives a kDropped frame
+    /// Live: no depth frame for this long gives a kDropped frame. Playback: the player
+    /// delivering nothing for this long ends the stream (stats().endReason).
+    int waitMilliseconds = 2000;
     /// Live: no depth frame for this long (or the device reported as disconnected)
     /// ends the stream, with stats().endReason saying why.
     int lostAfterMilliseconds = 5000;
@@ -65,6 +67,8 @@ bool openni2Available();
 /// defaults with a note when it reports none), registration depth->colour and
 /// depth/colour sync where supported. Playback: every depth frame in file order
 /// with its recorded timestamp, paired with the nearest colour frame within 20 ms.
+/// One source per file at a time: OpenNI2 shares one player between opens of the
+/// same file name.
 /// Throws IoError "openni2: no device found ..." when no sensor is connected,
 /// IoError naming the file for a non-.oni, truncated or unfinished recording
 /// (capture/oni_file.hpp), and InvalidInputError when the build has no OpenNI2.
