@@ -194,7 +194,7 @@ private:
                 maxColorTs_ = std::max(maxColorTs_, c.ts);
                 if (!c.bgr.empty()) {
                     colorHistory_.push_back(std::move(c));
-                    if (colorHistory_.size() > 16) colorHistory_.pop_front();
+                    if (colorHistory_.size() > 2 * kMaxLookahead) colorHistory_.pop_front();
                 }
                 continue;
             }
@@ -204,12 +204,17 @@ private:
         }
     }
 
+    // Depth frames held while waiting for their colour frame: colour can be recorded
+    // several frames after the depth frame of the same time (the Dummy's two stream
+    // threads drift apart on a busy machine).
+    static constexpr size_t kMaxLookahead = 12;
+
     // The oldest held depth frame can be paired: a colour frame at or after its time
     // has been read (colour is recorded in time order), or enough depth frames follow.
     bool frontResolved() const {
         const Frame& f = pendingDepth_.front();
         return !hasColor_ || f.status != FrameStatus::kOk || double(maxColorTs_) * 1e-6 >= f.timestamp ||
-               pendingDepth_.size() >= 4;
+               pendingDepth_.size() >= kMaxLookahead;
     }
 
     bool nextPlayback(Frame& f) {
