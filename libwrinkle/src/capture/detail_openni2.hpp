@@ -36,6 +36,9 @@ namespace wrinkle::detail {
 void acquireOpenNI();
 void releaseOpenNI();
 
+/// OpenNI::getExtendedError() on one line (OpenNI2 puts tabs and newlines in it).
+std::string openniError();
+
 /// Thread ids of this process (Linux /proc/self/task; empty elsewhere).
 std::set<int> processThreads();
 

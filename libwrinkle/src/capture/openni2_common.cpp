@@ -30,6 +30,20 @@ bool anyAlive(const std::set<int>& threads) {
 
 }  // namespace
 
+std::string openniError() {
+    std::string out;
+    for (const char* c = openni::OpenNI::getExtendedError(); c && *c; ++c) {
+        const bool space = *c == '\n' || *c == '\t' || *c == '\r' || *c == ' ';
+        if (space) {
+            if (!out.empty() && out.back() != ' ') out += ' ';
+        } else {
+            out += *c;
+        }
+    }
+    while (!out.empty() && out.back() == ' ') out.pop_back();
+    return out.empty() ? "no reason given" : out;
+}
+
 std::set<int> processThreads() {
     std::set<int> out;
     std::error_code ec;
@@ -46,7 +60,7 @@ void acquireOpenNI() {
     std::lock_guard<std::mutex> lock(gMutex);
     if (!gInitialized) {
         if (openni::OpenNI::initialize() != openni::STATUS_OK)
-            throw IoError(std::string("openni2: initialization failed: ") + openni::OpenNI::getExtendedError() +
+            throw IoError(std::string("openni2: initialization failed: ") + openniError() +
                           " (drivers are loaded from the OpenNI2/Drivers folder beside libOpenNI2, "
                           "or the [Drivers] Repository of OpenNI.ini; Debian: install libopenni2-0)");
         gInitialized = true;
@@ -171,7 +185,7 @@ bool setUpColor(openni::Device& device, openni::VideoStream& depth, openni::Vide
         return false;
     }
     if (color.create(device, openni::SENSOR_COLOR) != openni::STATUS_OK) {
-        note = "the colour stream of " + name + " cannot be created (" + openni::OpenNI::getExtendedError() +
+        note = "the colour stream of " + name + " cannot be created (" + openniError() +
                "): depth only";
         return false;
     }

@@ -72,12 +72,12 @@ void recordRaw(const std::string& file, const std::string& raw, const OniRecordO
     }
     if (device.open(o.uri.empty() ? openni::ANY_DEVICE : o.uri.c_str()) != openni::STATUS_OK)
         throw IoError("openni2: no device found or device '" + o.uri +
-                      "' cannot be opened: " + openni::OpenNI::getExtendedError());
+                      "' cannot be opened: " + detail::openniError());
     if (device.isFile())
         throw InvalidInputError("openni2: '" + o.uri + "' is a recording; record from a device (openni2[:URI])");
     r.uri = device.getDeviceInfo().getUri();
     if (!device.hasSensor(openni::SENSOR_DEPTH) || depth.create(device, openni::SENSOR_DEPTH) != openni::STATUS_OK)
-        throw IoError("openni2: " + r.uri + ": no depth stream to record: " + openni::OpenNI::getExtendedError());
+        throw IoError("openni2: " + r.uri + ": no depth stream to record: " + detail::openniError());
     detail::preferDepthMode(depth);
     bool hasColor = false;
     std::string colorNote;
@@ -85,16 +85,16 @@ void recordRaw(const std::string& file, const std::string& raw, const OniRecordO
 
     openni::Recorder& recorder = s.recorder;
     if (recorder.create(raw.c_str()) != openni::STATUS_OK)
-        throw IoError(fileMessage(file, std::string("cannot create the recording: ") + openni::OpenNI::getExtendedError()));
+        throw IoError(fileMessage(file, std::string("cannot create the recording: ") + detail::openniError()));
     if (recorder.attach(depth, false) != openni::STATUS_OK)
-        throw IoError(fileMessage(file, std::string("cannot record the depth stream: ") + openni::OpenNI::getExtendedError()));
+        throw IoError(fileMessage(file, std::string("cannot record the depth stream: ") + detail::openniError()));
     if (hasColor && recorder.attach(color, false) != openni::STATUS_OK) hasColor = false;  // depth only
     recorder.start();
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the recorder's thread takes the start message
 
     detail::StreamGuard &depthGuard = s.depthGuard, &colorGuard = s.colorGuard;
     if (depthGuard.start() != openni::STATUS_OK)
-        throw IoError("openni2: " + r.uri + ": cannot start the depth stream: " + openni::OpenNI::getExtendedError());
+        throw IoError("openni2: " + r.uri + ": cannot start the depth stream: " + detail::openniError());
     if (hasColor && colorGuard.start() != openni::STATUS_OK) hasColor = false;
 
     const auto t0 = Clock::now();

@@ -90,7 +90,7 @@ private:
         if (streams[ready]->readFrame(&ref) != openni::STATUS_OK || !ref.isValid()) {
             depth.status = FrameStatus::kCorrupt;
             depth.message = std::string("openni2: ") + (ready == 0 ? "depth" : "colour") +
-                            " read failed: " + openni::OpenNI::getExtendedError();
+                            " read failed: " + detail::openniError();
             return ready == 0 ? Got::kError : Got::kColor;  // a failed colour read leaves `color` empty
         }
         if (ready == 1) {
@@ -300,7 +300,7 @@ private:
         }
         const char* uri = opt_.uri.empty() ? openni::ANY_DEVICE : playPath.c_str();
         if (device_.open(uri) != openni::STATUS_OK) {
-            const std::string why = openni::OpenNI::getExtendedError();
+            const std::string why = detail::openniError();
             if (file) throw IoError(fileMessage(opt_.uri, "cannot open as an OpenNI2 recording: " + why));
             throw IoError("openni2: no device found or device '" + opt_.uri + "' cannot be opened: " + why);
         }
@@ -309,7 +309,7 @@ private:
         playback_ = device_.isFile();
         if (!device_.hasSensor(openni::SENSOR_DEPTH)) throw IoError("openni2: " + describeUri() + " has no depth sensor");
         if (depth_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK)
-            throw IoError("openni2: " + describeUri() + ": cannot create the depth stream: " + openni::OpenNI::getExtendedError());
+            throw IoError("openni2: " + describeUri() + ": cannot create the depth stream: " + detail::openniError());
         if (!playback_) detail::preferDepthMode(depth_);
         if (playback_) {
             auto* pc = device_.getPlaybackControl();
@@ -328,10 +328,10 @@ private:
             if (!hasColor_) stats_.note("openni2: " + note);
         }
         if (depthGuard_.start() != openni::STATUS_OK)
-            throw IoError("openni2: " + describeUri() + ": cannot start the depth stream: " + openni::OpenNI::getExtendedError());
+            throw IoError("openni2: " + describeUri() + ": cannot start the depth stream: " + detail::openniError());
         if (hasColor_ && colorGuard_.start() != openni::STATUS_OK) {
             stats_.note("openni2: the colour stream of " + describeUri() + " does not start (" +
-                        openni::OpenNI::getExtendedError() + "): depth only");
+                        detail::openniError() + "): depth only");
             color_.destroy();
             hasColor_ = false;
         }
