@@ -42,7 +42,8 @@ public:
 
 struct ColorFrame {
     cv::Mat bgr;
-    unsigned long long ts = 0;  // microseconds
+    unsigned long long ts = 0;  // microseconds, device clock
+    std::chrono::steady_clock::time_point arrived;
 };
 
 class OpenNI2Source final : public FrameSource {
@@ -168,7 +169,7 @@ private:
             const Got got = readAny(waitMs, d, c, idx);
             if (got == Got::kTimeout) continue;
             if (got == Got::kColor) {
-                if (!c.bgr.empty()) latestColor_ = c;
+                if (!c.bgr.empty()) latestColor_ = c, latestColor_.arrived = Clock::now();
                 continue;
             }
             lastDepthAt_ = Clock::now();
@@ -176,7 +177,14 @@ private:
             if (idx > 0) lastIndex_ = idx;
             f = std::move(d);
             f.index = read_++;
-            if (f.status == FrameStatus::kOk && hasColor_) attachColor(f, latestColor_, 0.1);
+            // Live: the newest colour frame if it arrived within 100 ms (device clocks of the
+            // two streams need not agree: the Dummy's are two frame counters).
+            if (f.status == FrameStatus::kOk && hasColor_ && !latestColor_.bgr.empty() &&
+                Clock::now() - latestColor_.arrived <= std::chrono::milliseconds(100)) {
+                ColorFrame c = latestColor_;
+                c.ts = static_cast<unsigned long long>(f.timestamp * 1e6 + 0.5);
+                attachColor(f, c, 1.0);
+            }
             count(f);
             return true;
         }
