@@ -94,6 +94,12 @@ bool StreamGuard::stop(int waitMs) {
     if (std::chrono::steady_clock::now() < minRun) std::this_thread::sleep_until(minRun);
     stream_.stop();
     started_ = false;
+    static const bool canSeeThreads = !processThreads().empty();
+    if (!canSeeThreads) {
+        // No /proc: give a thread like the Dummy's three of its 33 ms periods to notice.
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        return true;
+    }
     const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(waitMs);
     while (anyAlive(threads_) && std::chrono::steady_clock::now() < end)
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
