@@ -260,12 +260,12 @@ TEST(OpenNI2Dummy, LiveFramesAndRepeatedOpenCloseDoNotCrash) {
 
 TEST(OpenNI2Dummy, ADeviceThatStopsDeliveringEndsTheStreamWithAReason) {
     WRINKLE_REQUIRE_OPENNI2();
-    // The Dummy delivers every 33 ms; a 20 ms loss limit sees it as gone after the first
-    // gap: frames flagged (dropped after 5 ms each), then a clear end.
+    // The Dummy delivers every 33 ms; a 30 ms loss limit sees it as gone after the first
+    // gap: frames flagged (dropped after 3 ms each), then a clear end.
     OpenNI2Options o;
     o.uri = "Dummy";
-    o.waitMilliseconds = 5;
-    o.lostAfterMilliseconds = 20;
+    o.waitMilliseconds = 3;
+    o.lostAfterMilliseconds = 30;
     auto s = openOpenNI2(o);
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Frame> frames = readAll(*s, 1000);
