@@ -37,6 +37,10 @@ if(WRINKLE_HAVE_OPENNI2)
   target_link_libraries(wrinkle PRIVATE ${OPENNI2_LIBRARY})
 endif()
 wrinkle_set_warnings(wrinkle)
+# where model/default_data.cpp looks for the repository's defaults (data/): the source
+# tree, then the install prefix (WRINKLE_DEFAULTS_DIR overrides both at run time)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/model/default_data.cpp PROPERTIES COMPILE_DEFINITIONS
+  "WRINKLE_SOURCE_DATA_DIR=\"${PROJECT_SOURCE_DIR}/data\";WRINKLE_INSTALL_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/wrinkle\"")
 
 # --- install + package config so that find_package(wrinkle CONFIG) works -----
 include(CMakePackageConfigHelpers)
@@ -44,6 +48,7 @@ install(TARGETS wrinkle EXPORT wrinkleTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/wrinkle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/wrinkle)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/wrinkle/config.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wrinkle)
 set(WRINKLE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/wrinkle)
 install(EXPORT wrinkleTargets NAMESPACE wrinkle:: DESTINATION ${WRINKLE_CMAKE_DIR})

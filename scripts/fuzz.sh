@@ -16,7 +16,7 @@ mkdir -p build-fuzz
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DWRINKLE_BUILD_FUZZERS=ON -DWRINKLE_SANITIZE=ON -DWRINKLE_BUILD_TESTS=OFF -DWRINKLE_BUILD_TOOLS=OFF \
   -DWRINKLE_BUILD_EXAMPLES=OFF >build-fuzz.configure.log
-targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum)
+targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum fuzz_face_model)
 cmake --build build-fuzz --target "${targets[@]}"
 shift || true
 if [ $# -gt 0 ]; then targets=("$@"); fi
@@ -30,6 +30,9 @@ printf '\x02OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > "$out/fuzz_mesh/corpus
 seed fuzz_json; printf '{"fx":525,"fy":525,"cx":319.5,"cy":239.5,"width":640,"height":480,"rotation":[1,0,0,0,1,0,0,0,1],"translation":[0,0,0]}' > "$out/fuzz_json/corpus/cam.json"
 seed fuzz_tum; printf '# depth\n0.0 depth/0.png\n0.033 depth/1.png\n\xff# rgb\n0.001 rgb/0.png\n0.034 rgb/1.png\n' > "$out/fuzz_tum/corpus/pair.txt"
 seed fuzz_exr; seed fuzz_depth_png
+# the face model's header and the start of its payload (data/ict_face.wfm); the target seals
+# the checksum of odd-ending inputs so that the structural checks get fuzzed
+seed fuzz_face_model; head -c 400 data/ict_face.wfm > "$out/fuzz_face_model/corpus/head.wfm"
 python3 - "$out" <<'PY' || true
 import struct, sys, zlib
 out = sys.argv[1]

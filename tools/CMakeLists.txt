@@ -8,7 +8,7 @@ target_include_directories(wrinkle_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common
 target_link_libraries(wrinkle_cli PUBLIC wrinkle::wrinkle CLI11::CLI11)
 wrinkle_set_warnings(wrinkle_cli)
 
-set(WRINKLE_TOOLS wrinkle-extract wrinkle-synth face-track facelab)
+set(WRINKLE_TOOLS wrinkle-extract wrinkle-synth face-track facelab wrinkle-model)
 foreach(tool ${WRINKLE_TOOLS})
   file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/*.cpp)
   if(tool_sources)

@@ -1,12 +1,13 @@
 # libFuzzer targets for the file readers (scripts/fuzz.sh builds them with clang
 # and runs each for a bounded time). Built only with -DWRINKLE_BUILD_FUZZERS=ON.
-# The readers live in core, io and capture, which depend on nothing else in the
+# The readers live in core, io, capture and model/ (the face model file), which depend on nothing else in the
 # library, so the fuzzers compile just those sources (a fraction of the build).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "WRINKLE_BUILD_FUZZERS needs clang (CXX=clang++)")
 endif()
 set(src ${PROJECT_SOURCE_DIR}/libwrinkle/src)
-file(GLOB WRINKLE_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${src}/core/*.cpp ${src}/io/*.cpp ${src}/capture/*.cpp)
+file(GLOB WRINKLE_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${src}/core/*.cpp ${src}/io/*.cpp ${src}/capture/*.cpp
+  ${src}/model/face_model.cpp ${src}/model/face_model_io.cpp)
 if(NOT WRINKLE_HAVE_OPENNI2)
   list(FILTER WRINKLE_FUZZ_LIB_SOURCES EXCLUDE REGEX ".*/openni2_[a-z_]*\\.cpp$")
 endif()

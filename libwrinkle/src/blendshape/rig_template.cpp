@@ -7,8 +7,10 @@
 
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/error.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
-#include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/model/builtin_face.hpp"
+#include "wrinkle/model/default_data.hpp"
+#include "wrinkle/model/face_model_io.hpp"
+#include "wrinkle/model/ict_rig.hpp"
 #include "wrinkle/io/json_io.hpp"
 
 namespace wrinkle {
@@ -23,9 +25,18 @@ RigTemplate loadRigTemplate(const std::string& spec) {
         return t;
     }
     std::string dir = spec;
+    auto fromModel = [&](const std::string& path) {
+        FaceModel m = readFaceModel(path);
+        t.rig = std::move(m.rig);
+        t.identityModes = std::move(m.identityModes);
+        return t;
+    };
+    if (spec.size() > 4 && spec.compare(spec.size() - 4, 4, ".wfm") == 0) return fromModel(spec);
     if (spec == "ict") {
         const char* env = std::getenv("WRINKLE_DATA_DIR");
         dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
+        // no ICT-FaceKit folder: the repository's compact copy (data/ict_face.wfm)
+        if (!detail::pathExists(dir + "/generic_neutral_mesh.obj")) return fromModel(findDefaultData(kDefaultFaceModelFile));
     }
     if (detail::pathExists(dir + "/manifest.json") || detail::pathExists(dir + "/rig.json")) {
         t.rig = readRigFolder(dir);

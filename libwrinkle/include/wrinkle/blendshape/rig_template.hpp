@@ -21,9 +21,10 @@ struct RigTemplate {
     std::vector<int> fitVertices;                  ///< face-area vertices used for fitting (empty = all)
 };
 
-/// "builtin" (facelab built-in face, mm), "ict" ($WRINKLE_DATA_DIR/ict-facekit, else
-/// ../shared/data/ict-facekit), a folder with the ICT-FaceKit layout (identity modes
-/// and idx_to_fitting_verts are read when present), or a rig folder (rig_io.hpp).
+/// "builtin" (model/ procedural built-in face, mm), "ict" ($WRINKLE_DATA_DIR/ict-facekit, else
+/// ../shared/data/ict-facekit, else the repository's data/ict_face.wfm), a `.wfm` face
+/// model file (model/face_model_io.hpp), a folder with the ICT-FaceKit layout (identity
+/// modes and idx_to_fitting_verts are read when present), or a rig folder (rig_io.hpp).
 /// Throws IoError / InvalidInputError naming what is missing or wrong.
 RigTemplate loadRigTemplate(const std::string& spec);
 

@@ -1,8 +1,9 @@
 // ICT-FaceKit face area as a Rig.
 #include "detail/fs_query.hpp"
-#include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/model/ict_rig.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include "wrinkle/error.hpp"
@@ -24,6 +25,7 @@ Rig loadIctRig(const std::string& dir, const IctRigOptions& options) {
             if (e.path().extension() != ".obj") continue;
             const std::string stem = e.path().stem().string();
             if (stem == "generic_neutral_mesh" || stem.rfind("identity", 0) == 0) continue;
+            if (std::find(options.exclude.begin(), options.exclude.end(), stem) != options.exclude.end()) continue;
             names.push_back(stem);
         }
         std::sort(names.begin(), names.end());
@@ -73,6 +75,20 @@ std::vector<Eigen::MatrixX3d> loadIctIdentityModes(const std::string& dir, int m
         modes.push_back(m.vertices - neutral.vertices);
     }
     return modes;
+}
+
+FaceModel loadIctFaceModel(const std::string& dir, const IctRigOptions& options) {
+    FaceModel m;
+    m.name = dir;
+    m.rig = loadIctRig(dir, options);
+    m.identityModes = loadIctIdentityModes(dir, 1000);
+    for (int k = 0; k < m.numIdentityModes(); ++k) {
+        char name[32];
+        std::snprintf(name, sizeof name, "identity%03d", k);
+        m.identityNames.push_back(name);
+    }
+    m.validate(dir);
+    return m;
 }
 
 Rig mixIdentity(const Rig& rig, const std::string& dir, const Eigen::VectorXd& coefficients) {

@@ -1,6 +1,6 @@
 // The built-in procedural face: a cylindrical-grid head front with Gaussian
 // facial features and procedural expression deltas (see builtin_face.hpp).
-#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/model/builtin_face.hpp"
 
 #include <algorithm>
 #include <array>
