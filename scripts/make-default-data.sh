@@ -4,7 +4,9 @@
 #   data/ict_face.wfm          the ICT-FaceKit face area as one checked binary (wrinkle-model
 #                              pack: neutral, 55 expression deltas (all but PupilDilate_L/R,
 #                              which move nothing in the face area), 10 identity modes,
-#                              UVs, triangles, 68 landmark and the rigid vertices; 16-bit deltas)
+#                              UVs, triangles, 68 landmark and the rigid vertices; 16-bit deltas;
+#                              then the 68 vertices where dlib puts its landmarks, calibrated on
+#                              face-lab renders: wrinkle-model calibrate-landmarks)
 #   data/ICT-FaceKit-LICENSE.txt   its MIT licence
 #   data/exemplars_lps/        the Lee Perry-Smith forehead exemplar set (wrinkle-extract, the
 #                              README's command: 2048^2 bake, forehead crop, 6 rotations),
@@ -30,6 +32,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 "$build/tools/wrinkle-model" pack --ict "$ict" --out "$data/ict_face.wfm"
+# where dlib puts the 68 landmarks on this model (20 face-lab renders of random identities)
+"$build/tools/wrinkle-model" calibrate-landmarks "$data/ict_face.wfm" --renders 20
 cp "$ict/LICENSE" "$data/ICT-FaceKit-LICENSE.txt"
 
 "$build/tools/wrinkle-extract" --mesh "$lps/LeePerrySmith.obj" --texture "$lps/Map-COL.jpg" \

@@ -5,6 +5,7 @@
 #include "cli_common.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/facelab/landmark_calibration.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/model/face_model_io.hpp"
@@ -17,7 +18,8 @@ void printInfo(const wrinkle::FaceModel& m) {
               << (m.rig.neutral.hasUvs() ? std::to_string(m.rig.neutral.uvs.rows()) + " UVs, " : "no UVs, ")
               << m.rig.numShapes() << " expressions, " << m.numIdentityModes() << " identity modes, "
               << m.rig.landmarkVertices.size() << " landmark vertices, " << m.rig.rigidVertices.size()
-              << " rigid vertices, units " << m.rig.neutral.units << "\n";
+              << " rigid vertices, " << m.detectorLandmarkVertices.size() << " detector landmark vertices, units "
+              << m.rig.neutral.units << "\n";
 }
 
 }  // namespace
@@ -59,6 +61,24 @@ int main(int argc, char** argv) {
         info->callback([&] {
             if (infoPath.empty()) infoPath = wrinkle::findDefaultData(wrinkle::kDefaultFaceModelFile);
             printInfo(wrinkle::readFaceModel(infoPath));
+            exitCode = 0;
+        });
+
+        std::string calPath;
+        wrinkle::LandmarkCalibrationOptions co;
+        auto* cal = app.add_subcommand("calibrate-landmarks",
+                                       "store where dlib puts the 68 landmarks on the model (face-lab renders of random "
+                                       "identities; facelab/landmark_calibration.hpp); the face fit uses them");
+        cal->add_option("file", calPath, ".wfm file to update in place")->required();
+        cal->add_option("--renders", co.renders, "random identities rendered")->capture_default_str();
+        cal->add_option("--seed", co.seed)->capture_default_str();
+        cal->callback([&] {
+            wrinkle::FaceModel m = wrinkle::readFaceModel(calPath);
+            wrinkle::DlibLandmarkDetector dlib;
+            const wrinkle::LandmarkCalibration c = wrinkle::calibrateDetectorLandmarks(m, dlib, co);
+            m.detectorLandmarkVertices = c.vertices;
+            wrinkle::writeFaceModel(calPath, m);
+            std::cout << c.report() << "\n";
             exitCode = 0;
         });
 

@@ -25,6 +25,7 @@ struct DetectFlags {
     std::vector<std::string> boxes;
     DetectOptions options;
     bool wholeImage = false;
+    int face = 0;
 };
 
 int runDetect(const DetectFlags& f) {
@@ -67,9 +68,12 @@ int runDetect(const DetectFlags& f) {
     } else {
         DlibLandmarkOptions lo;
         lo.modelPath = f.model;
+        lo.faceIndex = f.face;
         DlibLandmarkDetector detector(lo);
         loadSeconds = detector.loadSeconds();
         lm = detector.detect(image);
+        if (!lm.found() && lm.facesFound > 0)  // a --face that the photo does not have
+            throw InvalidInputError(fileMessage(f.image, lm.reason));
     }
     const DetectResult r = detectWrinkleRegions(image, lm, o, terminalProgress());
     ensureDirectory(f.out);
@@ -81,6 +85,11 @@ int runDetect(const DetectFlags& f) {
     std::cout << r.landmarks.report();
     if (loadSeconds > 0) std::cout << " (model load " << loadSeconds << " s)";
     std::cout << "\n" << r.report() << "\n";
+    for (size_t i = 0; i < r.landmarks.faceBoxes.size(); ++i) {
+        const auto& b = r.landmarks.faceBoxes[i];
+        std::cout << "  face " << i << ": box " << cvRound(b.x) << "," << cvRound(b.y) << "," << cvRound(b.width) << ","
+                  << cvRound(b.height) << (int(i) == r.landmarks.faceIndex ? " (used)" : "") << "\n";
+    }
     for (const auto& g : r.regions)
         std::cout << "  " << g.source << " region " << g.box.x << "," << g.box.y << "," << g.box.width << "," << g.box.height
                   << ": " << g.lines << " lines, " << g.pixels << " px, orientation " << static_cast<int>(g.orientationDeg)
@@ -97,6 +106,9 @@ void addDetectCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--image,image", f->image, "face photo (PNG/JPG)")->required();
     sub->add_option("--out,-o", f->out, "output folder: regions.json, wrinkle_mask.png, overlay.png, landmarks.json")->required();
     sub->add_option("--landmarks-model", f->model, "dlib 68-point shape predictor")->capture_default_str();
+    sub->add_option("--face", f->face, "photo with several faces: which one, largest first (0 = the largest); every "
+                                       "face's box is listed on stdout and in landmarks.json / regions.json")
+        ->capture_default_str();
     sub->add_option("--landmarks", f->landmarksJson, "68 landmarks as JSON ({\"points\": [[x,y],...]}) instead of dlib");
     sub->add_option("--mesh", f->mesh, "fitted face mesh (OBJ, PLY, OFF): its landmark vertices, projected, instead of dlib");
     sub->add_option("--camera", f->camera, "camera JSON of the photo (with --mesh): fx, fy, cx, cy, width, height, rotation, translation (m)");

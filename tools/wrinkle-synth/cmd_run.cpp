@@ -1,6 +1,6 @@
 // wrinkle-synth run: the whole offline stage for one photo (paper section 3):
 // detect -> synthesize -> displace, or a batch of such jobs (--jobs FILE, - = stdin). A plain photo
-// without a capture camera: --camera fit (PnP on the 68 landmarks), --mesh builtin for the built-in face.
+// without a mesh: the default --mesh fit fits the face model (data/ict_face.wfm) to the photo's landmarks.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -12,7 +12,10 @@
 #include "wrinkle/detect/regions_io.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/error.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/model/builtin_face.hpp"
+#include "wrinkle/model/default_data.hpp"
+#include "wrinkle/model/face_model_io.hpp"
+#include "wrinkle/model/ict_rig.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
@@ -24,7 +27,10 @@ namespace wrinkle::cli {
 namespace {
 
 struct RunFlags {
-    std::string image, mesh, camera, exemplars, regions, out, landmarks, landmarkVertices, units = "mm";
+    std::string image, mesh = "fit", camera, exemplars, regions, out, landmarks, landmarkVertices, units = "mm";
+    std::string model;
+    int face = 0;
+    FaceFitOptions fit;
     std::string meshFormat = "obj", light = "per-region", engine = "patchmatch", weights = "uniform",
                 smoothTarget = "displacement";
     std::string jobs;
@@ -37,8 +43,22 @@ struct RunFlags {
 void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--image", f.image, "face photo (camera) or texture-space photo (--uv), PNG/JPG");
     a.add_option("--mesh", f.mesh,
-                 "wrinkle-free face mesh (OBJ with UVs, PLY, OFF), or 'builtin': the face lab's built-in face "
-                 "(builtinNeutralFace: 121x101 grid, mm, with its 68 landmark vertices)");
+                 "wrinkle-free face mesh (OBJ with UVs, PLY, OFF, with --camera), or 'fit': the face model (--model) "
+                 "fitted to the photo's 68 landmarks (identity, expressions, pose, focal; the camera comes with it), "
+                 "or 'builtin': the model's mean face (ICT-FaceKit neutral, cm, its 68 landmark vertices; --camera "
+                 "fit by default), or 'procedural': the face lab's procedural face (121x101 grid, mm)")
+        ->capture_default_str();
+    a.add_option("--model", f.model,
+                 "face model for --mesh fit / builtin: a .wfm file or an ICT-FaceKit folder (default: ict_face.wfm "
+                 "on the data search path: $WRINKLE_DEFAULTS_DIR, the source tree's data/, the install's share/wrinkle)");
+    a.add_option("--face", f.face, "which face of a photo with several (0 = the largest, 1 = the next, ...); "
+                                   "report.json lists every face found with its box")
+        ->capture_default_str();
+    a.add_option("--fit-identity-sigma", f.fit.identitySigma, "--mesh fit: prior std of each identity coefficient")
+        ->capture_default_str();
+    a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
+        ->capture_default_str();
+    a.add_flag("!--fit-no-contour", f.fit.contour, "--mesh fit: keep the jaw landmarks on fixed vertices (no silhouette)");
     a.add_option("--camera", f.camera,
                  "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres); or 'fit': for a "
                  "plain photo, a camera fitted (PnP) to the photo's 68 landmarks (--landmarks, else dlib) through the "
@@ -46,7 +66,9 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--focal", f.focalPx, "--camera fit: focal length in px (0 = 1.2 x the longer image side)")
         ->capture_default_str();
     a.add_flag("--uv", f.uv, "the photo lives in the mesh's texture space (no camera)");
-    a.add_option("--exemplars", f.exemplars, "exemplar set folder (manifest.json + EXRs, wrinkle-extract)");
+    a.add_option("--exemplars", f.exemplars,
+                 "exemplar set folder (manifest.json + EXRs, wrinkle-extract); default: exemplars_lps (Lee Perry-Smith "
+                 "skin) on the data search path");
     a.add_option("--regions", f.regions, "user wrinkle regions JSON (boxes; a regions.json works)");
     a.add_option("--out,-o", f.out, "output folder");
     a.add_flag("--preview", f.preview, "also write preview.png (mesh before / after, same light)");
@@ -90,6 +112,8 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                  "Gaussian smoothing of the photo before its gradients, sigma in mm of skin (0 = off; real photos: "
                  "pores and JPEG noise otherwise lead the matching)")
         ->capture_default_str();
+    a.add_flag("!--no-height-from-shading", f.options.heightFromShading,
+               "keep the exemplars' depth: do not scale each region's height to the photo's shading contrast");
     // displacement (paper 3.3, last paragraph)
     a.add_option("--neighbourhood", f.options.displace.neighbourhoodPx, "wrinkle neighbourhood radius (px)")
         ->capture_default_str();
@@ -123,9 +147,17 @@ private:
 
 /// Runs one job; throws on failure (nothing written then).
 void runOne(const RunFlags& f, ExemplarCache& cache) {
-    if (f.image.empty() || f.mesh.empty() || f.exemplars.empty() || f.out.empty())
-        throw InvalidInputError("run: --image, --mesh, --exemplars and --out are required");
-    if (f.uv == !f.camera.empty()) throw InvalidInputError("run: give exactly one of --camera JSON and --uv");
+    if (f.image.empty() || f.out.empty()) throw InvalidInputError("run: --image and --out are required");
+    const bool fitMesh = f.mesh == "fit";
+    std::string cameraSpec = f.camera;
+    if (f.mesh == "builtin" && cameraSpec.empty() && !f.uv) cameraSpec = "fit";
+    if (fitMesh) {
+        if (f.uv || !f.camera.empty())
+            throw InvalidInputError("run: --mesh fit brings its own camera; --camera and --uv need a mesh (--mesh FILE)");
+    } else if (f.uv == !cameraSpec.empty()) {
+        throw InvalidInputError("run: give exactly one of --camera JSON and --uv");
+    }
+    if (f.face < 0) throw InvalidInputError("run: --face must be >= 0");
     WrinkleSynthOptions o = f.options;
     if (f.noRefine) o.displace.refine = false;
     o.light = parseLightMode(f.light);
@@ -158,31 +190,47 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     WrinkleSynthInput in;
     in.name = f.image;
     in.image = readColorImage(f.image);
+    DlibLandmarkOptions landmarkOptions;
+    if (!o.landmarkModel.empty()) landmarkOptions.modelPath = o.landmarkModel;
+    landmarkOptions.faceIndex = f.face;
     std::vector<int> builtinLandmarks;
-    if (f.mesh == "builtin") {
+    FaceModel model;
+    if (fitMesh || f.mesh == "builtin") {
+        const std::string spec = f.model.empty() ? findDefaultData(kDefaultFaceModelFile) : f.model;
+        model = std::filesystem::is_directory(spec) ? loadIctFaceModel(spec) : readFaceModel(spec);
+    }
+    if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
+    if (fitMesh) {
+        fitFaceToPhoto(in, model, f.fit, landmarkOptions);
+        std::cout << in.faceFit->report() << "\n";
+    } else if (f.mesh == "builtin") {
+        in.mesh = model.rig.neutral;
+        builtinLandmarks = model.rig.landmarkVertices;
+    } else if (f.mesh == "procedural") {
         const Rig rig = builtinNeutralFace();
         in.mesh = rig.neutral;
         builtinLandmarks = rig.landmarkVertices;
     } else {
         in.mesh = cli::readMeshNoted("wrinkle-synth", f.mesh, f.units);
     }
-    if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
-    if (!f.landmarkVertices.empty()) {
+    if (fitMesh) {
+        // mesh, camera, landmarks and landmark vertices come from the fit
+    } else if (!f.landmarkVertices.empty()) {
         in.landmarkVertices = landmarkVerticesFromJson(readJson(f.landmarkVertices), f.landmarkVertices, in.mesh.numVertices());
     } else {
         in.landmarkVertices = builtinLandmarks;
     }
-    if (f.uv) {
+    if (fitMesh) {
+        // camera from the fit
+    } else if (f.uv) {
         if (!in.mesh.hasUvs()) throw InvalidInputError(fileMessage(f.mesh, "mesh has no UVs, which --uv needs"));
         in.mapping = ImageMapping::throughUv();
-    } else if (f.camera == "fit") {
+    } else if (cameraSpec == "fit") {
         if (in.landmarkVertices.size() != 68)
             throw InvalidInputError("run: --camera fit needs the mesh's 68 landmark vertices (--landmark-vertices FILE, "
                                     "or --mesh builtin)");
         if (!in.landmarks.found()) {  // the photo's landmarks, found once and passed on to detection
-            DlibLandmarkOptions lo;
-            if (!o.landmarkModel.empty()) lo.modelPath = o.landmarkModel;
-            DlibLandmarkDetector det(lo);
+            DlibLandmarkDetector det(landmarkOptions);
             in.landmarks = det.detect(in.image);
             if (!in.landmarks.found())
                 throw InvalidInputError(fileMessage(f.image, "--camera fit: no face landmarks (" + in.landmarks.reason + ")"));
@@ -195,7 +243,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
                   << " px, distance " << cam.worldToCamera.translation().norm() << " m (camera in report.json)\n";
         in.mapping = ImageMapping::throughCamera(cam);
     } else {
-        const Camera cam = cameraFromJson(readJson(f.camera), f.camera);
+        const Camera cam = cameraFromJson(readJson(cameraSpec), cameraSpec);
         if (cam.intrinsics.width != in.image.cols || cam.intrinsics.height != in.image.rows)
             throw InvalidInputError(fileMessage(f.image, "image is " + std::to_string(in.image.cols) + "x" +
                                                              std::to_string(in.image.rows) + " but camera " + f.camera +
@@ -203,9 +251,9 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
                                                              std::to_string(cam.intrinsics.height)));
         in.mapping = ImageMapping::throughCamera(cam);
     }
-    if (!std::filesystem::is_directory(f.exemplars))
-        throw IoError(fileMessage(f.exemplars, "exemplar folder not found"));
-    in.exemplars = cache.get(f.exemplars);
+    const std::string exemplars = f.exemplars.empty() ? findDefaultData(kDefaultExemplarsDir) : f.exemplars;
+    if (!std::filesystem::is_directory(exemplars)) throw IoError(fileMessage(exemplars, "exemplar folder not found"));
+    in.exemplars = cache.get(exemplars);
 
     // Ctrl-C / SIGTERM stop the job within one synthesis step, before anything is written.
     const WrinkleSynthResult r = runWrinkleSynth(in, o, interruptibleProgress(terminalProgress()));

@@ -121,8 +121,19 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
             lm.reason = "no face found by dlib's HOG detector";
             return finish();
         }
-        const auto best = *std::max_element(faces.begin(), faces.end(),
-                                            [](const dlib::rectangle& a, const dlib::rectangle& b) { return a.area() < b.area(); });
+        std::stable_sort(faces.begin(), faces.end(),
+                         [](const dlib::rectangle& a, const dlib::rectangle& b) { return a.area() > b.area(); });
+        for (const auto& f : faces)
+            lm.faceBoxes.emplace_back(float(f.left() / used), float(f.top() / used), float(f.width() / used),
+                                      float(f.height() / used));
+        const int want = impl_->options.faceIndex;
+        if (want < 0 || want >= int(faces.size())) {
+            lm.reason = "face " + std::to_string(want) + " asked for, but dlib found " + std::to_string(faces.size()) +
+                        " face(s) (0 = the largest)";
+            return finish();
+        }
+        lm.faceIndex = want;
+        const auto& best = faces[size_t(want)];
         const dlib::rectangle box(std::lround(best.left() / used), std::lround(best.top() / used),
                                   std::lround(best.right() / used), std::lround(best.bottom() / used));
         lm.faceBox = cv::Rect2f(static_cast<float>(box.left()), static_cast<float>(box.top()), static_cast<float>(box.width()),

@@ -31,7 +31,9 @@ std::string FaceLandmarks::report() const {
     } else {
         s << points.size() << " landmarks, face " << cvRound(faceBox.width) << "x" << cvRound(faceBox.height) << " at ("
           << cvRound(faceBox.x) << "," << cvRound(faceBox.y) << ")";
-        if (facesFound > 1) s << " (largest of " << facesFound << " faces)";
+        if (facesFound > 1)
+            s << (faceIndex == 0 ? " (largest of " : " (face " + std::to_string(faceIndex) + " by size of ") << facesFound
+              << " faces)";
     }
     s.precision(3);
     s << ", " << seconds << " s";
@@ -90,6 +92,15 @@ nlohmann::json toJson(const FaceLandmarks& lm) {
     nlohmann::json j;
     j["source"] = lm.source;
     j["faces_found"] = lm.facesFound;
+    if (!lm.faceBoxes.empty()) {
+        nlohmann::json faces = nlohmann::json::array();
+        for (size_t i = 0; i < lm.faceBoxes.size(); ++i) {
+            const auto& b = lm.faceBoxes[i];
+            faces.push_back({{"index", i}, {"box", {b.x, b.y, b.width, b.height}}, {"used", int(i) == lm.faceIndex}});
+        }
+        j["faces"] = faces;
+        j["face_index"] = lm.faceIndex;
+    }
     if (!lm.found()) {
         j["points"] = nlohmann::json::array();
         j["reason"] = lm.reason;

@@ -32,6 +32,11 @@ void FaceModel::validate(const std::string& what) const {
     if (identityNames.size() != identityModes.size())
         throw InvalidInputError(what + ": " + std::to_string(identityNames.size()) + " identity names for " +
                                 std::to_string(identityModes.size()) + " modes");
+    if (!detectorLandmarkVertices.empty() && detectorLandmarkVertices.size() != 68)
+        throw InvalidInputError(what + ": " + std::to_string(detectorLandmarkVertices.size()) +
+                                " detector landmark vertices, need 68 or none");
+    for (int v : detectorLandmarkVertices)
+        if (v < 0 || v >= rig.numVertices()) throw InvalidInputError(what + ": detector landmark vertex out of range");
     for (size_t k = 0; k < identityModes.size(); ++k) {
         if (identityModes[k].rows() != rig.numVertices())
             throw InvalidInputError(what + ": identity mode " + std::to_string(k) + " has " +

@@ -18,7 +18,7 @@ namespace {
 
 constexpr char kMagic[8] = {'W', 'R', 'K', 'L', 'F', 'W', 'F', 'M'};
 constexpr uint32_t kVersion = 1;
-constexpr size_t kHeaderBytes = 72;  // 68 used, 4 reserved (zero)
+constexpr size_t kHeaderBytes = 72;
 constexpr uint32_t kMaxVertices = 2000000, kMaxShapes = 4096, kMaxNameBytes = 1 << 20;
 
 struct Header {
@@ -26,6 +26,7 @@ struct Header {
              rigid = 0, nameBytes = 0;
     char units[8] = {};
     uint64_t payloadBytes = 0, checksum = 0;
+    uint32_t detectorLandmarks = 0;
 };
 
 uint64_t fnv1a(const char* p, size_t n) {
@@ -46,7 +47,7 @@ void put(std::string& s, T v) {
 
 uint64_t payloadSize(const Header& h) {
     const uint64_t V = h.vertices, shapes = uint64_t(h.expressions) + h.identities;
-    return 12 * V + 8 * uint64_t(h.uvs) + 24 * uint64_t(h.triangles) + 4 * (uint64_t(h.landmarks) + h.rigid) +
+    return 12 * V + 8 * uint64_t(h.uvs) + 24 * uint64_t(h.triangles) + 4 * (uint64_t(h.landmarks) + h.rigid + h.detectorLandmarks) +
            shapes * (4 + 6 * V) + h.nameBytes;
 }
 
@@ -105,6 +106,7 @@ void writeFaceModel(const std::string& path, const FaceModel& model) {
     h.identities = uint32_t(model.numIdentityModes());
     h.landmarks = uint32_t(model.rig.landmarkVertices.size());
     h.rigid = uint32_t(model.rig.rigidVertices.size());
+    h.detectorLandmarks = uint32_t(model.detectorLandmarkVertices.size());
     if (n.units.size() >= sizeof h.units) throw InvalidInputError(path + ": units name too long");
     std::memcpy(h.units, n.units.data(), n.units.size());
     std::string names;
@@ -124,6 +126,7 @@ void writeFaceModel(const std::string& path, const FaceModel& model) {
         for (int c = 0; c < 3; ++c) put(p, uint32_t(h.uvs ? n.uvTriangles(f, c) : 0));
     for (int v : model.rig.landmarkVertices) put(p, uint32_t(v));
     for (int v : model.rig.rigidVertices) put(p, uint32_t(v));
+    for (int v : model.detectorLandmarkVertices) put(p, uint32_t(v));
     for (const auto& d : model.rig.deltas) putShape(p, d);
     for (const auto& d : model.identityModes) putShape(p, d);
     p += names;
@@ -137,7 +140,7 @@ void writeFaceModel(const std::string& path, const FaceModel& model) {
     file.append(h.units, sizeof h.units);
     put(file, h.payloadBytes);
     put(file, h.checksum);
-    file.resize(kHeaderBytes, '\0');
+    put(file, h.detectorLandmarks);
     file += p;
     writeAtomically(path, [&](const std::string& tmp) {
         std::ofstream os(tmp, std::ios::binary);
@@ -161,12 +164,14 @@ FaceModel parseFaceModel(const std::string& bytes, const std::string& what) {
     hc.skip(sizeof h.units);
     h.payloadBytes = hc.get<uint64_t>();
     h.checksum = hc.get<uint64_t>();
+    h.detectorLandmarks = hc.get<uint32_t>();
     if (h.version != kVersion)
         throw InvalidInputError(fileMessage(what, "face model version " + std::to_string(h.version) + ", expected " +
                                                       std::to_string(kVersion)));
     if (h.vertices < 3 || h.vertices > kMaxVertices || h.triangles < 1 || h.triangles > 4 * kMaxVertices ||
         h.uvs > 4 * kMaxVertices || h.expressions > kMaxShapes || h.identities > kMaxShapes ||
-        h.landmarks > h.vertices || h.rigid > h.vertices || h.nameBytes > kMaxNameBytes)
+        h.landmarks > h.vertices || h.rigid > h.vertices || h.nameBytes > kMaxNameBytes ||
+        (h.detectorLandmarks != 0 && h.detectorLandmarks != 68))
         throw InvalidInputError(fileMessage(what, "face model header counts out of range"));
     if (h.payloadBytes != payloadSize(h))
         throw InvalidInputError(fileMessage(what, "face model header inconsistent: payload " +
@@ -210,6 +215,8 @@ FaceModel parseFaceModel(const std::string& bytes, const std::string& what) {
         }
     for (uint32_t i = 0; i < h.landmarks; ++i) m.rig.landmarkVertices.push_back(index(c.get<uint32_t>(), h.vertices, "landmark"));
     for (uint32_t i = 0; i < h.rigid; ++i) m.rig.rigidVertices.push_back(index(c.get<uint32_t>(), h.vertices, "rigid vertex"));
+    for (uint32_t i = 0; i < h.detectorLandmarks; ++i)
+        m.detectorLandmarkVertices.push_back(index(c.get<uint32_t>(), h.vertices, "detector landmark"));
     // names sit at the end of the payload
     std::vector<std::string> names;
     {

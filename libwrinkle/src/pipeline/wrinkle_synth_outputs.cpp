@@ -145,6 +145,26 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     j["input"] = in.name;
     j["mapping"] = in.mapping.space == HeightSpace::Image ? "camera" : "uv";
     if (in.mapping.space == HeightSpace::Image) j["camera"] = toJson(in.mapping.camera);  // e.g. a fitted one
+    if (in.faceFit) {
+        const FaceFit& f = *in.faceFit;
+        nlohmann::json expr = nlohmann::json::object();
+        for (int i = 0; i < f.expression.size(); ++i)
+            if (f.expression[i] > 0.01) expr[f.person.names[size_t(i)]] = f.expression[i];
+        j["face_fit"] = {{"landmark_rms_px", f.rmsPx},
+                         {"inner_landmark_rms_px", f.rmsInnerPx},
+                         {"mean_face_rigid_rms_px", f.initialRmsPx},
+                         {"focal_px", f.camera.intrinsics.fx},
+                         {"identity", std::vector<double>(f.identity.data(), f.identity.data() + f.identity.size())},
+                         {"expressions", expr},
+                         {"iterations", f.iterations},
+                         {"seconds", f.seconds},
+                         {"report", f.report()}};
+    }
+    {
+        const nlohmann::json lm = toJson(r.detect.landmarks);
+        j["faces_found"] = lm["faces_found"];
+        if (lm.contains("faces")) j["faces"] = lm["faces"];  // every face the detector saw, with its box
+    }
     j["regions"] = r.detect.regions.size();
     j["mm_per_pixel"] = r.mmPerPixel;
     j["relit_sets"] = r.relitSets;
@@ -162,6 +182,21 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                         {"seconds", g.seconds},
                         {"report", g.report}});
     j["synthesis"] = regs;
+    nlohmann::json scales = nlohmann::json::array();
+    for (const auto& h : r.heightScales)
+        scales.push_back({{"box", {h.box.x, h.box.y, h.box.width, h.box.height}},
+                          {"estimated", h.scale.estimated},
+                          {"scale", h.scale.scale},
+                          {"photo_contrast", h.scale.photoContrast},
+                          {"predicted_contrast", h.scale.heightContrast},
+                          {"correlation", h.scale.correlation},
+                          {"pixels", h.scale.pixels}});
+    j["height_from_shading"] = scales;
+    {
+        double lo = 0, hi = 0;
+        if (!r.heightMm.empty()) cv::minMaxLoc(r.heightMm, &lo, &hi);
+        j["height_mm"] = {{"min", lo}, {"max", hi}, {"span", hi - lo}};
+    }
     const auto& d = r.displace;
     j["displace"] = {{"vertices", d.mesh.numVertices()},       {"input_vertices", d.inputVertices},
                      {"added_vertices", d.addedVertices},      {"refine_iterations", d.refineIterations},
@@ -171,7 +206,7 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                      {"smooth_mean_change_mm", d.smoothMeanChangeMm}, {"roughness_before_mm", d.roughnessBeforeMm},
                      {"roughness_after_mm", d.roughnessAfterMm}, {"report", d.report()}};
     j["seconds"] = {{"landmarks", r.secondsLandmarks}, {"detect", r.secondsDetect}, {"light", r.secondsLight},
-                    {"synth", r.secondsSynth},         {"displace", r.secondsDisplace}, {"total", r.seconds}};
+                    {"synth", r.secondsSynth},         {"depth_scale", r.secondsDepthScale}, {"displace", r.secondsDisplace}, {"total", r.seconds}};
     return j;
 }
 
@@ -228,6 +263,7 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
             return (stage / name).string();
         };
         writeMesh(add("wrinkled." + o.meshFormat), r.displace.mesh);
+        if (in.faceFit) writeMesh(add("fitted." + o.meshFormat), in.mesh);
         ExrImage exr;
         exr.add("h", r.heightMm);
         cv::Mat m;

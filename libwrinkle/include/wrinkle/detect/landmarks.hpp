@@ -26,7 +26,9 @@ constexpr int kNumFaceLandmarks = 68;
 struct FaceLandmarks {
     std::vector<cv::Point2f> points;  ///< 68 points (x right, y down, pixels), or empty
     cv::Rect2f faceBox;               ///< the detector's face box (pixels); landmark box for meshes
-    int facesFound = 0;               ///< faces the detector saw (the largest one is used)
+    int facesFound = 0;               ///< faces the detector saw (the largest one is used unless asked otherwise)
+    std::vector<cv::Rect2f> faceBoxes;///< every face the detector saw (pixels), largest first (dlib; else empty)
+    int faceIndex = 0;                ///< which of faceBoxes the points belong to
     std::string source;               ///< "dlib", "mesh", "json" or "" (none)
     std::string reason;               ///< why `points` is empty (e.g. "no face found")
     double seconds = 0.0;             ///< wall time of detect()
@@ -56,6 +58,7 @@ struct DlibLandmarkOptions {
     std::string modelPath = defaultLandmarkModelPath();  ///< shape_predictor_68_face_landmarks.dat
     int maxDetectSide = 1000;  ///< the HOG detector runs on a copy scaled so its longer side is at most this (px; 0 = full size)
     int upsampleSmall = 1;     ///< pyramid up-steps tried when no face is found in an image whose longer side < 800 px
+    int faceIndex = 0;         ///< several faces: landmarks of this one, largest first (0 = the largest)
 };
 
 /// dlib's HOG frontal face detector + 68-point shape predictor. The model (about

@@ -19,6 +19,11 @@ struct FaceModel {
     std::vector<Eigen::MatrixX3d> identityModes; ///< I_k = mode_k - N, #V x 3 each (same units)
     std::vector<std::string> identityNames;      ///< e.g. "identity000"
     std::string name;                            ///< where it came from (file or folder)
+    /// Optional (68 or empty): where a photo landmark detector (dlib) puts the 68 points on
+    /// this model, which differs from the model's own landmark vertices by a few mm (brows,
+    /// nose, lips); calibrated on face-lab renders (facelab/landmark_calibration.hpp).
+    /// fitFaceModel() matches photo landmarks to these when present.
+    std::vector<int> detectorLandmarkVertices;
 
     int numVertices() const { return rig.numVertices(); }
     int numIdentityModes() const { return static_cast<int>(identityModes.size()); }

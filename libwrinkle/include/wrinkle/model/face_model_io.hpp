@@ -7,8 +7,9 @@
 /// Layout (little-endian): a 72-byte header {magic "WRKLFWFM", u32 version (1),
 /// u32 vertices, triangles, uvs, expressions, identity modes, landmark vertices,
 /// rigid vertices, name bytes, char units[8], u64 payload bytes, u64 FNV-1a 64
-/// checksum of the payload, 4 zero bytes}, then the payload: neutral (f32 x 3V), UVs (f32 x 2UV),
-/// triangles and UV triangles (u32 x 3F each), landmark and rigid vertices (u32),
+/// checksum of the payload, u32 detector landmark vertices (0 or 68)}, then the payload:
+/// neutral (f32 x 3V), UVs (f32 x 2UV), triangles and UV triangles (u32 x 3F each),
+/// landmark, rigid and detector landmark vertices (u32),
 /// per shape (expressions, then identity modes) one f32 scale and 3V int16 deltas
 /// (delta = scale * q / 32767, so each coordinate is within scale / 65534 of the
 /// original), then the shape names, '\n'-separated. The file must end with the payload.

@@ -13,12 +13,15 @@
 /// (crow's feet: about 2x across), the exemplars are not.
 #pragma once
 
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "wrinkle/detect/wrinkle_regions.hpp"
 #include "wrinkle/displace/wrinkle_displacement.hpp"
+#include "wrinkle/model/face_fit.hpp"
+#include "wrinkle/pipeline/height_from_shading.hpp"
 #include "wrinkle/progress.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/light.hpp"
@@ -49,7 +52,18 @@ struct WrinkleSynthInput {
     /// replace the detected lines. Regions still come from detection, plus one region
     /// around the mask's pixels outside them.
     cv::Mat wrinkleMask;
+    /// Set by fitFaceToPhoto(): the morphable-model fit that made `mesh` and the camera
+    /// (report.json gets its figures; saveWrinkleSynthOutputs writes fitted.obj).
+    std::shared_ptr<const FaceFit> faceFit;
 };
+
+/// A plain photo without a mesh of its own: the photo's 68 landmarks (input.landmarks
+/// when found, else dlib with `landmarkOptions`, e.g. which face) fitted by fitFaceModel(), and the input
+/// completed with the fitted person's mesh (model units), the fitted camera, the
+/// landmarks and the model's landmark vertices. Throws InvalidInputError when no face
+/// is found, IoError when the dlib model is needed and missing.
+void fitFaceToPhoto(WrinkleSynthInput& input, const FaceModel& model, const FaceFitOptions& options = {},
+                    const DlibLandmarkOptions& landmarkOptions = {});
 
 struct WrinkleSynthOptions {
     DetectOptions detect;            ///< regions (paper 3.2); detect.neighbourhood is set from displace.neighbourhoodPx
@@ -83,6 +97,11 @@ struct WrinkleSynthOptions {
     /// the photo to the scale of a furrow (a few mm wide) lets the lines lead.
     double photoSmoothMm = 0.0;
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
+    /// Camera mapping: scale the synthesized height of each detected region so that the
+    /// shading it predicts on the mesh under the photo's light has the photo's contrast
+    /// (pipeline/height_from_shading.hpp): the depth follows the photo, not only the exemplars.
+    bool heightFromShading = true;
+    ShadingScaleOptions shadingScale;
 };
 
 /// Per region (or tile of a region): the light used and the synthesis report.
@@ -96,6 +115,12 @@ struct RegionSynthesis {
     std::string report;              ///< SynthResult::report()
 };
 
+/// Per detected region: the height scale from the photo's shading (heightFromShading).
+struct RegionHeightScale {
+    cv::Rect box;                    ///< the region grown by the neighbourhood, px
+    ShadingScale scale;
+};
+
 struct WrinkleSynthResult {
     DetectResult detect;             ///< regions, wrinkle mask, landmarks
     cv::Mat heightMm;                ///< CV_32F image-size H_s, mm, 0 outside the wrinkle neighbourhood
@@ -105,7 +130,9 @@ struct WrinkleSynthResult {
     DisplaceResult displace;
     double mmPerPixel = 0;           ///< skin pitch of the photo used for synthesis
     int relitSets = 0;               ///< distinct relit lights (one per light bin; each re-forms the relit gradients)
-    double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDisplace = 0, seconds = 0;
+    std::vector<RegionHeightScale> heightScales;  ///< heightFromShading: one per detected region
+    double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDepthScale = 0,
+           secondsDisplace = 0, seconds = 0;
     /// Several lines: one per stage, then "total ... s".
     std::string report() const;
 };

@@ -1,0 +1,80 @@
+/// \file model/face_fit.hpp
+/// Fitting a morphable face (face_model.hpp) to one photo's 68 landmarks: identity
+/// coefficients (regularized toward the mean face), bounded expression weights
+/// (each in [0, 1], regularized toward 0), head pose and focal length, so that a
+/// plain photo of a person gives that person's face mesh and a camera for it.
+///
+/// The 17 jaw-contour landmarks of a photo lie on the face's outline, which moves
+/// over the skin as the head turns; they are matched to the model's silhouette
+/// (as in eos, Huber et al. 2016): after each solve, each jaw landmark takes the
+/// vertex of a band of candidates across the model's jaw line that lies on the
+/// current occluding contour and projects nearest to it. Inner landmarks keep
+/// their fixed vertices (the model's detectorLandmarkVertices when it has them). With a depth image of the photo's pixels a point-to-depth
+/// term joins the landmarks.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "wrinkle/camera.hpp"
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/model/face_model.hpp"
+
+namespace wrinkle {
+
+/// Options of fitFaceModel().
+struct FaceFitOptions {
+    int identityModes = -1;          ///< identity modes fitted (-1 = all of the model's)
+    bool fitExpressions = true;      ///< false: neutral expression
+    /// Landmark noise, as a share of the landmarks' bounding-box width (dlib on a photo: about 1 %).
+    double landmarkSigma = 0.01;
+    /// Prior std of an identity coefficient (the ICT modes are about one std each; 0.5 = a
+    /// stronger pull to the mean face, measured best on face-lab renders: face_fit_bench).
+    double identitySigma = 0.5;
+    double expressionSigma = 0.1;    ///< prior std of an expression weight (small: the fit cannot tell a smile from a wide mouth)
+    double jawWeight = 0.3;          ///< weight of the 17 jaw landmarks (outline, less certain) vs the inner ones
+    bool contour = true;             ///< match jaw landmarks to the model's silhouette
+    bool fitFocal = true;            ///< fit the focal length (else keep focalPx)
+    double focalPx = 0;              ///< start (and prior centre) of the focal length; 0 = 1.2 x the longer image side
+    double focalSigma = 0.35;        ///< prior std of log(focal / focalPx)
+    int outerIterations = 4;         ///< contour re-assignments (each followed by a solve)
+    int innerIterations = 15;        ///< Levenberg-Marquardt steps per solve
+    /// Optional depth of the photo's pixels (CV_32F metres, 0 = invalid, the photo's size and
+    /// camera): point-to-depth residuals on a sample of visible face vertices.
+    cv::Mat depth;
+    double depthSigmaMm = 3.0;       ///< depth noise (Kinect at 0.6 m: a few mm)
+    double depthWeight = 1.0;        ///< depth term's total weight relative to the landmarks
+};
+
+/// What fitFaceModel() found.
+struct FaceFit {
+    Eigen::VectorXd identity;        ///< coefficients of the model's first identity modes
+    Eigen::VectorXd expression;      ///< one weight per rig shape, in [0, 1]
+    Camera camera;                   ///< photo camera: intrinsics (fx = fy, centred) and the fitted head pose
+    FaceMesh mesh;                   ///< the fitted person with the fitted expression (model units, UVs, normals)
+    Rig person;                      ///< the fitted person's rig (neutral = identity only, expression deltas kept)
+    std::vector<int> landmarkVertices;  ///< vertices matched to the 68 landmarks at the end (jaw: silhouette)
+    double rmsPx = 0;                ///< landmark reprojection RMS (all 68), pixels
+    double rmsInnerPx = 0;           ///< the same over the 51 inner landmarks
+    double initialRmsPx = 0;         ///< mean face, rigid pose only (the camera-fit baseline)
+    int iterations = 0;              ///< Levenberg-Marquardt steps taken
+    double seconds = 0;
+    /// One line: RMS, focal, identity norm, strongest expressions, time.
+    std::string report() const;
+};
+
+/// Fits `model` (units known; landmarkVertices 68) to `landmarks` (68, iBUG order) of
+/// an image of `imageSize`. Throws InvalidInputError when the landmarks are not found
+/// or the model has no 68 landmark vertices, SolverError when the start pose fails.
+FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& landmarks, cv::Size imageSize,
+                     const FaceFitOptions& options = {});
+
+/// Mean vertex distance (model units) between `a` and `b` after the similarity
+/// transform (rotation, translation, scale) that best maps a onto b, over `vertices`
+/// (empty = all). How fitted faces are scored against the true one.
+double alignedMeanVertexError(const Eigen::MatrixX3d& a, const Eigen::MatrixX3d& b,
+                              const std::vector<int>& vertices = {});
+
+}  // namespace wrinkle

@@ -1,0 +1,56 @@
+/// \file pipeline/height_from_shading.hpp
+/// Depth that follows the photo (beyond the paper): synthesis copies the exemplars'
+/// heights, so a deep furrow in the photo comes out as deep as the exemplar's furrows
+/// (the Lee Perry-Smith forehead: +-0.2 mm) and a faint one as deep too. The photo's
+/// shading says how deep its furrows are: with the face mesh's normals and the
+/// estimated light, a height h changes the Lambertian shading by
+/// dI / I = (1 - a) (-grad_s h . l) / (a + (1 - a) max(n . l, 0)) (grad_s: the surface
+/// gradient, from the mesh's depth under each pixel). The scale of the synthesized
+/// height is the ratio of the photo's band-passed relative contrast to the contrast
+/// that the synthesized height predicts, per region.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "wrinkle/camera.hpp"
+#include "wrinkle/synth/light.hpp"
+
+namespace wrinkle {
+
+/// Options of heightScaleFromShading().
+struct ShadingScaleOptions {
+    double highPassMm = 2.5;   ///< both contrasts are high-passed: minus a Gaussian blur of this sigma (mm of skin)
+    /// ... and low-passed (Gaussian, sigma in mm; 0 = off): the band of a furrow's shading,
+    /// without the pores and fine texture that the exemplars' heights and the photo add
+    /// (depth_scale_bench, ICT face lab, furrows 0.3-1 mm, LPS exemplars: RMS ratio 0.73 at
+    /// 0.6 mm, 0.86 at 1.0, 0.90 at 1.2, 0.94 at 1.5; 0.59 without).
+    double lowPassMm = 1.2;
+    double minScale = 0.25;    ///< the scale is clamped to [minScale, maxScale]
+    double maxScale = 6.0;
+    int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
+    double minCorrelation = 0.05;  ///< predicted and photo contrast correlating less: no estimate (scale 1)
+};
+
+/// One estimate.
+struct ShadingScale {
+    double scale = 1.0;        ///< multiply the synthesized height by this
+    bool estimated = false;    ///< false: too few pixels or no correlation (scale 1)
+    double photoContrast = 0;  ///< std of the photo's band-passed relative contrast over the pixels
+    double heightContrast = 0; ///< std of the contrast the synthesized height predicts
+    double correlation = 0;    ///< Pearson correlation of the two
+    int pixels = 0;
+    std::string report() const;
+};
+
+/// Scale of `heightMm` (CV_32F, mm, the photo's pixels) over `mask` (CV_8U) so that the
+/// shading it predicts has the photo's contrast. `image`: the photo (8-bit BGR or
+/// CV_32F luminance); `depthM` (CV_32F metres, 0 = off the mesh) and `normals`
+/// (CV_32FC3, camera frame, facing the camera) of the face mesh rendered by the photo's
+/// camera (intrinsics `k`); `light`: the photo's light in the camera frame;
+/// `mmPerPixel`: the skin pitch. Throws InvalidInputError on size or type mismatches.
+ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask,
+                                    const cv::Mat& depthM, const cv::Mat& normals, const Intrinsics& k,
+                                    const Light& light, double mmPerPixel, const ShadingScaleOptions& options = {});
+
+}  // namespace wrinkle

@@ -1,0 +1,78 @@
+// Detector landmark vertices of a face model, from face-lab renders.
+#include "wrinkle/facelab/landmark_calibration.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "wrinkle/error.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
+
+namespace wrinkle {
+
+std::string LandmarkCalibration::report() const {
+    char b[160];
+    std::snprintf(b, sizeof b, "detector landmarks calibrated on %d renders: inner vertices moved %.2f mm on average",
+                  rendersUsed, meanShiftMm);
+    return b;
+}
+
+LandmarkCalibration calibrateDetectorLandmarks(const FaceModel& model, LandmarkDetector& detector,
+                                               const LandmarkCalibrationOptions& o) {
+    if (model.rig.landmarkVertices.size() != 68)
+        throw InvalidInputError("calibrateDetectorLandmarks: " + model.name + " has no 68 landmark vertices");
+    if (o.renders < 1) throw InvalidInputError("calibrateDetectorLandmarks: renders must be >= 1");
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    std::mt19937_64 rng(o.seed);
+    std::normal_distribution<double> n01;
+    std::uniform_real_distribution<double> turn(-1.0, 1.0);
+    std::vector<Eigen::Vector3d> sum(68, Eigen::Vector3d::Zero());
+    std::vector<int> count(68, 0);
+    LandmarkCalibration out;
+    const FaceMesh& mean = model.rig.neutral;
+    for (int r = 0; r < o.renders; ++r) {
+        Eigen::VectorXd id(model.numIdentityModes());
+        for (Eigen::Index k = 0; k < id.size(); ++k) id[k] = n01(rng);
+        const Rig person = model.person(id);
+        CaptureOptions co;
+        co.intrinsics.width = 720;
+        co.intrinsics.height = 900;
+        co.intrinsics.fx = co.intrinsics.fy = 1300;
+        co.intrinsics.cx = 359.5;
+        co.intrinsics.cy = 449.5;
+        const double yaw = o.maxYawDeg * turn(rng), pitch = o.maxYawDeg / 3 * turn(rng);
+        const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
+                                             frontalHeadPose(person, 0.6, yaw, pitch), co, o.seed + std::uint64_t(r));
+        const FaceLandmarks lm = detector.detect(f.rgb);
+        if (!lm.found()) continue;
+        ++out.rendersUsed;
+        for (int i = 17; i < 68; ++i) {
+            const int x = int(std::lround(lm.points[size_t(i)].x)), y = int(std::lround(lm.points[size_t(i)].y));
+            if (x < 0 || y < 0 || x >= f.rgb.cols || y >= f.rgb.rows) continue;
+            const int tri = f.clean.triangleId.at<int>(y, x);
+            if (tri < 0) continue;  // e.g. an eye landmark over the eye opening
+            const cv::Vec3f b = f.clean.barycentric.at<cv::Vec3f>(y, x);
+            Eigen::Vector3d p = Eigen::Vector3d::Zero();  // the same surface point on the mean face
+            for (int j = 0; j < 3; ++j) p += double(b[j]) * mean.vertices.row(mean.triangles(tri, j)).transpose();
+            sum[size_t(i)] += p;
+            ++count[size_t(i)];
+        }
+    }
+    if (out.rendersUsed == 0) throw Error("calibrateDetectorLandmarks: the detector found no face in any render");
+    out.vertices = model.rig.landmarkVertices;
+    double moved = 0;
+    int n = 0;
+    for (int i = 17; i < 68; ++i) {
+        if (count[size_t(i)] == 0) continue;
+        const Eigen::Vector3d m = sum[size_t(i)] / count[size_t(i)];
+        Eigen::Index best = 0;
+        (mean.vertices.rowwise() - m.transpose()).rowwise().squaredNorm().minCoeff(&best);
+        moved += mm * (mean.vertices.row(best) - mean.vertices.row(out.vertices[size_t(i)])).norm();
+        ++n;
+        out.vertices[size_t(i)] = int(best);
+    }
+    out.meanShiftMm = n ? moved / n : 0.0;
+    return out;
+}
+
+}  // namespace wrinkle

@@ -1,0 +1,394 @@
+// Morphable face fit to 68 landmarks: identity + bounded expressions + pose + focal (projected Levenberg-Marquardt).
+#include "wrinkle/model/face_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <sstream>
+
+#include "model/detail_silhouette.hpp"
+#include "wrinkle/error.hpp"
+
+namespace wrinkle {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+    Eigen::Matrix3d s;
+    s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+    return s;
+}
+
+Eigen::Matrix3d expSo3(const Eigen::Vector3d& w) {
+    const double a = w.norm();
+    if (a < 1e-12) return Eigen::Matrix3d::Identity();
+    return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+/// The unknowns: identity c (K), expression w (E), head pose (R, t) and log focal.
+struct State {
+    Eigen::VectorXd c, w;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    double logFocal = 0;
+};
+
+/// One residual block's target: a vertex and its image point, with a weight (1/sigma).
+struct Target {
+    int vertex;
+    Eigen::Vector2d pixel;
+    double weight;
+};
+/// A depth target: a vertex, the depth image's point under it and the vertex normal (camera
+/// frame, metres), for a point-to-plane residual.
+struct DepthTarget {
+    int vertex;
+    Eigen::Vector3d point, normal;
+    double weight;
+};
+
+class Problem {
+public:
+    Problem(const FaceModel& m, int K, const Intrinsics& k, double mpu, double f0, const FaceFitOptions& o)
+        : m_(m), K_(K), E_(o.fitExpressions ? m.rig.numShapes() : 0), k_(k), mpu_(mpu), f0_(f0), o_(o) {}
+
+    int numParams() const { return K_ + E_ + 7; }
+
+    Eigen::Vector3d modelPoint(const State& s, int v) const {  // metres, head frame
+        Eigen::Vector3d p = m_.rig.neutral.vertices.row(v).transpose();
+        for (int k = 0; k < K_; ++k) p += s.c[k] * m_.identityModes[k].row(v).transpose();
+        for (int i = 0; i < E_; ++i)
+            if (s.w[i] != 0) p += s.w[i] * m_.rig.deltas[i].row(v).transpose();
+        return mpu_ * p;
+    }
+
+    /// Residuals and (optionally) their Jacobian in the order [c, w, rotation increment, t, log f].
+    void evaluate(const State& s, const std::vector<Target>& lm, const std::vector<DepthTarget>& depth,
+                  Eigen::VectorXd& r, Eigen::MatrixXd* J) const {
+        const int P = numParams();
+        const int rows = 2 * int(lm.size()) + int(depth.size()) + K_ + E_ + 1;
+        r.setZero(rows);
+        if (J) J->setZero(rows, P);
+        const double f = f0_ * std::exp(s.logFocal);
+        int row = 0;
+        auto basisJacobian = [&](int v, const Eigen::RowVector3d& dOut_dPc, int rr, double scale) {
+            // d(out)/d(param) for the shape parameters: dOut/dPc * R * mpu * basis
+            const Eigen::RowVector3d g = scale * dOut_dPc * s.R * mpu_;
+            for (int k = 0; k < K_; ++k) (*J)(rr, k) = g.dot(m_.identityModes[k].row(v));
+            for (int i = 0; i < E_; ++i) (*J)(rr, K_ + i) = g.dot(m_.rig.deltas[i].row(v));
+        };
+        for (const auto& tg : lm) {
+            const Eigen::Vector3d pw = modelPoint(s, tg.vertex);
+            const Eigen::Vector3d q = s.R * pw;
+            const Eigen::Vector3d pc = q + s.t;
+            const double z = std::max(pc.z(), 1e-4);
+            const double u = f * pc.x() / z + k_.cx, v = f * pc.y() / z + k_.cy;
+            r[row] = tg.weight * (u - tg.pixel.x());
+            r[row + 1] = tg.weight * (v - tg.pixel.y());
+            if (J) {
+                const Eigen::RowVector3d du(f / z, 0, -f * pc.x() / (z * z)), dv(0, f / z, -f * pc.y() / (z * z));
+                basisJacobian(tg.vertex, du, row, tg.weight);
+                basisJacobian(tg.vertex, dv, row + 1, tg.weight);
+                const Eigen::Matrix3d dq = -skew(q);  // d(R p)/d(rotation increment), left-multiplied
+                J->block(row, K_ + E_, 1, 3) = tg.weight * du * dq;
+                J->block(row + 1, K_ + E_, 1, 3) = tg.weight * dv * dq;
+                J->block(row, K_ + E_ + 3, 1, 3) = tg.weight * du;
+                J->block(row + 1, K_ + E_ + 3, 1, 3) = tg.weight * dv;
+                (*J)(row, P - 1) = tg.weight * f * pc.x() / z;
+                (*J)(row + 1, P - 1) = tg.weight * f * pc.y() / z;
+            }
+            row += 2;
+        }
+        for (const auto& d : depth) {
+            const Eigen::Vector3d pw = modelPoint(s, d.vertex);
+            const Eigen::Vector3d q = s.R * pw;
+            r[row] = d.weight * d.normal.dot(q + s.t - d.point);
+            if (J) {
+                const Eigen::RowVector3d dn = d.normal.transpose();
+                basisJacobian(d.vertex, dn, row, d.weight);
+                J->block(row, K_ + E_, 1, 3) = d.weight * dn * (-skew(q));
+                J->block(row, K_ + E_ + 3, 1, 3) = d.weight * dn;
+            }
+            ++row;
+        }
+        for (int k = 0; k < K_; ++k, ++row) {
+            r[row] = s.c[k] / o_.identitySigma;
+            if (J) (*J)(row, k) = 1.0 / o_.identitySigma;
+        }
+        for (int i = 0; i < E_; ++i, ++row) {
+            r[row] = s.w[i] / o_.expressionSigma;
+            if (J) (*J)(row, K_ + i) = 1.0 / o_.expressionSigma;
+        }
+        const double fs = o_.fitFocal ? o_.focalSigma : 1e-6;
+        r[row] = s.logFocal / fs;
+        if (J) (*J)(row, P - 1) = 1.0 / fs;
+    }
+
+    State step(const State& s, const Eigen::VectorXd& d) const {
+        State n = s;
+        n.c += d.head(K_);
+        n.w += d.segment(K_, E_);
+        for (int i = 0; i < E_; ++i) n.w[i] = std::clamp(n.w[i], 0.0, 1.0);
+        n.R = expSo3(d.segment<3>(K_ + E_)) * s.R;
+        n.t += d.segment<3>(K_ + E_ + 3);
+        n.logFocal += d[numParams() - 1];
+        return n;
+    }
+
+    /// Projected Levenberg-Marquardt: expression weights at a bound whose gradient pushes
+    /// outward are held for the step.
+    int solve(State& s, const std::vector<Target>& lm, const std::vector<DepthTarget>& depth, int iterations,
+              bool rigidOnly) const {
+        const int P = numParams();
+        Eigen::VectorXd r, rn;
+        Eigen::MatrixXd J;
+        double lambda = 1e-3;
+        evaluate(s, lm, depth, r, &J);
+        double cost = r.squaredNorm();
+        int steps = 0;
+        for (int it = 0; it < iterations; ++it) {
+            const Eigen::VectorXd g = J.transpose() * r;
+            Eigen::MatrixXd H = J.transpose() * J;
+            std::vector<bool> held(P, false);
+            for (int k = 0; k < K_ + E_; ++k) held[k] = rigidOnly;
+            for (int i = 0; i < E_ && !rigidOnly; ++i) {
+                const double w = s.w[i];
+                if ((w <= 0.0 && g[K_ + i] > 0) || (w >= 1.0 && g[K_ + i] < 0)) held[K_ + i] = true;
+            }
+            if (!o_.fitFocal) held[P - 1] = true;
+            bool accepted = false;
+            for (int tries = 0; tries < 8 && !accepted; ++tries) {
+                Eigen::MatrixXd A = H;
+                for (int p = 0; p < P; ++p) {
+                    A(p, p) += lambda * std::max(H(p, p), 1e-9);
+                    if (held[p]) {
+                        A.row(p).setZero();
+                        A.col(p).setZero();
+                        A(p, p) = 1.0;
+                    }
+                }
+                Eigen::VectorXd b = -g;
+                for (int p = 0; p < P; ++p)
+                    if (held[p]) b[p] = 0;
+                const Eigen::VectorXd d = A.ldlt().solve(b);
+                if (!d.allFinite()) {
+                    lambda *= 10;
+                    continue;
+                }
+                State n = step(s, d);
+                evaluate(n, lm, depth, rn, nullptr);
+                const double nc = rn.squaredNorm();
+                if (nc < cost) {
+                    s = n;
+                    cost = nc;
+                    lambda = std::max(1e-7, lambda * 0.3);
+                    accepted = true;
+                    ++steps;
+                } else {
+                    lambda *= 10;
+                }
+            }
+            if (!accepted) break;
+            const double before = r.squaredNorm();
+            evaluate(s, lm, depth, r, &J);
+            if (before - cost < 1e-9 * before) break;
+        }
+        return steps;
+    }
+
+private:
+    const FaceModel& m_;
+    int K_, E_;
+    Intrinsics k_;
+    double mpu_, f0_;
+    const FaceFitOptions& o_;
+};
+
+double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>& b, int from, int to) {
+    double s = 0;
+    for (int i = from; i < to; ++i) s += (a[i] - Eigen::Vector2d(b[i].x, b[i].y)).squaredNorm();
+    return std::sqrt(s / std::max(1, to - from));
+}
+
+}  // namespace
+
+std::string FaceFit::report() const {
+    std::ostringstream s;
+    s.precision(3);
+    s << "face fit: landmark RMS " << rmsPx << " px (inner " << rmsInnerPx << ", mean face rigid " << initialRmsPx
+      << "), focal " << camera.intrinsics.fx << " px, distance " << camera.worldToCamera.translation().norm()
+      << " m, |identity| " << identity.norm();
+    std::vector<std::pair<double, int>> top;
+    for (int i = 0; i < expression.size(); ++i)
+        if (expression[i] > 0.05) top.emplace_back(expression[i], i);
+    std::sort(top.rbegin(), top.rend());
+    s << ", " << top.size() << " expression(s) > 0.05";
+    for (size_t i = 0; i < std::min<size_t>(3, top.size()); ++i)
+        s << (i ? ", " : " (") << person.names[top[i].second] << " " << top[i].first << (i + 1 == std::min<size_t>(3, top.size()) ? ")" : "");
+    s << ", " << iterations << " steps, " << seconds << " s";
+    return s.str();
+}
+
+FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size size, const FaceFitOptions& o) {
+    const auto t0 = Clock::now();
+    if (!lm.found()) throw InvalidInputError("fitFaceModel: no 68 landmarks (" + lm.reason + ")");
+    if (int(model.rig.landmarkVertices.size()) != kNumFaceLandmarks)
+        throw InvalidInputError("fitFaceModel: " + model.name + " has no 68 landmark vertices");
+    if (size.width <= 0 || size.height <= 0) throw InvalidInputError("fitFaceModel: empty image size");
+    if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
+        o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0))
+        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight >= 0");
+    if (!o.depth.empty() && (o.depth.type() != CV_32F || o.depth.size() != size))
+        throw InvalidInputError("fitFaceModel: depth must be CV_32F metres of the image's size");
+    const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
+    const int K = o.identityModes < 0 ? model.numIdentityModes() : std::min(o.identityModes, model.numIdentityModes());
+    const int E = o.fitExpressions ? model.rig.numShapes() : 0;
+
+    Intrinsics k;
+    k.width = size.width;
+    k.height = size.height;
+    const double f0 = o.focalPx > 0 ? o.focalPx : 1.2 * std::max(size.width, size.height);
+    k.cx = (size.width - 1) * 0.5;
+    k.cy = (size.height - 1) * 0.5;
+    const Problem problem(model, K, k, mpu, f0, o);
+
+    const std::vector<int>& base =
+        model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
+    // start: the mean face's pose by PnP from a frontal guess (model y up, face toward +z)
+    State s;
+    s.c = Eigen::VectorXd::Zero(K);
+    s.w = Eigen::VectorXd::Zero(E);
+    {
+        std::vector<cv::Point3d> obj;
+        std::vector<cv::Point2d> img;
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        double halfWidth = 0;
+        for (int i = 0; i < kNumFaceLandmarks; ++i) {
+            const Eigen::Vector3d p = mpu * model.rig.neutral.vertices.row(base[size_t(i)]).transpose();
+            obj.emplace_back(p.x(), p.y(), p.z());
+            img.emplace_back(lm.points[i].x, lm.points[i].y);
+            centre += p / kNumFaceLandmarks;
+        }
+        for (int i = 0; i < 17; ++i) halfWidth = std::max(halfWidth, std::abs(obj[i].x - centre.x()));
+        const Eigen::Matrix3d R0 = Eigen::Vector3d(1, -1, -1).asDiagonal();
+        const double depth = f0 * 2 * halfWidth / std::max(1.0, lm.faceWidth());
+        const Eigen::Vector3d c2 = Eigen::Vector2d(lm.faceBox.x + lm.faceBox.width / 2, lm.faceBox.y + lm.faceBox.height / 2)
+                                       .homogeneous();
+        Eigen::Vector3d t = Eigen::Vector3d((c2.x() - k.cx) * depth / f0, (c2.y() - k.cy) * depth / f0, depth) - R0 * centre;
+        cv::Mat rvec, tvec = (cv::Mat_<double>(3, 1) << t.x(), t.y(), t.z());
+        cv::Rodrigues(cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1), rvec);
+        const cv::Matx33d Kcv(f0, 0, k.cx, 0, f0, k.cy, 0, 0, 1);
+        if (!cv::solvePnP(obj, img, Kcv, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE))
+            throw SolverError("fitFaceModel: the start pose (solvePnP) failed");
+        cv::Matx33d Rcv;
+        cv::Rodrigues(rvec, Rcv);
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) s.R(r, c) = Rcv(r, c);
+        s.t = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+        if (!(s.t.z() > 0)) throw SolverError("fitFaceModel: the start pose puts the face behind the camera");
+    }
+
+    const double sigmaPx = std::max(0.5, o.landmarkSigma * std::max(1.0, lm.faceWidth()));
+    std::vector<int> vertices = base;
+    auto targets = [&](const std::vector<int>& vs) {
+        std::vector<Target> t;
+        for (int i = 0; i < kNumFaceLandmarks; ++i)
+            t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y), (i < 17 ? o.jawWeight : 1.0) / sigmaPx});
+        return t;
+    };
+    auto project = [&](const State& st, const std::vector<int>& vs) {
+        const double f = f0 * std::exp(st.logFocal);
+        std::vector<Eigen::Vector2d> px;
+        for (int v : vs) {
+            const Eigen::Vector3d pc = st.R * problem.modelPoint(st, v) + st.t;
+            px.emplace_back(f * pc.x() / pc.z() + k.cx, f * pc.y() / pc.z() + k.cy);
+        }
+        return px;
+    };
+    FaceFit fit;
+    // rigid pose of the mean face first (the camera-fit baseline), then everything
+    fit.iterations += problem.solve(s, targets(vertices), {}, o.innerIterations, true);
+    fit.initialRmsPx = rms(project(s, vertices), lm.points, 0, kNumFaceLandmarks);
+
+    const detail::JawSilhouette jaw(model.rig.neutral, model.rig.landmarkVertices);
+    std::vector<DepthTarget> depthTargets;
+    for (int outer = 0; outer < o.outerIterations; ++outer) {
+        if (o.contour) {
+            Eigen::MatrixX3d camV(model.numVertices(), 3);
+            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
+            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
+            const double f = f0 * std::exp(s.logFocal);
+            Intrinsics kf = k;
+            kf.fx = kf.fy = f;
+            vertices = jaw.match(camV, kf, lm.points, base);
+        }
+        if (!o.depth.empty()) {
+            depthTargets.clear();
+            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
+            const Eigen::MatrixX3d N = computeVertexNormals(V, model.rig.neutral.triangles);
+            const double f = f0 * std::exp(s.logFocal);
+            const int stride = std::max(1, model.numVertices() / 1500);
+            for (int v = 0; v < model.numVertices(); v += stride) {
+                const Eigen::Vector3d pc = s.R * (mpu * V.row(v).transpose()) + s.t;
+                const Eigen::Vector3d nc = s.R * N.row(v).transpose();
+                if (nc.dot(pc) >= -0.3 * pc.norm()) continue;  // facing away or grazing
+                const int x = int(std::lround(f * pc.x() / pc.z() + k.cx)), y = int(std::lround(f * pc.y() / pc.z() + k.cy));
+                if (x < 0 || y < 0 || x >= size.width || y >= size.height) continue;
+                const float z = o.depth.at<float>(y, x);
+                if (!(z > 0) || std::abs(z - pc.z()) > 0.02) continue;  // off the face or another surface
+                // the depth point on the ray through the pixel (the photo's camera is the fitted one)
+                const Eigen::Vector3d ray((x - k.cx) / f, (y - k.cy) / f, 1.0);
+                depthTargets.push_back(DepthTarget{v, Eigen::Vector3d(double(z) * ray), Eigen::Vector3d(nc.normalized()), 0.0});
+            }
+            const double w = depthTargets.empty() ? 0.0
+                                                  : std::sqrt(o.depthWeight * 2.0 * kNumFaceLandmarks /
+                                                              double(depthTargets.size())) / (o.depthSigmaMm / 1000.0);
+            for (auto& d : depthTargets) d.weight = w;
+        }
+        fit.iterations += problem.solve(s, targets(vertices), depthTargets, o.innerIterations, false);
+    }
+
+    const auto px = project(s, vertices);
+    fit.rmsPx = rms(px, lm.points, 0, kNumFaceLandmarks);
+    fit.rmsInnerPx = rms(px, lm.points, 17, kNumFaceLandmarks);
+    fit.identity = s.c;
+    fit.expression = Eigen::VectorXd::Zero(model.rig.numShapes());
+    fit.expression.head(E) = s.w;
+    fit.camera.intrinsics = k;
+    fit.camera.intrinsics.fx = fit.camera.intrinsics.fy = f0 * std::exp(s.logFocal);
+    fit.camera.worldToCamera = Pose::Identity();
+    fit.camera.worldToCamera.linear() = s.R;
+    fit.camera.worldToCamera.translation() = s.t;
+    fit.person = model.person(s.c);
+    fit.mesh = fit.person.neutral;
+    fit.mesh.vertices = model.shape(s.c, fit.expression);
+    updateNormals(fit.mesh);
+    fit.landmarkVertices = vertices;
+    fit.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return fit;
+}
+
+double alignedMeanVertexError(const Eigen::MatrixX3d& a, const Eigen::MatrixX3d& b, const std::vector<int>& vs) {
+    if (a.rows() != b.rows() || a.rows() == 0) throw InvalidInputError("alignedMeanVertexError: vertex counts differ");
+    std::vector<int> idx = vs;
+    if (idx.empty())
+        for (int i = 0; i < a.rows(); ++i) idx.push_back(i);
+    Eigen::Matrix3Xd A(3, idx.size()), B(3, idx.size());
+    for (size_t i = 0; i < idx.size(); ++i) {
+        if (idx[i] < 0 || idx[i] >= a.rows()) throw InvalidInputError("alignedMeanVertexError: vertex out of range");
+        A.col(Eigen::Index(i)) = a.row(idx[i]).transpose();
+        B.col(Eigen::Index(i)) = b.row(idx[i]).transpose();
+    }
+    const Eigen::Matrix4d T = Eigen::umeyama(A, B, true);
+    double sum = 0;
+    for (Eigen::Index i = 0; i < A.cols(); ++i)
+        sum += ((T.topLeftCorner<3, 3>() * A.col(i) + T.topRightCorner<3, 1>()) - B.col(i)).norm();
+    return sum / double(A.cols());
+}
+
+}  // namespace wrinkle

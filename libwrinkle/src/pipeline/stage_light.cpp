@@ -1,0 +1,97 @@
+// Stage: the photo's pitch on the skin and its light.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "pipeline/detail_stages.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/exemplar/height_bake.hpp"
+#include "wrinkle/geometry/uv_raster.hpp"
+#include "wrinkle/synth/gradient.hpp"
+
+namespace wrinkle::detail {
+
+namespace {
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+}  // namespace
+
+PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynthResult& res) {
+    const WrinkleSynthInput& in = c.in;
+    const WrinkleSynthOptions& opt = c.opt;
+    const cv::Mat& image = c.image;
+    const cv::Size size = c.size;
+    const bool camera = c.camera;
+    const double mmPerUnit = c.mmPerUnit;
+    const RenderResult& view = c.view;
+    PhotoLight out;
+    auto t = PipelineClock::now();
+    std::vector<double> pitches;
+    if (camera) {
+        const double f = std::sqrt(in.mapping.camera.intrinsics.fx * in.mapping.camera.intrinsics.fy);
+        for (int y = 0; y < size.height; ++y)
+            for (int x = 0; x < size.width; ++x)
+                if (hood.at<uchar>(y, x) && view.depth.at<float>(y, x) > 0)
+                    pitches.push_back(1000.0 * view.depth.at<float>(y, x) / f);
+    } else {
+        const UvRaster raster = rasterizeUv(in.mesh, size.width, size.height);
+        const TexelPitch tp = texelPitch(in.mesh, raster, mmPerUnit);
+        for (int y = 0; y < size.height; ++y)
+            for (int x = 0; x < size.width; ++x) {
+                if (!hood.at<uchar>(y, x)) continue;
+                const double a = tp.alongX.at<float>(y, x), b = tp.alongY.at<float>(y, x);
+                if (std::isfinite(a) && std::isfinite(b) && a > 0 && b > 0) pitches.push_back(std::sqrt(a * b));
+            }
+    }
+    res.mmPerPixel = median(pitches);
+    SynthOptions sopt = opt.synth;
+    if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
+
+    // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
+    // (a fresh buffer: `image` shares the caller's pixels, which must stay as they are)
+    cv::Mat smoothed;
+    const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
+    if (sigma >= 0.2) cv::GaussianBlur(image, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+    else smoothed = image;
+    const cv::Mat gradient = gradientFromImage(smoothed);
+    LightMode mode = opt.light;
+    if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
+    Light cameraLight;
+    if (mode != LightMode::Exemplar) {
+        if (camera && opt.knownLight) {
+            res.light = LightEstimate{};
+            res.light.light = opt.cameraLight;
+            res.light.method = "given";
+            cameraLight = opt.cameraLight;
+        } else if (camera) {
+            cv::Mat faceMask = view.mask.clone();
+            if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
+            // skin only: eyes, brows, lips and nostrils have their own albedo
+            if (!res.detect.features.labels.empty()) faceMask &= (res.detect.features.labels == 0);
+            if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
+            try {
+                res.light = estimateLightFromNormals(view.normals, image, faceMask);
+                cameraLight = res.light.light;
+            } catch (const InvalidInputError& e) {
+                // shading does not follow the mesh (e.g. a poorly fitting mesh): keep the exemplars' light
+                res.light = LightEstimate{};
+                res.light.method = std::string("none (") + e.what() + "; exemplar light used)";
+                mode = LightMode::Exemplar;
+            }
+        }
+        // UV space: the synth module estimates the light from the gradients itself
+    }
+    res.secondsLight = secondsSince(t);
+    out.synth = sopt;
+    out.smoothed = smoothed;
+    out.gradient = gradient;
+    out.mode = mode;
+    out.cameraLight = cameraLight;
+    return out;
+}
+
+}  // namespace wrinkle::detail

@@ -1,0 +1,196 @@
+// Benchmark of the morphable face fit (model/face_fit.hpp) on face-lab renders of random
+// ICT-FaceKit identities (the repository's data/ict_face.wfm) at up to +-30 deg yaw:
+// dlib's 68 landmarks on the render, then the fit; the figure is the mean vertex error
+// of the fitted face after a similarity alignment (mm), beside the generic neutral's error
+// (the mean face, same alignment) measured on the same cases. Issue 21 target: <= 2 mm.
+// Usage: face_fit_bench [CASES] [--no-contour] [--depth] [--seed N]
+#include <Eigen/Geometry>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <vector>
+#include <opencv2/imgproc.hpp>
+
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include "wrinkle/model/default_data.hpp"
+#include "wrinkle/model/face_fit.hpp"
+
+using namespace wrinkle;
+
+int main(int argc, char** argv) {
+    int cases = 12;
+    bool contour = true, depth = false, save = false;
+    unsigned seed = 21;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--no-contour")) contour = false;
+        else if (!std::strcmp(argv[i], "--depth")) depth = true;
+        else if (!std::strcmp(argv[i], "--save")) save = true;
+        else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = unsigned(std::atoi(argv[++i]));
+        else cases = std::atoi(argv[i]);
+    }
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    DlibLandmarkDetector dlib;
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    std::uniform_real_distribution<double> yawDist(-30.0, 30.0), pitchDist(-8.0, 8.0);
+    // the face's front (vertices whose neutral normal faces forward): what a photo shows
+    std::vector<int> front;
+    for (int v = 0; v < model.numVertices(); ++v)
+        if (model.rig.neutral.normals(v, 2) > 0.3) front.push_back(v);
+    std::vector<int> calibrated;
+    if (const char* e = std::getenv("FIT_CALIBRATE")) {
+        const int T = std::atoi(e);
+        std::mt19937 trng(seed + 1000);
+        std::vector<Eigen::Vector3d> sum(68, Eigen::Vector3d::Zero());
+        std::vector<int> count(68, 0);
+        for (int c = 0; c < T; ++c) {
+            Eigen::VectorXd id(model.numIdentityModes());
+            for (int k = 0; k < id.size(); ++k) id[k] = normal(trng);
+            const Rig person = model.person(id);
+            CaptureOptions co;
+            co.intrinsics.width = 720;
+            co.intrinsics.height = 900;
+            co.intrinsics.fx = co.intrinsics.fy = 1300;
+            co.intrinsics.cx = 359.5;
+            co.intrinsics.cy = 449.5;
+            const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
+                                                 frontalHeadPose(person, 0.6, yawDist(trng) * 0.5, pitchDist(trng)), co, 7 + c);
+            const FaceLandmarks lm = dlib.detect(f.rgb);
+            if (!lm.found()) continue;
+            for (int i = 17; i < 68; ++i) {
+                const int x = int(std::lround(lm.points[size_t(i)].x)), y = int(std::lround(lm.points[size_t(i)].y));
+                if (x < 0 || y < 0 || x >= f.rgb.cols || y >= f.rgb.rows) continue;
+                const int tri = f.clean.triangleId.at<int>(y, x);
+                if (tri < 0) continue;
+                const cv::Vec3f b = f.clean.barycentric.at<cv::Vec3f>(y, x);
+                Eigen::Vector3d p = Eigen::Vector3d::Zero();  // the same surface point on the mean face
+                for (int j = 0; j < 3; ++j) p += double(b[j]) * model.rig.neutral.vertices.row(model.rig.neutral.triangles(tri, j)).transpose();
+                sum[size_t(i)] += p;
+                ++count[size_t(i)];
+            }
+        }
+        calibrated = model.rig.landmarkVertices;
+        double moved = 0;
+        for (int i = 17; i < 68; ++i) {
+            if (count[size_t(i)] == 0) continue;
+            const Eigen::Vector3d m = sum[size_t(i)] / count[size_t(i)];
+            int best = 0;
+            double bd = 1e30;
+            for (int v = 0; v < model.numVertices(); ++v) {
+                const double d = (model.rig.neutral.vertices.row(v).transpose() - m).squaredNorm();
+                if (d < bd) { bd = d; best = v; }
+            }
+            moved += mm * (model.rig.neutral.vertices.row(best) - model.rig.neutral.vertices.row(calibrated[size_t(i)])).norm();
+            calibrated[size_t(i)] = best;
+        }
+        std::printf("calibrated inner landmark vertices on %d renders: mean move %.2f mm\n", T, moved / 51);
+    }
+    double sumFit = 0, sumMean = 0, sumFitFront = 0, sumMeanFront = 0, sumRms = 0, sumSec = 0;
+    int used = 0, missed = 0;
+    std::printf("case  yaw   pitch  dlib | fitted mm (front)  | mean face mm (front) | RMS px  focal px (true)  s\n");
+    for (int c = 0; c < cases; ++c) {
+        Eigen::VectorXd id(model.numIdentityModes());
+        for (int k = 0; k < id.size(); ++k) id[k] = normal(rng);
+        const double yaw = yawDist(rng), pitch = pitchDist(rng);
+        const Rig person = model.person(id);
+        CaptureOptions co;
+        co.intrinsics.width = 720;
+        co.intrinsics.height = 900;
+        co.intrinsics.fx = co.intrinsics.fy = 1300;
+        co.intrinsics.cx = 359.5;
+        co.intrinsics.cy = 449.5;
+        co.depthNoise = true;
+        const CaptureFrame f =
+            renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), frontalHeadPose(person, 0.6, yaw, pitch), co,
+                          seed * 100 + unsigned(c));
+        if (save) writeImage("face_fit_case" + std::to_string(c) + ".png", f.rgb);
+        const FaceLandmarks lm = dlib.detect(f.rgb);
+        if (!lm.found()) {
+            std::printf("%4d %5.1f %5.1f  miss (%s)\n", c, yaw, pitch, lm.reason.c_str());
+            ++missed;
+            continue;
+        }
+        if (save) {
+            cv::Mat img = f.rgb.clone();
+            for (int i = 0; i < 68; ++i) {
+                cv::circle(img, lm.points[size_t(i)], 2, cv::Scalar(0, 255, 0), -1);
+                cv::circle(img, cv::Point2f(float(f.landmarks[size_t(i)].x()), float(f.landmarks[size_t(i)].y())), 2,
+                           cv::Scalar(0, 0, 255), -1);
+            }
+            writeImage("face_fit_lm" + std::to_string(c) + ".png", img);
+        }
+        FaceFitOptions fo;
+        fo.contour = contour;
+        if (const char* e = std::getenv("FIT_ID_SIGMA")) fo.identitySigma = std::atof(e);
+        if (const char* e = std::getenv("FIT_EXPR_SIGMA")) fo.expressionSigma = std::atof(e);
+        if (const char* e = std::getenv("FIT_NO_EXPR")) fo.fitExpressions = std::atoi(e) == 0;
+        if (const char* e = std::getenv("FIT_LM_SIGMA")) fo.landmarkSigma = std::atof(e);
+        if (const char* e = std::getenv("FIT_JAW")) fo.jawWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+        if (depth) {  // an RGB-D frame comes with its camera: the depth camera's focal length is known
+            fo.depth = f.depth;
+            fo.focalPx = co.intrinsics.fx;
+            fo.fitFocal = false;
+        }
+        if (std::getenv("FIT_KNOWN_FOCAL")) {
+            fo.focalPx = co.intrinsics.fx;
+            fo.fitFocal = false;
+        }
+        FaceModel m2 = model;
+        if (!calibrated.empty()) m2.rig.landmarkVertices = calibrated;
+        const FaceFit fit = fitFaceModel(m2, lm, f.rgb.size(), fo);
+        if (save) {
+            cv::Mat img = f.rgb.clone();
+            const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
+            for (int i = 0; i < 68; ++i) {
+                Eigen::Vector2d p;
+                fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
+                cv::circle(img, lm.points[size_t(i)], 2, cv::Scalar(0, 255, 0), -1);
+                cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 2, cv::Scalar(255, 0, 0), -1);
+            }
+            writeImage("face_fit_result" + std::to_string(c) + ".png", img);
+        }
+        if (std::getenv("FIT_DEBUG")) {
+            const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
+            for (int i = 0; i < 68; ++i) {
+                Eigen::Vector2d p;
+                fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
+                std::printf("  lm %2d: %5.1f px%s", i, (p - Eigen::Vector2d(lm.points[size_t(i)].x, lm.points[size_t(i)].y)).norm(),
+                            i % 6 == 5 ? "\n" : "");
+            }
+            std::printf("\n");
+        }
+        const Eigen::MatrixX3d& truth = person.neutral.vertices;
+        // the fitted face as the fit left it (identity + expressions; the true face is neutral)
+        const Eigen::MatrixX3d fitted = std::getenv("FIT_IDENTITY_ONLY") ? model.shape(fit.identity, Eigen::VectorXd())
+                                                                         : fit.mesh.vertices;
+        const double eFit = mm * alignedMeanVertexError(fitted, truth), eMean = mm * alignedMeanVertexError(model.rig.neutral.vertices, truth);
+        const double eFitF = mm * alignedMeanVertexError(fitted, truth, front),
+                     eMeanF = mm * alignedMeanVertexError(model.rig.neutral.vertices, truth, front);
+        std::printf("%4d %5.1f %5.1f  ok   | %6.2f (%5.2f)     | %6.2f (%5.2f)       | %5.2f  %6.0f (1300)  %.3f\n", c, yaw,
+                    pitch, eFit, eFitF, eMean, eMeanF, fit.rmsPx, fit.camera.intrinsics.fx, fit.seconds);
+        sumFit += eFit;
+        sumMean += eMean;
+        sumFitFront += eFitF;
+        sumMeanFront += eMeanF;
+        sumRms += fit.rmsPx;
+        sumSec += fit.seconds;
+        ++used;
+    }
+    if (used == 0) {
+        std::printf("no case had dlib landmarks\n");
+        return 1;
+    }
+    std::printf("\n%d cases (%d without dlib landmarks), contour %s, depth %s\n", used, missed, contour ? "on" : "off",
+                depth ? "on" : "off");
+    std::printf("mean vertex error after similarity alignment: fitted %.2f mm (front %.2f), generic neutral %.2f mm "
+                "(front %.2f); ratio %.2f; target <= 2 mm\n",
+                sumFit / used, sumFitFront / used, sumMean / used, sumMeanFront / used, sumFit / sumMean);
+    std::printf("landmark RMS %.2f px, fit %.3f s per case\n", sumRms / used, sumSec / used);
+    return 0;
+}

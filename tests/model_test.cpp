@@ -1,0 +1,190 @@
+// model/: the compact face model file (round trip, refusal of damaged files), the
+// repository's default data, the morphable fit on projected landmarks, and the height
+// scale from shading (pipeline/height_from_shading.hpp) on a synthetic furrow.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "test_support.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/model/default_data.hpp"
+#include "wrinkle/model/face_fit.hpp"
+#include "wrinkle/model/face_model_io.hpp"
+#include "wrinkle/pipeline/height_from_shading.hpp"
+
+using namespace wrinkle;
+
+namespace {
+
+FaceModel tinyModel() {
+    FaceModel m;
+    m.name = "tiny";
+    m.rig.neutral = test::unitQuad();
+    m.rig.neutral.units = "cm";
+    m.rig.neutral.uvs = m.rig.neutral.vertices.leftCols<2>();
+    m.rig.neutral.uvTriangles = m.rig.neutral.triangles;
+    m.rig.names = {"smile", "blink"};
+    m.rig.deltas = {Eigen::MatrixX3d::Constant(4, 3, 0.25), Eigen::MatrixX3d::Random(4, 3)};
+    m.rig.landmarkVertices = {0, 2};
+    m.rig.rigidVertices = {1};
+    m.identityModes = {Eigen::MatrixX3d::Random(4, 3) * 0.1};
+    m.identityNames = {"identity000"};
+    return m;
+}
+
+std::string readAll(const std::string& p) {
+    std::ifstream is(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(is), {});
+}
+
+void expectRefused(const std::string& bytes, const std::string& needle) {
+    try {
+        parseFaceModel(bytes, "x.wfm");
+        FAIL() << "accepted a damaged file (expected '" << needle << "')";
+    } catch (const InvalidInputError& e) {
+        EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("x.wfm"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+
+TEST(FaceModelFile, RoundTripWithinQuantization) {
+    const auto dir = test::tempDir("wfm");
+    const FaceModel m = tinyModel();
+    writeFaceModel((dir / "m.wfm").string(), m);
+    const FaceModel r = readFaceModel((dir / "m.wfm").string());
+    EXPECT_EQ(r.rig.neutral.units, "cm");
+    EXPECT_EQ(r.rig.names, m.rig.names);
+    EXPECT_EQ(r.identityNames, m.identityNames);
+    EXPECT_EQ(r.rig.landmarkVertices, m.rig.landmarkVertices);
+    EXPECT_EQ(r.rig.rigidVertices, m.rig.rigidVertices);
+    EXPECT_EQ(r.rig.neutral.triangles, m.rig.neutral.triangles);
+    EXPECT_TRUE(r.rig.neutral.hasUvs());
+    EXPECT_LT((r.rig.neutral.vertices - m.rig.neutral.vertices).cwiseAbs().maxCoeff(), 1e-6);
+    for (int i = 0; i < 2; ++i) {
+        const double scale = m.rig.deltas[i].cwiseAbs().maxCoeff();
+        EXPECT_LE((r.rig.deltas[i] - m.rig.deltas[i]).cwiseAbs().maxCoeff(), scale / 32767.0 + 1e-7);
+    }
+    EXPECT_LE((r.identityModes[0] - m.identityModes[0]).cwiseAbs().maxCoeff(), 0.1 / 32767.0 * 2);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(FaceModelFile, RefusesTruncatedAlteredAndForeignFiles) {
+    const auto dir = test::tempDir("wfm_bad");
+    writeFaceModel((dir / "m.wfm").string(), tinyModel());
+    const std::string good = readAll((dir / "m.wfm").string());
+    ASSERT_NO_THROW(parseFaceModel(good, "x.wfm"));
+    expectRefused(good.substr(0, good.size() - 1), "truncated");
+    expectRefused(good.substr(0, 40), "truncated");
+    expectRefused(good + "x", "trailing");
+    std::string flipped = good;
+    flipped[good.size() / 2 + 40] ^= 0x10;
+    expectRefused(flipped, "checksum");
+    std::string magic = good;
+    magic[0] = 'X';
+    expectRefused(magic, "magic");
+    std::string counts = good;
+    counts[12] = char(0x7f);  // vertex count: the payload no longer matches
+    expectRefused(counts, "face model");
+    EXPECT_THROW(readFaceModel((dir / "missing.wfm").string()), IoError);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DefaultData, TheRepositoryShipsTheIctFaceAndTheExemplars) {
+    const FaceModel m = loadDefaultFaceModel();
+    EXPECT_EQ(m.numVertices(), 9409);
+    EXPECT_EQ(m.rig.landmarkVertices.size(), 68u);
+    EXPECT_EQ(m.numIdentityModes(), 10);
+    EXPECT_GE(m.rig.numShapes(), 53);
+    EXPECT_TRUE(m.rig.neutral.hasUvs());
+    EXPECT_EQ(m.rig.neutral.units, "cm");
+    EXPECT_TRUE(std::filesystem::is_regular_file(findDefaultData(kDefaultExemplarsDir) + "/manifest.json"));
+    EXPECT_THROW(findDefaultData("no_such_file.bin"), IoError);
+}
+
+TEST(FaceFit, RecoversAProjectedPerson) {
+    const FaceModel model = loadDefaultFaceModel();
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd id(model.numIdentityModes());
+    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    Eigen::VectorXd expr = Eigen::VectorXd::Zero(model.rig.numShapes());
+    const int smile = model.rig.find("mouthSmile_L");
+    ASSERT_GE(smile, 0);
+    expr[smile] = 0.6;
+    const Eigen::MatrixX3d truth = model.shape(id, expr);
+    Camera cam;
+    cam.intrinsics.width = 640;
+    cam.intrinsics.height = 800;
+    cam.intrinsics.fx = cam.intrinsics.fy = 1100;
+    cam.intrinsics.cx = 319.5;
+    cam.intrinsics.cy = 399.5;
+    cam.worldToCamera = Pose::Identity();
+    cam.worldToCamera.linear() = (Eigen::Vector3d(1, -1, -1).asDiagonal() *
+                                  Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix());
+    cam.worldToCamera.translation() = Eigen::Vector3d(0.0, 0.0, 0.6);
+    // the vertices the fit matches photo landmarks to
+    const std::vector<int>& lmv = model.detectorLandmarkVertices.empty() ? model.rig.landmarkVertices : model.detectorLandmarkVertices;
+    const FaceLandmarks lm = projectMeshLandmarks(truth * 0.01, lmv, cam);
+    ASSERT_TRUE(lm.found());
+    FaceFitOptions o;
+    o.contour = false;  // exact vertex landmarks: no silhouette to match
+    o.focalPx = 1100;
+    o.landmarkSigma = 0.003;  // exact landmarks: the data outweighs the priors
+    o.identitySigma = 1.0;
+    o.expressionSigma = 0.35;
+    const FaceFit fit = fitFaceModel(model, lm, cv::Size(640, 800), o);
+    EXPECT_LT(fit.rmsPx, 1.0);
+    EXPECT_LT(fit.rmsPx, fit.initialRmsPx);
+    const double eFit = 10 * alignedMeanVertexError(fit.mesh.vertices, truth);
+    const double eMean = 10 * alignedMeanVertexError(model.rig.neutral.vertices, truth);
+    EXPECT_LT(eFit, 0.7 * eMean) << "fit " << eFit << " mm, mean face " << eMean << " mm";
+    EXPECT_GE(fit.expression.minCoeff(), 0.0);
+    EXPECT_LE(fit.expression.maxCoeff(), 1.0);
+    EXPECT_THROW(fitFaceModel(model, FaceLandmarks{}, cv::Size(640, 800)), InvalidInputError);
+}
+
+TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
+    // a fronto-parallel plane 0.5 m away, 0.25 mm per pixel, a furrow field lit from above
+    const int W = 160, H = 120;
+    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
+    Intrinsics k;
+    k.width = W;
+    k.height = H;
+    k.fx = k.fy = f;
+    k.cx = (W - 1) / 2.0;
+    k.cy = (H - 1) / 2.0;
+    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();  // camera frame: from above, toward the camera
+    light.ambient = 0.3;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
+            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
+            // the height grows toward the camera (-z) from a plane facing it (normal (0, 0, -1)): n' ~ (-hx, -hy, -1)
+            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
+            image.at<float>(y, x) = float(0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
+        }
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const cv::Mat shallow = truth * 0.3;
+    const ShadingScale s = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch);
+    ASSERT_TRUE(s.estimated) << s.report();
+    EXPECT_GT(s.correlation, 0.9) << s.report();
+    EXPECT_NEAR(s.scale, 1 / 0.3, 0.15 / 0.3) << s.report();
+    // no relation between height and photo: no estimate
+    const ShadingScale flat = heightScaleFromShading(cv::Mat(H, W, CV_32F, cv::Scalar(0.5)), shallow, mask, depth,
+                                                     normals, k, light, pitch);
+    EXPECT_FALSE(flat.estimated);
+    EXPECT_DOUBLE_EQ(flat.scale, 1.0);
+    EXPECT_THROW(heightScaleFromShading(image, shallow, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
+}
