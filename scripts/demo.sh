@@ -61,42 +61,45 @@ stage patch "rendered skin photo with known wrinkles" "$tools/facelab" patch --o
 stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth "$out/patch/photo.png" \
   --exemplars "$exemplars" -o "$out/synth_height.exr" --preview "$out/synth_preview.png" --report "$out/synth_report.json"
 
-# The whole offline stage (paper 3, Fig. 2) on a rendered photo of the built-in face
-# with ground-truth wrinkles (browRaiser deepens the forehead lines): facelab writes the
-# photo, the camera (camera.json), the wrinkle-free mesh it was rendered from (mesh.obj),
-# its landmark vertices and the true height at every pixel (true_height.exr);
-# wrinkle-synth run detects, synthesizes and displaces; facelab compare scores it.
-stage capture_photo "rendered wrinkled face photo (480x600)" "$tools/facelab" capture --rig builtin --mode frame \
-  --wrinkles --weights browRaiser=0.8 --width 480 --height 600 --focal 1150 --distance 0.55 --out "$out/photo"
+# The whole offline stage (paper 3, Fig. 2) on a rendered photo of the ICT-FaceKit face
+# (the repository's data/ict_face.wfm when ../shared is absent) with ground-truth
+# wrinkles (raised brows deepen the forehead lines): facelab writes the photo, the camera
+# (camera.json), the wrinkle-free mesh it was rendered from (mesh.obj), its landmark
+# vertices and the true height at every pixel (true_height.exr); wrinkle-synth run
+# detects, synthesizes and displaces; facelab compare scores it.
+stage capture_photo "rendered wrinkled ICT face photo (480x600)" "$tools/facelab" capture --rig ict --mode frame \
+  --wrinkles --weights browInnerUp_L=0.8,browInnerUp_R=0.8,browOuterUp_L=0.6,browOuterUp_R=0.6 \
+  --width 480 --height 600 --focal 1150 --distance 0.55 --out "$out/photo"
 stage detect "salient wrinkle regions (dlib landmarks)" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" \
   --out "$out/detect"
 run_synth() {  # $1 = stage suffix, $2 = exemplar folder, $3 = description
   stage "run$1" "photo -> detect -> synthesize -> displace ($3)" "$tools/wrinkle-synth" run --image "$out/photo/rgb.png" \
-    --mesh "$out/photo/mesh.obj" --camera "$out/photo/camera.json" --landmark-vertices "$out/photo/landmark_vertices.json" \
-    --exemplars "$2" --out "$out/run$1" --preview
+    --mesh "$out/photo/mesh.obj" --units cm --camera "$out/photo/camera.json" \
+    --landmark-vertices "$out/photo/landmark_vertices.json" --exemplars "$2" --out "$out/run$1" --preview
   stage "score_run$1" "synthesized vs true height ($3)" "$tools/facelab" compare --height "$out/run$1/height.exr" \
     --true-height "$out/photo/true_height.exr" --report "$out/run$1/score.json" --picture "$out/run$1/comparison.png" \
-    --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --camera "$out/photo/camera.json"
+    --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --mesh-units cm --camera "$out/photo/camera.json"
 }
 run_synth "" "$exemplars" "exemplars of the built-in scan"
-if [ -d "$out/exemplars_lps" ]; then run_synth _lps "$out/exemplars_lps" "Lee Perry-Smith exemplars"; fi
+# the repository's Lee Perry-Smith set (data/exemplars_lps, made by scripts/make-default-data.sh;
+# with ../shared also the one extracted above)
+root=$(cd "$(dirname "$0")/.." && pwd)
+run_synth _lps "$root/data/exemplars_lps" "Lee Perry-Smith exemplars"
+if [ -d "$out/exemplars_lps" ]; then run_synth _lps_extracted "$out/exemplars_lps" "Lee Perry-Smith exemplars (extracted here)"; fi
+# The same photo as a person would give it: no mesh, no camera, no exemplars; the face
+# model is fitted to dlib's landmarks and the repository's defaults do the rest.
+stage run_plain "plain photo -> fitted face -> wrinkled mesh (all defaults)" "$tools/wrinkle-synth" run \
+  --image "$out/photo/rgb.png" --out "$out/run_plain" --preview
+stage score_run_plain "synthesized vs true height (all defaults)" "$tools/facelab" compare \
+  --height "$out/run_plain/height.exr" --true-height "$out/photo/true_height.exr" --report "$out/run_plain/score.json"
 if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
   stage detect_biden "salient wrinkle regions on the Biden portrait" "$tools/wrinkle-synth" detect \
     --image "$data/photos/biden.jpg" --out "$out/detect_biden"
-  # The whole stage on the portrait: no capture camera, so one is fitted to dlib's 68
-  # landmarks through the face mesh's landmark vertices: the ICT neutral face (an adult's
-  # shape; the built-in face without it), with the real-photo smoothing flags (README).
-  # preview.png ends with a close-up of the strongest region under a raking light.
-  if [ -d "$out/exemplars_lps" ]; then
-    face=(--mesh builtin)
-    if [ -f "$data/ict-facekit/generic_neutral_mesh.obj" ]; then
-      face=(--mesh "$data/ict-facekit/generic_neutral_mesh.obj" --units cm
-            --landmark-vertices "$data/ict-facekit/vertex_indices.json")
-    fi
-    stage run_biden "Biden portrait -> wrinkled face mesh (fitted camera, Lee Perry-Smith exemplars)" \
-      "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" "${face[@]}" --camera fit \
-      --edge-smooth 1.5 --photo-smooth 1 --exemplars "$out/exemplars_lps" --out "$out/run_biden" --preview
-  fi
+  # The whole stage on the portrait with no flag but the photo: the ICT face model fitted
+  # to dlib's landmarks, the repository's Lee Perry-Smith exemplars, the height scaled to
+  # the photo's shading. preview.png shows the whole face and a close-up under a raking light.
+  stage run_biden "Biden portrait -> fitted face -> wrinkled mesh (all defaults)" \
+    "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" --out "$out/run_biden" --preview
 fi
 
 # Personalized rig (paper 4) from rendered RGB-D scan sets, then tracking (4.1).
@@ -174,8 +177,9 @@ fi
   echo '<p>Credits: ICT Face Model (c) 2020 USC ICT, MIT; Lee Perry-Smith head scan, CC BY 3.0 (triplegangers.com).</p></body></html>'
 } >"$out/index.html.tmp"
 mv "$out/index.html.tmp" "$out/index.html"
-# The README's picture (docs/demo.png) is this run's comparison picture: photo | true
-# height | synthesized height | wrinkled mesh in the photo's camera (facelab compare).
-if [ -f "$out/run/comparison.png" ]; then cp "$out/run/comparison.png" "$out/demo.png"; fi
+# The README's picture (docs/demo.png) is this run's comparison picture with the
+# repository's Lee Perry-Smith exemplars: photo | true height | synthesized height |
+# wrinkled mesh in the photo's camera (facelab compare).
+if [ -f "$out/run_lps/comparison.png" ]; then cp "$out/run_lps/comparison.png" "$out/demo.png"; fi
 echo "demo: results in $out (open $out/index.html)"
 exit $failed

@@ -13,6 +13,9 @@
 #include "displace_fixtures.hpp"
 #include "test_support.hpp"
 #include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/facelab/wrinkle_field.hpp"
+#include "wrinkle/model/default_data.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
@@ -365,9 +368,9 @@ TEST(WrinkleSynthCli, UnwritableOrFullOutputFailsThatJobAndKeepsEarlierResults) 
     if (!tiny.mounted()) GTEST_SKIP() << tiny.skipReason() << " (the other unwritable outputs were checked)";
 }
 
-// A plain photo without a capture camera: --mesh builtin --camera fit fits a camera to
+// A plain photo without a capture camera: --mesh procedural --camera fit fits a camera to
 // the photo's 68 landmarks (here given as JSON: the true mesh's landmarks seen by the
-// true camera) through the built-in face's landmark vertices, and runs the whole stage.
+// true camera) through the procedural face's landmark vertices, and runs the whole stage.
 TEST(WrinkleSynthCli, CameraFitOnTheBuiltinFace) {
     const Files& f = files();
     const Camera truth = cameraFromJson(readJson(f.camera), f.camera);
@@ -377,7 +380,7 @@ TEST(WrinkleSynthCli, CameraFitOnTheBuiltinFace) {
     const std::string lmFile = (f.dir / "photo_landmarks.json").string();
     writeJson(lmFile, toJson(lm));
     const fs::path out = f.dir / "out_fit";
-    const ToolRun r = run("--image " + f.photo + " --mesh builtin --camera fit --focal 1150 --landmarks " + lmFile +
+    const ToolRun r = run("--image " + f.photo + " --mesh procedural --camera fit --focal 1150 --landmarks " + lmFile +
                           " --exemplars " + f.exemplars + " --out " + out.string());
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     EXPECT_NE(r.out.find("camera fit: 68 landmarks"), std::string::npos) << r.out;
@@ -526,4 +529,64 @@ TEST(RealData, BidenThroughTheCliWithAFittedCamera) {
     // measured 0.755 (built-in face with defaults 0.603): the README's route for portraits
     EXPECT_GE(ictSmooth, 0.65);
     EXPECT_GT(ictSmooth, builtin);
+}
+
+// A plain photo and nothing else, as a person would try first: the defaults come from the
+// repository's data/ (ICT face model, Lee Perry-Smith exemplars), the face model is
+// fitted to dlib's landmarks (--mesh fit, the default), and the report gives the fit.
+// The photo is a face-lab render of the ICT mean face with furrows 0.3-1 mm deep.
+TEST(WrinkleSynthCli, PlainPhotoWithDefaultsFitsTheFaceModel) {
+    if (!fs::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib landmark model missing";
+    const fs::path dir = test::tempDir("wrinkle_synth_cli_fit");
+    const FaceModel model = loadDefaultFaceModel();
+    Rig rig = model.rig;
+    rig.names.clear();
+    rig.deltas.clear();
+    WrinkleFieldOptions wo;
+    wo.minDepthMm = 0.3;
+    wo.maxDepthMm = 1.0;
+    const WrinkleField field = generateWrinkleField(rig.neutral, rig.landmarkVertices, wo);
+    Camera cam;
+    cam.intrinsics.width = 600;
+    cam.intrinsics.height = 750;
+    cam.intrinsics.fx = cam.intrinsics.fy = 1300;
+    cam.intrinsics.cx = 299.5;
+    cam.intrinsics.cy = 374.5;
+    cam.worldToCamera = frontalHeadPose(rig, 0.55, 10.0, 0.0);
+    RenderOptions ro;
+    ro.heightMap = field.heightMm;
+    const std::string photo = (dir / "ict_photo.png").string();
+    writeImage(photo, render(rig.neutral, cam, ro).rgb);
+    const std::string env = "env -u WRINKLE_DATA_DIR -u WRINKLE_DEFAULTS_DIR ";
+    const fs::path out = dir / "out";
+    const std::string cmd = env + test::toolPath("wrinkle-synth") + " run --image " + photo + " --out " + out.string() +
+                            " > " + (dir / "o.txt").string() + " 2>&1";
+    const int s = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(s) && WEXITSTATUS(s) == 0) << slurp(dir / "o.txt");
+    for (const char* n : {"wrinkled.obj", "fitted.obj", "height.exr", "report.json"})
+        EXPECT_TRUE(fs::is_regular_file(out / n)) << n;
+    const nlohmann::json rep = readJson((out / "report.json").string());
+    ASSERT_TRUE(rep.contains("face_fit")) << rep.dump();
+    EXPECT_LT(rep["face_fit"]["landmark_rms_px"].get<double>(), 15.0) << rep["face_fit"].dump();
+    EXPECT_LE(rep["face_fit"]["landmark_rms_px"].get<double>(), rep["face_fit"]["mean_face_rigid_rms_px"].get<double>());
+    EXPECT_EQ(rep["faces"].size(), 1u);
+    EXPECT_EQ(readMesh((out / "fitted.obj").string()).numVertices(), model.numVertices());
+    EXPECT_GT(rep["height_mm"]["span"].get<double>(), 0.2) << rep["height_mm"].dump();
+    EXPECT_GT(rep["displace"]["displaced_vertices"].get<int>(), 100);
+
+    // a face the photo does not have: a clear error, nothing written
+    const fs::path out2 = dir / "out_face3";
+    const ToolRun bad = run("--image " + photo + " --face 3 --out " + out2.string());
+    EXPECT_EQ(bad.code, 2) << bad.err;
+    EXPECT_NE(bad.err.find("face 3 asked for"), std::string::npos) << bad.err;
+    EXPECT_TRUE(emptyOrAbsent(out2));
+    // the defaults overridden to a folder without them: exit 3 naming what is missing
+    const fs::path out3 = dir / "out_nodata";
+    const std::string cmd3 = "WRINKLE_DEFAULTS_DIR=" + (dir / "nothing").string() + " " + test::toolPath("wrinkle-synth") +
+                             " run --image " + photo + " --out " + out3.string() + " > " + (dir / "o3.txt").string() + " 2>&1";
+    const int s3 = std::system(cmd3.c_str());
+    EXPECT_TRUE(WIFEXITED(s3) && WEXITSTATUS(s3) == 3) << slurp(dir / "o3.txt");
+    EXPECT_NE(slurp(dir / "o3.txt").find("default data not found"), std::string::npos) << slurp(dir / "o3.txt");
+    EXPECT_TRUE(emptyOrAbsent(out3));
+    fs::remove_all(dir);
 }

@@ -20,7 +20,7 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
         "compare", "score outputs against ground truth: --height vs --true-height, --tracking vs --true-sequence, "
                    "--rig vs --true-rig (any of the three)");
     struct Args {
-        std::string height, trueHeight, tracking, trueSequence, rig, trueRig = "builtin", report, picture, photo, mesh,
+        std::string height, trueHeight, tracking, trueSequence, rig, trueRig = "builtin", report, picture, photo, mesh, meshUnits = "mm",
             camera;
         double furrowMm = 0.05;
         bool noAlign = false, allFrames = false;
@@ -30,7 +30,9 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--true-height", a->trueHeight, "true height EXR of the same pixels (facelab capture's true_height.exr)");
     cmd->add_option("--picture", a->picture, "heights: also write a PNG: photo | true | synthesized height (| --mesh)");
     cmd->add_option("--photo", a->photo, "--picture: the photo the height was synthesized from");
-    cmd->add_option("--mesh", a->mesh, "--picture: a mesh (mm) to render with --camera, e.g. the run's wrinkled.obj");
+    cmd->add_option("--mesh", a->mesh, "--picture: a mesh to render with --camera, e.g. the run's wrinkled.obj");
+    cmd->add_option("--mesh-units", a->meshUnits, "--picture: units of --mesh (mm, cm, m; ICT meshes are cm)")
+        ->capture_default_str();
     cmd->add_option("--camera", a->camera, "--picture: camera JSON of the photo");
     cmd->add_option("--furrow-mm", a->furrowMm, "true heights below -this count as furrows (coverage)")->capture_default_str();
     cmd->add_option("--tracking", a->tracking, "face-track run's tracking.csv");
@@ -64,7 +66,7 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
                     if (a->camera.empty()) throw InvalidInputError("compare: --mesh needs --camera");
                     RenderOptions ro;
                     ro.specular = 0.02;
-                    rendered = render(readMesh(a->mesh, "mm"), cameraFromJson(readJson(a->camera), a->camera), ro).rgb;
+                    rendered = render(readMesh(a->mesh, a->meshUnits), cameraFromJson(readJson(a->camera), a->camera), ro).rgb;
                 }
                 writeImage(a->picture, heightComparisonPicture(readColorImage(a->photo), t.channel("h"), s.channel("h"),
                                                                rendered));

@@ -58,8 +58,8 @@ cv::Rect closeUpBox(const WrinkleSynthResult& r, cv::Size image) {
 /// shows furrows a tenth of a millimetre deep that the face-sized views are too coarse
 /// to show (a portrait's pixel is about 0.5 mm of skin). Two rows: the photo and the
 /// synthesized height; the mesh before and after, same light.
-cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width) {
-    const cv::Rect box = closeUpBox(r, in.image.size());
+cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width, cv::Rect box,
+                    const std::string& what) {
     if (box.area() == 0 || r.heightMm.empty()) return {};
     const int tile = width / 2;
     const double scale = double(tile) / std::max(box.width, box.height);
@@ -84,11 +84,12 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
     cv::resize(photo, photo, sz, 0, 0, cv::INTER_CUBIC);
     double lo = 0, hi = 0;
     cv::minMaxLoc(r.heightMm(box), &lo, &hi);
+    const double span = hi - lo;
     const double range = std::max({std::abs(lo), std::abs(hi), 1e-3});
     cv::Mat height;
     cv::resize(heightColours(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
     char heightText[64];
-    std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm", range);
+    std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm (span %.2f)", range, span);
     auto pad = [&](const cv::Mat& m) {  // to tile x tile (the window may be clipped to a non-square)
         cv::Mat t(tile, tile, CV_8UC3, cv::Scalar(36, 30, 28));
         const cv::Rect part(0, 0, std::min(m.cols, tile), std::min(m.rows, tile));
@@ -96,15 +97,18 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
         return t;
     };
     cv::Mat top, bottom, out;
-    cv::hconcat(std::vector<cv::Mat>{label(pad(photo), "photo, close-up"), label(pad(height), heightText)}, top);
-    cv::hconcat(std::vector<cv::Mat>{label(pad(b.rgb), "before, raking light"), label(pad(a.rgb), "after, raking light")}, bottom);
+    cv::hconcat(std::vector<cv::Mat>{label(pad(photo), "photo, " + what), label(pad(height), heightText)}, top);
+    cv::hconcat(std::vector<cv::Mat>{label(pad(b.rgb), "before, raking light, " + what),
+                                     label(pad(a.rgb), "after, raking light, " + what)},
+                bottom);
     cv::vconcat(top, bottom, out);
     return out;
 }
 
 /// Before / after renders (same light, same view): modelling-frame views, and for a
-/// camera mapping the capture view beside the photo, cropped to the face, then a
-/// close-up of the strongest region (makeCloseUp).
+/// camera mapping the capture view beside the photo, cropped to the face, then the whole
+/// face at face scale and a close-up of the strongest region (makeCloseUp: photo, height
+/// colour map, before and after under a raking light).
 cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
     PreviewOptions po;
     po.title = "before";
@@ -132,11 +136,24 @@ cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
                s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     cv::Mat all;  // not in place: vconcat would release `out` while reading it
     cv::vconcat(out, row, all);
-    const cv::Mat close = makeCloseUp(r, in, all.cols);
-    if (close.empty()) return all;
-    cv::Mat withCloseUp;
-    cv::vconcat(all, close, withCloseUp);
-    return withCloseUp;
+    // the whole face at face scale: the face's box (landmarks, else the mesh) rendered at
+    // the preview's width (about 1.5-3x the photo's pixels) under the raking light, beside
+    // the photo and the height map of the same window
+    cv::Rect faceBox = box;
+    if (r.detect.landmarks.found()) {
+        const cv::Rect lmBox = cv::boundingRect(r.detect.landmarks.points);
+        const int grow = lmBox.width / 6;  // the forehead above the brows, a margin at the sides
+        faceBox = cv::Rect(lmBox.x - grow, lmBox.y - lmBox.height / 2, lmBox.width + 2 * grow, lmBox.height * 3 / 2 + grow) &
+                  cv::Rect(0, 0, in.image.cols, in.image.rows);
+    }
+    std::vector<cv::Mat> parts{all};
+    const cv::Mat face = makeCloseUp(r, in, all.cols, faceBox, "face");
+    if (!face.empty()) parts.push_back(face);
+    const cv::Mat close = makeCloseUp(r, in, all.cols, closeUpBox(r, in.image.size()), "close-up");
+    if (!close.empty()) parts.push_back(close);
+    cv::Mat withCloseUps;
+    cv::vconcat(parts, withCloseUps);
+    return withCloseUps;
 }
 
 nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {

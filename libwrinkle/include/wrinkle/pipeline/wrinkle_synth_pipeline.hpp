@@ -157,7 +157,10 @@ Camera fitCameraToLandmarks(const FaceMesh& mesh, const std::vector<int>& landma
 /// Which files saveWrinkleSynthOutputs writes.
 struct WrinkleSynthOutputOptions {
     std::string meshFormat = "obj";  ///< "obj" (keeps UVs) or "ply"
-    bool preview = false;            ///< preview.png: mesh before / after, same light (+ camera view with the photo)
+    /// preview.png: mesh before / after, same light; with a camera also the photo beside the
+    /// camera view, the whole face at face scale and a close-up of the strongest region (each:
+    /// photo, height colour map, before and after under a raking light at the preview's width)
+    bool preview = false;
 };
 
 /// Writes into `folder` (created): wrinkled.{obj|ply}, height.exr (channels h, mask),
