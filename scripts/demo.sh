@@ -67,9 +67,9 @@ stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth
 # (camera.json), the wrinkle-free mesh it was rendered from (mesh.obj), its landmark
 # vertices and the true height at every pixel (true_height.exr); wrinkle-synth run
 # detects, synthesizes and displaces; facelab compare scores it.
-stage capture_photo "rendered wrinkled ICT face photo (480x600)" "$tools/facelab" capture --rig ict --mode frame \
+stage capture_photo "rendered wrinkled ICT face photo (520x760)" "$tools/facelab" capture --rig ict --mode frame \
   --wrinkles --weights browInnerUp_L=0.8,browInnerUp_R=0.8,browOuterUp_L=0.6,browOuterUp_R=0.6 \
-  --width 480 --height 600 --focal 1150 --distance 0.55 --out "$out/photo"
+  --width 520 --height 760 --focal 1150 --distance 0.55 --out "$out/photo"
 stage detect "salient wrinkle regions (dlib landmarks)" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" \
   --out "$out/detect"
 run_synth() {  # $1 = stage suffix, $2 = exemplar folder, $3 = description
