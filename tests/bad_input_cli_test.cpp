@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <limits>
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
@@ -631,4 +632,31 @@ TEST(BadInputCli, TumFolders) {
     o = outPath();
     check({"captures: --exemplars folder missing", "face-track build-rig --exemplars", "no_such_exemplars",
            {"--captures", caps2.string(), "--exemplars", (c.dir / "no_such_exemplars").string(), "--out", o}, o});
+}
+
+// The compact face model (--model FILE.wfm, wrinkle-model info): truncated, altered,
+// foreign and empty files are refused with one line naming the file (exit 2), before
+// anything is written.
+TEST(BadInputCli, FaceModels) {
+    const Corpus& c = corpus();
+    std::ifstream is(std::string(WRINKLE_SOURCE_DIR) + "/data/ict_face.wfm", std::ios::binary);
+    const std::string good((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+    ASSERT_GT(good.size(), 1000u);
+    std::string altered = good;
+    altered[good.size() / 2] ^= 0x01;
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"face model: truncated", good.substr(0, good.size() - 7)},
+        {"face model: one bit flipped", altered},
+        {"face model: trailing bytes", good + "junk"},
+        {"face model: not a model", std::string("v 0 0 0\nv 1 0 0\n")},
+        {"face model: empty", std::string()},
+    };
+    int k = 0;
+    for (const auto& [cls, bytes] : cases) {
+        const std::string file = (c.dir / ("model" + std::to_string(k++) + ".wfm")).string();
+        std::ofstream(file, std::ios::binary) << bytes;
+        std::string o = outPath();
+        check({cls, "wrinkle-synth run --model", file, {"--image", c.photo, "--model", file, "--out", o}, o, {2}});
+        check({cls, "wrinkle-model info", file, {file}, "", {2}});
+    }
 }
