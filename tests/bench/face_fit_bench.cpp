@@ -35,6 +35,35 @@ int main(int argc, char** argv) {
     const FaceModel model = loadDefaultFaceModel();
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     DlibLandmarkDetector dlib;
+    // a real photo (e.g. ../shared/data/photos/biden.jpg): the fit's landmark RMS and an
+    // overlay (green dlib, blue the fitted vertices) in face_fit_photo.png
+    if (const char* photo = std::getenv("FIT_PHOTO")) {
+        const cv::Mat img = readColorImage(photo);
+        const FaceLandmarks lm = dlib.detect(img);
+        if (!lm.found()) {
+            std::printf("%s: %s\n", photo, lm.reason.c_str());
+            return 1;
+        }
+        for (const bool contourOn : {false, true}) {
+            FaceFitOptions fo;
+            fo.contour = contourOn;
+            const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
+            std::printf("%s (contour %s): %s\n", photo, contourOn ? "on" : "off", fit.report().c_str());
+            cv::Mat out = img.clone();
+            const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
+            for (int i = 0; i < 68; ++i) {
+                Eigen::Vector2d p;
+                fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
+                cv::circle(out, lm.points[size_t(i)], 3, cv::Scalar(0, 255, 0), -1);
+                cv::circle(out, cv::Point2f(float(p.x()), float(p.y())), 3, cv::Scalar(255, 0, 0), -1);
+            }
+            cv::Rect box = cv::boundingRect(lm.points);
+            box = cv::Rect(box.x - box.width / 4, box.y - box.height / 4, box.width * 3 / 2, box.height * 3 / 2) &
+                  cv::Rect(0, 0, out.cols, out.rows);
+            writeImage(contourOn ? "face_fit_photo.png" : "face_fit_photo_nocontour.png", out(box).clone());
+        }
+        return 0;
+    }
     std::mt19937 rng(seed);
     std::normal_distribution<double> normal(0.0, 1.0);
     std::uniform_real_distribution<double> yawDist(-30.0, 30.0), pitchDist(-8.0, 8.0);
