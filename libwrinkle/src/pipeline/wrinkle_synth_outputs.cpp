@@ -58,8 +58,8 @@ cv::Rect closeUpBox(const WrinkleSynthResult& r, cv::Size image) {
 /// shows furrows a tenth of a millimetre deep that the face-sized views are too coarse
 /// to show (a portrait's pixel is about 0.5 mm of skin). Two rows: the photo and the
 /// synthesized height; the mesh before and after, same light.
-cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width) {
-    const cv::Rect box = closeUpBox(r, in.image.size());
+cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width, cv::Rect box,
+                    const std::string& what) {
     if (box.area() == 0 || r.heightMm.empty()) return {};
     const int tile = width / 2;
     const double scale = double(tile) / std::max(box.width, box.height);
@@ -84,11 +84,12 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
     cv::resize(photo, photo, sz, 0, 0, cv::INTER_CUBIC);
     double lo = 0, hi = 0;
     cv::minMaxLoc(r.heightMm(box), &lo, &hi);
+    const double span = hi - lo;
     const double range = std::max({std::abs(lo), std::abs(hi), 1e-3});
     cv::Mat height;
     cv::resize(heightColours(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
     char heightText[64];
-    std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm", range);
+    std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm (span %.2f)", range, span);
     auto pad = [&](const cv::Mat& m) {  // to tile x tile (the window may be clipped to a non-square)
         cv::Mat t(tile, tile, CV_8UC3, cv::Scalar(36, 30, 28));
         const cv::Rect part(0, 0, std::min(m.cols, tile), std::min(m.rows, tile));
@@ -96,15 +97,18 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
         return t;
     };
     cv::Mat top, bottom, out;
-    cv::hconcat(std::vector<cv::Mat>{label(pad(photo), "photo, close-up"), label(pad(height), heightText)}, top);
-    cv::hconcat(std::vector<cv::Mat>{label(pad(b.rgb), "before, raking light"), label(pad(a.rgb), "after, raking light")}, bottom);
+    cv::hconcat(std::vector<cv::Mat>{label(pad(photo), "photo, " + what), label(pad(height), heightText)}, top);
+    cv::hconcat(std::vector<cv::Mat>{label(pad(b.rgb), "before, raking light, " + what),
+                                     label(pad(a.rgb), "after, raking light, " + what)},
+                bottom);
     cv::vconcat(top, bottom, out);
     return out;
 }
 
 /// Before / after renders (same light, same view): modelling-frame views, and for a
-/// camera mapping the capture view beside the photo, cropped to the face, then a
-/// close-up of the strongest region (makeCloseUp).
+/// camera mapping the capture view beside the photo, cropped to the face, then the whole
+/// face at face scale and a close-up of the strongest region (makeCloseUp: photo, height
+/// colour map, before and after under a raking light).
 cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
     PreviewOptions po;
     po.title = "before";
@@ -132,11 +136,24 @@ cv::Mat makePreview(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
                s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     cv::Mat all;  // not in place: vconcat would release `out` while reading it
     cv::vconcat(out, row, all);
-    const cv::Mat close = makeCloseUp(r, in, all.cols);
-    if (close.empty()) return all;
-    cv::Mat withCloseUp;
-    cv::vconcat(all, close, withCloseUp);
-    return withCloseUp;
+    // the whole face at face scale: the face's box (landmarks, else the mesh) rendered at
+    // the preview's width (about 1.5-3x the photo's pixels) under the raking light, beside
+    // the photo and the height map of the same window
+    cv::Rect faceBox = box;
+    if (r.detect.landmarks.found()) {
+        const cv::Rect lmBox = cv::boundingRect(r.detect.landmarks.points);
+        const int grow = lmBox.width / 6;  // the forehead above the brows, a margin at the sides
+        faceBox = cv::Rect(lmBox.x - grow, lmBox.y - lmBox.height / 2, lmBox.width + 2 * grow, lmBox.height * 3 / 2 + grow) &
+                  cv::Rect(0, 0, in.image.cols, in.image.rows);
+    }
+    std::vector<cv::Mat> parts{all};
+    const cv::Mat face = makeCloseUp(r, in, all.cols, faceBox, "face");
+    if (!face.empty()) parts.push_back(face);
+    const cv::Mat close = makeCloseUp(r, in, all.cols, closeUpBox(r, in.image.size()), "close-up");
+    if (!close.empty()) parts.push_back(close);
+    cv::Mat withCloseUps;
+    cv::vconcat(parts, withCloseUps);
+    return withCloseUps;
 }
 
 nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& in) {
@@ -145,6 +162,26 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     j["input"] = in.name;
     j["mapping"] = in.mapping.space == HeightSpace::Image ? "camera" : "uv";
     if (in.mapping.space == HeightSpace::Image) j["camera"] = toJson(in.mapping.camera);  // e.g. a fitted one
+    if (in.faceFit) {
+        const FaceFit& f = *in.faceFit;
+        nlohmann::json expr = nlohmann::json::object();
+        for (int i = 0; i < f.expression.size(); ++i)
+            if (f.expression[i] > 0.01) expr[f.person.names[size_t(i)]] = f.expression[i];
+        j["face_fit"] = {{"landmark_rms_px", f.rmsPx},
+                         {"inner_landmark_rms_px", f.rmsInnerPx},
+                         {"mean_face_rigid_rms_px", f.initialRmsPx},
+                         {"focal_px", f.camera.intrinsics.fx},
+                         {"identity", std::vector<double>(f.identity.data(), f.identity.data() + f.identity.size())},
+                         {"expressions", expr},
+                         {"iterations", f.iterations},
+                         {"seconds", f.seconds},
+                         {"report", f.report()}};
+    }
+    {
+        const nlohmann::json lm = toJson(r.detect.landmarks);
+        j["faces_found"] = lm["faces_found"];
+        if (lm.contains("faces")) j["faces"] = lm["faces"];  // every face the detector saw, with its box
+    }
     j["regions"] = r.detect.regions.size();
     j["mm_per_pixel"] = r.mmPerPixel;
     j["relit_sets"] = r.relitSets;
@@ -162,6 +199,21 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                         {"seconds", g.seconds},
                         {"report", g.report}});
     j["synthesis"] = regs;
+    nlohmann::json scales = nlohmann::json::array();
+    for (const auto& h : r.heightScales)
+        scales.push_back({{"box", {h.box.x, h.box.y, h.box.width, h.box.height}},
+                          {"estimated", h.scale.estimated},
+                          {"scale", h.scale.scale},
+                          {"photo_contrast", h.scale.photoContrast},
+                          {"predicted_contrast", h.scale.heightContrast},
+                          {"correlation", h.scale.correlation},
+                          {"pixels", h.scale.pixels}});
+    j["height_from_shading"] = scales;
+    {
+        double lo = 0, hi = 0;
+        if (!r.heightMm.empty()) cv::minMaxLoc(r.heightMm, &lo, &hi);
+        j["height_mm"] = {{"min", lo}, {"max", hi}, {"span", hi - lo}};
+    }
     const auto& d = r.displace;
     j["displace"] = {{"vertices", d.mesh.numVertices()},       {"input_vertices", d.inputVertices},
                      {"added_vertices", d.addedVertices},      {"refine_iterations", d.refineIterations},
@@ -171,7 +223,7 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                      {"smooth_mean_change_mm", d.smoothMeanChangeMm}, {"roughness_before_mm", d.roughnessBeforeMm},
                      {"roughness_after_mm", d.roughnessAfterMm}, {"report", d.report()}};
     j["seconds"] = {{"landmarks", r.secondsLandmarks}, {"detect", r.secondsDetect}, {"light", r.secondsLight},
-                    {"synth", r.secondsSynth},         {"displace", r.secondsDisplace}, {"total", r.seconds}};
+                    {"synth", r.secondsSynth},         {"depth_scale", r.secondsDepthScale}, {"displace", r.secondsDisplace}, {"total", r.seconds}};
     return j;
 }
 
@@ -228,6 +280,7 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
             return (stage / name).string();
         };
         writeMesh(add("wrinkled." + o.meshFormat), r.displace.mesh);
+        if (in.faceFit) writeMesh(add("fitted." + o.meshFormat), in.mesh);
         ExrImage exr;
         exr.add("h", r.heightMm);
         cv::Mat m;
