@@ -31,6 +31,7 @@ if(CCACHE_PROGRAM)
 endif()
 
 include(WrinkleDependencies)
+include(WrinkleWebPackages)
 
 add_subdirectory(libwrinkle)
 if(WRINKLE_BUILD_TOOLS)

@@ -14,7 +14,23 @@ endif()
 
 configure_file(config.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/wrinkle/config.hpp @ONLY)
 
+# The animation viewer's page (src/blendshape/viewer.html) is compiled in as a string.
+set(WRINKLE_VIEWER_TEMPLATE ${CMAKE_CURRENT_SOURCE_DIR}/src/blendshape/viewer.html)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${WRINKLE_VIEWER_TEMPLATE})
+file(READ ${WRINKLE_VIEWER_TEMPLATE} WRINKLE_VIEWER_HTML)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_template.inc.tmp
+     "// Generated from src/blendshape/viewer.html by CMake.\nR\"WRINKLEVIEWER(${WRINKLE_VIEWER_HTML})WRINKLEVIEWER\"\n")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_template.inc.tmp
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_template.inc COPYONLY)
+
 add_library(wrinkle ${WRINKLE_SOURCES})
+# Where face-track finds three.js for viewer.html when WRINKLE_THREEJS is not set (build tree; installed copy below).
+target_compile_definitions(wrinkle PRIVATE WRINKLE_THREEJS_BUILD_FILE="${WRINKLE_THREEJS_FILE}"
+                                           WRINKLE_THREEJS_INSTALL_FILE="${CMAKE_INSTALL_FULL_DATADIR}/libwrinkle/three.min.js")
+if(WRINKLE_HAVE_THREEJS)
+  install(FILES ${WRINKLE_THREEJS_FILE} ${WRINKLE_NPM_DIR}/node_modules/three/LICENSE
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/libwrinkle)
+endif()
 add_library(wrinkle::wrinkle ALIAS wrinkle)
 set_target_properties(wrinkle PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                          POSITION_INDEPENDENT_CODE ON EXPORT_NAME wrinkle)
@@ -22,7 +38,7 @@ target_include_directories(wrinkle
   PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
           $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_features(wrinkle PUBLIC cxx_std_17)
 # Eigen, OpenCV and nlohmann-json appear in public headers; everything else stays private.
 target_link_libraries(wrinkle

@@ -121,6 +121,10 @@ stage track "tracked with the personalized rig (CSV + glTF)" "$tools/face-track"
   --source "tum:$out/sequence" --out "$out/track" --preview --frames 90
 stage score_track "tracked (personalized rig) vs true weights and head pose" "$tools/facelab" compare \
   --tracking "$out/track/tracking.csv" --true-sequence "$out/sequence" --report "$out/track/score.json"
+# Wrinkled animation: the performance tracked with the wrinkled rig; its wrinkle maps are
+# blended by the tracked weights in the previews and in viewer.html (linked below).
+stage track_wrinkled "tracked with the wrinkled rig (viewer.html, wrinkled previews)" "$tools/face-track" run \
+  --rig "$out/rig_wrinkled" --source "tum:$out/sequence" --out "$out/track_wrinkled" --preview --frames 90
 stage track_true_rig "tracked with the true rig" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
   --out "$out/track_true_rig" --frames 90
 stage score_track_true_rig "tracked (true rig) vs true weights and head pose" "$tools/facelab" compare \
@@ -164,11 +168,12 @@ fi
     echo "<h3>$n</h3><pre>$(tail -n 15 "$out/$n.log" | sed 's/&/\&amp;/g; s/</\&lt;/g')</pre>"
   done <"$out/stages.tsv"
   echo '<h2>Pictures</h2>'
-  find "$out" \( -name '*preview*.png' -o -name '*overlay*.png' -o -name 'comparison.png' \) -not -path '*/track/preview/*' \
+  find "$out" \( -name '*preview*.png' -o -name '*overlay*.png' -o -name 'comparison.png' \) -not -path '*/track/preview/*' -not -path '*/track_wrinkled/preview/*' \
     | sort | while read -r p; do
     rel=${p#"$out"/}
     echo "<h3>$rel</h3><img src=\"$rel\" alt=\"$rel\">"
   done
+  [ -f "$out/track_wrinkled/viewer.html" ] && echo '<h2>Wrinkled animation</h2><p><a href="track_wrinkled/viewer.html">track_wrinkled/viewer.html</a>: the tracked performance with the wrinkle maps blended by the tracked weights (play/pause, frame slider, wrinkles on/off).</p>'
   first=$(find "$out/track/preview" -name '*.png' 2>/dev/null | sort | sed -n '45p')
   [ -n "$first" ] && echo "<h3>tracking: input beside the tracked rig (frame 45)</h3><img src=\"${first#"$out"/}\">"
   echo '<p>Credits: ICT Face Model (c) 2020 USC ICT, MIT; Lee Perry-Smith head scan, CC BY 3.0 (triplegangers.com).</p></body></html>'

@@ -20,6 +20,8 @@ PACKAGES=(
   libcli11-dev             # command-line parsing in tools/
   libopenni2-dev           # optional OpenNI2 capture backend
   libblas-dev liblapack-dev
+  nodejs npm               # npm installs three.js (viewer.html) + gltf-validator into the build tree (tests)
+  chromium                 # headless viewer tests (software WebGL)
 )
 
 # Optional groups: --fuzz adds clang's libFuzzer runtime (scripts/fuzz.sh).

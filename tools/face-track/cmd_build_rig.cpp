@@ -1,8 +1,8 @@
 // face-track build-rig: a personalized blendshape rig from RGB-D captures of
 // held expressions (paper section 4), written as an OBJ folder + manifest.json
 // and rig.gltf (morph targets); with --exemplars also the wrinkled version of
-// every expression (wrinkled/<name>.obj, wrinkled/<name>.refined.obj and
-// rig_wrinkled.gltf, blendshape/rig_wrinkles.hpp).
+// every expression (wrinkled/<name>.obj, wrinkled/<name>.refined.obj, the wrinkle
+// map wrinkled/<name>.exr + <name>_normal.png and rig_wrinkled.gltf, blendshape/rig_wrinkles.hpp).
 //   face-track build-rig --captures DIR --out RIG [--template builtin|ict|DIR] [--exemplars DIR]
 #include <iostream>
 #include <memory>
@@ -33,7 +33,8 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
         ->capture_default_str();
     cmd->add_option("--exemplars", a->exemplars,
                     "exemplar set folder (wrinkle-extract): also synthesize the wrinkled version of every expression "
-                    "from its frontal frame (wrinkled/<name>.obj, rig_wrinkled.gltf)");
+                    "from its frontal frame (wrinkled/<name>.obj, its wrinkle map wrinkled/<name>.exr + _normal.png in "
+                    "the rig's UV space, rig_wrinkled.gltf with the maps as textures)");
     cmd->add_option("--synth-threads", a->threads, "wrinkle synthesis threads")->capture_default_str();
     cmd->add_flag("!--no-refined", a->refined, "with --exemplars: do not write the refined wrinkled meshes");
     cmd->add_option("--init", a->init, "expression start: template (template delta + weights) or neutral (pure warp)")
@@ -95,8 +96,14 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
         std::string gltf;
         if (a->gltf) {
             gltf = "; " + exportGltf(a->out + "/rig.gltf", r.rig).report();
-            if (!wr.shapes.empty())
-                gltf += "; wrinkled " + exportGltf(a->out + "/rig_wrinkled.gltf", wrinkledRig(r.rig, wr.shapes)).report();
+            if (!wr.shapes.empty()) {
+                std::vector<WrinkleMap> maps;  // the wrinkle maps as textures (rig_io.hpp GltfExportOptions)
+                for (const auto& s : wr.shapes)
+                    if (!s.map.empty()) maps.push_back(s.map);
+                GltfExportOptions go;
+                if (!maps.empty()) go.wrinkleMaps = &maps;
+                gltf += "; wrinkled " + exportGltf(a->out + "/rig_wrinkled.gltf", wrinkledRig(r.rig, wr.shapes), go).report();
+            }
         }
         std::cout << "face-track build-rig: " << r.report() << gltf << " -> " << a->out << "\n";
         if (!exemplars.empty()) std::cout << "face-track build-rig: " << wr.report() << "\n";

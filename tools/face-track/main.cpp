@@ -12,7 +12,9 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "run_wrinkles.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/viewer_html.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/error.hpp"
@@ -23,6 +25,7 @@
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/renderer.hpp"
 #include "wrinkle/track/tracker.hpp"
+#include "wrinkle/wrinklemap/wrinkled_surface.hpp"
 
 namespace {
 
@@ -46,7 +49,7 @@ Rig loadRig(const std::string& spec) {
 
 struct RunArgs {
     std::string rig = "builtin", source, out;
-    bool obj = false, preview = false, gltf = true, noFilter = false;
+    bool obj = false, preview = false, gltf = true, noFilter = false, wrinkledObj = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
@@ -61,26 +64,6 @@ std::string csvHeader(const Rig& rig) {
     return h + ",status";
 }
 
-cv::Mat previewImage(const Frame& f, const Rig& rig, const TrackResult& r, double metresPerUnit) {
-    const cv::Size size(f.intrinsics.width, f.intrinsics.height);
-    cv::Mat left;
-    if (!f.rgb.empty()) left = f.rgb.clone();
-    else if (!f.depth.empty()) f.depth.convertTo(left, CV_8U, 255.0 / 2.0), cv::cvtColor(left, left, cv::COLOR_GRAY2BGR);
-    else left = cv::Mat(size, CV_8UC3, cv::Scalar(40, 0, 0));
-    Camera cam;
-    cam.intrinsics = f.intrinsics;
-    cam.worldToCamera = r.pose;
-    RenderOptions ro;
-    ro.metresPerUnit = metresPerUnit;
-    cv::Mat right = r.vertices.rows() == rig.numVertices() ? render(rig.neutral, r.vertices, cam, ro).rgb
-                                                           : cv::Mat(size, CV_8UC3, cv::Scalar(0, 0, 0));
-    cv::putText(right, trackStatusString(r.status), {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
-                r.tracked ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2);
-    cv::Mat both;
-    cv::hconcat(left, right, both);
-    return both;
-}
-
 int runCommand(const RunArgs& a) {
     const Rig rig = loadRig(a.rig);
     TrackerOptions opt;
@@ -93,8 +76,10 @@ int runCommand(const RunArgs& a) {
     opt.smoothness = a.smoothness;
     opt.landmarkWeight = a.landmarkWeight;
     opt.poseFilter.enabled = !a.noFilter;
+    a.obj = a.obj || a.wrinkledObj;
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
+    const cli::RunWrinkles wrinkles = cli::loadRunWrinkles(a.rig, rig);  // the rig folder's wrinkle maps (issue 22)
     auto source = openSource(a.source);
     std::error_code ec;
     const bool outExisted = std::filesystem::exists(a.out, ec);
@@ -136,8 +121,13 @@ int runCommand(const RunArgs& a) {
             m.vertices = r.vertices;
             m.normals.resize(0, 3);
             writeMesh(a.out + "/meshes/" + name + ".obj", m);
+            if (a.wrinkledObj && wrinkles.blender)  // the refined wrinkled surface of the frame (Eq. 3 on the maps)
+                writeMesh(a.out + "/meshes/" + name + ".wrinkled.obj",
+                          wrinkledSurface(rig.neutral, r.vertices,
+                                          wrinkles.blender->blend(wrinkleMapWeights(rig, wrinkles.maps, r.weights))));
         }
-        if (a.preview) writeImage(a.out + "/preview/" + name + ".png", previewImage(f, rig, r, tracker.metresPerUnit()));
+        if (a.preview)
+            writeImage(a.out + "/preview/" + name + ".png", cli::wrinkledPreview(f, rig, r, tracker.metresPerUnit(), wrinkles));
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (tty)
             std::fprintf(stderr, "\rframe %lld  %.1f fps (tracker %.2f ms/frame)  flagged %lld  %-24s", frames,
@@ -157,8 +147,13 @@ int runCommand(const RunArgs& a) {
     });
     std::string gltfNote;
     if (a.gltf && anim.times.size() >= 1) {
-        const auto g = exportGltf(a.out + "/animation.gltf", rig, GltfExportOptions{}, &anim);
+        GltfExportOptions go;
+        if (!wrinkles.maps.empty()) go.wrinkleMaps = &wrinkles.maps;
+        const auto g = exportGltf(a.out + "/animation.gltf", rig, go, &anim);
         gltfNote = ", " + g.report();
+        // viewer.html beside tracking.csv: the animation with its wrinkles, self-contained.
+        if (findThreeJs().empty()) gltfNote += "; no viewer.html: three.js not found (set WRINKLE_THREEJS)";
+        else writeViewerHtml(a.out + "/viewer.html", a.out + "/animation.gltf"), gltfNote += "; wrote viewer.html";
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged
@@ -181,10 +176,15 @@ int main(int argc, char** argv) {
         run->add_option("--rig", a.rig, "rig: builtin, ict[:DIR], a rig folder (manifest.json) or .gltf/.glb")
             ->capture_default_str();
         run->add_option("--source", a.source, "tum:DIR | images:DIR | oni:FILE | openni2[:URI]")->required();
-        run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, meshes/, preview/)")->required();
+        run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, viewer.html, meshes/, preview/)")->required();
         run->add_flag("--obj", a.obj, "write the tracked mesh E of every frame as meshes/NNNNNN.obj");
-        run->add_flag("--preview", a.preview, "write preview/NNNNNN.png: input beside the rendered tracked face");
-        run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf");
+        run->add_flag("--preview", a.preview,
+                      "write preview/NNNNNN.png: the input beside the tracked face (with the rig's wrinkle maps blended "
+                      "by the frame's weights), 720 px tall");
+        run->add_flag("--wrinkled-obj", a.wrinkledObj,
+                      "with a rig that has wrinkle maps: also write meshes/NNNNNN.wrinkled.obj, the tracked mesh refined "
+                      "and displaced by the frame's wrinkles (implies --obj)");
+        run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf (nor viewer.html)");
         run->add_option("--frames", a.maxFrames, "stop after this many frames (-1 = all)");
         run->add_option("--smoothing-frames", a.smoothingFrames, "k of the temporal depth average")->capture_default_str();
         run->add_option("--joint-iterations", a.jointIterations,

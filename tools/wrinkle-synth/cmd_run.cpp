@@ -285,7 +285,7 @@ void addRunCommand(CLI::App& app, int& exitCode) {
     auto f = std::make_shared<RunFlags>();
     CLI::App* sub = app.add_subcommand(
         "run", "Whole offline stage for a photo: detect -> synthesize -> displace (paper section 3); writes wrinkled mesh, "
-               "height.exr, regions.json, overlay.png, report.json, preview.png");
+               "height.exr, wrinkle_map.exr + wrinkle_map_normal.png (UV space), regions.json, overlay.png, report.json, preview.png");
     addRunOptions(*sub, *f);
     sub->add_option("--jobs", f->jobs,
                     "batch: one job per line (run flags; flags given here are defaults), '-' = stdin; keeps going past "

@@ -6,8 +6,11 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "wrinkle/wrinklemap/wrinkle_map.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 
@@ -23,6 +26,7 @@ std::string GltfExportResult::report() const {
     std::ostringstream s;
     s << "glTF: " << vertices << " vertices, " << targets << " morph targets, " << frames << " animation frames, "
       << bytes << " bytes of buffer";
+    if (wrinkleMaps > 0) s << ", " << wrinkleMaps << " wrinkle maps as textures";
     return s.str();
 }
 
@@ -69,6 +73,81 @@ struct Builder {
         return static_cast<int>(model.accessors.size()) - 1;
     }
 };
+
+// PNG bytes of an 8-bit image (OpenCV order: BGR / BGRA).
+std::vector<unsigned char> encodePng(const cv::Mat& img) {
+    std::vector<unsigned char> out;
+    if (!cv::imencode(".png", img, out, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+        throw IoError("exportGltf: could not encode a wrinkle map texture as PNG");
+    return out;
+}
+
+// Adds a PNG image + texture (linear filtering, clamped) and returns the texture index.
+int addPngTexture(tinygltf::Model& model, Builder& b, const cv::Mat& img, const std::string& name) {
+    const std::vector<unsigned char> png = encodePng(img);
+    tinygltf::Image im;
+    im.name = name;
+    im.mimeType = "image/png";
+    im.bufferView = b.addView(png.data(), png.size(), 0);
+    model.images.push_back(im);
+    if (model.samplers.empty()) {
+        tinygltf::Sampler s;
+        s.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+        s.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+        s.wrapS = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+        s.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+        model.samplers.push_back(s);
+    }
+    tinygltf::Texture t;
+    t.name = name;
+    t.sampler = 0;
+    t.source = static_cast<int>(model.images.size()) - 1;
+    model.textures.push_back(t);
+    return static_cast<int>(model.textures.size()) - 1;
+}
+
+// One wrinkle map as two textures (displacement RGBA8 16-bit code + mask, 8-bit
+// normals) and its extras entry.
+tinygltf::Value addWrinkleMap(tinygltf::Model& model, Builder& b, const WrinkleMap& m, int target, const FaceMesh& mesh,
+                              int maxSide) {
+    cv::Mat D = m.displacementMm, M = m.mask.empty() ? cv::Mat(D.size(), CV_8U, cv::Scalar(255)) : m.mask;
+    double pitch = m.mmPerTexel;
+    if (D.cols > maxSide || D.rows > maxSide) {
+        const double f = double(maxSide) / std::max(D.cols, D.rows);
+        const cv::Size s(std::max(1, int(std::lround(D.cols * f))), std::max(1, int(std::lround(D.rows * f))));
+        cv::resize(D, D, s, 0, 0, cv::INTER_AREA);
+        cv::resize(M, M, s, 0, 0, cv::INTER_AREA);
+        pitch /= f;
+    }
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(D, &lo, &hi);
+    const double maxAbs = std::max({std::abs(lo), std::abs(hi), 1e-6});
+    const double offset = -maxAbs, scale = 2.0 * maxAbs / 65535.0;
+    cv::Mat rgba(D.size(), CV_8UC4);
+    for (int y = 0; y < D.rows; ++y)
+        for (int x = 0; x < D.cols; ++x) {
+            const long code = std::clamp(std::lround((D.at<float>(y, x) - offset) / scale), 0L, 65535L);
+            rgba.at<cv::Vec4b>(y, x) = cv::Vec4b(M.at<uchar>(y, x), static_cast<uchar>(code & 255),
+                                                 static_cast<uchar>(code >> 8), 255);  // BGRA: B = mask, G = low, R = high
+        }
+    const cv::Mat n16 = tangentNormalMap(D, mesh);
+    cv::Mat n8;
+    n16.convertTo(n8, CV_8U, 255.0 / 65535.0);
+    tinygltf::Value::Object e;
+    e["name"] = tinygltf::Value(m.name);
+    e["target"] = tinygltf::Value(target);
+    e["displacementTexture"] = tinygltf::Value(addPngTexture(model, b, rgba, m.name + "_displacement"));
+    e["normalTexture"] = tinygltf::Value(addPngTexture(model, b, n8, m.name + "_normal"));
+    e["width"] = tinygltf::Value(D.cols);
+    e["height"] = tinygltf::Value(D.rows);
+    e["mmPerTexel"] = tinygltf::Value(pitch);
+    e["maxAbsMm"] = tinygltf::Value(maxAbs);
+    tinygltf::Value::Object dec;
+    dec["offsetMm"] = tinygltf::Value(offset);
+    dec["scaleMm"] = tinygltf::Value(scale);
+    e["decode"] = tinygltf::Value(dec);
+    return tinygltf::Value(e);
+}
 
 void checkAnimation(const Rig& rig, const RigAnimation& an) {
     const size_t n = an.times.size();
@@ -170,6 +249,35 @@ GltfExportResult exportGltf(const std::string& path, const Rig& rig, const GltfE
     gm.weights.assign(rig.numShapes(), 0.0);
     tinygltf::Value::Object extras;
     extras["targetNames"] = tinygltf::Value(names);
+    int mapCount = 0;
+    if (options.wrinkleMaps && !options.wrinkleMaps->empty()) {
+        if (!mesh.hasUvs()) throw InvalidInputError("exportGltf: wrinkle maps need a rig with UVs");
+        if (!uvs) throw InvalidInputError("exportGltf: wrinkle maps need the UVs exported (options.uvs)");
+        if (options.textureMaxSide < 16) throw InvalidInputError("exportGltf: textureMaxSide must be >= 16");
+        tinygltf::Value::Array list;
+        for (const WrinkleMap& m : *options.wrinkleMaps) {
+            m.validate("exportGltf");
+            const int target = rig.find(m.name);
+            if (target < 0) throw InvalidInputError("exportGltf: wrinkle map '" + m.name + "' names no rig expression");
+            list.push_back(addWrinkleMap(model, b, m, target, mesh, options.textureMaxSide));
+            ++mapCount;
+        }
+        tinygltf::Value::Object wm;
+        wm["format"] = tinygltf::Value(std::string("libwrinkle-wrinkle-maps"));
+        wm["version"] = tinygltf::Value(1);
+        wm["blend"] = tinygltf::Value(std::string("D(t) = sum_i weights[target_i](t) * mask_i * h_i (mm along the normal)"));
+        wm["texCoord"] = tinygltf::Value(0);
+        wm["maps"] = tinygltf::Value(list);
+        extras["wrinkleMaps"] = tinygltf::Value(wm);
+        // A plain skin material so viewers that ignore the extras still shade the face.
+        tinygltf::Material mat;
+        mat.name = "skin";
+        mat.pbrMetallicRoughness.baseColorFactor = {0.86, 0.66, 0.55, 1.0};
+        mat.pbrMetallicRoughness.metallicFactor = 0.0;
+        mat.pbrMetallicRoughness.roughnessFactor = 0.6;
+        model.materials.push_back(mat);
+        gm.primitives[0].material = 0;
+    }
     gm.extras = tinygltf::Value(extras);
     model.meshes.push_back(gm);
 
@@ -252,6 +360,7 @@ GltfExportResult exportGltf(const std::string& path, const Rig& rig, const GltfE
     r.vertices = nv;
     r.targets = rig.numShapes();
     r.frames = frames;
+    r.wrinkleMaps = mapCount;
     r.bytes = static_cast<long long>(data.size());
     return r;
 }
@@ -259,6 +368,10 @@ GltfExportResult exportGltf(const std::string& path, const Rig& rig, const GltfE
 Rig importGltfRig(const std::string& path) {
     tinygltf::Model model;
     tinygltf::TinyGLTF loader;
+    // Textures (e.g. wrinkle maps) are not decoded: the rig needs only the geometry.
+    loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                             void*) { return true; },
+                          nullptr);
     std::string err, warn;
     const bool ok = endsWith(path, ".glb") || endsWith(path, ".GLB") ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
                                                                       : loader.LoadASCIIFromFile(&model, &err, &warn, path);

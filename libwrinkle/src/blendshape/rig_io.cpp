@@ -61,11 +61,26 @@ WrinkledShape readWrinkled(const std::string& dir, const std::string& name, cons
         if (s.refined.numVertices() < neutral.numVertices())
             throw InvalidInputError(fileMessage(rfile, "refined wrinkled '" + name + "' has fewer vertices than the neutral"));
     }
+    if (w.contains("map")) {
+        s.mapFiles = WrinkleMapFiles::fromJson(w["map"], dir, path);
+        for (const std::string& f : {s.mapFiles.displacement, s.mapFiles.normal})
+            if (!f.empty() && !detail::pathExists(f))
+                throw IoError(fileMessage(f, "wrinkle map of '" + name + "' listed in " + path + " is missing"));
+    }
     if (w.contains("record")) s.record = w["record"];
     return s;
 }
 
 }  // namespace
+
+std::vector<WrinkleMap> readRigWrinkleMaps(const RigFolderInfo& info) {
+    std::vector<WrinkleMap> maps;
+    for (const auto& w : info.wrinkled) {
+        if (!w.map.empty()) maps.push_back(w.map);
+        else if (!w.mapFiles.empty()) maps.push_back(readWrinkleMap(w.mapFiles, w.name));
+    }
+    return maps;
+}
 
 Rig wrinkledRig(const Rig& smooth, const std::vector<WrinkledShape>& wrinkled) {
     Rig r = smooth;
@@ -122,6 +137,12 @@ void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo&
                 wj["refinedFile"] = "wrinkled/" + rig.names[i] + ".refined.obj";
                 wj["refinedVertices"] = r.numVertices();
                 writeMesh(dir + "/" + wj["refinedFile"].get<std::string>(), r);
+            }
+            if (!w->map.empty()) {
+                WrinkleMapFiles mf = writeWrinkleMap(dir + "/wrinkled", rig.names[i], w->map, &rig.neutral);
+                mf.displacement = "wrinkled/" + mf.displacement;
+                if (!mf.normal.empty()) mf.normal = "wrinkled/" + mf.normal;
+                wj["map"] = mf.toJson();
             }
             ej["wrinkled"] = wj;
         }

@@ -25,7 +25,9 @@ std::string RigWrinkleReport::line() const {
     }
     s << regions << " wrinkle region(s), " << displacedRigVertices << " rig vertices displaced (max "
       << maxRigDisplacementMm << " mm), refined mesh " << refinedVertices << " vertices (" << displacedVertices
-      << " displaced, max " << maxDisplacementMm << " mm), " << seconds << " s";
+      << " displaced, max " << maxDisplacementMm << " mm)";
+    if (mapSide > 0) s << ", map " << mapSide << "^2 at " << mapMmPerTexel << " mm/texel (max " << mapMaxAbsMm << " mm)";
+    s << ", " << seconds << " s";
     return s.str();
 }
 
@@ -40,6 +42,9 @@ nlohmann::json RigWrinkleReport::toJson() const {
             {"maxDisplacementMm", maxDisplacementMm},
             {"maxRigDisplacementMm", maxRigDisplacementMm},
             {"maxOutsideMm", maxOutsideMm},
+            {"mapSide", mapSide},
+            {"mapMmPerTexel", mapMmPerTexel},
+            {"mapMaxAbsMm", mapMaxAbsMm},
             {"seconds", seconds}};
 }
 
@@ -84,6 +89,7 @@ RigWrinkleResult synthesizeRigWrinkles(const Rig& rig, const std::vector<Frontal
 
     RigWrinkleResult res;
     const int nv = rig.numVertices();
+    const int mapSide = o.maps && rig.neutral.hasUvs() ? wrinkleMapSide(rig.neutral, o.mapOptions) : 0;
     for (size_t t = 0; t < todo.size(); ++t) {
         const int i = todo[t];
         const auto te = Clock::now();
@@ -111,6 +117,15 @@ RigWrinkleResult synthesizeRigWrinkles(const Rig& rig, const std::vector<Frontal
             // The refinement keeps the input vertices first and in order (displace module),
             // so the rig-topology shape is the refined wrinkled surface at the rig's vertices.
             ws.vertices = d.mesh.vertices.topRows(nv);
+            if (mapSide > 0) {
+                std::vector<cv::Rect> boxes;
+                for (const auto& g : r.detect.regions) boxes.push_back(g.box);
+                ws.map = bakeWrinkleMap(d, boxes, mapSide, o.mapOptions);
+                ws.map.name = rep.name;
+                rep.mapSide = mapSide;
+                rep.mapMmPerTexel = ws.map.mmPerTexel;
+                rep.mapMaxAbsMm = ws.map.maxAbsMm();
+            }
             if (o.keepRefined) ws.refined = d.mesh;
             rep.ok = true;
             rep.regions = static_cast<int>(r.detect.regions.size());

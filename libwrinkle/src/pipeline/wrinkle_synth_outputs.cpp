@@ -20,6 +20,7 @@
 #include "wrinkle/render/height_colours.hpp"
 #include "wrinkle/render/preview.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/wrinklemap/wrinkle_map_io.hpp"
 
 namespace wrinkle {
 
@@ -234,6 +235,17 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
         (r.detect.wrinkleMask.empty() ? cv::Mat::zeros(r.heightMm.size(), CV_8U) : r.detect.wrinkleMask).convertTo(m, CV_32F, 1.0 / 255.0);
         exr.add("mask", m);
         writeExr(add("height.exr"), exr);
+        if (o.wrinkleMap && r.displace.mesh.hasUvs() && in.mesh.hasUvs() && in.mesh.units != "unknown" &&
+            r.displace.displacementMm.size() == r.displace.mesh.numVertices()) {
+            // The wrinkles in the mesh's UV space (wrinklemap/wrinkle_map.hpp), for animation.
+            std::vector<cv::Rect> boxes;
+            for (const auto& g : r.detect.regions) boxes.push_back(g.box);
+            WrinkleMap map = bakeWrinkleMap(r.displace, boxes, wrinkleMapSide(in.mesh, o.mapOptions), o.mapOptions);
+            map.name = "wrinkle_map";
+            const WrinkleMapFiles f = writeWrinkleMap(stage.string(), "wrinkle_map", map, &in.mesh);
+            names.push_back(f.displacement);
+            names.push_back(f.normal);
+        }
         writeRegionsJson(add("regions.json"), r.detect, "wrinkle-synth run");
         writeImage(add("overlay.png"), drawDetectOverlay(in.image, r.detect));
         if (o.preview) writeImage(add("preview.png"), makePreview(r, in));

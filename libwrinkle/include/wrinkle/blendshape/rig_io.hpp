@@ -9,6 +9,12 @@
 /// manifest: {"format": "libwrinkle-rig", "version": 1, "units", "vertices",
 /// "triangles", "neutral": {"file", "source"}, "expressions": [{"name", "file",
 /// "source"}], "landmarkVertices", "rigidVertices", "build" (free JSON), "provenance"}.
+///
+/// Wrinkled versions (face-track build-rig --exemplars): an expression entry may
+/// hold "wrinkled": {"file" (rig topology), "refinedFile" (optional), "map"
+/// (optional wrinkle map: WrinkleMapFiles::toJson, files under wrinkled/:
+/// <name>.exr with channels h (mm) and mask, <name>_normal.png 16-bit), "record"}.
+/// Rigs without wrinkled versions or without maps load as before.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,6 +23,8 @@
 #include <utility>
 #include <vector>
 
+#include "wrinkle/wrinklemap/wrinkle_map.hpp"
+#include "wrinkle/wrinklemap/wrinkle_map_io.hpp"
 #include "wrinkle/camera.hpp"
 #include "wrinkle/face_mesh.hpp"
 #include "wrinkle/rig.hpp"
@@ -28,6 +36,10 @@ struct WrinkledShape {
     std::string name;                 ///< the rig expression it belongs to
     Eigen::MatrixX3d vertices;        ///< wrinkled expression at the rig's vertices (rig topology and units)
     FaceMesh refined;                 ///< wrinkled refined mesh (own topology, UVs; may be empty)
+    /// The wrinkle map in the rig's UV space (may be empty). writeRigFolder writes it;
+    /// readRigFolder leaves it empty and fills `mapFiles` (load with readRigWrinkleMaps).
+    WrinkleMap map;
+    WrinkleMapFiles mapFiles;         ///< after readRigFolder: the map's files (absolute), empty when none
     nlohmann::json record = nlohmann::json::object();  ///< how it was made (free-form, into the manifest)
 };
 
@@ -58,6 +70,11 @@ void writeRigFolder(const std::string& dir, const Rig& rig, const RigFolderInfo&
 /// versions are read into info->wrinkled (same checks: rig topology for "file").
 Rig readRigFolder(const std::string& dir, RigFolderInfo* info = nullptr);
 
+/// Loads the wrinkle maps listed in `info` (after readRigFolder), in the order of
+/// info.wrinkled; shapes without a map are skipped. Empty when the rig has none.
+/// Throws like readWrinkleMap (missing, truncated or wrong-size files).
+std::vector<WrinkleMap> readRigWrinkleMaps(const RigFolderInfo& info);
+
 /// The wrinkled rig: `smooth` with each expression that has a wrinkled shape
 /// replaced by it (same neutral and topology, so it exports as morph targets);
 /// the others stay smooth. Throws InvalidInputError on a name the rig lacks or a
@@ -80,12 +97,26 @@ struct GltfExportOptions {
     bool uvs = true;           ///< export TEXCOORD_0 when the neutral has UVs (vertices split at UV seams)
     bool normals = true;       ///< export NORMAL of the neutral (morph targets carry positions only)
     double metresPerUnit = 0;  ///< 0 = from rig.neutral.units ("unknown" -> 1, i.e. written unscaled)
+    /// Optional wrinkle maps (wrinklemap/wrinkle_map.hpp; names = rig expressions,
+    /// needs UVs), embedded as PNG textures in the buffer. glTF has no standard
+    /// blend of textures, so they are described in mesh.extras.wrinkleMaps:
+    ///   {"format": "libwrinkle-wrinkle-maps", "version": 1,
+    ///    "blend": "D(t) = sum_i weights[target_i](t) * mask_i * h_i (mm along the normal)",
+    ///    "texCoord": 0, "maps": [{"name", "target" (morph target index),
+    ///    "displacementTexture", "normalTexture" (texture indices), "width", "height",
+    ///    "mmPerTexel", "maxAbsMm", "decode": {"offsetMm", "scaleMm"}}]}
+    /// Displacement texture: RGBA8, code = 256 R + G (16 bits), h = offsetMm + scaleMm
+    /// * code, B = region mask * 255, A = 255. Normal texture: the 8-bit tangent-space
+    /// normal map (R = x along u, G = y along v, B = z). Texels follow TEXCOORD_0.
+    const std::vector<WrinkleMap>* wrinkleMaps = nullptr;
+    int textureMaxSide = 2048;  ///< maps larger than this are downsampled (area) for the file
 };
 /// What exportGltf() wrote (counts and buffer size, for reports).
 struct GltfExportResult {
     int vertices = 0;          ///< glTF vertices (>= rig vertices when UV seams split them)
     int targets = 0;           ///< morph targets (= rig.numShapes())
     int frames = 0;            ///< animation keyframes (0 = no animation)
+    int wrinkleMaps = 0;       ///< wrinkle maps embedded as textures
     long long bytes = 0;       ///< size of the binary buffer
     std::string report() const;
 };

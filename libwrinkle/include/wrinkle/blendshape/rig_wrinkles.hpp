@@ -14,7 +14,11 @@
 ///    refined mesh's first #V vertices, which the refinement keeps in order and
 ///    displaces like the others), so it is a morph target of the rig's neutral
 ///    and a drop-in wrinkled rig (wrinkledRig()) for glTF and the tracker. It holds
-///    only the wrinkle detail the rig's vertex spacing can carry.
+///    only the wrinkle detail the rig's vertex spacing can carry;
+///  - wrinkle map (wrinklemap/wrinkle_map.hpp): the refined mesh's displacement
+///    baked into the rig's UV space at <= 0.25 mm per texel (when the map size
+///    limit allows), with its region mask; maps of all expressions share one size,
+///    so a frame's wrinkles are their blend by the tracked weights (wrinkle_blend.hpp).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,6 +27,7 @@
 
 #include "wrinkle/blendshape/rig_builder.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/wrinklemap/wrinkle_map.hpp"
 #include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 #include "wrinkle/progress.hpp"
 
@@ -33,6 +38,8 @@ struct RigWrinkleOptions {
     WrinkleSynthOptions synth;          ///< per expression (paper 3 defaults)
     bool keepRefined = true;            ///< keep the refined wrinkled meshes (else only the rig-topology shapes)
     std::vector<std::string> expressions;  ///< rig expressions to wrinkle (empty = all)
+    bool maps = true;                   ///< bake a wrinkle map per expression (WrinkledShape::map)
+    WrinkleMapOptions mapOptions;       ///< its size (one side for every expression, from the rig's UVs)
 };
 
 /// What happened to one expression.
@@ -48,6 +55,9 @@ struct RigWrinkleReport {
     double maxRigDisplacementMm = 0;    ///< rig-topology shape vs the smooth expression
     double maxOutsideMm = 0;            ///< largest offset outside the wrinkle neighbourhood (refined mesh)
     double seconds = 0;                 ///< this expression's wrinkle stage
+    int mapSide = 0;                    ///< wrinkle map texels per side (0 = no map)
+    double mapMmPerTexel = 0;           ///< its pitch on the face (median)
+    double mapMaxAbsMm = 0;             ///< largest |D| of the map
     std::string synthReport;            ///< WrinkleSynthResult::report()
     std::string line() const;           ///< one line for progress output
     nlohmann::json toJson() const;

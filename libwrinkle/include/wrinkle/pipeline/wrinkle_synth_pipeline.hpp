@@ -23,6 +23,7 @@
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/light.hpp"
 #include "wrinkle/synth/synthesize.hpp"
+#include "wrinkle/wrinklemap/wrinkle_map.hpp"
 
 namespace wrinkle {
 
@@ -131,9 +132,15 @@ Camera fitCameraToLandmarks(const FaceMesh& mesh, const std::vector<int>& landma
 struct WrinkleSynthOutputOptions {
     std::string meshFormat = "obj";  ///< "obj" (keeps UVs) or "ply"
     bool preview = false;            ///< preview.png: mesh before / after, same light (+ camera view with the photo)
+    /// wrinkle_map.exr (h mm, mask) + wrinkle_map_normal.png (16-bit tangent-space normals):
+    /// the wrinkles in the mesh's UV space (wrinklemap/wrinkle_map.hpp), when the mesh
+    /// has UVs and known units.
+    bool wrinkleMap = true;
+    WrinkleMapOptions mapOptions;    ///< its size (<= 0.25 mm per texel up to maxSide)
 };
 
 /// Writes into `folder` (created): wrinkled.{obj|ply}, height.exr (channels h, mask),
+/// wrinkle_map.exr + wrinkle_map_normal.png (options.wrinkleMap),
 /// regions.json, overlay.png, report.json and, when asked, preview.png. All files are
 /// first written to a staging folder inside `folder` and moved into place only when
 /// every one succeeded, so a failure leaves no partial outputs. report.json moves in
