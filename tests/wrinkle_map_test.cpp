@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "test_support.hpp"
@@ -299,8 +300,11 @@ TEST(WrinkledSurface, RefinesUnderTheWrinklesAndDisplacesAlongTheNormals) {
     const FaceMesh g = grid(11, 10.0);  // 1 mm edges
     cv::Mat D = cv::Mat::zeros(128, 128, CV_32F);
     cv::circle(D, {64, 64}, 20, cv::Scalar(-0.3), cv::FILLED);
-    const FaceMesh w = wrinkledSurface(g, g.vertices, D);
-    EXPECT_GT(w.numVertices(), 4 * g.numVertices());  // refined under the disc only
+    WrinkledSurfaceOptions o;
+    o.maxEdgeMm = 0.2;  // 1 mm edges: three 1-to-4 rounds under the disc
+    const FaceMesh w = wrinkledSurface(g, g.vertices, D, o);
+    EXPECT_GT(w.numVertices(), 2 * g.numVertices());  // refined under the disc
+    EXPECT_LT(w.numVertices(), 16 * g.numVertices());  // ... only there
     int inside = 0, outsideMoved = 0;
     for (int v = 0; v < w.numVertices(); ++v) {
         const double x = w.vertices(v, 0) / 10.0 * 128 - 0.5, y = (1.0 - w.vertices(v, 1) / 10.0) * 128 - 0.5;
@@ -311,7 +315,7 @@ TEST(WrinkledSurface, RefinesUnderTheWrinklesAndDisplacesAlongTheNormals) {
         } else if (r > 23 && std::abs(w.vertices(v, 2)) > 1e-9)
             ++outsideMoved;
     }
-    EXPECT_GT(inside, 100);
+    EXPECT_GT(inside, 150);
     EXPECT_EQ(outsideMoved, 0);
     EXPECT_THROW(wrinkledSurface(g, g.vertices.topRows(5), D), InvalidInputError);
 }

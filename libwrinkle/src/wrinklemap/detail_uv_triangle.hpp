@@ -11,9 +11,11 @@
 
 namespace wrinkle::detail {
 
-/// Calls fn(x, y, l0, l1, l2) for every texel of a `width` x `height` grid whose
-/// centre is inside the triangle (a, b, c) in UV coordinates, or within `tol` texels
-/// of it (closes cracks between neighbours; the weights are clamped and renormalized).
+/// Calls fn(x, y, l0, l1, l2, strict) for every texel of a `width` x `height` grid
+/// whose centre is inside the triangle (a, b, c) in UV coordinates (strict = true),
+/// or within `tol` texels of it (strict = false: closes cracks between neighbours and
+/// along the mesh border; the weights are clamped and renormalized, so such a texel
+/// should keep a value another triangle wrote strictly).
 template <class Fn>
 void forEachTexelInUvTriangle(const Eigen::Vector2d& ua, const Eigen::Vector2d& ub, const Eigen::Vector2d& uc, int width,
                               int height, double tol, Fn&& fn) {
@@ -34,9 +36,10 @@ void forEachTexelInUvTriangle(const Eigen::Vector2d& ua, const Eigen::Vector2d& 
             double l1 = ((c - p).x() * (a - p).y() - (c - p).y() * (a - p).x()) * inv;
             double l2 = 1.0 - l0 - l1;
             if (l0 * s / e0 < -tol || l1 * s / e1 < -tol || l2 * s / e2 < -tol) continue;
+            const bool strict = l0 >= 0 && l1 >= 0 && l2 >= 0;
             l0 = std::max(0.0, l0), l1 = std::max(0.0, l1), l2 = std::max(0.0, l2);
             const double sum = l0 + l1 + l2;
-            fn(x, y, l0 / sum, l1 / sum, l2 / sum);
+            fn(x, y, l0 / sum, l1 / sum, l2 / sum, strict);
         }
 }
 

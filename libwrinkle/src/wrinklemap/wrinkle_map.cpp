@@ -95,7 +95,7 @@ WrinkleMap bakeWrinkleMap(const DisplaceResult& d, const std::vector<cv::Rect>& 
     }
     WrinkleMap map;
     map.displacementMm = cv::Mat::zeros(side, side, CV_32F);
-    cv::Mat maskF = cv::Mat::zeros(side, side, CV_32F);
+    cv::Mat maskF = cv::Mat::zeros(side, side, CV_32F), state = cv::Mat::zeros(side, side, CV_8U);
     for (int f = 0; f < m.numTriangles(); ++f) {
         const int i0 = m.triangles(f, 0), i1 = m.triangles(f, 1), i2 = m.triangles(f, 2);
         const double d0 = d.displacementMm[i0], d1 = d.displacementMm[i1], d2 = d.displacementMm[i2];
@@ -103,7 +103,10 @@ WrinkleMap bakeWrinkleMap(const DisplaceResult& d, const std::vector<cv::Rect>& 
         if (d0 == 0 && d1 == 0 && d2 == 0 && m0 == 0 && m1 == 0 && m2 == 0) continue;
         detail::forEachTexelInUvTriangle(m.uvs.row(m.uvTriangles(f, 0)).transpose(), m.uvs.row(m.uvTriangles(f, 1)).transpose(),
                                          m.uvs.row(m.uvTriangles(f, 2)).transpose(), side, side, 0.5,
-                                         [&](int x, int y, double l0, double l1, double l2) {
+                                         [&](int x, int y, double l0, double l1, double l2, bool strict) {
+                                             uchar& st = state.at<uchar>(y, x);  // 0 none, 1 near, 2 inside
+                                             if (st == 2 || (!strict && st == 1)) return;
+                                             st = strict ? 2 : 1;
                                              map.displacementMm.at<float>(y, x) =
                                                  static_cast<float>(l0 * d0 + l1 * d1 + l2 * d2);
                                              maskF.at<float>(y, x) = static_cast<float>(l0 * m0 + l1 * m1 + l2 * m2);
@@ -136,7 +139,7 @@ cv::Mat tangentNormalMap(const cv::Mat& D, const FaceMesh& mesh) {
         const Eigen::Matrix<double, 3, 2> J = dp * duv.inverse();  // columns dP/du, dP/dv (mm per uv unit)
         const double pitchU = J.col(0).norm() / W, pitchV = J.col(1).norm() / H;  // mm per texel
         if (!(pitchU > 0 && pitchV > 0)) continue;
-        detail::forEachTexelInUvTriangle(p, q, r, W, H, 0.5, [&](int x, int y, double, double, double) {
+        detail::forEachTexelInUvTriangle(p, q, r, W, H, 0.5, [&](int x, int y, double, double, double, bool) {
             const float c0 = at(x, y), l = at(x - 1, y), rr = at(x + 1, y), up = at(x, y - 1), dn = at(x, y + 1);
             if (c0 == 0 && l == 0 && rr == 0 && up == 0 && dn == 0) return;
             const double sx = 0.5 * (rr - l) / pitchU;   // dD/du along +u, mm per mm
