@@ -133,35 +133,40 @@ TEST(Viewer, BrowRaiserFrameShowsForeheadWrinklesOnlyWithWrinklesOn) {
         return img;
     };
     const cv::Mat mask = shot("show=mask:browRaiser", "mask"), neutral = shot("frame=0", "neutral"),
-                  on = shot("frame=1&wrinkles=1", "peak_on"), off = shot("frame=1&wrinkles=0", "peak_off");
-    ASSERT_FALSE(mask.empty() || neutral.empty() || on.empty() || off.empty());
-    const cv::Mat forehead = mask > 128;
+                  neutralOff = shot("frame=0&wrinkles=0", "neutral_off"), on = shot("frame=1&wrinkles=1", "peak_on"),
+                  off = shot("frame=1&wrinkles=0", "peak_off");
+    ASSERT_FALSE(mask.empty() || neutral.empty() || neutralOff.empty() || on.empty() || off.empty());
+    const cv::Mat forehead = mask > 128, face = neutral != neutral.at<uchar>(0, 0);
+    const cv::Mat elsewhere = face & ~forehead;
     const int area = cv::countNonZero(forehead);
     ASSERT_GT(area, 500) << "the forehead region is not on screen (mask.png in " << dir << ")";
-    // The face is on screen: the neutral frame is not background everywhere.
-    double lo, hi;
-    cv::minMaxLoc(neutral, &lo, &hi);
-    ASSERT_GT(hi - lo, 40) << "neutral.png looks empty";
-    auto meanDiff = [&](const cv::Mat& a, const cv::Mat& b) {
+    ASSERT_GT(cv::countNonZero(elsewhere), 10 * area) << "the face is not on screen (neutral.png in " << dir << ")";
+    auto meanDiff = [&](const cv::Mat& a, const cv::Mat& b, const cv::Mat& where) {
         cv::Mat d;
         cv::absdiff(a, b, d);
-        return cv::mean(d, forehead)[0];
+        return cv::mean(d, where)[0];
     };
-    // Furrows: the local contrast (difference from a blurred copy) in the forehead.
-    auto ridges = [&](const cv::Mat& a) {
+    // Furrows: fine-scale contrast (difference from a copy blurred at 2 px) in the forehead;
+    // the brow raise's own smooth shading change is coarser than that.
+    auto furrows = [&](const cv::Mat& a) {
         cv::Mat f, b, d;
         a.convertTo(f, CV_32F);
-        cv::GaussianBlur(f, b, cv::Size(0, 0), 4);
+        cv::GaussianBlur(f, b, cv::Size(0, 0), 2);
         cv::absdiff(f, b, d);
         return cv::mean(d, forehead)[0];
     };
-    const double dOn = meanDiff(on, neutral), dOff = meanDiff(off, neutral);
-    std::printf("  forehead (%d px): mean |peak - neutral| %.2f grey levels with wrinkles on, %.2f off; local contrast "
-                "neutral %.2f, peak on %.2f, peak off %.2f (screenshots in %s)\n",
-                area, dOn, dOff, ridges(neutral), ridges(on), ridges(off), dir.c_str());
-    EXPECT_GT(dOn, 4.0);             // the wrinkles show
-    EXPECT_LT(dOff, 0.35 * dOn);      // without them the brow raise alone changes the forehead little
-    EXPECT_GT(ridges(on), 2.0 * ridges(off));
-    EXPECT_LT(std::abs(ridges(off) - ridges(neutral)), 1.0);
+    const double fN = furrows(neutral), fOn = furrows(on), fOff = furrows(off);
+    const double wrinkleForehead = meanDiff(on, off, forehead), wrinkleElsewhere = meanDiff(on, off, elsewhere);
+    std::printf("  forehead %d px: furrow contrast neutral %.2f, peak browRaiser with wrinkles %.2f, without %.2f; "
+                "|peak on - peak off| %.2f grey levels in the forehead, %.3f elsewhere on the face; neutral on vs off "
+                "%.3f; |peak on - neutral| %.2f, |peak off - neutral| %.2f (screenshots in %s)\n",
+                area, fN, fOn, fOff, wrinkleForehead, wrinkleElsewhere, meanDiff(neutral, neutralOff, face),
+                meanDiff(on, neutral, forehead), meanDiff(off, neutral, forehead), dir.c_str());
+    EXPECT_GT(fOn, 2.0 * fN);                          // wrinkles on: forehead lines at the brow raise
+    EXPECT_GT(fOn, 2.0 * fOff);
+    EXPECT_LT(std::abs(fOff - fN), 0.25 * (fOn - fN));  // wrinkles off: no more lines than the neutral frame
+    EXPECT_GT(wrinkleForehead, 3.0);
+    EXPECT_LT(wrinkleElsewhere, 0.1 * wrinkleForehead); // the map's region mask keeps them on the forehead
+    EXPECT_LT(meanDiff(neutral, neutralOff, face), 0.2);  // weight 0: the maps add nothing
     if (!std::getenv("WRINKLE_KEEP_TEST_OUTPUT")) fs::remove_all(dir);
 }

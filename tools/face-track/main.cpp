@@ -76,15 +76,15 @@ int runCommand(const RunArgs& a) {
     opt.smoothness = a.smoothness;
     opt.landmarkWeight = a.landmarkWeight;
     opt.poseFilter.enabled = !a.noFilter;
-    a.obj = a.obj || a.wrinkledObj;
-    opt.reconstruct = a.obj || a.preview;
+    const bool obj = a.obj || a.wrinkledObj;
+    opt.reconstruct = obj || a.preview;
     Tracker tracker(rig, opt);
     const cli::RunWrinkles wrinkles = cli::loadRunWrinkles(a.rig, rig);  // the rig folder's wrinkle maps (issue 22)
     auto source = openSource(a.source);
     std::error_code ec;
     const bool outExisted = std::filesystem::exists(a.out, ec);
     ensureDirectory(a.out);
-    if (a.obj) ensureDirectory(a.out + "/meshes");
+    if (obj) ensureDirectory(a.out + "/meshes");
     if (a.preview) ensureDirectory(a.out + "/preview");
     cli::installInterruptHandler();
 
@@ -116,7 +116,7 @@ int runCommand(const RunArgs& a) {
         }
         char name[64];
         std::snprintf(name, sizeof name, "%06lld", f.index);
-        if (a.obj) {
+        if (obj) {
             FaceMesh m = rig.neutral;
             m.vertices = r.vertices;
             m.normals.resize(0, 3);
