@@ -18,6 +18,7 @@
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
+#include "wrinkle/io/mesh_io.hpp"
 
 using namespace wrinkle;
 namespace fs = std::filesystem;
@@ -318,4 +319,15 @@ TEST(WrinkledSurface, RefinesUnderTheWrinklesAndDisplacesAlongTheNormals) {
     EXPECT_GT(inside, 150);
     EXPECT_EQ(outsideMoved, 0);
     EXPECT_THROW(wrinkledSurface(g, g.vertices.topRows(5), D), InvalidInputError);
+}
+
+TEST(WrinkleMap, IctRigMapSideHoldsAQuarterMillimetre) {
+    WRINKLE_REQUIRE_DATA("ict-facekit");
+    const FaceMesh neutral = readMesh(data + "/ict-facekit/generic_neutral_mesh.obj", "cm");
+    const int side = wrinkleMapSide(neutral);
+    const MapPitch p = measureMapPitch(neutral, side);
+    std::printf("  ICT neutral: map side %d, pitch median %.3f mm, 90th percentile %.3f mm (at 2048: %.3f mm)\n", side,
+                p.medianMm, p.p90Mm, measureMapPitch(neutral, 2048).medianMm);
+    EXPECT_LE(p.medianMm, 0.25);
+    EXPECT_LE(side, 4096);
 }

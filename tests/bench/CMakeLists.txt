@@ -7,6 +7,7 @@ foreach(src ${WRINKLE_BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE wrinkle::wrinkle)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/libwrinkle/src)
   target_compile_definitions(${name} PRIVATE WRINKLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                             WRINKLE_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools")
+                                             WRINKLE_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools"
+                                             WRINKLE_BUILD_DIR="${PROJECT_BINARY_DIR}")
   wrinkle_set_warnings(${name})
 endforeach()

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "wrinkle/wrinklemap/wrinkle_blend.hpp"
@@ -77,22 +78,27 @@ void run(const char* label, const std::vector<WrinkleMap>& maps, int repeats, in
     cv::Mat out;
     b.blend(w, out);  // warm
     const double fast = medianMs(repeats, [&] { b.blend(w, out); });
-    cv::Mat dense;
+    // Dense baseline: the masked maps premultiplied once (not timed), then per frame one
+    // vectorized multiply-add over every texel of every map (OpenCV).
+    std::vector<cv::Mat> premult(n);
+    for (int k = 0; k < n; ++k) {
+        cv::Mat md;
+        maps[k].mask.convertTo(md, CV_32F, 1.0 / 255.0);
+        premult[k] = maps[k].displacementMm.mul(md);
+    }
+    cv::Mat dense(maps[0].displacementMm.size(), CV_32F);
     const double vec = medianMs(std::max(3, repeats / 3), [&] {
-        dense = cv::Mat::zeros(maps[0].displacementMm.size(), CV_32F);
-        for (int k = 0; k < n; ++k) {
-            cv::Mat md;
-            maps[k].mask.convertTo(md, CV_32F, 1.0 / 255.0);
-            cv::scaleAdd(maps[k].displacementMm.mul(md), w[k], dense, dense);
-        }
+        dense.setTo(0);
+        for (int k = 0; k < n; ++k) cv::scaleAdd(premult[k], w[k], dense, dense);
     });
     cv::Mat ref;
     const double naive = medianMs(1, [&] { ref = blendWrinkleMapsNaive(maps, w, true); });
     const double err = cv::norm(out, ref, cv::NORM_INF);
     std::printf("%-34s %2d maps %dx%d, stored %.1f %% of the tiles (setup %.0f ms): blend %.2f ms median of %d "
-                "(%d threads) | naive per-texel %.1f ms -> %.0fx | dense vectorized %.1f ms -> %.1fx | max diff %.2g mm | "
+                "(%d threads) | naive per-texel %.1f ms -> %.0fx | dense vectorized (OpenCV scaleAdd) %.1f ms -> %.1fx | max diff %.2g mm | "
                 "target 20 ms: %.2fx\n",
-                label, n, maps[0].width(), maps[0].height(), 100.0 * b.storedShare(), buildMs, fast, repeats, threads,
+                label, n, maps[0].width(), maps[0].height(), 100.0 * b.storedShare(), buildMs, fast, repeats,
+                threads > 0 ? threads : int(std::thread::hardware_concurrency()),
                 naive, naive / fast, vec, vec / fast, err, fast / 20.0);
 }
 

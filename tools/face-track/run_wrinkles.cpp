@@ -13,7 +13,7 @@ namespace wrinkle::cli {
 
 std::string RunWrinkles::describe() const {
     if (maps.empty()) return "no wrinkle maps";
-    return std::to_string(maps.size()) + " wrinkle maps " + std::to_string(maps[0].width()) + "^2";
+    return std::to_string(maps.size()) + " wrinkle maps " + std::to_string(maps[0].width()) + "x" + std::to_string(maps[0].height());
 }
 
 RunWrinkles loadRunWrinkles(const std::string& spec, const Rig& rig) {

@@ -66,7 +66,8 @@ int wrinkleMapSide(const FaceMesh& mesh, const WrinkleMapOptions& o) {
         throw InvalidInputError("wrinkle maps: bad size options (maxPitchMm > 0, 64 <= minSide <= maxSide <= 16384)");
     // The pitch scales as 1 / side: measure at one side and solve.
     const double at1024 = measureMapPitch(mesh, 1024).medianMm;
-    int side = static_cast<int>(std::ceil(1024.0 * at1024 / o.maxPitchMm));
+    // 5 % margin: expressions stretch the skin (a brow raise the forehead) beyond the neutral.
+    int side = static_cast<int>(std::ceil(1.05 * 1024.0 * at1024 / o.maxPitchMm));
     side = (side + 63) / 64 * 64;
     return std::clamp(side, (o.minSide + 63) / 64 * 64, o.maxSide / 64 * 64);
 }
