@@ -154,3 +154,43 @@ TEST(RigWrinkles, RigFolderListsBothVersionsAndReadsBack) {
     EXPECT_THROW(synthesizeRigWrinkles(rig, w.built.views, ExemplarSet{}), InvalidInputError);
     fs::remove_all(w.dir);
 }
+
+// Issue 22: the wrinkle maps in the rig's UV space, scored against the true wrinkle
+// height there (the face lab's field for that expression alone).
+TEST(RigWrinkles, WrinkleMapsFollowTheTrueHeightInUvSpace) {
+    const WrinkledCase& w = wrinkledCase();
+    ASSERT_EQ(w.wrinkles.shapes.size(), 2u);
+    for (size_t s = 0; s < w.wrinkles.shapes.size(); ++s) {
+        const WrinkledShape& ws = w.wrinkles.shapes[s];
+        ASSERT_FALSE(ws.map.empty()) << ws.name;
+        EXPECT_EQ(ws.map.name, ws.name);
+        EXPECT_LE(ws.map.mmPerTexel, 0.25) << ws.name;
+        EXPECT_EQ(ws.map.width() % 64, 0);
+        Eigen::VectorXd weights = Eigen::VectorXd::Zero(w.c.truth.numShapes());
+        weights[w.c.truth.find(ws.name)] = 1.0;
+        const cv::Mat H = captureWrinkleHeight(w.c.truth, weights, w.capture);
+        std::vector<double> a, b;
+        int outsideMask = 0;
+        for (int y = 0; y < ws.map.height(); ++y)
+            for (int x = 0; x < ws.map.width(); ++x) {
+                const float d = ws.map.displacementMm.at<float>(y, x);
+                if (d == 0) continue;
+                if (ws.map.mask.at<uchar>(y, x) == 0) ++outsideMask;
+                const Eigen::Vector2d uv = texelToUv(x, y, ws.map.width(), ws.map.height());
+                const Eigen::Vector2d t = uvToTexel(uv, H.cols, H.rows);
+                const double h = sampleBilinear(H, t.x(), t.y());
+                if (!std::isfinite(h)) continue;
+                a.push_back(d);
+                b.push_back(h);
+            }
+        const double corr = a.size() > 2 ? test::pearson(a, b) : 0.0;
+        std::printf("  %s map %dx%d at %.3f mm/texel, max %.3f mm: %zu wrinkle texels, correlation with the true "
+                    "height %.3f, %d outside the region mask\n",
+                    ws.name.c_str(), ws.map.width(), ws.map.height(), ws.map.mmPerTexel, ws.map.maxAbsMm(), a.size(), corr,
+                    outsideMask);
+        EXPECT_GT(a.size(), 1000u) << ws.name;
+        EXPECT_GT(ws.map.maxAbsMm(), 0.05) << ws.name;
+        EXPECT_GT(corr, 0.1) << ws.name;
+        EXPECT_LT(outsideMask, int(a.size() / 20)) << ws.name;  // the regions the map came from hold it
+    }
+}

@@ -110,6 +110,14 @@ TEST(WrinkleSynthCli, RunsTheWholeStageAndWritesEveryOutput) {
     double lo, hi;
     cv::minMaxLoc(h.channel("h"), &lo, &hi);
     EXPECT_LT(lo, -0.05);
+    // The wrinkles in the mesh's UV space (issue 22): displacement + mask, 16-bit normals.
+    const ExrImage map = readExr((out / "wrinkle_map.exr").string(), {"h", "mask"});
+    cv::minMaxLoc(map.channel("h"), &lo, &hi);
+    EXPECT_LT(lo, -0.05);
+    EXPECT_GE(map.width(), 256);
+    const cv::Mat normals = readImageUnchanged((out / "wrinkle_map_normal.png").string());
+    EXPECT_EQ(normals.depth(), CV_16U);
+    EXPECT_EQ(normals.size(), map.channel("h").size());
     const nlohmann::json rep = readJson((out / "report.json").string());
     EXPECT_GT(rep["displace"]["added_vertices"].get<int>(), 0);
     EXPECT_LE(rep["displace"]["max_outside_mm"].get<double>(), 0.1);
