@@ -190,7 +190,7 @@ TEST(RigWrinkles, WrinkleMapsFollowTheTrueHeightInUvSpace) {
                     outsideMask);
         EXPECT_GT(a.size(), 1000u) << ws.name;
         EXPECT_GT(ws.map.maxAbsMm(), 0.05) << ws.name;
-        EXPECT_GT(corr, 0.1) << ws.name;
+        EXPECT_GT(corr, 0.4) << ws.name;  // measured 0.69 (browRaiser), 0.86 (smile)
         EXPECT_LT(outsideMask, int(a.size() / 20)) << ws.name;  // the regions the map came from hold it
     }
 }
