@@ -90,8 +90,8 @@ TEST(WrinkleMap, MapPitchAndSideFollowTheUvScale) {
     EXPECT_NEAR(p.medianMm, 0.25, 1e-9);
     EXPECT_NEAR(p.p90Mm, 0.25, 1e-9);
     EXPECT_EQ(wrinkleMapSide(g), 256);  // 40 texels needed, the minimum side is 256
-    const FaceMesh big = grid(11, 200.0);  // 200 mm: 800 texels at 0.25 mm -> 832 (multiple of 64)
-    EXPECT_EQ(wrinkleMapSide(big), 832);
+    const FaceMesh big = grid(11, 200.0);  // 200 mm: 800 texels at 0.25 mm, + 5 % margin -> 896 (multiple of 64)
+    EXPECT_EQ(wrinkleMapSide(big), 896);
     EXPECT_LE(measureMapPitch(big, wrinkleMapSide(big)).medianMm, 0.25);
     WrinkleMapOptions small;
     small.maxSide = 512;
@@ -272,7 +272,10 @@ TEST(WrinkleBlend, SparseTilesMatchTheNaiveSumMaskedAndUnmasked) {
         const WrinkleMapBlender b(maps, o);
         EXPECT_LT(b.storedShare(), 0.5);
         const cv::Mat fast = b.blend(w), ref = blendWrinkleMapsNaive(maps, w, masked);
-        EXPECT_LT(cv::norm(fast, ref, cv::NORM_INF), 1e-5) << "masked " << masked;
+        // 16-bit tile codes: within the blender's stated bound (about 1e-5 mm here), not more.
+        const double bound = b.quantizationBoundMm(w);
+        EXPECT_LT(bound, 5e-5);
+        EXPECT_LE(cv::norm(fast, ref, cv::NORM_INF), bound) << "masked " << masked;
         EXPECT_GT(cv::norm(ref, cv::NORM_INF), 0.1);
         cv::Mat out = b.blend(w);
         b.blend(Eigen::VectorXd::Zero(6), out);  // reused buffer, all weights 0: cleared
@@ -280,7 +283,10 @@ TEST(WrinkleBlend, SparseTilesMatchTheNaiveSumMaskedAndUnmasked) {
     }
     // Masking matters where a map lies outside its mask.
     EXPECT_GT(cv::norm(blendWrinkleMapsNaive(maps, w, true), blendWrinkleMapsNaive(maps, w, false), cv::NORM_INF), 0.01);
+    const std::vector<WrinkleMap> copy = maps;
     const WrinkleMapBlender b(maps);
+    for (size_t k = 0; k < maps.size(); ++k)  // the blender leaves its input alone
+        EXPECT_EQ(cv::norm(maps[k].displacementMm, copy[k].displacementMm, cv::NORM_INF), 0.0);
     EXPECT_THROW(b.blend(Eigen::VectorXd::Zero(5)), InvalidInputError);
     std::vector<WrinkleMap> mixed = maps;
     mixed.push_back(randomSparseMap("other", 100, rng));

@@ -2,6 +2,7 @@
 #include "wrinkle/wrinklemap/wrinkle_blend.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "geometry/detail_parallel.hpp"
@@ -22,6 +23,14 @@ void checkMaps(const std::vector<WrinkleMap>& maps, const char* what) {
     }
 }
 
+// One tile row: o = a * d, o += a * d (64 texels, no aliasing).
+void setRow(float* __restrict o, const std::int16_t* __restrict d, float a) {
+    for (int x = 0; x < WrinkleMapBlender::kTile; ++x) o[x] = a * static_cast<float>(d[x]);
+}
+void addRow(float* __restrict o, const std::int16_t* __restrict d, float a) {
+    for (int x = 0; x < WrinkleMapBlender::kTile; ++x) o[x] += a * static_cast<float>(d[x]);
+}
+
 }  // namespace
 
 WrinkleMapBlender::WrinkleMapBlender(const std::vector<WrinkleMap>& maps, const WrinkleBlendOptions& o) {
@@ -33,23 +42,36 @@ WrinkleMapBlender::WrinkleMapBlender(const std::vector<WrinkleMap>& maps, const 
     tilesY_ = (height_ + kTile - 1) / kTile;
     perTile_.assign(static_cast<size_t>(tilesX_) * tilesY_, {});
     storage_.resize(maps.size());
+    scales_.assign(maps.size(), 0.f);
     std::vector<std::vector<int>> stored(maps.size());
     for (size_t k = 0; k < maps.size(); ++k) {
         names_.push_back(maps[k].name);
         const cv::Mat& D = maps[k].displacementMm;
         const bool useMask = o.masked && !maps[k].mask.empty();
-        std::vector<float> tile(kTile * kTile);
+        cv::Mat md;  // M_k D_k (a new buffer: assigning into a header of D would write into the caller's map)
+        if (useMask) {
+            cv::Mat m;
+            maps[k].mask.convertTo(m, CV_32F, 1.0 / 255.0);
+            md = D.mul(m);
+        } else {
+            md = D;
+        }
+        double lo = 0, hi = 0;
+        cv::minMaxLoc(md, &lo, &hi);
+        const double maxAbs = std::max(std::abs(lo), std::abs(hi));
+        if (!(maxAbs > 0)) continue;  // an empty map adds nothing
+        scales_[k] = static_cast<float>(maxAbs / 32767.0);
+        const float inv = static_cast<float>(32767.0 / maxAbs);
+        std::vector<std::int16_t> tile(kTile * kTile);
         for (int ty = 0; ty < tilesY_; ++ty)
             for (int tx = 0; tx < tilesX_; ++tx) {
                 bool any = false;
-                std::fill(tile.begin(), tile.end(), 0.f);
+                std::fill(tile.begin(), tile.end(), std::int16_t(0));
                 for (int y = 0; y < kTile && ty * kTile + y < height_; ++y) {
-                    const float* d = D.ptr<float>(ty * kTile + y) + tx * kTile;
-                    const uchar* m = useMask ? maps[k].mask.ptr<uchar>(ty * kTile + y) + tx * kTile : nullptr;
+                    const float* d = md.ptr<float>(ty * kTile + y) + tx * kTile;
                     for (int x = 0; x < kTile && tx * kTile + x < width_; ++x) {
-                        const float v = m ? d[x] * (m[x] * (1.f / 255.f)) : d[x];
-                        tile[y * kTile + x] = v;
-                        any |= v != 0.f;
+                        any |= d[x] != 0.f;
+                        tile[y * kTile + x] = static_cast<std::int16_t>(std::lround(d[x] * inv));
                     }
                 }
                 if (!any) continue;
@@ -61,6 +83,12 @@ WrinkleMapBlender::WrinkleMapBlender(const std::vector<WrinkleMap>& maps, const 
     for (size_t k = 0; k < maps.size(); ++k)
         for (size_t s = 0; s < stored[k].size(); ++s)
             perTile_[stored[k][s]].push_back({static_cast<int>(k), storage_[k].data() + s * kTile * kTile});
+}
+
+double WrinkleMapBlender::quantizationBoundMm(const Eigen::VectorXd& w) const {
+    double b = 0;
+    for (int k = 0; k < std::min<int>(size(), static_cast<int>(w.size())); ++k) b += std::abs(w[k]) * scales_[k] * 0.5;
+    return b + 1e-7;  // float rounding of the sums
 }
 
 double WrinkleMapBlender::storedShare() const {
@@ -85,12 +113,15 @@ void WrinkleMapBlender::blend(const Eigen::VectorXd& w, cv::Mat& out) const {
             const int nx = std::min(kTile, width_ - x0), ny = std::min(kTile, height_ - y0);
             bool first = true;
             for (const Contribution& c : perTile_[t]) {
-                const float a = wf[c.map];
+                const float a = wf[c.map] * scales_[c.map];
                 if (a == 0.f) continue;
                 for (int y = 0; y < ny; ++y) {
                     float* o = out.ptr<float>(y0 + y) + x0;
-                    const float* d = c.data + y * kTile;
-                    if (first)
+                    const std::int16_t* d = c.data + y * kTile;
+                    if (nx == kTile) {  // fixed trip count: vectorized
+                        if (first) setRow(o, d, a);
+                        else addRow(o, d, a);
+                    } else if (first)
                         for (int x = 0; x < nx; ++x) o[x] = a * d[x];
                     else
                         for (int x = 0; x < nx; ++x) o[x] += a * d[x];

@@ -7,10 +7,14 @@
 ///
 /// Wrinkles cover a small part of a face, so the blender stores each map as the
 /// 64 x 64 tiles where M_i D_i is non-zero and, per frame, adds only those tiles of
-/// the maps with non-zero weight; output tiles no map touches are cleared.
+/// the maps with non-zero weight; output tiles no map touches are cleared. Tiles are
+/// stored as 16-bit codes of M_i D_i (scale max|M_i D_i| / 32767 per map, about 25 nm
+/// for a 0.8 mm deep map), which halves the memory a frame reads; the blend differs
+/// from the exact sum by at most sum_i |alpha_i| max|M_i D_i| / 65534.
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -41,6 +45,8 @@ public:
     const std::vector<std::string>& names() const { return names_; }
     /// Share of (map, tile) pairs stored, 0..1 (1 = every map covers every tile).
     double storedShare() const;
+    /// Largest difference of blend() from the exact sum for these weights (16-bit codes), mm.
+    double quantizationBoundMm(const Eigen::VectorXd& weights) const;
 
     /// out (CV_32F height() x width(), reallocated if needed) = sum_i weights[i] M_i D_i.
     /// weights.size() == size(), else InvalidInputError.
@@ -50,11 +56,12 @@ public:
 private:
     struct Contribution {
         int map;
-        const float* data;  ///< kTile * kTile floats, row-major
+        const std::int16_t* data;  ///< kTile * kTile codes, row-major (value = code * scales_[map])
     };
     int width_ = 0, height_ = 0, tilesX_ = 0, tilesY_ = 0, threads_ = 0;
     std::vector<std::string> names_;
-    std::vector<std::vector<float>> storage_;             ///< per map: its stored tiles, one after another
+    std::vector<std::vector<std::int16_t>> storage_;      ///< per map: its stored tiles, one after another
+    std::vector<float> scales_;                           ///< per map: mm per code
     std::vector<std::vector<Contribution>> perTile_;      ///< per output tile: the maps that touch it
 };
 
