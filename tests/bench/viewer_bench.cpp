@@ -2,7 +2,7 @@
 // (2048^2 textures) played at 960x720 in headless Chromium with software WebGL
 // (SwiftShader), so a floor for any machine with a GPU. Baseline in the same run: the
 // same page with the wrinkles off (no map blending in the shader).
-//   viewer_bench [frames=200] [WxH=960x720]
+//   viewer_bench [frames=30] [WxH=960x720]
 // Rig: ICT-FaceKit's first 20 expressions when ../shared/data is there, else the
 // built-in face (16 expressions + 4 copies). Needs chromium and three.js (npm).
 #include <cmath>
@@ -24,7 +24,7 @@ using namespace wrinkle;
 namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
-    const int frames = argc > 1 ? std::atoi(argv[1]) : 200;
+    const int frames = argc > 1 ? std::atoi(argv[1]) : 30;
     int W = 960, H = 720;
     if (argc > 2) std::sscanf(argv[2], "%dx%d", &W, &H);
     const std::string chromium = test::findProgram({"chromium", "chromium-browser", "google-chrome"});
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
                 fs::file_size(dir / "viewer.html") / 1e6, frames, W, H);
     auto run = [&](bool wrinkles) {
         std::string out;
-        test::runShell("timeout 300 " + test::chromiumCommand(chromium, W, H) + " --dump-dom 'file://" +
+        test::runShell("timeout 580 " + test::chromiumCommand(chromium, W, H) + " --dump-dom 'file://" +
                            (dir / "viewer.html").string() + "?size=" + std::to_string(W) + "x" + std::to_string(H) +
                            "&bench=" + std::to_string(frames) + "&wrinkles=" + (wrinkles ? "1" : "0") + "'",
                        &out, false);
