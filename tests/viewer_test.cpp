@@ -15,6 +15,7 @@
 #include "web_support.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/blendshape/viewer_html.hpp"
+#include "wrinkle/error.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/wrinklemap/wrinkle_map.hpp"
 
@@ -169,4 +170,35 @@ TEST(Viewer, BrowRaiserFrameShowsForeheadWrinklesOnlyWithWrinklesOn) {
     EXPECT_LT(wrinkleElsewhere, 0.1 * wrinkleForehead); // the map's region mask keeps them on the forehead
     EXPECT_LT(meanDiff(neutral, neutralOff, face), 0.2);  // weight 0: the maps add nothing
     if (!std::getenv("WRINKLE_KEEP_TEST_OUTPUT")) fs::remove_all(dir);
+}
+
+TEST(Viewer, BadInputGivesClearErrors) {
+    const fs::path dir = test::tempDir("viewer_bad");
+    const std::string html = (dir / "viewer.html").string();
+    { std::ofstream(dir / "three.min.js") << "var THREE = {};"; }
+    ViewerOptions o;
+    o.threeJs = (dir / "three.min.js").string();
+    auto message = [&](const std::string& gltf, const ViewerOptions& opt) {
+        try {
+            writeViewerHtml(html, gltf, opt);
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    std::string e = message((dir / "missing.gltf").string(), o);  // missing file
+    EXPECT_NE(e.find("missing.gltf"), std::string::npos) << e;
+    { std::ofstream(dir / "cut.gltf") << "{\"asset\": {\"version\": \"2.0\"}, \"buffers\": [{\"uri\": \"data:appl"; }  // truncated
+    e = message((dir / "cut.gltf").string(), o);
+    EXPECT_NE(e.find("cut.gltf"), std::string::npos) << e;
+    EXPECT_THROW(writeViewerHtml(html, (dir / "cut.gltf").string(), o), InvalidInputError);
+    { std::ofstream(dir / "external.gltf") << "{\"asset\": {\"version\": \"2.0\"}, \"buffers\": [{\"uri\": \"a.bin\"}]}"; }
+    e = message((dir / "external.gltf").string(), o);
+    EXPECT_NE(e.find("embedded"), std::string::npos) << e;
+    ViewerOptions noThree;
+    noThree.threeJs = (dir / "nothere.js").string();
+    e = message((dir / "external.gltf").string(), noThree);
+    EXPECT_NE(e.find("nothere.js"), std::string::npos) << e;
+    EXPECT_FALSE(fs::exists(html));  // nothing half-written
+    fs::remove_all(dir);
 }
