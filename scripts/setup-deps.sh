@@ -20,7 +20,15 @@ PACKAGES=(
   libcli11-dev             # command-line parsing in tools/
   libopenni2-dev           # optional OpenNI2 capture backend
   libblas-dev liblapack-dev
+  chromium                 # headless viewer tests (software WebGL)
 )
+# Needed as commands, from whatever package provides them: npm installs three.js
+# (viewer.html) and gltf-validator into the build tree. A machine with NodeSource's
+# nodejs (which bundles npm and conflicts with Debian's npm package) already has both,
+# so Debian's nodejs + npm are installed only when the commands are missing.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  PACKAGES+=(nodejs npm)
+fi
 
 # Optional groups: --fuzz adds clang's libFuzzer runtime (scripts/fuzz.sh).
 for arg in "$@"; do

@@ -14,7 +14,9 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "run_wrinkles.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/viewer_html.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/error.hpp"
@@ -25,6 +27,7 @@
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/renderer.hpp"
 #include "wrinkle/track/tracker.hpp"
+#include "wrinkle/wrinklemap/wrinkled_surface.hpp"
 
 namespace {
 
@@ -48,7 +51,8 @@ Rig loadRig(const std::string& spec) {
 
 struct RunArgs {
     std::string rig = "builtin", source, out;
-    bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false;
+    std::string rig = "builtin", source, out;
+    bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
@@ -88,26 +92,6 @@ private:
     bool more_ = false;
 };
 
-cv::Mat previewImage(const Frame& f, const Rig& rig, const TrackResult& r, double metresPerUnit) {
-    const cv::Size size(f.intrinsics.width, f.intrinsics.height);
-    cv::Mat left;
-    if (!f.rgb.empty()) left = f.rgb.clone();
-    else if (!f.depth.empty()) f.depth.convertTo(left, CV_8U, 255.0 / 2.0), cv::cvtColor(left, left, cv::COLOR_GRAY2BGR);
-    else left = cv::Mat(size, CV_8UC3, cv::Scalar(40, 0, 0));
-    Camera cam;
-    cam.intrinsics = f.intrinsics;
-    cam.worldToCamera = r.pose;
-    RenderOptions ro;
-    ro.metresPerUnit = metresPerUnit;
-    cv::Mat right = r.vertices.rows() == rig.numVertices() ? render(rig.neutral, r.vertices, cam, ro).rgb
-                                                           : cv::Mat(size, CV_8UC3, cv::Scalar(0, 0, 0));
-    cv::putText(right, trackStatusString(r.status), {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
-                r.tracked ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2);
-    cv::Mat both;
-    cv::hconcat(left, right, both);
-    return both;
-}
-
 int runCommand(const RunArgs& a) {
     const Rig rig = loadRig(a.rig);
     TrackerOptions opt;
@@ -120,8 +104,10 @@ int runCommand(const RunArgs& a) {
     opt.smoothness = a.smoothness;
     opt.landmarkWeight = a.landmarkWeight;
     opt.poseFilter.enabled = !a.noFilter;
-    opt.reconstruct = a.obj || a.preview;
+    const bool obj = a.obj || a.wrinkledObj;
+    opt.reconstruct = obj || a.preview;
     Tracker tracker(rig, opt);
+    const cli::RunWrinkles wrinkles = cli::loadRunWrinkles(a.rig, rig);  // the rig folder's wrinkle maps (issue 22)
     SourceOptions so;
     so.realtime = a.realtime;
     auto source = openSource(a.source, so);
@@ -130,11 +116,11 @@ int runCommand(const RunArgs& a) {
     ensureDirectory(a.out);
     const bool meshesExisted = std::filesystem::exists(a.out + "/meshes", ec),
                previewExisted = std::filesystem::exists(a.out + "/preview", ec);
-    if (a.obj) ensureDirectory(a.out + "/meshes");
+    if (obj) ensureDirectory(a.out + "/meshes");
     if (a.preview) ensureDirectory(a.out + "/preview");
     auto removeOutputs = [&] {  // what this run created
         if (!outExisted) std::filesystem::remove_all(a.out, ec);
-        if (outExisted && a.obj && !meshesExisted) std::filesystem::remove_all(a.out + "/meshes", ec);
+        if (outExisted && obj && !meshesExisted) std::filesystem::remove_all(a.out + "/meshes", ec);
         if (outExisted && a.preview && !previewExisted) std::filesystem::remove_all(a.out + "/preview", ec);
     };
     cli::installInterruptHandler();
@@ -171,13 +157,18 @@ int runCommand(const RunArgs& a) {
         }
         char name[64];
         std::snprintf(name, sizeof name, "%06lld", f.index);
-        if (a.obj) {
+        if (obj) {
             FaceMesh m = rig.neutral;
             m.vertices = r.vertices;
             m.normals.resize(0, 3);
             writeMesh(a.out + "/meshes/" + name + ".obj", m);
+            if (a.wrinkledObj && wrinkles.blender)  // the refined wrinkled surface of the frame (Eq. 3 on the maps)
+                writeMesh(a.out + "/meshes/" + name + ".wrinkled.obj",
+                          wrinkledSurface(rig.neutral, r.vertices,
+                                          wrinkles.blender->blend(wrinkleMapWeights(rig, wrinkles.maps, r.weights))));
         }
-        if (a.preview) writeImage(a.out + "/preview/" + name + ".png", previewImage(f, rig, r, tracker.metresPerUnit()));
+        if (a.preview)
+            writeImage(a.out + "/preview/" + name + ".png", cli::wrinkledPreview(f, rig, r, tracker.metresPerUnit(), wrinkles));
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (tty)
             std::fprintf(stderr, "\rframe %lld  %.1f fps (tracker %.2f ms/frame)  flagged %lld  %-24s", frames,
@@ -211,8 +202,13 @@ int runCommand(const RunArgs& a) {
     });
     std::string gltfNote;
     if (a.gltf && anim.times.size() >= 1) {
-        const auto g = exportGltf(a.out + "/animation.gltf", rig, GltfExportOptions{}, &anim);
+        GltfExportOptions go;
+        if (!wrinkles.maps.empty()) go.wrinkleMaps = &wrinkles.maps;
+        const auto g = exportGltf(a.out + "/animation.gltf", rig, go, &anim);
         gltfNote = ", " + g.report();
+        // viewer.html beside tracking.csv: the animation with its wrinkles, self-contained.
+        if (findThreeJs().empty()) gltfNote += "; no viewer.html: three.js not found (set WRINKLE_THREEJS)";
+        else writeViewerHtml(a.out + "/viewer.html", a.out + "/animation.gltf"), gltfNote += "; wrote viewer.html";
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged"
@@ -242,10 +238,15 @@ int main(int argc, char** argv) {
             ->required();
         run->add_flag("--realtime", a.realtime,
                       "oni:FILE: deliver frames at the recorded rate (default: as fast as the tracker runs; every frame either way)");
-        run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, meshes/, preview/)")->required();
+        run->add_option("--out", a.out, "output folder (tracking.csv, animation.gltf, viewer.html, meshes/, preview/)")->required();
         run->add_flag("--obj", a.obj, "write the tracked mesh E of every frame as meshes/NNNNNN.obj");
-        run->add_flag("--preview", a.preview, "write preview/NNNNNN.png: input beside the rendered tracked face");
-        run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf");
+        run->add_flag("--preview", a.preview,
+                      "write preview/NNNNNN.png: the input beside the tracked face (with the rig's wrinkle maps blended "
+                      "by the frame's weights), 720 px tall");
+        run->add_flag("--wrinkled-obj", a.wrinkledObj,
+                      "with a rig that has wrinkle maps: also write meshes/NNNNNN.wrinkled.obj, the tracked mesh refined "
+                      "and displaced by the frame's wrinkles (implies --obj)");
+        run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf (nor viewer.html)");
         run->add_option("--frames", a.maxFrames, "stop after this many frames (-1 = all)");
         run->add_option("--smoothing-frames", a.smoothingFrames, "k of the temporal depth average")->capture_default_str();
         run->add_option("--joint-iterations", a.jointIterations,
