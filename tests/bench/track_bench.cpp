@@ -2,9 +2,12 @@
 // (ground truth known) and per-stage speed at 640x480 with rigs of 20 and 57
 // blendshapes, one thread. Not run by ctest.
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
+//   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
+// --real: an independent co-activated performance (real_performance.hpp) of a random
+// ICT identity, tracked with the generic ICT rig and the person's exact rig.
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 #include <opencv2/core.hpp>
 
@@ -19,8 +22,10 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "real_performance.hpp"
 #include "track_pipeline_case.hpp"
 #include "track_sequence.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
 #include "wrinkle/track/tracker.hpp"
@@ -231,6 +236,146 @@ void diagnose(const Rig& rig, const std::string& label, int frames, const Tracke
                             : "");
 }
 
+
+// --real: the independent co-activated performance (real_performance.hpp) tracked
+// with the generic ICT rig, the person's exact rig (default options and
+// --sparsity 0), and a still face (true neutral at the true pose) as a floor.
+struct RealScore {
+    double weightMae = 0, vertexMm = 0, worstMm = 0, rotationDeg = 0, centreMm = 0, msPerFrame = 0;
+    double mouthOpenMm = 0, restMm = 0;
+    int frames = 0, flagged = 0, mouthOpenFrames = 0;
+    Eigen::VectorXd shapeMae;  // per person shape
+};
+
+bool gReal = false, gRealOnlyExact = false;
+std::string gWriteTum, gRealRig;
+int gRealModes = 5;
+
+RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
+                    const std::vector<Frame>& frames) {
+    const Rig& person = perf.person();
+    std::vector<int> map(rig.numShapes());
+    for (int i = 0; i < rig.numShapes(); ++i) map[i] = person.find(rig.names[i]);
+    Tracker tracker(rig, opt);
+    const double s = tracker.metresPerUnit();
+    RealScore sc;
+    sc.shapeMae = Eigen::VectorXd::Zero(person.numShapes());
+    const int jaw = person.find("jawOpen");
+    for (int i = 0; i < perf.size(); ++i) {
+        TrackResult r;
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(person.numShapes());
+        Eigen::MatrixX3d Ee;
+        Pose pose;
+        if (still) {
+            Ee = person.neutral.vertices;
+            pose = perf.pose(i);
+        } else {
+            r = tracker.track(frames[i]);
+            sc.flagged += r.tracked ? 0 : 1;
+            sc.msPerFrame += r.timings.total;
+            for (int k = 0; k < rig.numShapes(); ++k)
+                if (map[k] >= 0) w[map[k]] = r.weights[k];
+            Ee = r.vertices;
+            pose = r.pose;
+        }
+        const Eigen::VectorXd e = (w - perf.weights(i)).cwiseAbs();
+        sc.weightMae += e.mean();
+        sc.shapeMae += e;
+        const Eigen::MatrixX3d Pt = perf.cameraVertices(i);
+        double sum = 0;
+        Eigen::Vector3d ce = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
+        for (int v = 0; v < Pt.rows(); ++v) {
+            const Eigen::Vector3d pe = pose * (s * Ee.row(v).transpose());
+            sum += (pe - Pt.row(v).transpose()).norm();
+            ce += pe, ct += Pt.row(v).transpose();
+        }
+        const double mm = 1000 * sum / Pt.rows();
+        sc.vertexMm += mm;
+        sc.worstMm = std::max(sc.worstMm, mm);
+        sc.centreMm += 1000 * (ce - ct).norm() / Pt.rows();
+        sc.rotationDeg += Eigen::AngleAxisd(pose.linear() * perf.pose(i).linear().transpose()).angle() * 180 / M_PI;
+        if (jaw >= 0 && perf.weights(i)[jaw] > 0.4) sc.mouthOpenMm += mm, ++sc.mouthOpenFrames;
+        else sc.restMm += mm;
+        ++sc.frames;
+    }
+    const double k = 1.0 / std::max(1, sc.frames);
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k;
+    sc.shapeMae *= k;
+    sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
+    sc.restMm /= std::max(1, sc.frames - sc.mouthOpenFrames);
+    return sc;
+}
+
+void printReal(const char* label, const RealScore& s) {
+    std::printf("real %-34s weight MAE %.3f, vertex %.2f mm (worst frame %.2f; mouth open %.2f over %d frames, rest "
+                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame\n",
+                label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
+                s.centreMm, s.flagged, s.msPerFrame);
+}
+
+void printShapes(const Rig& person, const RealScore& s) {
+    std::printf("     per-shape weight MAE:");
+    for (const char* n : {"jawOpen", "mouthLowerDown_L", "mouthLowerDown_R", "mouthFunnel", "mouthClose", "eyeWide_L",
+                          "eyeWide_R", "eyeBlink_L", "eyeBlink_R", "eyeSquint_L", "browInnerUp_L", "browOuterUp_L",
+                          "mouthSmile_L", "cheekSquint_L"}) {
+        const int k = person.find(n);
+        if (k >= 0) std::printf(" %s %.3f", n, s.shapeMae[k]);
+    }
+    std::printf("\n");
+}
+
+void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const TrackerOptions& opt) {
+    bench::RealPerformanceOptions ro;
+    ro.frames = frames;
+    ro.seed = gSeed;
+    ro.noise = gNoise;
+    ro.identityModes = gRealModes;
+    const auto tg = std::chrono::steady_clock::now();
+    const bench::RealPerformance perf(ictRig, ictDir, ro);
+    std::vector<Frame> fs;
+    for (int i = 0; i < perf.size(); ++i) fs.push_back(perf.frame(i));
+    const double genS = std::chrono::duration<double>(std::chrono::steady_clock::now() - tg).count();
+    double yaw0 = 1e9, yaw1 = -1e9, tx0 = 1e9, tx1 = -1e9, rmax = 0;
+    for (int i = 0; i < perf.size(); ++i) {
+        rmax = std::max(rmax, Eigen::AngleAxisd(perf.pose(i).linear() * perf.pose(0).linear().transpose()).angle() * 180 / M_PI);
+        tx0 = std::min(tx0, perf.pose(i).translation().x()), tx1 = std::max(tx1, perf.pose(i).translation().x());
+        (void)yaw0, (void)yaw1;
+    }
+    int multi = 0;
+    for (int i = 0; i < perf.size(); ++i) multi = std::max(multi, static_cast<int>((perf.weights(i).array() > 0.5).count()));
+    std::printf("real performance: seed %u, %d frames, identity %d modes, %d of %d shapes driven above 0.01, up to %d "
+                "shapes above 0.5 at once, head rotation up to %.1f deg from frame 0, x range %.1f mm; generated in %.1f s\n",
+                gSeed, perf.size(), ro.identityModes, perf.drivenShapes(), perf.person().numShapes(), multi, rmax,
+                1000 * (tx1 - tx0), genS);
+    if (!gWriteTum.empty()) {
+        perf.writeTum(gWriteTum);
+        std::printf("  wrote TUM folder %s\n", gWriteTum.c_str());
+    }
+    TrackerOptions o = opt;
+    o.reconstruct = true;
+    if (!gRealOnlyExact) {
+        const RealScore still = trackReal(perf, perf.person(), o, true, fs);
+        printReal("still face (true neutral, true pose)", still);
+        const RealScore gen = trackReal(perf, ictRig, o, false, fs);
+        printReal("generic ICT rig (57)", gen);
+    }
+    const RealScore ex = trackReal(perf, perf.person(), o, false, fs);
+    printReal("exact rig (57)", ex);
+    printShapes(perf.person(), ex);
+    if (!gRealOnlyExact) {
+        TrackerOptions o0 = o;
+        o0.sparsity = 0;
+        const RealScore ex0 = trackReal(perf, perf.person(), o0, false, fs);
+        printReal("exact rig, sparsity 0", ex0);
+        printShapes(perf.person(), ex0);
+    }
+    if (!gRealRig.empty()) {
+        const Rig built = readRigFolder(gRealRig);
+        const RealScore b = trackReal(perf, built, o, false, fs);
+        printReal(("rig " + gRealRig).c_str(), b);
+        printShapes(perf.person(), b);
+    }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -269,12 +414,25 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
+        else if (!std::strcmp(argv[i], "--real")) gReal = true;
+        else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
+        else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
+        else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
+        else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
     }
     gOpt = topt;
     const Rig face = builtinFace();
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;
     if (haveIct) ictRig = loadIctRig(ict);
+    if (gReal) {
+        if (!haveIct) {
+            std::printf("real: skipped (no %s)\n", ict.c_str());
+            return 0;
+        }
+        realCase(ictRig, ict, frames == 300 ? 335 : frames, topt);
+        return 0;
+    }
     if (doPipeline) {  // a rig built from rendered captures tracks the true person (full grid, 3 scan frames per view)
         test::PipelineRigOptions po;
         po.columns = 121;
