@@ -8,9 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 
 #include "track_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/error.hpp"
+#include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 
 using namespace wrinkle;
@@ -78,4 +81,75 @@ TEST(TrackerLandmarks, LandmarksRecoverShapesThatDepthBarelySees) {
     none.landmarkNoisePx = -1;
     const auto n = track(rig, none, withLandmarks, "weight, no marks:");
     EXPECT_NEAR(n.all.weightMae, d.all.weightMae, 1e-12);
+}
+
+namespace {
+
+// A "detector" that finds the one bright square in its image and reports 68 points
+// around it (a grid from the square's top-left, 8 px apart), so the landmarker's crop offsets show.
+class SquareDetector : public LandmarkDetector {
+public:
+    int calls = 0;
+    cv::Size lastSize;
+    FaceLandmarks detect(const cv::Mat& image) override {
+        ++calls;
+        lastSize = image.size();
+        FaceLandmarks f;
+        cv::Mat grey;
+        cv::extractChannel(image, grey, 0);
+        cv::Point at;
+        double mx = 0;
+        cv::minMaxLoc(grey, nullptr, &mx, nullptr, &at);
+        if (mx < 128) {
+            f.reason = "no face found";
+            return f;
+        }
+        for (int i = 0; i < kNumFaceLandmarks; ++i) f.points.emplace_back(at.x + 8 * (i % 10), at.y + 8 * (i / 10));
+        return f;
+    }
+};
+
+Frame squareFrame(int x, int y) {
+    Frame f;
+    f.intrinsics = Intrinsics::kinect();
+    f.depth = cv::Mat(480, 640, CV_32F, cv::Scalar(0.7f));
+    f.rgb = cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+    cv::rectangle(f.rgb, cv::Rect(x, y, 20, 20), cv::Scalar(255, 255, 255), cv::FILLED);
+    return f;
+}
+
+}  // namespace
+
+TEST(TrackerLandmarks, RgbLandmarkerTracksTheFaceBoxInFullImageCoordinates) {
+    auto det = std::make_unique<SquareDetector>();
+    SquareDetector* d = det.get();
+    RgbLandmarker lm(std::move(det));
+    Frame f = squareFrame(300, 200);
+    ASSERT_TRUE(lm.annotate(f));
+    EXPECT_EQ(d->lastSize, cv::Size(640, 480));  // first frame: whole image
+    ASSERT_EQ(f.landmarks.size(), 68u);
+    EXPECT_FALSE(f.landmarks[5].allFinite());  // jaw contour left out
+    EXPECT_NEAR(f.landmarks[20].x(), 300.0, 1e-9);
+    EXPECT_NEAR(f.landmarks[20].y(), 216.0, 1e-9);
+    // Next frame: the square moved a little; the detector sees only a crop around the
+    // last box, and the points come back in full-image pixels.
+    Frame g = squareFrame(304, 203);
+    ASSERT_TRUE(lm.annotate(g));
+    EXPECT_LT(d->lastSize.width, 640);
+    EXPECT_NEAR(g.landmarks[20].x(), 304.0, 1e-9);
+    EXPECT_NEAR(g.landmarks[67].x(), 304.0 + 56, 1e-9);
+    EXPECT_NEAR(g.landmarks[67].y(), 203.0 + 48, 1e-9);
+    // The face jumped out of the crop: a full-image search finds it again.
+    Frame h = squareFrame(50, 400);
+    ASSERT_TRUE(lm.annotate(h));
+    EXPECT_NEAR(h.landmarks[30].x(), 50.0, 1e-9);
+    EXPECT_EQ(lm.stats().fullSearches, 2);
+    // No colour image: false with a reason, no landmarks.
+    Frame n = squareFrame(50, 400);
+    n.rgb.release();
+    EXPECT_FALSE(lm.annotate(n));
+    EXPECT_TRUE(n.landmarks.empty());
+    EXPECT_EQ(lm.lastReason(), "no rgb image");
+    EXPECT_EQ(lm.stats().noRgb, 1);
+    EXPECT_THROW(RgbLandmarker(nullptr), InvalidInputError);
 }

@@ -7,7 +7,7 @@
 //
 // Weights: per-shape baselines that never fall to 0 (a few at 0.15-0.25), slow
 // per-shape drift, and scripted FACS-like events with raised-cosine envelopes:
-// smiles (mouthSmile + cheekSquint + eyeSquint + cheekRaiser, asymmetric),
+// smiles (mouthSmile + cheekSquint + eyeSquint + dimples, asymmetric),
 // surprise (browInnerUp + browOuterUp + eyeWide + jawOpen + mouthLowerDown),
 // speech at 3-5 Hz (jawOpen cycles with mouthLowerDown, mouthFunnel /
 // mouthPucker vowels, mouthClose / mouthPress closures, mouthRollLower),
@@ -50,7 +50,7 @@ struct RealPerformanceOptions {
     double fps = 30.0;
     double distance = 0.7;       // m
     int identityModes = 5;       // random ICT identity from this many modes
-    double identityScale = 1.0;  // coefficient scale (uniform in [-scale, scale])
+    double identityScale = 3.0;  // coefficient scale (uniform in [-scale, scale]); 3: the generic rig costs ~6 mm
     bool noise = true;
     double yawRangeDeg = 11.0, pitchRangeDeg = 7.0, rollRangeDeg = 4.0;  // peak-to-peak
     double translationRangeMm = 36.0;                                    // peak-to-peak along x
@@ -237,11 +237,12 @@ private:
         std::vector<std::vector<double>> W(F, std::vector<double>(n, 0.0));
         // Baselines: small everywhere, a few resting tensions 0.15-0.25.
         std::vector<double> base(n);
-        for (int k = 0; k < n; ++k) base[k] = 0.005 + 0.035 * U(rng);
-        for (const char* s : {"browInnerUp_L", "browInnerUp_R", "mouthSmile_L", "eyeSquint_R", "mouthShrugUpper",
-                              "mouthRollLower", "cheekSquint_L"}) {
+        for (int k = 0; k < n; ++k) base[k] = 0.01 + 0.07 * U(rng);
+        for (const char* s : {"browInnerUp_L", "browInnerUp_R", "mouthSmile_L", "eyeSquint_L", "eyeSquint_R",
+                              "mouthShrugUpper", "mouthRollLower", "cheekSquint_L", "mouthPress_L", "browDown_R",
+                              "eyeLookDown_L", "eyeLookDown_R", "mouthClose", "jawOpen"}) {
             const int k = person_.find(s);
-            if (k >= 0) base[k] = 0.15 + 0.1 * U(rng);
+            if (k >= 0) base[k] = 0.15 + 0.12 * U(rng);
         }
         // Slow drift: a smoothed random walk per shape (about +-0.03).
         for (int k = 0; k < n; ++k) {
@@ -271,17 +272,15 @@ private:
                     add(W, "cheekSquint_R", f, 0.7 * en);
                     add(W, "eyeSquint_L", f, 0.6 * en);
                     add(W, "eyeSquint_R", f, 0.55 * en);
-                    add(W, "cheekRaiser_L", f, 0.5 * en);
-                    add(W, "cheekRaiser_R", f, 0.5 * en);
                     add(W, "mouthDimple_L", f, 0.3 * en);
                     add(W, "mouthDimple_R", f, 0.25 * en);
                     add(W, "mouthUpperUp_L", f, 0.2 * en);
                     add(W, "mouthUpperUp_R", f, 0.2 * en);
                     if (e == 5) {
                         const double ph = 0.5 + 0.5 * std::sin(2 * M_PI * 4.5 * f / o_.fps);  // laughing bursts
-                        add(W, "jawOpen", f, en * (0.5 + 0.4 * ph));
-                        add(W, "mouthLowerDown_L", f, en * (0.55 + 0.35 * ph));
-                        add(W, "mouthLowerDown_R", f, en * (0.5 + 0.35 * ph));
+                        add(W, "jawOpen", f, en * (0.65 + 0.3 * ph));
+                        add(W, "mouthLowerDown_L", f, en * (0.6 + 0.35 * ph));
+                        add(W, "mouthLowerDown_R", f, en * (0.55 + 0.35 * ph));
                         add(W, "mouthStretch_L", f, 0.3 * en);
                         add(W, "mouthStretch_R", f, 0.3 * en);
                     }
@@ -326,9 +325,9 @@ private:
                     add(W, "browOuterUp_R", f, 0.8 * en);
                     add(W, "eyeWide_L", f, 0.95 * en);
                     add(W, "eyeWide_R", f, 0.9 * en);
-                    add(W, "jawOpen", f, 0.9 * en);
-                    add(W, "mouthLowerDown_L", f, 0.75 * en);
-                    add(W, "mouthLowerDown_R", f, 0.7 * en);
+                    add(W, "jawOpen", f, 0.95 * en);
+                    add(W, "mouthLowerDown_L", f, 0.85 * en);
+                    add(W, "mouthLowerDown_R", f, 0.8 * en);
                     add(W, "mouthFunnel", f, 0.3 * en);
                 }
                 t += a + h + r + jitter(0.1, 0.3);
@@ -399,6 +398,12 @@ private:
             }
             winked = winked || wink;
             tb += jitter(1.5, 4.0);
+        }
+        // ARKit has no pupil or cheek-raiser shapes: those ICT shapes stay at 0 (53 driven).
+        for (const char* s : {"PupilDilate_L", "PupilDilate_R", "cheekRaiser_L", "cheekRaiser_R"}) {
+            const int k = person_.find(s);
+            if (k >= 0)
+                for (int f = 0; f < F; ++f) W[f][k] = 0;
         }
         weights_.resize(F);
         for (int f = 0; f < F; ++f) {

@@ -28,6 +28,8 @@
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 
 using namespace wrinkle;
@@ -244,12 +246,13 @@ struct RealScore {
     double weightMae = 0, vertexMm = 0, worstMm = 0, rotationDeg = 0, centreMm = 0, msPerFrame = 0;
     double mouthOpenMm = 0, restMm = 0;
     int frames = 0, flagged = 0, mouthOpenFrames = 0;
-    Eigen::VectorXd shapeMae;  // per person shape
+    Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
 };
 
-bool gReal = false, gRealOnlyExact = false;
+bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
 std::string gWriteTum, gRealRig;
 int gRealModes = 5;
+double gIdentityScale = 3.0;
 
 RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
                     const std::vector<Frame>& frames) {
@@ -260,6 +263,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
     const double s = tracker.metresPerUnit();
     RealScore sc;
     sc.shapeMae = Eigen::VectorXd::Zero(person.numShapes());
+    sc.shapeBias = sc.shapeMae;
     const int jaw = person.find("jawOpen");
     for (int i = 0; i < perf.size(); ++i) {
         TrackResult r;
@@ -281,6 +285,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         const Eigen::VectorXd e = (w - perf.weights(i)).cwiseAbs();
         sc.weightMae += e.mean();
         sc.shapeMae += e;
+        sc.shapeBias += w - perf.weights(i);
         const Eigen::MatrixX3d Pt = perf.cameraVertices(i);
         double sum = 0;
         Eigen::Vector3d ce = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
@@ -301,6 +306,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
     const double k = 1.0 / std::max(1, sc.frames);
     sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k;
     sc.shapeMae *= k;
+    sc.shapeBias *= k;
     sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
     sc.restMm /= std::max(1, sc.frames - sc.mouthOpenFrames);
     return sc;
@@ -319,7 +325,7 @@ void printShapes(const Rig& person, const RealScore& s) {
                           "eyeWide_R", "eyeBlink_L", "eyeBlink_R", "eyeSquint_L", "browInnerUp_L", "browOuterUp_L",
                           "mouthSmile_L", "cheekSquint_L"}) {
         const int k = person.find(n);
-        if (k >= 0) std::printf(" %s %.3f", n, s.shapeMae[k]);
+        if (k >= 0) std::printf(" %s %.3f (%+.3f)", n, s.shapeMae[k], s.shapeBias[k]);
     }
     std::printf("\n");
 }
@@ -330,6 +336,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     ro.seed = gSeed;
     ro.noise = gNoise;
     ro.identityModes = gRealModes;
+    ro.identityScale = gIdentityScale;
     const auto tg = std::chrono::steady_clock::now();
     const bench::RealPerformance perf(ictRig, ictDir, ro);
     std::vector<Frame> fs;
@@ -341,6 +348,9 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         tx0 = std::min(tx0, perf.pose(i).translation().x()), tx1 = std::max(tx1, perf.pose(i).translation().x());
         (void)yaw0, (void)yaw1;
     }
+    double meanW = 0;
+    for (int i = 0; i < perf.size(); ++i) meanW += perf.weights(i).mean() / perf.size();
+    std::printf("  mean true weight %.3f\n", meanW);
     int multi = 0;
     for (int i = 0; i < perf.size(); ++i) multi = std::max(multi, static_cast<int>((perf.weights(i).array() > 0.5).count()));
     std::printf("real performance: seed %u, %d frames, identity %d modes, %d of %d shapes driven above 0.01, up to %d "
@@ -368,6 +378,30 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         const RealScore ex0 = trackReal(perf, perf.person(), o0, false, fs);
         printReal("exact rig, sparsity 0", ex0);
         printShapes(perf.person(), ex0);
+    }
+    if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
+        RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>());
+        std::vector<Frame> fl = fs;
+        double errPx = 0;
+        int errN = 0;
+        const Intrinsics& K = fl[0].intrinsics;
+        for (int i = 0; i < perf.size(); ++i) {
+            if (!lm.annotate(fl[i])) continue;
+            const Eigen::MatrixX3d P = perf.cameraVertices(i);
+            for (int l = 17; l < 68; ++l)
+                errPx += (K.project(P.row(perf.person().landmarkVertices[l]).transpose()) - fl[i].landmarks[l]).norm(), ++errN;
+        }
+        std::printf("  dlib: %s; mean error vs the true landmark vertices (17-67) %.2f px\n", lm.stats().report().c_str(),
+                    errPx / std::max(1, errN));
+        TrackerOptions ol = o;
+        if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.05;
+        const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
+        printReal("exact rig + dlib landmarks", exl);
+        printShapes(perf.person(), exl);
+        if (!gRealOnlyExact) {
+            const RealScore genl = trackReal(perf, ictRig, ol, false, fl);
+            printReal("generic ICT rig + dlib landmarks", genl);
+        }
     }
     if (!gRealRig.empty()) {
         const Rig built = readRigFolder(gRealRig);
@@ -407,6 +441,17 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--rel-smoothness") && i + 1 < argc) topt.relativeSmoothness = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--rel-reg") && i + 1 < argc) topt.relativeRegularization = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--rel-sparsity") && i + 1 < argc) topt.relativeSparsity = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--motion-samples") && i + 1 < argc) topt.motionSampleFraction = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--motion-threshold") && i + 1 < argc) topt.motionThreshold = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) topt.samples = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--outlier") && i + 1 < argc) topt.outlierSigmas = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--max-corr") && i + 1 < argc) topt.maxCorrespondenceDistance = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--upper") && i + 1 < argc) topt.upperBound = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--contour") && i + 1 < argc) topt.contourWeight = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--contour-gate") && i + 1 < argc) topt.contourGatePx = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--accuracy-only")) doSpeed = false;
@@ -415,10 +460,12 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
         else if (!std::strcmp(argv[i], "--real")) gReal = true;
+        else if (!std::strcmp(argv[i], "--rgb-landmarks")) gRgbLandmarks = true;
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
         else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);
     }
     gOpt = topt;
     const Rig face = builtinFace();

@@ -22,11 +22,15 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 
 namespace {
 
 using namespace wrinkle;
+
+// Landmark term weight with --landmarks dlib and no --landmark-weight (track_bench --real --rgb-landmarks).
+constexpr double kRgbLandmarkWeight = 0.05;
 
 // "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
 Rig loadRig(const std::string& spec) {
@@ -45,7 +49,7 @@ Rig loadRig(const std::string& spec) {
 }
 
 struct RunArgs {
-    std::string rig = "builtin", source, out;
+    std::string rig = "builtin", source, out, landmarks = "off";
     bool obj = false, preview = false, gltf = true, noFilter = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
@@ -54,6 +58,16 @@ struct RunArgs {
     double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
            landmarkWeight = 0.0;
 };
+
+// --landmarks dlib[:MODEL]: the RGB landmark detector (track/rgb_landmarks.hpp), or null for "off".
+std::unique_ptr<RgbLandmarker> makeLandmarker(const std::string& spec) {
+    if (spec == "off") return nullptr;
+    if (spec != "dlib" && spec.rfind("dlib:", 0) != 0)
+        throw InvalidInputError("--landmarks: '" + spec + "' is not off, dlib or dlib:MODEL");
+    DlibLandmarkOptions o;
+    if (spec.size() > 5) o.modelPath = spec.substr(5);
+    return std::make_unique<RgbLandmarker>(std::make_unique<DlibLandmarkDetector>(o));
+}
 
 std::string csvHeader(const Rig& rig) {
     std::string h = "frame,timestamp,tx,ty,tz,qw,qx,qy,qz";
@@ -91,7 +105,8 @@ int runCommand(const RunArgs& a) {
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
-    opt.landmarkWeight = a.landmarkWeight;
+    auto landmarker = makeLandmarker(a.landmarks);
+    opt.landmarkWeight = a.landmarkWeight > 0 ? a.landmarkWeight : landmarker ? kRgbLandmarkWeight : 0.0;
     opt.poseFilter.enabled = !a.noFilter;
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
@@ -113,7 +128,13 @@ int runCommand(const RunArgs& a) {
     std::cout << "face-track: tracking " << source->describe() << " (Ctrl-C stops and keeps the frames tracked)"
               << std::endl;
     Frame f;
+    bool toldNoRgb = false;
     while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
+        if (landmarker && !landmarker->annotate(f) && f.ok() && f.rgb.empty() && !toldNoRgb) {
+            std::cout << "face-track: frame " << f.index << " has no RGB image: 2D landmarks off while there is none"
+                      << std::endl;
+            toldNoRgb = true;
+        }
         const TrackResult r = tracker.track(f);
         ++frames;
         if (!r.tracked) ++flagged;
@@ -163,7 +184,8 @@ int runCommand(const RunArgs& a) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged
               << " flagged, tracker " << (frames ? sum.total / frames : 0.0) << " ms/frame, " << frames / std::max(1e-9, wall)
-              << " fps overall; source: " << source->stats().report() << gltfNote << "\nwrote " << a.out
+              << " fps overall; source: " << source->stats().report() << gltfNote
+              << (landmarker ? "; " + landmarker->stats().report() : std::string()) << "\nwrote " << a.out
               << "/tracking.csv\n";
     return cli::interrupted() ? kExitInterrupted : kExitOk;
 }
@@ -198,6 +220,10 @@ int main(int argc, char** argv) {
         run->add_option("--sparsity", a.sparsity, "L1 prior on the weights (mm^2)")->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
                         "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks)");
+        run->add_option("--landmarks", a.landmarks,
+                        "2D landmarks from each RGB frame in the weight and pose fit: off, dlib or dlib:MODEL "
+                        "(68-point shape predictor on a tracked face box; off for frames without RGB)")
+            ->capture_default_str();
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)

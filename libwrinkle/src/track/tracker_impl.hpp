@@ -1,0 +1,86 @@
+// Private to the tracker (tracker.cpp, weight_fit.cpp, sample_set.cpp): the
+// sampled rig vertices and the per-stream state behind Tracker's pimpl.
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "wrinkle/track/tracker.hpp"
+
+namespace wrinkle {
+namespace track_detail {
+
+using Clock = std::chrono::steady_clock;
+inline double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// Vertices sampled for a stage: neutral positions (metres), normals, packed deltas (metres per unit weight).
+struct SampleSet {
+    std::vector<int> index;
+    Eigen::VectorXf neutral;  // 3S
+    RowMatrixXf deltas;       // 3S x n
+    std::vector<Eigen::Vector3f> normals;
+    std::vector<Eigen::Vector3f> positions;  // scratch: current expression
+
+    void build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::vector<int> idx, double s);
+    void update(const Eigen::VectorXd& alpha);
+};
+
+/// `count` of `all` at random (sorted), or all of them when there are no more.
+std::vector<int> subsample(std::vector<int> all, int count, unsigned seed);
+
+/// Vertices of the mesh's boundary loops except the longest (a face-area mesh's eye
+/// and mouth openings), sorted; empty when the mesh has fewer than two loops.
+std::vector<int> innerBoundaryVertices(const FaceMesh& mesh);
+
+/// `count` vertices: ceil(fraction * count / n) per shape at random among those it
+/// moves by >= threshold * its largest motion, the rest uniformly (TrackerOptions::motionSampleFraction).
+std::vector<int> motionSubsample(const Rig& rig, int count, double fraction, double threshold, unsigned seed);
+
+}  // namespace track_detail
+
+struct Tracker::Impl {
+    using SampleSet = track_detail::SampleSet;
+    Rig rig;
+    TrackerOptions opt;
+    double s = 0.001;  // metres per rig unit
+    int n = 0;
+    SampleSet fit, rigid, contour;  // contour: the openings' boundary vertices (contour_term.cpp)
+    cv::Mat contourDistance;        // this frame: px to the nearest hole / depth-step edge (work region)
+    Eigen::VectorXf fullNeutral;  // 3V, rig units
+    Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
+    // State.
+    TemporalDepthFilter smoother;
+    PoseFilter poseFilter;
+    Intrinsics K;
+    bool haveK = false, tracking = false, haveVelocity = false;
+    Pose lastRaw = Pose::Identity(), prevRaw = Pose::Identity(), lastPose = Pose::Identity();
+    Eigen::VectorXd alpha;
+    Eigen::VectorXd alphaFrame;  // weights at the start of the frame (temporal term)
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the neutral's fit samples, metres, rig frame
+
+    Impl(const Rig& r, const TrackerOptions& o) : rig(r), opt(o), smoother(o.smoothing), poseFilter(o.poseFilter) {}
+
+    /// The face's projected bounding box (+ margin) at `pose`, or empty.
+    cv::Rect projectedBox(const Pose& pose, const Intrinsics& k);
+    static Intrinsics cropped(const Intrinsics& k, const cv::Rect& roi);
+    /// Weight fit (and joint pose step when solvePose), weight_fit.cpp.
+    void fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& pose, const Frame& frame, const cv::Rect& roi,
+                    TrackResult& r, int iterations, bool solvePose);
+    /// 2D landmark rows added to the normal equations, weight_fit.cpp.
+    void addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect& roi, int P, Eigen::MatrixXd& G,
+                      Eigen::VectorXd& h);
+    /// Edge distance image of the work region for addContour(), contour_term.cpp.
+    void prepareContour(const cv::Mat& depth);
+    /// Opening-contour rows added to the normal equations, contour_term.cpp.
+    void addContour(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, int P, Eigen::MatrixXd& G,
+                    Eigen::VectorXd& h, TrackResult& r);
+    /// Face crop + ICP from the initial orientation.
+    bool initialize(const cv::Mat& depth, TrackResult& r, Pose& pose, cv::Rect& roi);
+};
+
+}  // namespace wrinkle

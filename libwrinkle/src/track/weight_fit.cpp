@@ -1,0 +1,191 @@
+// The tracker's weight fit (paper 4.1, Eq. 2): projective point-to-plane
+// correspondences, optional 2D landmarks, temporal / ridge / L1 priors, NNLS on
+// the weights, jointly with a Gauss-Newton pose step (tracker_impl.hpp).
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "detail/projective_match.hpp"
+#include "tracker_impl.hpp"
+#include "wrinkle/track/nnls.hpp"
+
+namespace wrinkle {
+
+using track_detail::Clock;
+using track_detail::msSince;
+using track_detail::RowMatrixXf;
+
+// Weight fit by NNLS on projective point-to-plane correspondences (+ landmarks),
+// jointly with a pose update when `solvePose` (then `pose` is refined in place).
+//
+// Joint solve: one Gauss-Newton step of min ||J_a (alpha - alpha0) + J_p xi + r0||^2
+// (+ landmarks, temporal and ridge terms) over the 6 pose increments xi
+// (rotation vector, translation, camera frame) and the weights. The pose block
+// is eliminated by its Schur complement, NNLS solves the reduced n x n problem
+// with the bounds, and xi follows by back substitution. Measured on the
+// built-in face (whose jaw / mouth sideways shapes are 91 % explained by a
+// rigid motion, track_bench --diagnose): alternating ICP (weights fixed) and
+// NNLS (pose fixed) stalls along these coupled directions, 0.57 deg mean
+// rotation error even without noise; the joint step does not.
+void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& pose, const Frame& frame, const cv::Rect& roi,
+                                  TrackResult& r, int iterations, bool solvePose) {
+    const Eigen::VectorXd& prev = alphaFrame;
+    const detail::FastIntrinsics fk(k);
+    const float gate2 = static_cast<float>(opt.maxCorrespondenceDistance * opt.maxCorrespondenceDistance);
+    const int S = static_cast<int>(fit.index.size());
+    const int P = solvePose ? 6 : 0, D = P + n;
+    RowMatrixXf J(S, D);  // [pose | weights], mm per (rad, m | unit weight)
+    Eigen::VectorXf r0(S);
+    std::vector<float> absr;
+    NnlsOptions no;
+    no.upperBound = opt.upperBound;
+    if (opt.contourWeight > 0 && !contour.index.empty()) prepareContour(depth);
+    for (int it = 0; it < iterations; ++it) {
+        auto t0 = Clock::now();
+        const Eigen::Matrix3f R = pose.linear().cast<float>();
+        const Eigen::Matrix3f Rt = R.transpose();
+        const Eigen::Vector3f t = pose.translation().cast<float>();
+        fit.update(alpha);
+        int C = 0;
+        for (int j = 0; j < S; ++j) {
+            const Eigen::Vector3f p = R * fit.positions[j] + t;
+            Eigen::Vector3f q, m;
+            if (!detail::projectiveMatch(depth, fk, p, gate2, 0.02f, q, m)) continue;
+            if ((R * fit.normals[j]).dot(m) < 0.5f) continue;
+            const Eigen::Vector3f mr = Rt * m * 1000.0f;  // mm per metre of model displacement
+            if (P) {
+                J.row(C).head<3>() = 1000.0f * p.cross(m).transpose();
+                J.row(C).segment<3>(3) = 1000.0f * m.transpose();
+            }
+            J.row(C).tail(n) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
+                               mr.z() * fit.deltas.row(3 * j + 2);
+            r0[C] = 1000.0f * m.dot(p - q);
+            ++C;
+        }
+        // Robust gate on the residuals (MAD), floor 1.5 mm.
+        float thr = 1e9f;
+        if (C >= 8 && opt.outlierSigmas > 0) {
+            absr.assign(C, 0);
+            for (int c = 0; c < C; ++c) absr[c] = std::abs(r0[c]);
+            std::nth_element(absr.begin(), absr.begin() + C / 2, absr.end());
+            thr = std::max(1.5f, static_cast<float>(opt.outlierSigmas * 1.4826) * absr[C / 2]);
+        }
+        int kept = 0;
+        double sse = 0;
+        for (int c = 0; c < C; ++c) {
+            if (std::abs(r0[c]) > thr) continue;
+            if (kept != c) J.row(kept) = J.row(c), r0[kept] = r0[c];
+            sse += static_cast<double>(r0[kept]) * r0[kept];
+            ++kept;
+        }
+        r.fitCorrespondences = kept;
+        r.fitRmse = kept > 0 ? std::sqrt(sse / kept) / 1000.0 : 0.0;
+        if (kept < D + 10) {
+            r.timings.correspondences += msSince(t0);
+            break;
+        }
+        // Normal equations of [xi; alpha] with right side J^T (J_a alpha0 - r0).
+        const auto Jk = J.topRows(kept);
+        Eigen::VectorXf x0 = Eigen::VectorXf::Zero(D);
+        x0.tail(n) = alpha.cast<float>();
+        Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(D, D);
+        Gf.selfadjointView<Eigen::Lower>().rankUpdate(Jk.transpose());
+        Eigen::MatrixXd G = Gf.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>() / kept;
+        Eigen::VectorXd h = (Jk.transpose() * (Jk * x0 - r0.head(kept))).cast<double>() / kept;
+        if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
+            frame.landmarks.size() == rig.landmarkVertices.size())
+            addLandmarks(frame, pose, roi, P, G, h);
+        if (opt.contourWeight > 0 && !contour.index.empty()) addContour(depth, k, pose, P, G, h, r);
+        r.timings.correspondences += msSince(t0);
+        t0 = Clock::now();
+        // Priors. Absolute ones (mm^2) compare with the mean squared residual over all
+        // samples; per-shape relative ones scale with the shape's own data energy
+        // e_i = G_ii (mean squared depth motion of a unit weight), so a shape that
+        // moves few samples (lids, lips) is not held down more than a large one.
+        const Eigen::VectorXd energy = G.diagonal().tail(n).cwiseMax(1e-6);
+        const Eigen::VectorXd lt = opt.smoothness + opt.relativeSmoothness * energy.array();
+        G.bottomRightCorner(n, n).diagonal() += lt + (opt.regularization + opt.relativeRegularization * energy.array()).matrix();
+        h.tail(n) += lt.cwiseProduct(prev);
+        // L1 on alpha >= 0 is linear: lambda_1 * sum(alpha). Reweighted (Candes, Wakin,
+        // Boyd 2008) by the last frame's weight, so shapes in use are biased less.
+        if (opt.sparsity > 0 || opt.relativeSparsity > 0) {
+            const double eps = opt.sparsityReweight;
+            for (int i = 0; i < n; ++i) {
+                const double l1 = opt.sparsity + opt.relativeSparsity * energy[i];
+                h[P + i] -= eps > 0 ? l1 * eps / (eps + std::max(0.0, prev[i])) : l1;
+            }
+        }
+        Eigen::MatrixXd Gr = G.bottomRightCorner(n, n);
+        Eigen::VectorXd hr = h.tail(n);
+        Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt;
+        if (P) {
+            Eigen::Matrix<double, 6, 6> Gpp = G.topLeftCorner<6, 6>();
+            Gpp.diagonal().array() += 1e-9 * std::max(1.0, Gpp.diagonal().maxCoeff());
+            ldlt.compute(Gpp);
+            const Eigen::Matrix<double, 6, Eigen::Dynamic> X = ldlt.solve(G.topRightCorner(6, n));
+            Gr.noalias() -= G.bottomLeftCorner(n, 6) * X;
+            Gr = 0.5 * (Gr + Gr.transpose()).eval();
+            hr.noalias() -= X.transpose() * h.head<6>();
+        }
+        const NnlsResult sol = solveNnlsGram(Gr, hr, no, alpha);
+        r.nnlsSolves += sol.iterations;
+        if (sol.x.allFinite()) alpha = sol.x;
+        if (P) {
+            const Eigen::Matrix<double, 6, 1> xi =
+                ldlt.solve(Eigen::Matrix<double, 6, 1>(h.head<6>() - G.topRightCorner(6, n) * alpha));
+            const double angle = xi.head<3>().norm();
+            // A step larger than any plausible correction is a bad linearization: keep the pose.
+            if (xi.allFinite() && angle < 5.0 * M_PI / 180.0 && xi.tail<3>().norm() < 0.02) {
+                Pose delta = Pose::Identity();
+                if (angle > 0) delta.linear() = Eigen::AngleAxisd(angle, xi.head<3>() / angle).toRotationMatrix();
+                delta.translation() = xi.tail<3>();
+                pose = delta * pose;
+            }
+        }
+        r.timings.nnls += msSince(t0);
+    }
+}
+
+// 2D landmark term, linearized at the current weights: pixels, full-image coordinates.
+// With P = 6 the first 6 columns are the pose increments (rotation vector,
+// translation) of the joint solve.
+void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect&, int P, Eigen::MatrixXd& G,
+                  Eigen::VectorXd& h) {
+    const Intrinsics& k = frame.intrinsics;
+    const Eigen::Matrix3d R = pose.linear();
+    const int L = static_cast<int>(rig.landmarkVertices.size());
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * L, P + n);
+    Eigen::VectorXd b(2 * L);
+    int rows = 0;
+    for (int l = 0; l < L; ++l) {
+        const Eigen::Vector2d& obs = frame.landmarks[l];
+        if (!obs.allFinite()) continue;
+        const int v = rig.landmarkVertices[l];
+        Eigen::Vector3d x = rig.neutral.vertices.row(v).transpose();
+        for (int i = 0; i < n; ++i) x += alpha[i] * rig.deltas[i].row(v).transpose();
+        const Eigen::Vector3d p = pose * (s * x);
+        if (!(p.z() > 0)) continue;
+        Eigen::Matrix<double, 2, 3> Jp;
+        Jp << k.fx / p.z(), 0, -k.fx * p.x() / (p.z() * p.z()), 0, k.fy / p.z(), -k.fy * p.y() / (p.z() * p.z());
+        Eigen::Matrix<double, 3, Eigen::Dynamic> Bv(3, n);
+        for (int i = 0; i < n; ++i) Bv.col(i) = s * (R * rig.deltas[i].row(v).transpose());
+        const Eigen::Matrix<double, 2, Eigen::Dynamic> Jl = Jp * Bv;
+        const Eigen::Vector2d res = k.project(p) - obs;
+        A.block(rows, P, 2, n) = Jl;
+        if (P) {  // p + w x p + v: d p / d w = -[p]x, d p / d v = I
+            Eigen::Matrix3d px;
+            px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+            A.block<2, 3>(rows, 0) = -Jp * px;
+            A.block<2, 3>(rows, 3) = Jp;
+        }
+        b.segment(rows, 2) = Jl * alpha - res;
+        rows += 2;
+    }
+    if (rows == 0) return;
+    const double w = opt.landmarkWeight / (rows / 2);
+    G += w * A.topRows(rows).transpose() * A.topRows(rows);
+    h += w * A.topRows(rows).transpose() * b.head(rows);
+}
+
+}  // namespace wrinkle
