@@ -25,7 +25,10 @@
 #include "real_performance.hpp"
 #include "track_pipeline_case.hpp"
 #include "track_sequence.hpp"
+#include "wrinkle/blendshape/rig_builder.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/rig_template.hpp"
+#include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
 #include "wrinkle/detect/landmarks.hpp"
@@ -249,9 +252,11 @@ struct RealScore {
     Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
 };
 
+bool gConditioning = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
 std::string gWriteTum, gRealRig;
 int gRealModes = 5;
+int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
 double gIdentityScale = 3.0;
 
 RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
@@ -327,6 +332,12 @@ void printShapes(const Rig& person, const RealScore& s) {
         const int k = person.find(n);
         if (k >= 0) std::printf(" %s %.3f (%+.3f)", n, s.shapeMae[k], s.shapeBias[k]);
     }
+    std::vector<int> order(person.numShapes());
+    for (int k = 0; k < person.numShapes(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return s.shapeMae[a] > s.shapeMae[b]; });
+    std::printf("\n     largest:");
+    for (int j = 0; j < 10 && j < person.numShapes(); ++j)
+        std::printf(" %s %.3f (%+.3f)", person.names[order[j]].c_str(), s.shapeMae[order[j]], s.shapeBias[order[j]]);
     std::printf("\n");
 }
 
@@ -382,17 +393,30 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
         RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>());
         std::vector<Frame> fl = fs;
-        double errPx = 0;
-        int errN = 0;
+        double errPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
+        Eigen::Vector2d groupBias[5];
+        for (auto& g : groupBias) g.setZero();
+        int errN = 0, groupN[5] = {0, 0, 0, 0, 0};
+        auto groupOf = [](int l) { return l < 27 ? 0 : l < 36 ? 1 : l < 48 ? 2 : l < 60 ? 3 : 4; };
         const Intrinsics& K = fl[0].intrinsics;
         for (int i = 0; i < perf.size(); ++i) {
             if (!lm.annotate(fl[i])) continue;
             const Eigen::MatrixX3d P = perf.cameraVertices(i);
             for (int l = 17; l < 68; ++l)
-                errPx += (K.project(P.row(perf.person().landmarkVertices[l]).transpose()) - fl[i].landmarks[l]).norm(), ++errN;
+            {
+                const Eigen::Vector2d e = fl[i].landmarks[l] - K.project(P.row(perf.person().landmarkVertices[l]).transpose());
+                errPx += e.norm(), ++errN;
+                groupErr[groupOf(l)] += e.norm(), groupBias[groupOf(l)] += e, ++groupN[groupOf(l)];
+            }
         }
         std::printf("  dlib: %s; mean error vs the true landmark vertices (17-67) %.2f px\n", lm.stats().report().c_str(),
                     errPx / std::max(1, errN));
+        const char* gname[5] = {"brows", "nose", "eyes", "outer lips", "inner lips"};
+        std::printf("     by group (mean |e| px, mean e):");
+        for (int g = 0; g < 5; ++g)
+            std::printf(" %s %.2f (%+.1f %+.1f)", gname[g], groupErr[g] / std::max(1, groupN[g]),
+                        groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
+        std::printf("\n");
         TrackerOptions ol = o;
         if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.05;
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
@@ -402,6 +426,35 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
             const RealScore genl = trackReal(perf, ictRig, ol, false, fl);
             printReal("generic ICT rig + dlib landmarks", genl);
         }
+    }
+    if (gRealPipeline > 0) {  // scan sets of the person -> buildRig (template ICT) -> tracking
+        std::vector<std::string> ex = {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthLowerDown_L", "mouthLowerDown_R",
+                                       "eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeWide_R", "browInnerUp_L",
+                                       "browInnerUp_R", "browOuterUp_L", "browOuterUp_R", "browDown_L", "browDown_R",
+                                       "mouthFunnel", "mouthPucker", "cheekSquint_L", "cheekSquint_R", "mouthClose"};
+        if (gRealPipeline > static_cast<int>(ex.size())) {
+            ex.clear();
+            for (const auto& nm : perf.person().names)
+                if (nm.rfind("PupilDilate", 0) != 0 && nm.rfind("cheekRaiser", 0) != 0) ex.push_back(nm);
+        } else {
+            ex.resize(gRealPipeline);
+        }
+        const auto tb = std::chrono::steady_clock::now();
+        const std::string dir = (std::filesystem::temp_directory_path() / ("track_bench_scans_" + std::to_string(gSeed))).string();
+        std::filesystem::remove_all(dir);
+        std::vector<std::string> scans = ex;
+        scans.insert(scans.begin(), "neutral");
+        writeScanSet(dir, perf.person(), scans, ScanSetOptions{}, CaptureOptions{}, gSeed);
+        const RigBuildResult built = buildRig(loadRigTemplate(ictDir), dir);
+        std::filesystem::remove_all(dir);
+        const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+        std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT) in %.0f s: %s\n", ex.size(), bs,
+                    built.report().c_str());
+        const RealScore b = trackReal(perf, built.rig, o, false, fs);
+        char label[64];
+        std::snprintf(label, sizeof label, "built rig (%d expressions)", built.rig.numShapes());
+        printReal(label, b);
+        printShapes(perf.person(), b);
     }
     if (!gRealRig.empty()) {
         const Rig built = readRigFolder(gRealRig);
@@ -441,29 +494,26 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--rel-smoothness") && i + 1 < argc) topt.relativeSmoothness = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--rel-reg") && i + 1 < argc) topt.relativeRegularization = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--rel-sparsity") && i + 1 < argc) topt.relativeSparsity = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--motion-samples") && i + 1 < argc) topt.motionSampleFraction = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--motion-threshold") && i + 1 < argc) topt.motionThreshold = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--landmark-bias") && i + 1 < argc) topt.landmarkBiasFrames = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--sparsity-cap") && i + 1 < argc) topt.sparsityCap = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) topt.samples = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--outlier") && i + 1 < argc) topt.outlierSigmas = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--max-corr") && i + 1 < argc) topt.maxCorrespondenceDistance = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--upper") && i + 1 < argc) topt.upperBound = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--contour") && i + 1 < argc) topt.contourWeight = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--contour-gate") && i + 1 < argc) topt.contourGatePx = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--accuracy-only")) doSpeed = false;
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
+        else if (!std::strcmp(argv[i], "--conditioning")) gConditioning = true;
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
         else if (!std::strcmp(argv[i], "--real")) gReal = true;
         else if (!std::strcmp(argv[i], "--rgb-landmarks")) gRgbLandmarks = true;
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
+        else if (!std::strcmp(argv[i], "--real-pipeline") && i + 1 < argc) gRealPipeline = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);
     }
@@ -472,6 +522,10 @@ int main(int argc, char** argv) {
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;
     if (haveIct) ictRig = loadIctRig(ict);
+    if (gConditioning && haveIct) {
+        conditioning(ictRig, "ICT-FaceKit (57)");
+        return 0;
+    }
     if (gReal) {
         if (!haveIct) {
             std::printf("real: skipped (no %s)\n", ict.c_str());

@@ -117,10 +117,9 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
         rig.neutral.hasNormals() ? rig.neutral.normals : computeVertexNormals(rig.neutral.vertices, rig.neutral.triangles);
     std::vector<int> all(rig.numVertices());
     std::iota(all.begin(), all.end(), 0);
-    m.fit.build(rig, normals, track_detail::motionSubsample(rig, o.samples, o.motionSampleFraction, o.motionThreshold, 1), m.s);
+    m.fit.build(rig, normals, subsample(all, o.samples, 1), m.s);
     for (size_t j = 0; j < m.fit.index.size(); ++j) m.centre += m.fit.neutral.segment<3>(3 * j).cast<double>();
     m.centre /= static_cast<double>(std::max<size_t>(1, m.fit.index.size()));
-    m.contour.build(rig, normals, track_detail::innerBoundaryVertices(rig.neutral), m.s);
     std::vector<int> rigid = rig.rigidVertices;
     if (o.rigidIcpOnly && static_cast<int>(rigid.size()) >= 50)
         m.rigid.build(rig, normals, subsample(rigid, o.rigidSamples, 2), m.s);
@@ -148,6 +147,8 @@ void Tracker::reset() {
     m.smoother.reset();
     m.poseFilter.reset();
     m.alpha.setZero();
+    m.landmarkBias.clear();
+    m.landmarkBiasCount = 0;
 }
 
 TrackResult Tracker::track(const Frame& frame) {
@@ -263,6 +264,7 @@ TrackResult Tracker::track(const Frame& frame) {
     m.lastRaw = pose;
     m.tracking = true;
     m.lastPose = m.poseFilter.filter(pose, frame.timestamp);
+    if (m.opt.landmarkWeight > 0) m.updateLandmarkBias(frame, pose);
     return finish(true);
 }
 

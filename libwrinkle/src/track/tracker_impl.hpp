@@ -33,14 +33,6 @@ struct SampleSet {
 /// `count` of `all` at random (sorted), or all of them when there are no more.
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed);
 
-/// Vertices of the mesh's boundary loops except the longest (a face-area mesh's eye
-/// and mouth openings), sorted; empty when the mesh has fewer than two loops.
-std::vector<int> innerBoundaryVertices(const FaceMesh& mesh);
-
-/// `count` vertices: ceil(fraction * count / n) per shape at random among those it
-/// moves by >= threshold * its largest motion, the rest uniformly (TrackerOptions::motionSampleFraction).
-std::vector<int> motionSubsample(const Rig& rig, int count, double fraction, double threshold, unsigned seed);
-
 }  // namespace track_detail
 
 struct Tracker::Impl {
@@ -49,8 +41,7 @@ struct Tracker::Impl {
     TrackerOptions opt;
     double s = 0.001;  // metres per rig unit
     int n = 0;
-    SampleSet fit, rigid, contour;  // contour: the openings' boundary vertices (contour_term.cpp)
-    cv::Mat contourDistance;        // this frame: px to the nearest hole / depth-step edge (work region)
+    SampleSet fit, rigid;
     Eigen::VectorXf fullNeutral;  // 3V, rig units
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
     // State.
@@ -61,6 +52,8 @@ struct Tracker::Impl {
     Pose lastRaw = Pose::Identity(), prevRaw = Pose::Identity(), lastPose = Pose::Identity();
     Eigen::VectorXd alpha;
     Eigen::VectorXd alphaFrame;  // weights at the start of the frame (temporal term)
+    std::vector<Eigen::Vector2d> landmarkBias;  // px: detector minus rig landmark, per landmark (landmarkBiasFrames)
+    int landmarkBiasCount = 0;
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the neutral's fit samples, metres, rig frame
 
     Impl(const Rig& r, const TrackerOptions& o) : rig(r), opt(o), smoother(o.smoothing), poseFilter(o.poseFilter) {}
@@ -74,11 +67,8 @@ struct Tracker::Impl {
     /// 2D landmark rows added to the normal equations, weight_fit.cpp.
     void addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect& roi, int P, Eigen::MatrixXd& G,
                       Eigen::VectorXd& h);
-    /// Edge distance image of the work region for addContour(), contour_term.cpp.
-    void prepareContour(const cv::Mat& depth);
-    /// Opening-contour rows added to the normal equations, contour_term.cpp.
-    void addContour(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, int P, Eigen::MatrixXd& G,
-                    Eigen::VectorXd& h, TrackResult& r);
+    /// After a tracked frame: the running per-landmark offset, weight_fit.cpp.
+    void updateLandmarkBias(const Frame& frame, const Pose& pose);
     /// Face crop + ICP from the initial orientation.
     bool initialize(const cv::Mat& depth, TrackResult& r, Pose& pose, cv::Rect& roi);
 };

@@ -40,7 +40,6 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
     std::vector<float> absr;
     NnlsOptions no;
     no.upperBound = opt.upperBound;
-    if (opt.contourWeight > 0 && !contour.index.empty()) prepareContour(depth);
     for (int it = 0; it < iterations; ++it) {
         auto t0 = Clock::now();
         const Eigen::Matrix3f R = pose.linear().cast<float>();
@@ -96,23 +95,20 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
             frame.landmarks.size() == rig.landmarkVertices.size())
             addLandmarks(frame, pose, roi, P, G, h);
-        if (opt.contourWeight > 0 && !contour.index.empty()) addContour(depth, k, pose, P, G, h, r);
         r.timings.correspondences += msSince(t0);
         t0 = Clock::now();
-        // Priors. Absolute ones (mm^2) compare with the mean squared residual over all
-        // samples; per-shape relative ones scale with the shape's own data energy
-        // e_i = G_ii (mean squared depth motion of a unit weight), so a shape that
-        // moves few samples (lids, lips) is not held down more than a large one.
-        const Eigen::VectorXd energy = G.diagonal().tail(n).cwiseMax(1e-6);
-        const Eigen::VectorXd lt = opt.smoothness + opt.relativeSmoothness * energy.array();
-        G.bottomRightCorner(n, n).diagonal() += lt + (opt.regularization + opt.relativeRegularization * energy.array()).matrix();
-        h.tail(n) += lt.cwiseProduct(prev);
+        G.bottomRightCorner(n, n).diagonal().array() += opt.smoothness + opt.regularization;
+        h.tail(n) += opt.smoothness * prev;
         // L1 on alpha >= 0 is linear: lambda_1 * sum(alpha). Reweighted (Candes, Wakin,
         // Boyd 2008) by the last frame's weight, so shapes in use are biased less.
-        if (opt.sparsity > 0 || opt.relativeSparsity > 0) {
+        // Capped per shape by sparsityCap * e_i, e_i = G_ii (the shape's mean squared
+        // depth motion per unit weight): a weight threshold of at most sparsityCap, so
+        // that a shape moving few samples (lids, lips) is not switched off outright.
+        if (opt.sparsity > 0) {
             const double eps = opt.sparsityReweight;
             for (int i = 0; i < n; ++i) {
-                const double l1 = opt.sparsity + opt.relativeSparsity * energy[i];
+                double l1 = opt.sparsity;
+                if (opt.sparsityCap > 0) l1 = std::min(l1, opt.sparsityCap * G(P + i, P + i));
                 h[P + i] -= eps > 0 ? l1 * eps / (eps + std::max(0.0, prev[i])) : l1;
             }
         }
@@ -159,7 +155,8 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
     Eigen::VectorXd b(2 * L);
     int rows = 0;
     for (int l = 0; l < L; ++l) {
-        const Eigen::Vector2d& obs = frame.landmarks[l];
+        Eigen::Vector2d obs = frame.landmarks[l];
+        if (static_cast<int>(landmarkBias.size()) == L && landmarkBiasCount > 0) obs -= landmarkBias[l];
         if (!obs.allFinite()) continue;
         const int v = rig.landmarkVertices[l];
         Eigen::Vector3d x = rig.neutral.vertices.row(v).transpose();
@@ -186,6 +183,27 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
     const double w = opt.landmarkWeight / (rows / 2);
     G += w * A.topRows(rows).transpose() * A.topRows(rows);
     h += w * A.topRows(rows).transpose() * b.head(rows);
+}
+
+void Tracker::Impl::updateLandmarkBias(const Frame& frame, const Pose& pose) {
+    const int L = static_cast<int>(rig.landmarkVertices.size());
+    if (opt.landmarkBiasFrames <= 0 || L == 0 || static_cast<int>(frame.landmarks.size()) != L) return;
+    if (static_cast<int>(landmarkBias.size()) != L) landmarkBias.assign(L, Eigen::Vector2d::Zero()), landmarkBiasCount = 0;
+    // Running mean over the first landmarkBiasFrames frames, then an exponential
+    // average with the same horizon.
+    const double rate = 1.0 / std::min(landmarkBiasCount + 1, opt.landmarkBiasFrames);
+    const Intrinsics& k = frame.intrinsics;
+    for (int l = 0; l < L; ++l) {
+        if (!frame.landmarks[l].allFinite()) continue;
+        const int v = rig.landmarkVertices[l];
+        Eigen::Vector3d x = rig.neutral.vertices.row(v).transpose();
+        for (int i = 0; i < n; ++i)
+            if (alpha[i] != 0) x += alpha[i] * rig.deltas[i].row(v).transpose();
+        const Eigen::Vector3d p = pose * (s * x);
+        if (!(p.z() > 0)) continue;
+        landmarkBias[l] += rate * ((frame.landmarks[l] - k.project(p)) - landmarkBias[l]);
+    }
+    ++landmarkBiasCount;
 }
 
 }  // namespace wrinkle

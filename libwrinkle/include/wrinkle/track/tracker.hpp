@@ -52,11 +52,6 @@ struct TrackerOptions {
     }();                               ///< ICP used for (re-)initialization
     PoseFilterOptions poseFilter;      ///< one-euro filter of the output pose
     int samples = 1500;                ///< rig vertices sampled for the weight fit
-    /// Fraction of `samples` drawn shape by shape among the vertices each shape
-    /// moves most (|B_i(v)| >= motionThreshold * max_v |B_i(v)|), the rest uniformly:
-    /// small shapes (lids, lips) get correspondences a uniform draw would leave out.
-    double motionSampleFraction = 0.0;
-    double motionThreshold = 0.3;      ///< see motionSampleFraction
     int rigidSamples = 700;            ///< vertices used by ICP (of the rigid set when rigidIcpOnly, else of the fit samples)
     /// true: ICP uses only the rig's rigid vertices (all samples when it has < 50).
     /// false (default): ICP uses the fit samples in the current expression (last
@@ -87,25 +82,23 @@ struct TrackerOptions {
     /// at once (track_bench --pipeline, 8 of 8) it biases weights down, 0.077 ->
     /// 0.084 with the true rig (plain L1 0.01: 0.090).
     double sparsity = 0.02;
-    /// Per-shape relative priors (unitless): added to the absolute ones above after
-    /// scaling by the shape's data energy e_i (the diagonal of the point-to-plane
-    /// Gram, mm^2 per unit weight^2, this frame), so that lambda * e_i acts on a lid
-    /// or lip shape as on a jaw shape: relativeSmoothness ||alpha - alpha_prev||^2,
-    /// relativeRegularization ||alpha||^2, relativeSparsity sum(alpha) (a weight
-    /// threshold, reweighted like sparsity).
-    double relativeSmoothness = 0.0, relativeRegularization = 0.0, relativeSparsity = 0.0;
+    /// > 0: shape i's L1 weight is at most sparsityCap * e_i, e_i = the diagonal of the
+    /// point-to-plane Gram (mm^2 per unit weight^2, this frame): a weight threshold
+    /// of at most sparsityCap. Without it the L1 switches off shapes that move few
+    /// samples: ICT eyeWide (0.27 mm rms normal motion per unit) needs a weight
+    /// above ~0.3 to overcome sparsity 0.02, mouthLowerDown (0.32 mm) the same.
+    double sparsityCap = 0.0;
     double sparsityReweight = 0.1;     ///< > 0: shape i's L1 weight is sparsity * e / (e + alpha_prev_i), e = this (0 = plain L1)
     double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
-    /// > 0: opening-contour term, per contour vertex px^2 vs the mean point term. The
-    /// rig's inner boundary loops (eye and mouth openings of a face-area mesh such as
-    /// ICT-FaceKit) are pulled in the image onto the nearest edge of a depth hole or
-    /// depth step within contourGatePx: lid and lip shapes move the skin along the
-    /// surface (mouthLowerDown, eyeWide) where point-to-plane depth barely sees them,
-    /// but they move the openings' edges in the image. No effect on a rig without
-    /// openings or where the depth has no edge there (a closed mouth, eyes with depth).
-    double contourWeight = 0.0;
-    double contourGatePx = 6.0;        ///< contour vertices farther than this from an edge are ignored
-    double contourDepthStep = 0.015;   ///< m; a depth step larger than this is an edge
+    /// > 0: the landmark term subtracts a per-landmark pixel offset, the mean of
+    /// (detected - rig landmark projected) after each tracked frame over this many
+    /// frames (running, then exponential). A detector's points and a rig's landmark
+    /// vertices rarely mean the same skin point: dlib on rendered ICT faces sits 3.6 px
+    /// above the eye landmark vertices, 1.9 px above the brows (track_bench --real
+    /// --rgb-landmarks), which pulled the lids open. Measured there (exact rig, --sparsity 0,
+    /// landmark weight 0.05): 0 frames 0.98 mm mean vertex error, worst frame 1.83 mm;
+    /// 30 frames 0.78 / 1.60 mm; 100 frames 0.80 / 1.61 mm. 0 = raw detections.
+    int landmarkBiasFrames = 30;
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
     bool predictMotion = true;         ///< constant-velocity prediction of the ICP start
@@ -139,7 +132,6 @@ struct TrackResult {
     double fitRmse = 0.0;         ///< m, point-to-plane residual of the weight fit (inliers)
     int fitCorrespondences = 0;
     int nnlsSolves = 0;
-    int contourPoints = 0;        ///< opening-contour vertices used in the last fit round (contourWeight > 0)
     Eigen::MatrixX3d vertices;    ///< E = N + sum alpha_i B_i (rig units, rig frame) when options.reconstruct
     std::string report() const;   ///< one line
 };
