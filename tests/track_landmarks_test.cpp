@@ -153,3 +153,35 @@ TEST(TrackerLandmarks, RgbLandmarkerTracksTheFaceBoxInFullImageCoordinates) {
     EXPECT_EQ(lm.stats().noRgb, 1);
     EXPECT_THROW(RgbLandmarker(nullptr), InvalidInputError);
 }
+
+TEST(TrackerLandmarks, DetectorOffsetIsLearnedOnline) {
+    // A detector whose eye and brow points sit 4 px above the rig's landmark vertices
+    // (dlib on ICT renders: 3.6 px): raw, the landmark term pulls the lid and brow
+    // shapes; with the running per-landmark offset (landmarkBiasFrames) it does not.
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 60;
+    po.fastTurnDeg = 0;
+    po.shapes = {rig.find("grin"), rig.find("eyeBlinkLeft"), rig.find("browRaiser")};
+    po.landmarkNoisePx = 1.0;
+    auto run = [&](int biasFrames) {
+        test::Performance perf(rig, po);
+        TrackerOptions to;
+        to.landmarkWeight = 0.1;
+        to.landmarkBiasFrames = biasFrames;
+        Tracker tracker(rig, to);
+        test::TrackScore s;
+        for (int i = 0; i < perf.size(); ++i) {
+            Frame f = perf.frame(i);
+            for (int l = 17; l < 48 && l < static_cast<int>(f.landmarks.size()); ++l) f.landmarks[l].y() -= 4.0;
+            s.add(perf, i, tracker.track(f), i >= 20);
+        }
+        s.finish();
+        return s;
+    };
+    const auto raw = run(0), learned = run(30);
+    std::printf("offset landmarks: raw weight MAE %.4f, vertex %.3f mm; learned offset %.4f, %.3f mm\n", raw.weightMae,
+                raw.vertexMm, learned.weightMae, learned.vertexMm);
+    EXPECT_LT(learned.weightMae, 0.8 * raw.weightMae);
+    EXPECT_LT(learned.vertexMm, raw.vertexMm);
+}

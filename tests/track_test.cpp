@@ -191,3 +191,33 @@ TEST(Tracker, RecoversAfterTwoSecondsOfCorruptFrames) {
     EXPECT_LT(after.rotationDeg, 2.0);
     EXPECT_LT(after.weightMae, 0.12);
 }
+
+TEST(Tracker, SparsityCapFreesShapesThatMoveFewSamples) {
+    // eyeBlinkLeft moves the lid 4 mm but only 0.11 mm rms along the normals: the
+    // default L1 (0.02 mm^2) holds it down while the shapes around it co-activate;
+    // capped at a weight threshold of 0.02 it is tracked more closely.
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 40;
+    po.fastTurnDeg = 0;
+    po.noise = false;
+    po.shapes = {rig.find("eyeBlinkLeft"), rig.find("smile"), rig.find("browRaiser")};
+    ASSERT_GE(po.shapes[0], 0);
+    auto blinkError = [&](const TrackerOptions& to) {
+        test::Performance perf(rig, po);
+        Tracker tracker(rig, to);
+        double e = 0;
+        for (int i = 0; i < perf.size(); ++i) {
+            const TrackResult r = tracker.track(perf.frame(i));
+            if (i >= 5) e += std::abs(r.weights[po.shapes[0]] - perf.weights(i)[po.shapes[0]]);
+        }
+        return e / (perf.size() - 5);
+    };
+    TrackerOptions plain, capped;
+    capped.sparsityCap = 0.02;
+    const double ep = blinkError(plain), ec = blinkError(capped);
+    std::printf("eyeBlinkLeft weight error: L1 %.4f, capped L1 %.4f\n", ep, ec);
+    // Measured 0.097 -> 0.088 (no L1 at all: 0.077); the ridge and temporal terms hold
+    // the rest. On ICT lids and lips the gain is larger (track_bench --real).
+    EXPECT_LT(ec, 0.95 * ep);
+}

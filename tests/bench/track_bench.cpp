@@ -3,6 +3,7 @@
 // blendshapes, one thread. Not run by ctest.
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
+//               [--identity-scale X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
@@ -254,7 +255,7 @@ struct RealScore {
 
 bool gConditioning = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
-std::string gWriteTum, gRealRig;
+std::string gWriteTum, gRealRig, gSaveRig;
 int gRealModes = 5;
 int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
 double gIdentityScale = 3.0;
@@ -450,6 +451,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
         std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT) in %.0f s: %s\n", ex.size(), bs,
                     built.report().c_str());
+        if (!gSaveRig.empty()) writeRigFolder(gSaveRig, built.rig, built.info), std::printf("  wrote %s\n", gSaveRig.c_str());
         const RealScore b = trackReal(perf, built.rig, o, false, fs);
         char label[64];
         std::snprintf(label, sizeof label, "built rig (%d expressions)", built.rig.numShapes());
@@ -513,6 +515,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
+        else if (!std::strcmp(argv[i], "--save-rig") && i + 1 < argc) gSaveRig = argv[++i];
         else if (!std::strcmp(argv[i], "--real-pipeline") && i + 1 < argc) gRealPipeline = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);

@@ -31,6 +31,7 @@ using namespace wrinkle;
 
 // Landmark term weight with --landmarks dlib and no --landmark-weight (track_bench --real --rgb-landmarks).
 constexpr double kRgbLandmarkWeight = 0.05;
+constexpr int kRgbLandmarkBiasFrames = 30;  // TrackerOptions::landmarkBiasFrames with --landmarks dlib
 
 // "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
 Rig loadRig(const std::string& spec) {
@@ -56,7 +57,7 @@ struct RunArgs {
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
         jointIterations = TrackerOptions{}.jointIterations, samples = TrackerOptions{}.samples;
     double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
-           landmarkWeight = 0.0;
+           sparsityCap = TrackerOptions{}.sparsityCap, landmarkWeight = 0.0;
 };
 
 // --landmarks dlib[:MODEL]: the RGB landmark detector (track/rgb_landmarks.hpp), or null for "off".
@@ -102,11 +103,14 @@ int runCommand(const RunArgs& a) {
     opt.fitIterations = a.fitIterations;
     opt.jointIterations = a.jointIterations;
     opt.sparsity = a.sparsity;
+    opt.sparsityCap = a.sparsityCap;
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
     auto landmarker = makeLandmarker(a.landmarks);
     opt.landmarkWeight = a.landmarkWeight > 0 ? a.landmarkWeight : landmarker ? kRgbLandmarkWeight : 0.0;
+    // dlib's points and a rig's landmark vertices are not the same skin points: learn the offset.
+    if (landmarker) opt.landmarkBiasFrames = kRgbLandmarkBiasFrames;
     opt.poseFilter.enabled = !a.noFilter;
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
@@ -218,8 +222,12 @@ int main(int argc, char** argv) {
         run->add_option("--upper-bound", a.upperBound, "weights <= this (0 = unbounded)")->capture_default_str();
         run->add_option("--smoothness", a.smoothness, "temporal weight smoothness (mm^2)")->capture_default_str();
         run->add_option("--sparsity", a.sparsity, "L1 prior on the weights (mm^2)")->capture_default_str();
+        run->add_option("--sparsity-cap", a.sparsityCap,
+                        "cap of each shape's L1 prior as a weight threshold (0 = none; frees lid and lip shapes)")
+            ->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
-                        "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks)");
+                        "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks; "
+                        "0 with --landmarks dlib = 0.05)");
         run->add_option("--landmarks", a.landmarks,
                         "2D landmarks from each RGB frame in the weight and pose fit: off, dlib or dlib:MODEL "
                         "(68-point shape predictor on a tracked face box; off for frames without RGB)")

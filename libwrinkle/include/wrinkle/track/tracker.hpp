@@ -97,8 +97,11 @@ struct TrackerOptions {
     /// above the eye landmark vertices, 1.9 px above the brows (track_bench --real
     /// --rgb-landmarks), which pulled the lids open. Measured there (exact rig, --sparsity 0,
     /// landmark weight 0.05): 0 frames 0.98 mm mean vertex error, worst frame 1.83 mm;
-    /// 30 frames 0.78 / 1.60 mm; 100 frames 0.80 / 1.61 mm. 0 = raw detections.
-    int landmarkBiasFrames = 30;
+    /// 30 frames 0.78 / 1.60 mm; 100 frames 0.80 / 1.61 mm. The price: the offset also
+    /// absorbs the tracker's own early errors, so with exact landmarks (no definition
+    /// offset; tests/track_landmarks_test.cpp) the moving shapes' weight error rises
+    /// 0.096 -> 0.177. 0 (default) = raw detections; face-track run --landmarks dlib uses 30.
+    int landmarkBiasFrames = 0;
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
     bool predictMotion = true;         ///< constant-velocity prediction of the ICP start
