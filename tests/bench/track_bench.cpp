@@ -105,6 +105,7 @@ void accuracy(const Rig& rig, const std::string& label, int frames, const Tracke
 void speed(const Rig& rig, const std::string& label, int frames) {
     test::PerformanceOptions po;
     po.frames = frames;
+    po.landmarkNoisePx = gLandmarkNoise;  // --landmarks PX: frames carry 68 landmarks (the landmark term's cost)
     test::Performance perf(rig, po);
     std::vector<Frame> fs;
     for (int i = 0; i < frames; ++i) fs.push_back(perf.frame(i));
@@ -253,7 +254,7 @@ struct RealScore {
     Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
 };
 
-bool gConditioning = false;
+bool gConditioning = false, gLandmarkBiasSet = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
 std::string gWriteTum, gRealRig, gSaveRig;
 int gRealModes = 5;
@@ -391,9 +392,11 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         printReal("exact rig, sparsity 0", ex0);
         printShapes(perf.person(), ex0);
     }
+    std::vector<Frame> fl;  // frames with dlib landmarks (--rgb-landmarks)
+    TrackerOptions ol = o;
     if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
         RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>());
-        std::vector<Frame> fl = fs;
+        fl = fs;
         double errPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
         Eigen::Vector2d groupBias[5];
         for (auto& g : groupBias) g.setZero();
@@ -418,8 +421,10 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
             std::printf(" %s %.2f (%+.1f %+.1f)", gname[g], groupErr[g] / std::max(1, groupN[g]),
                         groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
         std::printf("\n");
-        TrackerOptions ol = o;
-        if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.05;
+        // As face-track run --landmarks dlib: weight 0.02, learned offset over 30 frames, Huber 3 px.
+        if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.02;
+        if (!gLandmarkBiasSet) ol.landmarkBiasFrames = 30;
+        if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = 3.0;
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
         printReal("exact rig + dlib landmarks", exl);
         printShapes(perf.person(), exl);
@@ -463,6 +468,11 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         const RealScore b = trackReal(perf, built, o, false, fs);
         printReal(("rig " + gRealRig).c_str(), b);
         printShapes(perf.person(), b);
+        if (!fl.empty()) {
+            const RealScore bl = trackReal(perf, built, ol, false, fl);
+            printReal(("rig " + gRealRig + " + dlib landmarks").c_str(), bl);
+            printShapes(perf.person(), bl);
+        }
     }
 }
 }  // namespace
@@ -496,7 +506,9 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--landmark-bias") && i + 1 < argc) topt.landmarkBiasFrames = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--landmark-bias") && i + 1 < argc)
+            topt.landmarkBiasFrames = std::atoi(argv[++i]), gLandmarkBiasSet = true;
+        if (!std::strcmp(argv[i], "--landmark-huber") && i + 1 < argc) topt.landmarkHuberPx = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--sparsity-cap") && i + 1 < argc) topt.sparsityCap = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) topt.samples = std::atoi(argv[++i]);
         if (!std::strcmp(argv[i], "--outlier") && i + 1 < argc) topt.outlierSigmas = std::atof(argv[++i]);

@@ -30,7 +30,8 @@ namespace {
 using namespace wrinkle;
 
 // Landmark term weight with --landmarks dlib and no --landmark-weight (track_bench --real --rgb-landmarks).
-constexpr double kRgbLandmarkWeight = 0.05;
+constexpr double kRgbLandmarkWeight = 0.02;
+constexpr double kRgbLandmarkHuberPx = 3.0;  // TrackerOptions::landmarkHuberPx with --landmarks dlib
 constexpr int kRgbLandmarkBiasFrames = 30;  // TrackerOptions::landmarkBiasFrames with --landmarks dlib
 
 // "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
@@ -110,7 +111,7 @@ int runCommand(const RunArgs& a) {
     auto landmarker = makeLandmarker(a.landmarks);
     opt.landmarkWeight = a.landmarkWeight > 0 ? a.landmarkWeight : landmarker ? kRgbLandmarkWeight : 0.0;
     // dlib's points and a rig's landmark vertices are not the same skin points: learn the offset.
-    if (landmarker) opt.landmarkBiasFrames = kRgbLandmarkBiasFrames;
+    if (landmarker) opt.landmarkBiasFrames = kRgbLandmarkBiasFrames, opt.landmarkHuberPx = kRgbLandmarkHuberPx;
     opt.poseFilter.enabled = !a.noFilter;
     opt.reconstruct = a.obj || a.preview;
     Tracker tracker(rig, opt);
@@ -227,7 +228,7 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
                         "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks; "
-                        "0 with --landmarks dlib = 0.05)");
+                        "0 with --landmarks dlib = 0.02)");
         run->add_option("--landmarks", a.landmarks,
                         "2D landmarks from each RGB frame in the weight and pose fit: off, dlib or dlib:MODEL "
                         "(68-point shape predictor on a tracked face box; off for frames without RGB)")

@@ -177,6 +177,14 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
             A.block<2, 3>(rows, 3) = Jp;
         }
         b.segment(rows, 2) = Jl * alpha - res;
+        // Huber: a landmark farther than landmarkHuberPx counts linearly (a detector's
+        // stray point, e.g. dlib's lip contour on a wide-open mouth).
+        const double rn = res.norm();
+        if (opt.landmarkHuberPx > 0 && rn > opt.landmarkHuberPx) {
+            const double hw = std::sqrt(opt.landmarkHuberPx / rn);
+            A.middleRows(rows, 2) *= hw;
+            b.segment(rows, 2) *= hw;
+        }
         rows += 2;
     }
     if (rows == 0) return;

@@ -102,6 +102,11 @@ struct TrackerOptions {
     /// offset; tests/track_landmarks_test.cpp) the moving shapes' weight error rises
     /// 0.096 -> 0.177. 0 (default) = raw detections; face-track run --landmarks dlib uses 30.
     int landmarkBiasFrames = 0;
+    /// > 0: landmark residuals beyond this many pixels are down-weighted (Huber).
+    /// dlib's lip points on some faces stray 6-7 px (track_bench --real --seed 11);
+    /// measured there with weight 0.02 and a learned offset: 3 px takes the mean
+    /// vertex error 1.22 -> 1.00 mm. face-track run --landmarks dlib uses 3.
+    double landmarkHuberPx = 0.0;
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
     bool predictMotion = true;         ///< constant-velocity prediction of the ICP start
