@@ -465,6 +465,29 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     }
     if (!gRealRig.empty()) {
         const Rig built = readRigFolder(gRealRig);
+        if (built.numVertices() == perf.person().numVertices()) {  // the build's own geometry error, rig frame
+            const double mm = 10.0 * (built.neutral.vertices - perf.person().neutral.vertices).rowwise().norm().mean();
+            double ex = 0;
+            int cnt = 0;
+            for (int k = 0; k < built.numShapes(); ++k) {
+                const int j = perf.person().find(built.names[k]);
+                if (j < 0) continue;
+                ex += 10.0 * (built.deltas[k] - perf.person().deltas[j]).rowwise().norm().mean(), ++cnt;
+            }
+            std::printf("  built rig vs the person's (same topology, rig frame): neutral %.2f mm mean vertex distance, "
+                        "expression deltas %.2f mm (mean over %d shapes)\n", mm, ex / std::max(1, cnt), cnt);
+        }
+        {  // the floor for a rig with these shapes: the person's exact rig cut to the same names
+            Rig cut = perf.person();
+            cut.names.clear();
+            cut.deltas.clear();
+            for (const auto& nm : built.names)
+                if (perf.person().find(nm) >= 0)
+                    cut.names.push_back(nm), cut.deltas.push_back(perf.person().deltas[perf.person().find(nm)]);
+            const RealScore c = trackReal(perf, cut, o, false, fs);
+            printReal("exact rig cut to the built rig's shapes", c);
+            if (!fl.empty()) printReal("  ... + dlib landmarks", trackReal(perf, cut, ol, false, fl));
+        }
         const RealScore b = trackReal(perf, built, o, false, fs);
         printReal(("rig " + gRealRig).c_str(), b);
         printShapes(perf.person(), b);
