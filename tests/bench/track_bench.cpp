@@ -2,9 +2,13 @@
 // (ground truth known) and per-stage speed at 640x480 with rigs of 20 and 57
 // blendshapes, one thread. Not run by ctest.
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
+//   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
+//               [--identity-scale X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
+// --real: an independent co-activated performance (real_performance.hpp) of a random
+// ICT identity, tracked with the generic ICT rig and the person's exact rig.
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 #include <opencv2/core.hpp>
 
@@ -19,10 +23,17 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "real_performance.hpp"
 #include "track_pipeline_case.hpp"
 #include "track_sequence.hpp"
+#include "wrinkle/blendshape/rig_builder.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/rig_template.hpp"
+#include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 
 using namespace wrinkle;
@@ -94,6 +105,7 @@ void accuracy(const Rig& rig, const std::string& label, int frames, const Tracke
 void speed(const Rig& rig, const std::string& label, int frames) {
     test::PerformanceOptions po;
     po.frames = frames;
+    po.landmarkNoisePx = gLandmarkNoise;  // --landmarks PX: frames carry 68 landmarks (the landmark term's cost)
     test::Performance perf(rig, po);
     std::vector<Frame> fs;
     for (int i = 0; i < frames; ++i) fs.push_back(perf.frame(i));
@@ -231,6 +243,261 @@ void diagnose(const Rig& rig, const std::string& label, int frames, const Tracke
                             : "");
 }
 
+
+// --real: the independent co-activated performance (real_performance.hpp) tracked
+// with the generic ICT rig, the person's exact rig (default options and
+// --sparsity 0), and a still face (true neutral at the true pose) as a floor.
+struct RealScore {
+    double weightMae = 0, vertexMm = 0, worstMm = 0, rotationDeg = 0, centreMm = 0, msPerFrame = 0;
+    double mouthOpenMm = 0, restMm = 0;
+    int frames = 0, flagged = 0, mouthOpenFrames = 0;
+    Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
+};
+
+bool gConditioning = false, gLandmarkBiasSet = false;
+bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
+std::string gWriteTum, gRealRig, gSaveRig;
+int gRealModes = 5;
+int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
+double gIdentityScale = 3.0;
+
+RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
+                    const std::vector<Frame>& frames) {
+    const Rig& person = perf.person();
+    std::vector<int> map(rig.numShapes());
+    for (int i = 0; i < rig.numShapes(); ++i) map[i] = person.find(rig.names[i]);
+    Tracker tracker(rig, opt);
+    const double s = tracker.metresPerUnit();
+    RealScore sc;
+    sc.shapeMae = Eigen::VectorXd::Zero(person.numShapes());
+    sc.shapeBias = sc.shapeMae;
+    const int jaw = person.find("jawOpen");
+    for (int i = 0; i < perf.size(); ++i) {
+        TrackResult r;
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(person.numShapes());
+        Eigen::MatrixX3d Ee;
+        Pose pose;
+        if (still) {
+            Ee = person.neutral.vertices;
+            pose = perf.pose(i);
+        } else {
+            r = tracker.track(frames[i]);
+            sc.flagged += r.tracked ? 0 : 1;
+            sc.msPerFrame += r.timings.total;
+            for (int k = 0; k < rig.numShapes(); ++k)
+                if (map[k] >= 0) w[map[k]] = r.weights[k];
+            Ee = r.vertices;
+            pose = r.pose;
+        }
+        const Eigen::VectorXd e = (w - perf.weights(i)).cwiseAbs();
+        sc.weightMae += e.mean();
+        sc.shapeMae += e;
+        sc.shapeBias += w - perf.weights(i);
+        const Eigen::MatrixX3d Pt = perf.cameraVertices(i);
+        double sum = 0;
+        Eigen::Vector3d ce = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
+        for (int v = 0; v < Pt.rows(); ++v) {
+            const Eigen::Vector3d pe = pose * (s * Ee.row(v).transpose());
+            sum += (pe - Pt.row(v).transpose()).norm();
+            ce += pe, ct += Pt.row(v).transpose();
+        }
+        const double mm = 1000 * sum / Pt.rows();
+        sc.vertexMm += mm;
+        sc.worstMm = std::max(sc.worstMm, mm);
+        sc.centreMm += 1000 * (ce - ct).norm() / Pt.rows();
+        sc.rotationDeg += Eigen::AngleAxisd(pose.linear() * perf.pose(i).linear().transpose()).angle() * 180 / M_PI;
+        if (jaw >= 0 && perf.weights(i)[jaw] > 0.4) sc.mouthOpenMm += mm, ++sc.mouthOpenFrames;
+        else sc.restMm += mm;
+        ++sc.frames;
+    }
+    const double k = 1.0 / std::max(1, sc.frames);
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k;
+    sc.shapeMae *= k;
+    sc.shapeBias *= k;
+    sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
+    sc.restMm /= std::max(1, sc.frames - sc.mouthOpenFrames);
+    return sc;
+}
+
+void printReal(const char* label, const RealScore& s) {
+    std::printf("real %-34s weight MAE %.3f, vertex %.2f mm (worst frame %.2f; mouth open %.2f over %d frames, rest "
+                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame\n",
+                label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
+                s.centreMm, s.flagged, s.msPerFrame);
+}
+
+void printShapes(const Rig& person, const RealScore& s) {
+    std::printf("     per-shape weight MAE:");
+    for (const char* n : {"jawOpen", "mouthLowerDown_L", "mouthLowerDown_R", "mouthFunnel", "mouthClose", "eyeWide_L",
+                          "eyeWide_R", "eyeBlink_L", "eyeBlink_R", "eyeSquint_L", "browInnerUp_L", "browOuterUp_L",
+                          "mouthSmile_L", "cheekSquint_L"}) {
+        const int k = person.find(n);
+        if (k >= 0) std::printf(" %s %.3f (%+.3f)", n, s.shapeMae[k], s.shapeBias[k]);
+    }
+    std::vector<int> order(person.numShapes());
+    for (int k = 0; k < person.numShapes(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return s.shapeMae[a] > s.shapeMae[b]; });
+    std::printf("\n     largest:");
+    for (int j = 0; j < 10 && j < person.numShapes(); ++j)
+        std::printf(" %s %.3f (%+.3f)", person.names[order[j]].c_str(), s.shapeMae[order[j]], s.shapeBias[order[j]]);
+    std::printf("\n");
+}
+
+void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const TrackerOptions& opt) {
+    bench::RealPerformanceOptions ro;
+    ro.frames = frames;
+    ro.seed = gSeed;
+    ro.noise = gNoise;
+    ro.identityModes = gRealModes;
+    ro.identityScale = gIdentityScale;
+    const auto tg = std::chrono::steady_clock::now();
+    const bench::RealPerformance perf(ictRig, ictDir, ro);
+    std::vector<Frame> fs;
+    for (int i = 0; i < perf.size(); ++i) fs.push_back(perf.frame(i));
+    const double genS = std::chrono::duration<double>(std::chrono::steady_clock::now() - tg).count();
+    double yaw0 = 1e9, yaw1 = -1e9, tx0 = 1e9, tx1 = -1e9, rmax = 0;
+    for (int i = 0; i < perf.size(); ++i) {
+        rmax = std::max(rmax, Eigen::AngleAxisd(perf.pose(i).linear() * perf.pose(0).linear().transpose()).angle() * 180 / M_PI);
+        tx0 = std::min(tx0, perf.pose(i).translation().x()), tx1 = std::max(tx1, perf.pose(i).translation().x());
+        (void)yaw0, (void)yaw1;
+    }
+    double meanW = 0;
+    for (int i = 0; i < perf.size(); ++i) meanW += perf.weights(i).mean() / perf.size();
+    std::printf("  mean true weight %.3f\n", meanW);
+    int multi = 0;
+    for (int i = 0; i < perf.size(); ++i) multi = std::max(multi, static_cast<int>((perf.weights(i).array() > 0.5).count()));
+    std::printf("real performance: seed %u, %d frames, identity %d modes, %d of %d shapes driven above 0.01, up to %d "
+                "shapes above 0.5 at once, head rotation up to %.1f deg from frame 0, x range %.1f mm; generated in %.1f s\n",
+                gSeed, perf.size(), ro.identityModes, perf.drivenShapes(), perf.person().numShapes(), multi, rmax,
+                1000 * (tx1 - tx0), genS);
+    if (!gWriteTum.empty()) {
+        perf.writeTum(gWriteTum);
+        std::printf("  wrote TUM folder %s\n", gWriteTum.c_str());
+    }
+    TrackerOptions o = opt;
+    o.reconstruct = true;
+    if (!gRealOnlyExact) {
+        const RealScore still = trackReal(perf, perf.person(), o, true, fs);
+        printReal("still face (true neutral, true pose)", still);
+        const RealScore gen = trackReal(perf, ictRig, o, false, fs);
+        printReal("generic ICT rig (57)", gen);
+    }
+    const RealScore ex = trackReal(perf, perf.person(), o, false, fs);
+    printReal("exact rig (57)", ex);
+    printShapes(perf.person(), ex);
+    if (!gRealOnlyExact) {
+        TrackerOptions o0 = o;
+        o0.sparsity = 0;
+        const RealScore ex0 = trackReal(perf, perf.person(), o0, false, fs);
+        printReal("exact rig, sparsity 0", ex0);
+        printShapes(perf.person(), ex0);
+    }
+    std::vector<Frame> fl;  // frames with dlib landmarks (--rgb-landmarks)
+    TrackerOptions ol = o;
+    if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
+        RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>());
+        fl = fs;
+        double errPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
+        Eigen::Vector2d groupBias[5];
+        for (auto& g : groupBias) g.setZero();
+        int errN = 0, groupN[5] = {0, 0, 0, 0, 0};
+        auto groupOf = [](int l) { return l < 27 ? 0 : l < 36 ? 1 : l < 48 ? 2 : l < 60 ? 3 : 4; };
+        const Intrinsics& K = fl[0].intrinsics;
+        for (int i = 0; i < perf.size(); ++i) {
+            if (!lm.annotate(fl[i])) continue;
+            const Eigen::MatrixX3d P = perf.cameraVertices(i);
+            for (int l = 17; l < 68; ++l)
+            {
+                const Eigen::Vector2d e = fl[i].landmarks[l] - K.project(P.row(perf.person().landmarkVertices[l]).transpose());
+                errPx += e.norm(), ++errN;
+                groupErr[groupOf(l)] += e.norm(), groupBias[groupOf(l)] += e, ++groupN[groupOf(l)];
+            }
+        }
+        std::printf("  dlib: %s; mean error vs the true landmark vertices (17-67) %.2f px\n", lm.stats().report().c_str(),
+                    errPx / std::max(1, errN));
+        const char* gname[5] = {"brows", "nose", "eyes", "outer lips", "inner lips"};
+        std::printf("     by group (mean |e| px, mean e):");
+        for (int g = 0; g < 5; ++g)
+            std::printf(" %s %.2f (%+.1f %+.1f)", gname[g], groupErr[g] / std::max(1, groupN[g]),
+                        groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
+        std::printf("\n");
+        // As face-track run --landmarks dlib: weight 0.02, learned offset over 30 frames, Huber 3 px.
+        if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.02;
+        if (!gLandmarkBiasSet) ol.landmarkBiasFrames = 30;
+        if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = 3.0;
+        const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
+        printReal("exact rig + dlib landmarks", exl);
+        printShapes(perf.person(), exl);
+        if (!gRealOnlyExact) {
+            const RealScore genl = trackReal(perf, ictRig, ol, false, fl);
+            printReal("generic ICT rig + dlib landmarks", genl);
+        }
+    }
+    if (gRealPipeline > 0) {  // scan sets of the person -> buildRig (template ICT) -> tracking
+        std::vector<std::string> ex = {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthLowerDown_L", "mouthLowerDown_R",
+                                       "eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeWide_R", "browInnerUp_L",
+                                       "browInnerUp_R", "browOuterUp_L", "browOuterUp_R", "browDown_L", "browDown_R",
+                                       "mouthFunnel", "mouthPucker", "cheekSquint_L", "cheekSquint_R", "mouthClose"};
+        if (gRealPipeline > static_cast<int>(ex.size())) {
+            ex.clear();
+            for (const auto& nm : perf.person().names)
+                if (nm.rfind("PupilDilate", 0) != 0 && nm.rfind("cheekRaiser", 0) != 0) ex.push_back(nm);
+        } else {
+            ex.resize(gRealPipeline);
+        }
+        const auto tb = std::chrono::steady_clock::now();
+        const std::string dir = (std::filesystem::temp_directory_path() / ("track_bench_scans_" + std::to_string(gSeed))).string();
+        std::filesystem::remove_all(dir);
+        std::vector<std::string> scans = ex;
+        scans.insert(scans.begin(), "neutral");
+        writeScanSet(dir, perf.person(), scans, ScanSetOptions{}, CaptureOptions{}, gSeed);
+        const RigBuildResult built = buildRig(loadRigTemplate(ictDir), dir);
+        std::filesystem::remove_all(dir);
+        const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+        std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT) in %.0f s: %s\n", ex.size(), bs,
+                    built.report().c_str());
+        if (!gSaveRig.empty()) writeRigFolder(gSaveRig, built.rig, built.info), std::printf("  wrote %s\n", gSaveRig.c_str());
+        const RealScore b = trackReal(perf, built.rig, o, false, fs);
+        char label[64];
+        std::snprintf(label, sizeof label, "built rig (%d expressions)", built.rig.numShapes());
+        printReal(label, b);
+        printShapes(perf.person(), b);
+    }
+    if (!gRealRig.empty()) {
+        const Rig built = readRigFolder(gRealRig);
+        if (built.numVertices() == perf.person().numVertices()) {  // the build's own geometry error, rig frame
+            const double mm = 10.0 * (built.neutral.vertices - perf.person().neutral.vertices).rowwise().norm().mean();
+            double ex = 0;
+            int cnt = 0;
+            for (int k = 0; k < built.numShapes(); ++k) {
+                const int j = perf.person().find(built.names[k]);
+                if (j < 0) continue;
+                ex += 10.0 * (built.deltas[k] - perf.person().deltas[j]).rowwise().norm().mean(), ++cnt;
+            }
+            std::printf("  built rig vs the person's (same topology, rig frame): neutral %.2f mm mean vertex distance, "
+                        "expression deltas %.2f mm (mean over %d shapes)\n", mm, ex / std::max(1, cnt), cnt);
+        }
+        {  // the floor for a rig with these shapes: the person's exact rig cut to the same names
+            Rig cut = perf.person();
+            cut.names.clear();
+            cut.deltas.clear();
+            for (const auto& nm : built.names)
+                if (perf.person().find(nm) >= 0)
+                    cut.names.push_back(nm), cut.deltas.push_back(perf.person().deltas[perf.person().find(nm)]);
+            const RealScore c = trackReal(perf, cut, o, false, fs);
+            printReal("exact rig cut to the built rig's shapes", c);
+            if (!fl.empty()) printReal("  ... + dlib landmarks", trackReal(perf, cut, ol, false, fl));
+        }
+        const RealScore b = trackReal(perf, built, o, false, fs);
+        printReal(("rig " + gRealRig).c_str(), b);
+        printShapes(perf.person(), b);
+        if (!fl.empty()) {
+            const RealScore bl = trackReal(perf, built, ol, false, fl);
+            printReal(("rig " + gRealRig + " + dlib landmarks").c_str(), bl);
+            printShapes(perf.person(), bl);
+        }
+    }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -262,19 +529,49 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--landmark-bias") && i + 1 < argc)
+            topt.landmarkBiasFrames = std::atoi(argv[++i]), gLandmarkBiasSet = true;
+        if (!std::strcmp(argv[i], "--landmark-huber") && i + 1 < argc) topt.landmarkHuberPx = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--sparsity-cap") && i + 1 < argc) topt.sparsityCap = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) topt.samples = std::atoi(argv[++i]);
+        if (!std::strcmp(argv[i], "--outlier") && i + 1 < argc) topt.outlierSigmas = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--max-corr") && i + 1 < argc) topt.maxCorrespondenceDistance = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--upper") && i + 1 < argc) topt.upperBound = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--accuracy-only")) doSpeed = false;
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
+        else if (!std::strcmp(argv[i], "--conditioning")) gConditioning = true;
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
+        else if (!std::strcmp(argv[i], "--real")) gReal = true;
+        else if (!std::strcmp(argv[i], "--rgb-landmarks")) gRgbLandmarks = true;
+        else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
+        else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
+        else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
+        else if (!std::strcmp(argv[i], "--save-rig") && i + 1 < argc) gSaveRig = argv[++i];
+        else if (!std::strcmp(argv[i], "--real-pipeline") && i + 1 < argc) gRealPipeline = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);
     }
     gOpt = topt;
     const Rig face = builtinFace();
     const bool haveIct = std::filesystem::exists(ict + "/generic_neutral_mesh.obj");
     Rig ictRig;
     if (haveIct) ictRig = loadIctRig(ict);
+    if (gConditioning && haveIct) {
+        conditioning(ictRig, "ICT-FaceKit (57)");
+        return 0;
+    }
+    if (gReal) {
+        if (!haveIct) {
+            std::printf("real: skipped (no %s)\n", ict.c_str());
+            return 0;
+        }
+        realCase(ictRig, ict, frames == 300 ? 335 : frames, topt);
+        return 0;
+    }
     if (doPipeline) {  // a rig built from rendered captures tracks the true person (full grid, 3 scan frames per view)
         test::PipelineRigOptions po;
         po.columns = 121;

@@ -26,12 +26,18 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 #include "wrinkle/wrinklemap/wrinkled_surface.hpp"
 
 namespace {
 
 using namespace wrinkle;
+
+// Landmark term weight with --landmarks dlib and no --landmark-weight (track_bench --real --rgb-landmarks).
+constexpr double kRgbLandmarkWeight = 0.02;
+constexpr double kRgbLandmarkHuberPx = 3.0;  // TrackerOptions::landmarkHuberPx with --landmarks dlib
+constexpr int kRgbLandmarkBiasFrames = 30;  // TrackerOptions::landmarkBiasFrames with --landmarks dlib
 
 // "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
 Rig loadRig(const std::string& spec) {
@@ -50,16 +56,25 @@ Rig loadRig(const std::string& spec) {
 }
 
 struct RunArgs {
-    std::string rig = "builtin", source, out;
-    std::string rig = "builtin", source, out;
+    std::string rig = "builtin", source, out, landmarks = "off";
     bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
         jointIterations = TrackerOptions{}.jointIterations, samples = TrackerOptions{}.samples;
     double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
-           landmarkWeight = 0.0;
+           sparsityCap = TrackerOptions{}.sparsityCap, landmarkWeight = 0.0;
 };
+
+// --landmarks dlib[:MODEL]: the RGB landmark detector (track/rgb_landmarks.hpp), or null for "off".
+std::unique_ptr<RgbLandmarker> makeLandmarker(const std::string& spec) {
+    if (spec == "off") return nullptr;
+    if (spec != "dlib" && spec.rfind("dlib:", 0) != 0)
+        throw InvalidInputError("--landmarks: '" + spec + "' is not off, dlib or dlib:MODEL");
+    DlibLandmarkOptions o;
+    if (spec.size() > 5) o.modelPath = spec.substr(5);
+    return std::make_unique<RgbLandmarker>(std::make_unique<DlibLandmarkDetector>(o));
+}
 
 std::string csvHeader(const Rig& rig) {
     std::string h = "frame,timestamp,tx,ty,tz,qw,qx,qy,qz";
@@ -99,10 +114,14 @@ int runCommand(const RunArgs& a) {
     opt.fitIterations = a.fitIterations;
     opt.jointIterations = a.jointIterations;
     opt.sparsity = a.sparsity;
+    opt.sparsityCap = a.sparsityCap;
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
-    opt.landmarkWeight = a.landmarkWeight;
+    auto landmarker = makeLandmarker(a.landmarks);
+    opt.landmarkWeight = a.landmarkWeight > 0 ? a.landmarkWeight : landmarker ? kRgbLandmarkWeight : 0.0;
+    // dlib's points and a rig's landmark vertices are not the same skin points: learn the offset.
+    if (landmarker) opt.landmarkBiasFrames = kRgbLandmarkBiasFrames, opt.landmarkHuberPx = kRgbLandmarkHuberPx;
     opt.poseFilter.enabled = !a.noFilter;
     const bool obj = a.obj || a.wrinkledObj;
     opt.reconstruct = obj || a.preview;
@@ -137,7 +156,13 @@ int runCommand(const RunArgs& a) {
     Frame f;
     SourceReporter reporter(*source);
     std::map<std::string, long long> flaggedBy;  // status -> frames
+    bool toldNoRgb = false;
     while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
+        if (landmarker && !landmarker->annotate(f) && f.ok() && f.rgb.empty() && !toldNoRgb) {
+            std::cout << "face-track: frame " << f.index << " has no RGB image: 2D landmarks off while there is none"
+                      << std::endl;
+            toldNoRgb = true;
+        }
         const TrackResult r = tracker.track(f);
         ++frames;
         if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
@@ -214,7 +239,8 @@ int runCommand(const RunArgs& a) {
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged"
               << (why.empty() ? "" : " (" + why + ")") << ", tracker " << (frames ? sum.total / frames : 0.0)
               << " ms/frame, " << frames / std::max(1e-9, wall) << " fps overall; source: " << source->stats().report()
-              << gltfNote << "\nwrote " << a.out << "/tracking.csv" << std::endl;
+              << gltfNote << (landmarker ? "; " + landmarker->stats().report() : std::string()) << "\nwrote " << a.out
+              << "/tracking.csv" << std::endl;
     if (cli::interrupted()) return kExitInterrupted;
     // A stream that ended early (a device gone, a recording cut short) fails the run; what was tracked is kept.
     if (!source->stats().endReason.empty())
@@ -258,8 +284,16 @@ int main(int argc, char** argv) {
         run->add_option("--upper-bound", a.upperBound, "weights <= this (0 = unbounded)")->capture_default_str();
         run->add_option("--smoothness", a.smoothness, "temporal weight smoothness (mm^2)")->capture_default_str();
         run->add_option("--sparsity", a.sparsity, "L1 prior on the weights (mm^2)")->capture_default_str();
+        run->add_option("--sparsity-cap", a.sparsityCap,
+                        "cap of each shape's L1 prior as a weight threshold (0 = none; frees lid and lip shapes)")
+            ->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
-                        "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks)");
+                        "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks; "
+                        "0 with --landmarks dlib = 0.02)");
+        run->add_option("--landmarks", a.landmarks,
+                        "2D landmarks from each RGB frame in the weight and pose fit: off, dlib or dlib:MODEL "
+                        "(68-point shape predictor on a tracked face box; off for frames without RGB)")
+            ->capture_default_str();
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)

@@ -82,8 +82,31 @@ struct TrackerOptions {
     /// at once (track_bench --pipeline, 8 of 8) it biases weights down, 0.077 ->
     /// 0.084 with the true rig (plain L1 0.01: 0.090).
     double sparsity = 0.02;
+    /// > 0: shape i's L1 weight is at most sparsityCap * e_i, e_i = the diagonal of the
+    /// point-to-plane Gram (mm^2 per unit weight^2, this frame): a weight threshold
+    /// of at most sparsityCap. Without it the L1 switches off shapes that move few
+    /// samples: ICT eyeWide (0.27 mm rms normal motion per unit) needs a weight
+    /// above ~0.3 to overcome sparsity 0.02, mouthLowerDown (0.32 mm) the same.
+    double sparsityCap = 0.0;
     double sparsityReweight = 0.1;     ///< > 0: shape i's L1 weight is sparsity * e / (e + alpha_prev_i), e = this (0 = plain L1)
     double landmarkWeight = 0.0;       ///< per landmark px^2 vs the mean point term (0 = ignore frame.landmarks)
+    /// > 0: the landmark term subtracts a per-landmark pixel offset, the mean of
+    /// (detected - rig landmark projected) after each tracked frame over this many
+    /// frames (running, then exponential). A detector's points and a rig's landmark
+    /// vertices rarely mean the same skin point: dlib on rendered ICT faces sits 3.6 px
+    /// above the eye landmark vertices, 1.9 px above the brows (track_bench --real
+    /// --rgb-landmarks), which pulled the lids open. Measured there (exact rig, --sparsity 0,
+    /// landmark weight 0.05): 0 frames 0.98 mm mean vertex error, worst frame 1.83 mm;
+    /// 30 frames 0.78 / 1.60 mm; 100 frames 0.80 / 1.61 mm. The price: the offset also
+    /// absorbs the tracker's own early errors, so with exact landmarks (no definition
+    /// offset; tests/track_landmarks_test.cpp) the moving shapes' weight error rises
+    /// 0.096 -> 0.177. 0 (default) = raw detections; face-track run --landmarks dlib uses 30.
+    int landmarkBiasFrames = 0;
+    /// > 0: landmark residuals beyond this many pixels are down-weighted (Huber).
+    /// dlib's lip points on some faces stray 6-7 px (track_bench --real --seed 11);
+    /// measured there with weight 0.02 and a learned offset: 3 px takes the mean
+    /// vertex error 1.22 -> 1.00 mm. face-track run --landmarks dlib uses 3.
+    double landmarkHuberPx = 0.0;
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
     bool predictMotion = true;         ///< constant-velocity prediction of the ICP start

@@ -1,0 +1,41 @@
+// The rig vertices a tracker stage works on (tracker_impl.hpp).
+#include <algorithm>
+#include <random>
+
+#include "tracker_impl.hpp"
+
+namespace wrinkle::track_detail {
+
+void SampleSet::build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::vector<int> idx, double s) {
+    index = std::move(idx);
+    const int S = static_cast<int>(index.size()), n = rig.numShapes();
+    neutral.resize(3 * S);
+    deltas.resize(3 * S, n);
+    normals.resize(S);
+    positions.resize(S);
+    for (int j = 0; j < S; ++j) {
+        const int v = index[j];
+        for (int c = 0; c < 3; ++c) {
+            neutral[3 * j + c] = static_cast<float>(s * rig.neutral.vertices(v, c));
+            for (int i = 0; i < n; ++i) deltas(3 * j + c, i) = static_cast<float>(s * rig.deltas[i](v, c));
+        }
+        normals[j] = normalsAll.row(v).transpose().cast<float>();
+    }
+}
+
+void SampleSet::update(const Eigen::VectorXd& alpha) {
+    Eigen::VectorXf p = neutral;
+    if (alpha.size() > 0) p.noalias() += deltas * alpha.cast<float>();
+    for (size_t j = 0; j < positions.size(); ++j) positions[j] = p.segment<3>(3 * j);
+}
+
+std::vector<int> subsample(std::vector<int> all, int count, unsigned seed) {
+    if (count <= 0 || static_cast<int>(all.size()) <= count) return all;
+    std::mt19937 rng(seed);
+    std::shuffle(all.begin(), all.end(), rng);
+    all.resize(count);
+    std::sort(all.begin(), all.end());
+    return all;
+}
+
+}  // namespace wrinkle::track_detail
