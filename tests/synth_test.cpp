@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 
 #include "test_support.hpp"
@@ -11,6 +12,7 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/gradient_kind.hpp"
 #include "wrinkle/synth/light.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 #include "bench/synth_skin_cases.hpp"
@@ -414,6 +416,8 @@ TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
     ExrImage in;
     in.add("gx", p[0]);
     in.add("gy", p[1]);
+    writeExr((dir / "undeclared.exr").string(), in);
+    in.attributes[kGradientKindAttribute] = "luminance";  // a photo's gradient, declared
     writeExr((dir / "g.exr").string(), in);
     const std::string base = tool + " synth --input " + (dir / "g.exr").string() + " --exemplars " + (dir / "set").string();
     const int rc = std::system((base + " --out " + (dir / "h.exr").string() + " --preview " + (dir / "p.png").string() +
@@ -429,5 +433,111 @@ TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
                                  " --out " + (dir / "x.exr").string() + " 2> /dev/null").c_str());
     EXPECT_EQ(WEXITSTATUS(bad), 3);
     EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+    // an EXR that does not say what it is: invalid input (exit 2) naming the file and the flag,
+    // unless --input-kind says it; a contradicting --input-kind is refused too
+    const std::string undeclared = tool + " synth --input " + (dir / "undeclared.exr").string() + " --exemplars " +
+                                   (dir / "set").string() + " --out " + (dir / "u.exr").string() + " --gradients texture";
+    const int und = std::system((undeclared + " > /dev/null 2> " + (dir / "err.txt").string()).c_str());
+    EXPECT_EQ(WEXITSTATUS(und), 2);
+    const std::string err = test::readFile(dir / "err.txt");
+    EXPECT_NE(err.find("undeclared.exr"), std::string::npos) << err;
+    EXPECT_NE(err.find("--input-kind"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "u.exr"));
+    ASSERT_EQ(WEXITSTATUS(std::system((undeclared + " --input-kind photo > /dev/null").c_str())), 0);
+    EXPECT_EQ(cv::norm(readExr((dir / "u.exr").string()).channel("h"), r.height, cv::NORM_INF), 0.0);
+    const int clash = std::system((base + " --out " + (dir / "c.exr").string() + " --input-kind height-sobel 2> /dev/null").c_str());
+    EXPECT_EQ(WEXITSTATUS(clash), 2);
     std::filesystem::remove_all(dir);
+}
+
+TEST(GradientKind, NamesRoundTripAndBadNamesAreErrors) {
+    for (GradientKind k : {GradientKind::Luminance, GradientKind::HeightSobel, GradientKind::HeightCentral})
+        EXPECT_EQ(parseGradientKind(toString(k), "test"), k);
+    EXPECT_EQ(parseGradientKind("photo", "test"), GradientKind::Luminance);
+    EXPECT_THROW(parseGradientKind("sobel", "test"), InvalidInputError);
+    EXPECT_TRUE(isHeightKind(GradientKind::HeightCentral));
+    EXPECT_FALSE(isHeightKind(GradientKind::Luminance));
+}
+
+TEST(GradientKind, CentralDifferencesConvertToSobelValues) {
+    const cv::Mat h = makeExemplar(40, 3, "h").h;
+    cv::Mat cx, cy, sx, sy;
+    heightGradient(h, GradientKind::HeightCentral, cx, cy);
+    sobelGradient(h, sx, sy);
+    cv::Mat c;
+    cv::merge(std::vector<cv::Mat>{cx, cy}, c);
+    EXPECT_GT(cv::norm(c, cv::Mat(), cv::NORM_INF), 0.01);
+    std::vector<cv::Mat> e;
+    cv::split(sobelEquivalent(c, GradientKind::HeightCentral), e);
+    const cv::Rect inner(1, 1, 38, 38);  // the borders differ (one-sided vs replicated)
+    EXPECT_LT(cv::norm(e[0](inner), sx(inner), cv::NORM_INF), 1e-5);
+    EXPECT_LT(cv::norm(e[1](inner), sy(inner), cv::NORM_INF), 1e-5);
+    // and central differences are not Sobel's values themselves
+    EXPECT_GT(cv::norm(cx(inner), sx(inner), cv::NORM_INF), 1e-3);
+}
+
+TEST(GradientKind, DeclaredInExrAttributeAndManifest) {
+    const auto dir = test::tempDir("gkind");
+    ExrImage img;
+    img.add("gx", cv::Mat::zeros(4, 4, CV_32F));
+    img.attributes[kGradientKindAttribute] = "height-central";
+    writeExr((dir / "g.exr").string(), img);
+    EXPECT_EQ(readExr((dir / "g.exr").string()).attributes.at(kGradientKindAttribute), "height-central");
+    ExemplarSet set;
+    set.exemplars.push_back(makeExemplar(24, 1, "a"));
+    set.gradientKind = GradientKind::HeightSobel;
+    set.save((dir / "set").string());
+    EXPECT_EQ(ExemplarSet::load((dir / "set").string()).gradientKind, GradientKind::HeightSobel);
+    set.gradientKind = GradientKind::Unknown;  // not declared: no field, read back as unknown
+    set.save((dir / "set2").string());
+    EXPECT_EQ(ExemplarSet::load((dir / "set2").string()).gradientKind, GradientKind::Unknown);
+    std::string m = test::readFile(dir / "set" / "manifest.json");
+    m.replace(m.find("height-sobel"), 12, "heightsobel!");
+    std::ofstream((dir / "set" / "manifest.json").string(), std::ios::trunc) << m;
+    try {
+        ExemplarSet::load((dir / "set").string());
+        ADD_FAILURE() << "a bad gradientKind was accepted";
+    } catch (const InvalidInputError& e) {
+        EXPECT_NE(std::string(e.what()).find("manifest.json"), std::string::npos) << e.what();
+    }
+    std::filesystem::remove_all(dir);
+}
+
+TEST(Synthesize, HeightGradientInputTakesTheHeightRouteWithATextureSet) {
+    // a texture (luminance) set and a height-gradient input as central differences: the
+    // route follows the input's kind, matching the exemplars' own height gradients
+    const SmallCase c = smallCase();
+    cv::Mat gx, gy, g;
+    heightGradient(c.truth, GradientKind::HeightCentral, gx, gy);
+    cv::merge(std::vector<cv::Mat>{gx, gy}, g);
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Auto;
+    o.inputKind = GradientKind::HeightCentral;
+    const SynthResult h = synthesize(g, {}, c.set, o);
+    EXPECT_EQ(h.route, "height-gradient");
+    EXPECT_FALSE(h.relit);
+    SynthOptions undeclared;  // the old default: the photo route under a light estimated from a height gradient
+    undeclared.exemplarGradients = ExemplarGradients::Relit;
+    const SynthResult u = synthesize(g, {}, c.set, undeclared);
+    const double ch = skin::score(h.height, c.truth).correlation, cu = skin::score(u.height, c.truth).correlation;
+    EXPECT_GT(ch, 0.9);
+    EXPECT_GT(ch, cu + 0.1) << "height route " << ch << " vs photo route " << cu;
+}
+
+TEST(Synthesize, AutoRouteFollowsTheSetAndTheLight) {
+    const SmallCase c = smallCase();
+    SynthOptions o;
+    o.exemplarGradients = ExemplarGradients::Auto;
+    o.inputKind = GradientKind::Luminance;
+    o.lightSearch.maxSide = 48;
+    EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "texture");  // texture set, no light
+    o.hasLight = true;
+    EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "relit");    // a given light
+    o.hasLight = false;
+    ExemplarSet heights = c.set;
+    for (Exemplar& e : heights.exemplars) sobelGradient(e.h, e.gx, e.gy);
+    heights.gradientKind = GradientKind::HeightSobel;
+    EXPECT_EQ(synthesize(c.gradient, {}, heights, o).route, "relit");  // a height-only set: relit, estimated light
+    o.exemplarGradients = ExemplarGradients::Texture;  // a photo against a height set's own gradients: refused
+    EXPECT_THROW(synthesize(c.gradient, {}, heights, o), InvalidInputError);
 }

@@ -17,22 +17,48 @@ namespace wrinkle::cli {
 namespace {
 
 struct SynthFlags {
-    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "relit", light;
+    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind;
     SynthOptions options;
     bool noNormalize = false, noRestoreSpread = false;
 };
 
-cv::Mat readInputGradient(const std::string& path) {
+// The input's gradient and its kind: a PNG/JPG is a photo; a gradient EXR declares its
+// kind (attribute wrinkleGradientKind) or --input-kind does; neither is an error (issue 18:
+// an undeclared height gradient went down the photo route and scored below a flat zero).
+cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, GradientKind& kind) {
     if (!std::filesystem::is_regular_file(path)) throw IoError(fileMessage(path, "input not found"));
     std::string ext = std::filesystem::path(path).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    const GradientKind given = flagKind.empty() ? GradientKind::Unknown : parseGradientKind(flagKind, "--input-kind");
     if (ext == ".exr") {
         const ExrImage img = readExr(path, {"gx", "gy"});
+        GradientKind declared = GradientKind::Unknown;
+        const auto a = img.attributes.find(kGradientKindAttribute);
+        if (a != img.attributes.end()) {
+            try {
+                declared = parseGradientKind(a->second, std::string("attribute ") + kGradientKindAttribute);
+            } catch (const InvalidInputError& e) {
+                throw InvalidInputError(fileMessage(path, e.what()));
+            }
+        }
+        if (declared != GradientKind::Unknown && given != GradientKind::Unknown && declared != given)
+            throw InvalidInputError(fileMessage(path, std::string("the EXR declares '") + toString(declared) +
+                                                          "' gradients but --input-kind says '" + toString(given) + "'"));
+        kind = declared != GradientKind::Unknown ? declared : given;
+        if (kind == GradientKind::Unknown)
+            throw InvalidInputError(fileMessage(path, std::string("the gradient EXR does not say what it is (no '") +
+                                                          kGradientKindAttribute +
+                                                          "' attribute): pass --input-kind photo (a luminance gradient), "
+                                                          "height-sobel or height-central (mm per pixel)"));
         cv::Mat g;
         cv::merge(std::vector<cv::Mat>{img.channel("gx"), img.channel("gy")}, g);
         if (!cv::checkRange(g)) throw InvalidInputError(fileMessage(path, "gradient has NaN or infinite values"));
         return g;
     }
+    if (isHeightKind(given))
+        throw InvalidInputError(fileMessage(path, std::string("--input-kind ") + toString(given) +
+                                                      " needs a gradient EXR; a PNG/JPG input is a photo"));
+    kind = GradientKind::Luminance;
     return gradientFromImage(readColorImage(path));
 }
 
@@ -45,14 +71,15 @@ int runSynth(SynthFlags f) {
     else throw InvalidInputError("--engine must be 'exact' or 'patchmatch'");
     if (f.gradients == "texture") o.exemplarGradients = ExemplarGradients::Texture;
     else if (f.gradients == "relit") o.exemplarGradients = ExemplarGradients::Relit;
-    else throw InvalidInputError("--gradients must be 'texture' or 'relit'");
+    else if (f.gradients == "auto") o.exemplarGradients = ExemplarGradients::Auto;
+    else throw InvalidInputError("--gradients must be 'auto', 'texture' or 'relit'");
     if (!f.light.empty()) {
         const std::vector<double> v = parseNumberList(f.light, "--light");
         if (v.size() < 2 || v.size() > 3) throw InvalidInputError("--light takes AZIMUTH,ELEVATION[,AMBIENT] in degrees");
         o.hasLight = true;
         o.light = lightFromAngles(v[0], v[1], v.size() > 2 ? v[2] : 0.35);
     }
-    const cv::Mat g = readInputGradient(f.input);
+    const cv::Mat g = readInputGradient(f.input, f.inputKind, o.inputKind);
     cv::Mat mask;
     if (!f.mask.empty()) {
         mask = readGrayImage(f.mask);
@@ -74,6 +101,7 @@ int runSynth(SynthFlags f) {
                             {"engine", r.engine}, {"windows", r.windows}, {"energy", r.energy},
                             {"energyLevel", r.energyLevel}, {"contrastScale", r.contrastScale},
                             {"spreadScale", r.spreadScale}, {"relit", r.relit},
+                            {"route", r.route}, {"inputKind", toString(o.inputKind)},
                             {"seconds", {{"total", r.timeTotal}, {"prepare", r.timePrepare}, {"search", r.timeSearch},
                                          {"vote", r.timeVote}, {"knn", r.timeKnn}, {"light", r.timeLight}}}};
         if (r.relit) {
@@ -106,13 +134,28 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--threads,-j", f->options.threads, "worker threads (results do not depend on it)")->capture_default_str();
     sub->add_option("--seed", f->options.seed, "PatchMatch seed")->capture_default_str();
     sub->add_option("--mm-per-pixel", f->options.inputMmPerPixel, "input pitch in mm/px; 0 = same as the exemplars")->capture_default_str();
+    sub->add_option("--input-kind", f->inputKind,
+                    "what a gradient EXR input is, when it does not say (attribute wrinkleGradientKind): photo (luminance "
+                    "gradient), height-sobel or height-central (mm per pixel); PNG/JPG inputs are photos");
     sub->add_option("--gradients", f->gradients,
-                    "exemplar gradients: relit (shade exemplar heights under the photo's light) or texture (the set's own, the paper)")
+                    "exemplar gradients for a photo: auto (relit under --light, else the set's texture gradients; relit under "
+                    "an estimated light for a height-only set), relit (shade exemplar heights under the photo's light) or "
+                    "texture (the set's own, the paper); height-gradient inputs always use the exemplars' height gradients")
         ->capture_default_str();
     sub->add_option("--light", f->light, "photo light AZIMUTH,ELEVATION[,AMBIENT] (deg; azimuth -90 = from the top) "
                                          "for --gradients relit; default: estimated from the input");
     sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
+    sub->add_flag("--fit-operator", f->options.fitOperator,
+                  "texture route: refine the height through a linear operator fitted to it and the input (K * H ~ G_f)");
+    sub->add_option("--operator-prior", f->options.operatorFit.priorWeight, "operator fit: weight of the EM height")
+        ->capture_default_str();
+    sub->add_option("--operator-kernel", f->options.operatorFit.kernelSize, "operator fit: kernel side (odd)")
+        ->capture_default_str();
+    sub->add_option("--operator-rounds", f->options.operatorFit.rounds, "operator fit: fit / solve rounds")
+        ->capture_default_str();
+    sub->add_option("--pm-em", f->options.pmIterationsEm, "PatchMatch sweeps per later M-step")->capture_default_str();
+    sub->add_option("--pm-first", f->options.pmIterationsFirst, "PatchMatch sweeps of the first pass")->capture_default_str();
     sub->add_flag("--robust-voting", f->options.robustVoting, "E-step weights |d|^-0.6 (Kwatra r = 0.8)");
     sub->callback([f, &exitCode] { exitCode = runSynth(*f); });
 }

@@ -247,6 +247,7 @@ ExemplarExtractResult extractExemplars(const ExemplarSource& src, const Exemplar
             res.textures.push_back(p.texture);
         }
     }
+    res.set.gradientKind = GradientKind::Luminance;  // Sobel of the texture's luminance (manifest "gradientKind")
     nlohmann::json meta = src.provenance;
     meta["route"] = toString(res.route);
     meta["mmPerUnit"] = res.mmPerUnit;

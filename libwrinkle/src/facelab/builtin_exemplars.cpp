@@ -21,6 +21,7 @@ ExemplarSet builtinExemplarSet(const BuiltinExemplarOptions& options) {
     base.meta = {{"source", "facelab skin patch"}, {"seed", options.patch.seed}, {"wrinkles", options.patch.wrinkles}};
     ExemplarSet set;
     set.lambdaHint = options.lambdaHint;
+    set.gradientKind = GradientKind::Luminance;
     set.meta = {{"source", "libwrinkle built-in exemplar set (procedural skin patch)"}};
     for (double deg : options.rotationsDeg) set.exemplars.push_back(deg == 0.0 ? base : rotateExemplar(base, deg));
     set.validate("builtin exemplars");

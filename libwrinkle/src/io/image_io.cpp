@@ -6,6 +6,7 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImfCompression.h>
+#include <ImfStringAttribute.h>
 
 #include <algorithm>
 #include <cmath>
@@ -367,6 +368,9 @@ ExrImage readExr(const std::string& path) {
             out.channels.push_back(plane);
         }
         if (out.names.empty()) throw InvalidInputError(fileMessage(path, "EXR has no channels"));
+        for (auto it = file.header().begin(); it != file.header().end(); ++it)
+            if (const auto* a = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+                out.attributes[it.name()] = a->value();
         file.setFrameBuffer(fb);
         file.readPixels(dw.min.y, dw.max.y);
     } catch (const Error&) {
@@ -394,6 +398,7 @@ void writeExr(const std::string& path, const ExrImage& image) {
         try {
             Imf::Header header(w, h);
             header.compression() = Imf::ZIP_COMPRESSION;
+            for (const auto& [name, value] : image.attributes) header.insert(name, Imf::StringAttribute(value));
             std::vector<cv::Mat> contiguous;
             for (size_t i = 0; i < image.names.size(); ++i) {
                 header.channels().insert(image.names[i], Imf::Channel(Imf::FLOAT));

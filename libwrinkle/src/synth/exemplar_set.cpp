@@ -83,6 +83,8 @@ ExemplarSet ExemplarSet::load(const std::string& folder) {
     set.folder = folder;
     try {  // wrong JSON types (a number where a file name belongs, ...) name the manifest
         set.lambdaHint = j.value("lambdaHint", 10.0);
+        if (j.contains("gradientKind"))
+            set.gradientKind = parseGradientKind(j["gradientKind"].get<std::string>(), manifestPath + ": 'gradientKind'");
         if (j.contains("meta")) set.meta = j["meta"];
         for (const auto& e : j["exemplars"]) {
             requireKeys(e, {"file", "mmPerPixel"}, manifestPath);
@@ -136,6 +138,7 @@ void ExemplarSet::save(const std::string& dir) const {
     }
     nlohmann::json j = {{"format", "wrinkle-exemplar-set"}, {"version", 1},       {"lambdaHint", lambdaHint},
                         {"provenance", provenance("libwrinkle")}, {"meta", meta}, {"exemplars", list}};
+    if (gradientKind != GradientKind::Unknown) j["gradientKind"] = toString(gradientKind);
     writeJson((fs::path(dir) / "manifest.json").string(), j);
 }
 

@@ -67,11 +67,12 @@ void SynthOptions::validate() const {
 std::string SynthResult::report() const {
     std::ostringstream s;
     s.precision(3);
-    s << "synth (" << engine << "): " << windows << " windows, energy " << (energy.empty() ? 0.0 : energy.back())
+    s << "synth (" << engine << ", " << (route.empty() ? "texture" : route) << " route): " << windows << " windows, energy " << (energy.empty() ? 0.0 : energy.back())
       << " per window after " << energy.size() << " M-steps, contrast x" << contrastScale << ", spread x"
       << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
       << timeVote << "; k-NN tables " << timeKnn << ")";
     if (relit) s << "; relit, " << light.report() << " (" << timeLight << " s)";
+    if (operatorFitted) s << "; operator fit, explained " << explainedBefore << " -> " << explainedAfter << " (" << timeFit << " s)";
     if (fitted) s << "; gradient fit " << fitResidualBefore << " -> " << fitResidualAfter << " (" << timeFit << " s)";
     return s.str();
 }
@@ -84,6 +85,8 @@ struct Synthesizer::Impl {
     bool prepared = false;
     Light preparedLight;
     enum GradModel { kTexture, kHeight, kRelit };
+    ExemplarGradients mode = ExemplarGradients::Texture;  // the resolved route: Texture or Relit (never Auto)
+    bool heightRoute = false;        // a height-gradient input: exemplar gradients = Sobel of their heights
     GradModel gradModel = kTexture;  // how the prepared exemplar gradients relate to their heights
     double prepSeconds = 0;
     // Relit sets: per level and exemplar, the level's gradients of the unit normal's three
@@ -279,13 +282,17 @@ void Synthesizer::Impl::prepareFor(const Light* light) {
     if (!light) {
         if (!prepared) {
             prepare(set);
-            // height-gradient exemplars (G_e = Sobel(H_e)) have a known operator
-            const Exemplar& e = set.exemplars.front();
-            cv::Mat sx, sy;
-            sobelGradient(e.h, sx, sy);
-            const double c = sx.dot(e.gx) + sy.dot(e.gy);
-            const double n = std::sqrt((sx.dot(sx) + sy.dot(sy)) * (e.gx.dot(e.gx) + e.gy.dot(e.gy)));
-            gradModel = n > 0 && c / n > 0.99 ? kHeight : kTexture;
+            if (set.gradientKind != GradientKind::Unknown) {  // declared (manifest "gradientKind")
+                gradModel = isHeightKind(set.gradientKind) ? kHeight : kTexture;
+            } else {
+                // undeclared: height-gradient exemplars (G_e = Sobel(H_e)) have a known operator
+                const Exemplar& e = set.exemplars.front();
+                cv::Mat sx, sy;
+                sobelGradient(e.h, sx, sy);
+                const double c = sx.dot(e.gx) + sy.dot(e.gy);
+                const double n = std::sqrt((sx.dot(sx) + sy.dot(sy)) * (e.gx.dot(e.gx) + e.gy.dot(e.gy)));
+                gradModel = n > 0 && c / n > 0.99 ? kHeight : kTexture;
+            }
         }
         return;
     }
@@ -310,7 +317,24 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
     I.opt = options;
     I.set = set;
     I.exMm = set.exemplars.front().mmPerPixel;
-    if (options.exemplarGradients == ExemplarGradients::Texture) I.prepareFor(nullptr);
+    // The route follows the declared kinds (issue 18): a height-gradient input is matched
+    // with the exemplars' own height gradients (Sobel of h, whatever the set's gx, gy are)
+    I.heightRoute = isHeightKind(options.inputKind);
+    if (I.heightRoute) {
+        for (Exemplar& e : I.set.exemplars) sobelGradient(e.h, e.gx, e.gy);  // fresh planes: the caller's set is kept
+        I.set.gradientKind = GradientKind::HeightSobel;
+        I.mode = ExemplarGradients::Texture;
+    } else if (options.exemplarGradients == ExemplarGradients::Auto) {
+        I.mode = options.hasLight || isHeightKind(set.gradientKind) ? ExemplarGradients::Relit : ExemplarGradients::Texture;
+    } else {
+        I.mode = options.exemplarGradients;
+        if (I.mode == ExemplarGradients::Texture && options.inputKind == GradientKind::Luminance &&
+            isHeightKind(set.gradientKind))
+            throw InvalidInputError("synthesize: the input is a photo (luminance gradient) but the exemplar set has height "
+                                    "gradients (" + std::string(toString(set.gradientKind)) +
+                                    "): its own gradients cannot match a photo; use relit exemplar gradients");
+    }
+    if (I.mode == ExemplarGradients::Texture) I.prepareFor(nullptr);
     else if (options.hasLight) I.prepareFor(&options.light);
     guard.release();
 }
@@ -438,16 +462,20 @@ SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, c
 
 SynthResult Synthesizer::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const Light& light,
                              const ProgressCallback& progress) {
-    if (impl_->opt.exemplarGradients != ExemplarGradients::Relit)
+    if (impl_->mode != ExemplarGradients::Relit)
         throw InvalidInputError("Synthesizer::run: a light is only used with relit exemplar gradients");
     if (!light.direction.allFinite() || !(light.direction.norm() > 0) || !(light.ambient >= 0 && light.ambient < 1))
         throw InvalidInputError("Synthesizer::run: the light needs a finite nonzero direction and ambient in [0, 1)");
     return impl_->run(gradientXY, maskIn, &light, progress);
 }
 
-SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& maskIn, const Light* givenLight,
+SynthResult Synthesizer::Impl::run(const cv::Mat& gradientIn, const cv::Mat& maskIn, const Light* givenLight,
                                    const ProgressCallback& progress) {
     const auto t0 = Clock::now();
+    if (!gradientIn.empty() && gradientIn.type() != CV_32FC2)
+        throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
+    // central differences become Sobel's values: the operator of the exemplars and the fit
+    const cv::Mat gradientXY = heightRoute ? sobelEquivalent(gradientIn, opt.inputKind) : gradientIn;
     Impl& I = *this;
     const SynthOptions& o = I.opt;
     if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");
@@ -468,7 +496,8 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
     R.matchExemplar = cv::Mat(gradientXY.size(), CV_32S, cv::Scalar(-1));
     R.matchPosition = cv::Mat::zeros(gradientXY.size(), CV_32SC2);
     if (cv::countNonZero(mask) == 0) { R.timeTotal = since(t0); return R; }
-    if (o.exemplarGradients == ExemplarGradients::Relit) {
+    R.route = I.heightRoute ? "height-gradient" : I.mode == ExemplarGradients::Relit ? "relit" : "texture";
+    if (I.mode == ExemplarGradients::Relit) {
         const auto tl = Clock::now();
         R.relit = true;
         if (givenLight) {
@@ -642,6 +671,18 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientXY, const cv::Mat& mas
         R.fitted = true;
         R.fitResidualBefore = fit.dataBefore;
         R.fitResidualAfter = fit.dataAfter;
+        R.timeFit = since(tf);
+    }
+    if (o.fitOperator && I.gradModel == Impl::kTexture) {
+        const auto tf = Clock::now();
+        cv::Mat ngx, ngy;
+        g[0].convertTo(ngx, CV_32F, f.contrast);
+        g[1].convertTo(ngy, CV_32F, f.contrast);
+        const OperatorFitResult fit = fitHeightToOperator(H, ngx, ngy, f.mask, o.operatorFit);
+        H = fit.height;
+        R.operatorFitted = true;
+        R.explainedBefore = fit.explainedBefore;
+        R.explainedAfter = fit.explainedAfter;
         R.timeFit = since(tf);
     }
     if (resampled) {

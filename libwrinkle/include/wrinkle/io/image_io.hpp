@@ -4,6 +4,7 @@
 /// gradients `gx`, `gy`, masks `mask`).
 #pragma once
 
+#include <map>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -39,6 +40,9 @@ void writeDepthPng(const std::string& path, const cv::Mat& depthMetres, double m
 struct ExrImage {
     std::vector<std::string> names;
     std::vector<cv::Mat> channels;
+    /// String attributes of the header (read: every string attribute of the file; written
+    /// as OpenEXR string attributes), e.g. synth/gradient_kind.hpp's kGradientKindAttribute.
+    std::map<std::string, std::string> attributes;
 
     bool has(const std::string& name) const;
     /// The channel called `name`; throws InvalidInputError when absent.

@@ -6,12 +6,15 @@
 /// On disk an exemplar set is a folder: one EXR per exemplar with channels
 /// `gx`, `gy`, `h` (mm) and `mask` (1 valid, 0 invalid), plus `manifest.json`:
 /// \code
-/// { "format": "wrinkle-exemplar-set", "version": 1, "lambdaHint": 10,
+/// { "format": "wrinkle-exemplar-set", "version": 1, "lambdaHint": 10, "gradientKind": "luminance",
 ///   "provenance": {...}, "meta": {...},
 ///   "exemplars": [ { "name": "forehead_r030", "file": "00_forehead_r030.exr",
 ///                    "mmPerPixel": 0.25, "rotationDeg": 30, "width": 256, "height": 256,
 ///                    "meta": {...} } ] }
 /// \endcode
+/// "gradientKind" (synth/gradient_kind.hpp: luminance, height-sobel, height-central)
+/// declares what the exemplars' gx, gy are; absent = not declared (synthesis then
+/// tells a height gradient from a texture gradient by comparing gx, gy with h's).
 /// Synthesis may cache per-set data (nearest-neighbour tables) in the same folder
 /// under names starting with `cache_`; they are safe to delete.
 #pragma once
@@ -20,6 +23,8 @@
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
+
+#include "wrinkle/synth/gradient_kind.hpp"
 
 namespace wrinkle {
 
@@ -48,6 +53,7 @@ struct Exemplar {
 struct ExemplarSet {
     std::vector<Exemplar> exemplars;
     double lambdaHint = 10.0;   ///< suggested lambda of Eq. 1 for this set
+    GradientKind gradientKind = GradientKind::Unknown;  ///< what every exemplar's gx, gy are (manifest "gradientKind")
     nlohmann::json meta = nlohmann::json::object();  ///< free-form provenance of the whole set
     std::string folder;         ///< folder it was loaded from / saved to ("" when in memory)
 

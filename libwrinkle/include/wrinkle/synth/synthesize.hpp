@@ -17,7 +17,9 @@
 #include "wrinkle/progress.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient_fit.hpp"
+#include "wrinkle/synth/gradient_kind.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/operator_fit.hpp"
 
 namespace wrinkle {
 
@@ -27,10 +29,15 @@ enum class NnEngine {
     PatchMatch  ///< propagation + random search + k-NN enrichment (default)
 };
 
-/// Which gradients the exemplar windows are matched with.
+/// Which gradients the exemplar windows are matched with. A height-gradient input
+/// (SynthOptions::inputKind HeightSobel / HeightCentral) is always matched with the
+/// exemplars' own height gradients, whatever this says (the route follows the kind).
 enum class ExemplarGradients {
     Texture,  ///< the set's own gx, gy (Sobel of the scan's texture; the paper)
-    Relit     ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
+    Relit,    ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
+    Auto      ///< Relit under a given light (hasLight); else Texture when the set has texture
+              ///< gradients (luminance or undeclared), Relit under an estimated light when it has
+              ///< height gradients only (issue 18: an estimated light measured worse than the texture)
 };
 /// Options of synthesize() (paper 3.3, Eq. 1); sizes in px of the input gradient.
 struct SynthOptions {
@@ -51,6 +58,9 @@ struct SynthOptions {
                                   ///< through the exemplars' known gradient model (relit or height-gradient sets;
                                   ///< synth/gradient_fit.hpp); no effect for Texture sets
     GradientFitOptions gradientFit;
+    bool fitOperator = false;     ///< beyond the paper (issue 18): on the texture route, after EM, fit a linear operator
+                                  ///< K (G_f ~ K * H) to H_s and the input and refine H_s through it (synth/operator_fit.hpp)
+    OperatorFitOptions operatorFit;
     double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
     double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
     // PatchMatch engine
@@ -67,6 +77,10 @@ struct SynthOptions {
     // Light (beyond the paper). Relit is the default because it measured better than Texture
     // in tests/bench/synth_bench (same light and 60 deg apart; see the synth notes in the commit log)
     ExemplarGradients exemplarGradients = ExemplarGradients::Relit;
+    /// What the input gradient is (synth/gradient_kind.hpp). Height kinds take the height route
+    /// (exemplar gradients = Sobel of their heights, no contrast normalization, central differences
+    /// converted to Sobel's values); Luminance and Unknown take exemplarGradients' route.
+    GradientKind inputKind = GradientKind::Unknown;
     bool hasLight = false;        ///< Relit: use `light`; false = estimateLightFromGradients on each input
     Light light;                  ///< the photo's light when hasLight (e.g. estimateLightFromNormals)
     LightSearchOptions lightSearch;  ///< used when the light is estimated from the input
@@ -88,12 +102,15 @@ struct SynthResult {
     double meanPatchDistance = 0; ///< mean final window distance (Eq. 1 terms) at the finest level
     double timePrepare = 0, timeKnn = 0, timeSearch = 0, timeVote = 0, timeTotal = 0;  ///< seconds
     std::string engine;           ///< "exact" or "patchmatch"
+    std::string route;            ///< "texture", "relit" or "height-gradient": what the exemplars were matched with
     bool relit = false;           ///< exemplar gradients were relit under `light`
     LightEstimate light;          ///< the light used (method "given" or "gradients") when relit
     double timeLight = 0;         ///< seconds spent estimating the light and relighting
     bool fitted = false;          ///< the gradient fit ran (fitGradients and a known gradient model)
     double fitResidualBefore = 0, fitResidualAfter = 0;  ///< mean squared gradient residual over the mask
-    double timeFit = 0;           ///< seconds in the gradient fit
+    double timeFit = 0;           ///< seconds in the gradient fit (or the operator fit)
+    bool operatorFitted = false;  ///< the operator fit ran (fitOperator on the texture route)
+    double explainedBefore = 0, explainedAfter = 0;  ///< share of the input's gradient energy the fitted operator explains
 
     std::string report() const;
 };
