@@ -11,6 +11,7 @@
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/gradient_fit.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/operator_fit.hpp"
 
 using namespace wrinkle;
 
@@ -136,4 +137,43 @@ TEST(GradientFit, WorkspaceGivesTheSameResultsAndOwnOutputs) {
     EXPECT_GT(cv::norm(a.height, d.height, cv::NORM_INF), 0.0);
     EXPECT_EQ(cv::norm(a.height, aCopy, cv::NORM_INF), 0.0);
     for (const cv::Mat& p : ws.planes) EXPECT_NE(p.data, c.height.data);
+}
+
+// The operator fit (synth/operator_fit.hpp): no light is given; the kernels are fitted
+// to the EM-like height and the photo's gradient, and the height refined through them.
+TEST(OperatorFit, RecoversAKnownLinearOperator) {
+    const cv::Mat truth = truthHeight(7, 40);
+    cv::Mat kx = (cv::Mat_<float>(3, 3) << 0, 0.5f, 0, 0, -1.f, 0, 0, 0.5f, 0);  // a second derivative along y
+    cv::Mat ky = (cv::Mat_<float>(3, 3) << 0.25f, 0, -0.25f, 0, 0, 0, -0.25f, 0, 0.25f);
+    cv::Mat gx, gy;
+    cv::filter2D(truth, gx, CV_32F, kx, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
+    cv::filter2D(truth, gy, CV_32F, ky, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
+    OperatorFitOptions o;
+    o.kernelSize = 5;
+    o.ridge = 1e-9;
+    const LinearGradientOperator op = fitGradientOperator(truth, gx, gy, {}, o);
+    cv::Mat kx5 = cv::Mat::zeros(5, 5, CV_32F), ky5 = cv::Mat::zeros(5, 5, CV_32F);
+    kx.copyTo(kx5(cv::Rect(1, 1, 3, 3)));
+    ky.copyTo(ky5(cv::Rect(1, 1, 3, 3)));
+    EXPECT_LT(cv::norm(op.kx, kx5, cv::NORM_INF), 1e-3);
+    EXPECT_LT(cv::norm(op.ky, ky5, cv::NORM_INF), 1e-3);
+}
+
+TEST(OperatorFit, RefinesAnEmLikeHeightTowardAShadedPhoto) {
+    const cv::Mat truth = truthHeight(5, 30);
+    const Light light = lightFromAngles(-100, 40, 0.3);  // unknown to the fit
+    cv::Mat gx, gy;
+    sobelGradient(shadeHeight(truth, kMm, light), gx, gy);
+    const cv::Mat h0 = emLike(truth);
+    const OperatorFitResult r = fitHeightToOperator(h0, gx, gy, {});
+    const skin::Score before = skin::score(h0, truth), after = skin::score(r.height, truth);
+    std::printf("  operator fit: corr %.3f -> %.3f, explained %.3f -> %.3f\n", before.correlation, after.correlation,
+                r.explainedBefore, r.explainedAfter);
+    EXPECT_GT(r.explainedAfter, r.explainedBefore);
+    EXPECT_GT(after.correlation, before.correlation + 0.03);
+    // bad input
+    EXPECT_THROW(fitHeightToOperator(h0, gx(cv::Rect(0, 0, 8, 8)), gy, {}), InvalidInputError);
+    OperatorFitOptions bad;
+    bad.kernelSize = 4;
+    EXPECT_THROW(fitHeightToOperator(h0, gx, gy, {}, bad), InvalidInputError);
 }

@@ -21,6 +21,11 @@ using namespace wrinkle;
 
 namespace {
 
+std::string readAll(const std::filesystem::path& p) {
+    std::ifstream is(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(is), {});
+}
+
 // A small height field with furrows (mm) and its gradient exemplar.
 Exemplar makeExemplar(int size, unsigned seed, const std::string& name) {
     cv::RNG rng(seed);
@@ -439,7 +444,7 @@ TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
                                    (dir / "set").string() + " --out " + (dir / "u.exr").string() + " --gradients texture";
     const int und = std::system((undeclared + " > /dev/null 2> " + (dir / "err.txt").string()).c_str());
     EXPECT_EQ(WEXITSTATUS(und), 2);
-    const std::string err = test::readFile(dir / "err.txt");
+    const std::string err = readAll(dir / "err.txt");
     EXPECT_NE(err.find("undeclared.exr"), std::string::npos) << err;
     EXPECT_NE(err.find("--input-kind"), std::string::npos) << err;
     EXPECT_FALSE(std::filesystem::exists(dir / "u.exr"));
@@ -466,7 +471,7 @@ TEST(GradientKind, CentralDifferencesConvertToSobelValues) {
     sobelGradient(h, sx, sy);
     cv::Mat c;
     cv::merge(std::vector<cv::Mat>{cx, cy}, c);
-    EXPECT_GT(cv::norm(c, cv::Mat(), cv::NORM_INF), 0.01);
+    EXPECT_GT(cv::norm(c, cv::NORM_INF), 0.01);
     std::vector<cv::Mat> e;
     cv::split(sobelEquivalent(c, GradientKind::HeightCentral), e);
     const cv::Rect inner(1, 1, 38, 38);  // the borders differ (one-sided vs replicated)
@@ -491,7 +496,7 @@ TEST(GradientKind, DeclaredInExrAttributeAndManifest) {
     set.gradientKind = GradientKind::Unknown;  // not declared: no field, read back as unknown
     set.save((dir / "set2").string());
     EXPECT_EQ(ExemplarSet::load((dir / "set2").string()).gradientKind, GradientKind::Unknown);
-    std::string m = test::readFile(dir / "set" / "manifest.json");
+    std::string m = readAll(dir / "set" / "manifest.json");
     m.replace(m.find("height-sobel"), 12, "heightsobel!");
     std::ofstream((dir / "set" / "manifest.json").string(), std::ios::trunc) << m;
     try {

@@ -14,6 +14,7 @@
 //             without any, the rows are the CLI defaults and --gradients texture.
 //   --undeclared  write the inputs and sets without their gradient kinds (EXR attribute,
 //             manifest field), as before issue 18; the routes must then pass --input-kind.
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -47,11 +48,27 @@ struct Route {
     std::string name, flags;
 };
 
-double runTimed(const std::string& cmd, int& status) {
+double childCpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_CHILDREN, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// Runs cmd through the shell: wall seconds, and the CPU seconds of the process (user + system).
+double runTimed(const std::string& cmd, int& status, double& cpu) {
+    const double c0 = childCpuSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     const int rc = std::system(cmd.c_str());
     status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    cpu = childCpuSeconds() - c0;
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string loadAverage() {
+    std::ifstream f("/proc/loadavg");
+    std::string s;
+    f >> s;
+    return s.empty() ? "?" : s;
 }
 
 std::string quote(const std::string& s) { return "'" + s + "'"; }
@@ -77,7 +94,7 @@ void writeGuide(const std::string& path, const cv::Mat& gx, const cv::Mat& gy, d
 }
 
 struct Stat {
-    std::vector<double> corr, wall;
+    std::vector<double> corr, wall, cpu;
     int failures = 0;
     double mean(const std::vector<double>& v) const {
         double s = 0;
@@ -244,7 +261,8 @@ int main(int argc, char** argv) {
                       quote(c.dir + "/eb_target.png") + " -backend cpu -output " + quote(out) + " " + row.flags;
             cmd += " > " + quote(c.dir + "/log_" + std::to_string(ri) + ".txt") + " 2>&1";
             int status = 0;
-            const double wall = runTimed(cmd, status);
+            double cpu = 0;
+            const double wall = runTimed(cmd, status, cpu);
             Stat& s = stats[c.family][row.name];
             if (status != 0 || !fs::exists(out)) {
                 ++s.failures;
@@ -263,7 +281,10 @@ int main(int argc, char** argv) {
             const double corr = indep::correlation(h, c.truth);
             s.corr.push_back(corr);
             s.wall.push_back(wall);
-            if (verbose) std::printf("  %-12s %-28s corr %.3f  %.2f s\n", fs::path(c.dir).filename().c_str(), row.name.c_str(), corr, wall);
+            s.cpu.push_back(cpu);
+            if (verbose)
+                std::printf("  %-12s %-28s corr %.3f  %.2f s (CPU %.2f s)\n", fs::path(c.dir).filename().c_str(),
+                            row.name.c_str(), corr, wall, cpu);
         }
     }
 
@@ -277,8 +298,8 @@ int main(int argc, char** argv) {
             const auto [mn, mx] = s.corr.empty() ? std::pair<double, double>{0, 0}
                                                  : std::pair<double, double>{*std::min_element(s.corr.begin(), s.corr.end()),
                                                                              *std::max_element(s.corr.begin(), s.corr.end())};
-            std::printf("independent %-6s %-34s corr %.3f (%.2f..%.2f)  wall %.2f s/case%s\n", fam.c_str(), row.name.c_str(),
-                        s.mean(s.corr), mn, mx, s.mean(s.wall),
+            std::printf("independent %-6s %-34s corr %.3f (%.2f..%.2f)  wall %.2f s/case, CPU %.2f s%s\n", fam.c_str(),
+                        row.name.c_str(), s.mean(s.corr), mn, mx, s.mean(s.wall), s.mean(s.cpu),
                         s.failures ? (" (" + std::to_string(s.failures) + " failed)").c_str() : "");
         }
         if (!haveEb) {
@@ -289,10 +310,12 @@ int main(int argc, char** argv) {
         const Stat& fast = byRow.at("ebsynth fast");
         const Stat& def = byRow.at("ebsynth default");
         std::printf("independent %-6s %s vs ebsynth: corr %+.3f vs default (target >= +0.05 on photos), %+.3f vs fast; "
-                    "wall x%.2f of fast's (target <= 0.5), x%.2f of default's\n",
+                    "wall x%.2f of fast's (target <= 0.5), x%.2f of default's; CPU x%.2f of fast's\n",
                     fam.c_str(), rows.front().name.c_str(), ours.mean(ours.corr) - def.mean(def.corr),
                     ours.mean(ours.corr) - fast.mean(fast.corr), ours.mean(ours.wall) / fast.mean(fast.wall),
-                    ours.mean(ours.wall) / def.mean(def.wall));
+                    ours.mean(ours.wall) / def.mean(def.wall), ours.mean(ours.cpu) / fast.mean(fast.cpu));
     }
+    std::printf("load average at the end %s (wall times on a busy machine are not speed figures; CPU times hold)\n",
+                loadAverage().c_str());
     return 0;
 }

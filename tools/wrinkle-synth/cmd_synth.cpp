@@ -155,6 +155,10 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--operator-rounds", f->options.operatorFit.rounds, "operator fit: fit / solve rounds")
         ->capture_default_str();
     sub->add_option("--pm-em", f->options.pmIterationsEm, "PatchMatch sweeps per later M-step")->capture_default_str();
+    sub->add_option("--pm-level", f->options.pmIterationsLevel, "PatchMatch sweeps of a finer level's first M-step")
+        ->capture_default_str();
+    sub->add_option("--knn", f->options.enrichmentK, "k-NN enrichment: nearest exemplar windows per window (0 = off)")
+        ->capture_default_str();
     sub->add_option("--pm-first", f->options.pmIterationsFirst, "PatchMatch sweeps of the first pass")->capture_default_str();
     sub->add_flag("--robust-voting", f->options.robustVoting, "E-step weights |d|^-0.6 (Kwatra r = 0.8)");
     sub->callback([f, &exitCode] { exitCode = runSynth(*f); });
