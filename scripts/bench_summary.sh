@@ -7,7 +7,7 @@
 # Usage: scripts/bench_summary.sh OUT_DIR
 set -euo pipefail
 out=${1:?output folder}
-pattern='target|median|^speed |^accuracy |^defaults |^paper rule|time per capture|shapes meet|^exact vs patchmatch|^  (same light|60 deg|height-gradient)|^  *[0-9]+x[0-9]+ +landmarks|^default |^extraction |^peak memory'
+pattern='target|median|^speed |^accuracy |^defaults |^paper rule|time per capture|shapes meet|^exact vs patchmatch|^  (same light|60 deg|height-gradient)|^  *[0-9]+x[0-9]+ +landmarks|^default |^extraction |^peak memory|^independent '
 md="$out/summary.md.tmp"
 json="$out/summary.json.tmp"
 {

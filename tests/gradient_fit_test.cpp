@@ -141,7 +141,7 @@ TEST(GradientFit, WorkspaceGivesTheSameResultsAndOwnOutputs) {
 
 // The operator fit (synth/operator_fit.hpp): no light is given; the kernels are fitted
 // to the EM-like height and the photo's gradient, and the height refined through them.
-TEST(OperatorFit, RecoversAKnownLinearOperator) {
+TEST(GradientFit, OperatorFitRecoversAKnownLinearOperator) {
     const cv::Mat truth = truthHeight(7, 40);
     cv::Mat kx = (cv::Mat_<float>(3, 3) << 0, 0.5f, 0, 0, -1.f, 0, 0, 0.5f, 0);  // a second derivative along y
     cv::Mat ky = (cv::Mat_<float>(3, 3) << 0.25f, 0, -0.25f, 0, 0, 0, -0.25f, 0, 0.25f);
@@ -159,7 +159,7 @@ TEST(OperatorFit, RecoversAKnownLinearOperator) {
     EXPECT_LT(cv::norm(op.ky, ky5, cv::NORM_INF), 1e-3);
 }
 
-TEST(OperatorFit, RefinesAnEmLikeHeightTowardAShadedPhoto) {
+TEST(GradientFit, OperatorFitRefinesAnEmLikeHeightTowardAShadedPhoto) {
     const cv::Mat truth = truthHeight(5, 30);
     const Light light = lightFromAngles(-100, 40, 0.3);  // unknown to the fit
     cv::Mat gx, gy;

@@ -431,8 +431,11 @@ TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
     const ExrImage h = readExr((dir / "h.exr").string(), {"h"});
     EXPECT_EQ(h.width(), 48);
     EXPECT_TRUE(std::filesystem::exists(dir / "p.png"));
-    const SynthResult r = synthesize(c.gradient, {}, c.set, [] { SynthOptions o; o.exemplarGradients = ExemplarGradients::Texture; return o; }());
-    EXPECT_EQ(cv::norm(h.channel("h"), r.height, cv::NORM_INF), 0.0);  // the CLI is the library call
+    // the CLI is the library call with the per-input defaults
+    const SynthOptions o = recommendedSynthOptions(GradientKind::Luminance, c.set, false, ExemplarGradients::Texture);
+    EXPECT_TRUE(o.fitOperator);
+    const SynthResult r = synthesize(c.gradient, {}, c.set, o);
+    EXPECT_EQ(cv::norm(h.channel("h"), r.height, cv::NORM_INF), 0.0);
     // bad input: missing exemplar folder -> I/O exit code, nothing written
     const int bad = std::system((tool + " synth --input " + (dir / "g.exr").string() + " --exemplars " + (dir / "nope").string() +
                                  " --out " + (dir / "x.exr").string() + " 2> /dev/null").c_str());

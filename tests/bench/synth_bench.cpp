@@ -118,11 +118,19 @@ int main(int argc, char** argv) {
 
     // --- quality -------------------------------------------------------------
     if (!compareOnly && !speedOnly) {
-    Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad;
+    Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad, samePreset, diffPreset;
+    // wrinkle-synth synth's defaults for a photo against a texture set (issue 18: one level,
+    // gradient-only pass, operator fit; measured on tests/bench/synth_indep_bench)
+    const SynthOptions preset = [&] {
+        SynthOptions p = recommendedSynthOptions(GradientKind::Luminance, texSet, false);
+        p.threads = threads;
+        return p;
+    }();
     double azErr = 0;
     ExemplarSet heightSet = texSet;  // G_e = gradient of H_e, for height-gradient inputs
     for (auto& e : heightSet.exemplars) sobelGradient(e.h, e.gx, e.gy);
     heightSet.folder.clear();
+    heightSet.gradientKind = GradientKind::HeightSobel;
     Synthesizer texSynth(texSet, texOpt), heightSynth(heightSet, texOpt);
     std::printf("prepare (pyramid + k-NN tables, first run computes and caches): texture set %.2f s\n", texSynth.preparationSeconds());
     for (const Case& c : cases(quick)) {
@@ -130,6 +138,8 @@ int main(int argc, char** argv) {
         const cv::Mat photo = skin::shade(truth, mm, texLight, c.tone, c.exposure);
         SynthResult r = texSynth.run(gradientFromImage(photo), {});
         same.add(skin::score(r.height, truth), r.timeTotal);
+        r = synthesize(gradientFromImage(photo), {}, texSet, preset);
+        samePreset.add(skin::score(r.height, truth), r.timeTotal);
         r = synthesize(gradientFromImage(photo), {}, texSet, opt);  // default: relit, light estimated
         sameRelitEst.add(skin::score(r.height, truth), r.timeTotal);
         r = heightSynth.run(gradientFromHeight(truth), {});
@@ -140,6 +150,8 @@ int main(int argc, char** argv) {
         const cv::Mat g60 = gradientFromImage(skin::shade(truth, mm, photoLight, c.tone, c.exposure));
         r = texSynth.run(g60, {});
         diffTex.add(skin::score(r.height, truth), r.timeTotal);
+        r = synthesize(g60, {}, texSet, preset);
+        diffPreset.add(skin::score(r.height, truth), r.timeTotal);
         r = synthesize(g60, {}, texSet, opt);  // default: relit, light estimated from the gradients
         diffRelitEst.add(skin::score(r.height, truth), r.timeTotal);
         const LightEstimate est = r.light;
@@ -163,6 +175,8 @@ int main(int argc, char** argv) {
     diffRelitEst.print("60 deg, relit exemplars, estimated light (>= 0.75)");
     diffRelitTrue.print("60 deg, relit exemplars, true light");
     grad.print("height-gradient input (>= 0.95)");
+    samePreset.print("same light, CLI photo defaults (operator fit)");
+    diffPreset.print("60 deg apart, CLI photo defaults (operator fit)");
     std::printf("  mean light azimuth error %.1f deg\n", azErr / same.n);
     }  // quality
 

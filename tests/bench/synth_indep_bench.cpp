@@ -11,7 +11,8 @@
 //          [--tool PATH_TO_wrinkle-synth] [--ebsynth PATH] [--families photo,height]
 //          [--route NAME=FLAGS ...] [--undeclared] [--verbose]
 //   --route   extra routes (wrinkle-synth synth flags), e.g. --route "1level=--levels 1";
-//             without any, the rows are the CLI defaults and --gradients texture.
+//             without any, the rows are the CLI defaults and the plain texture route. In FLAGS,
+//             {LIGHT} stands for the photo's true light AZIMUTH,ELEVATION,AMBIENT (photo cases).
 //   --undeclared  write the inputs and sets without their gradient kinds (EXR attribute,
 //             manifest field), as before issue 18; the routes must then pass --input-kind.
 #include <sys/resource.h>
@@ -41,6 +42,7 @@ namespace {
 
 struct Case {
     std::string family, dir, input;  // input file
+    std::string light;               // photos: the true light as AZIMUTH,ELEVATION,AMBIENT
     cv::Mat truth;
 };
 
@@ -140,7 +142,12 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "synth_indep_bench: %s not found (build wrinkle-synth)\n", tool.c_str());
         return 2;
     }
-    if (routes.empty()) routes = {{"defaults", ""}, {"--gradients texture", "--gradients texture"}};
+    // without --route: the CLI defaults beside the plain texture route with the settings that
+    // were the defaults before issue 18 (2 levels, 1 EM iteration, k-NN tables, no operator fit)
+    if (routes.empty())
+        routes = {{"defaults", ""},
+                  {"plain texture (old settings)",
+                   "--gradients texture --no-fit-operator --levels 2 --em-iterations 1 --knn 8 --pm-first 4"}};
     const double mm = 0.25;
     const int n = 512, en = 256;
     std::printf("synth_indep_bench: independent set (tests/bench/indep_skin.hpp), seed %u, %d photo + %d height-gradient "
@@ -179,6 +186,8 @@ int main(int argc, char** argv) {
                     s->blotch = indep::uni(g, 0.05, 0.2);
                     s->tone = cv::Vec3d(indep::uni(g, 0.3, 0.6), indep::uni(g, 0.4, 0.7), indep::uni(g, 0.6, 0.9));
                 }
+                c.light = std::to_string(si_.azimuthDeg) + "," + std::to_string(si_.elevationDeg) + "," +
+                          std::to_string(si_.ambient);
                 const cv::Mat photo = indep::renderPhoto(c.truth, mm, si_, g);
                 const cv::Mat ephoto = indep::renderPhoto(eh, mm, se_, g);
                 c.input = c.dir + "/input.png";
@@ -251,14 +260,15 @@ int main(int argc, char** argv) {
             // every run cold: no k-NN tables cached beside the set by an earlier run or row
             for (const auto& e : fs::directory_iterator(c.dir + "/set"))
                 if (e.path().filename().string().rfind("cache_", 0) == 0) fs::remove(e.path());
-            std::string cmd;
+            std::string cmd, flags = row.flags;
+            for (size_t at; (at = flags.find("{LIGHT}")) != std::string::npos;) flags.replace(at, 7, c.light);
             if (!row.ebsynth)
                 cmd = quote(tool) + " synth --input " + quote(c.input) + " --exemplars " + quote(c.dir + "/set") + " -o " +
-                      quote(out) + " --threads " + std::to_string(threads) + " " + row.flags;
+                      quote(out) + " --threads " + std::to_string(threads) + " " + flags;
             else
                 cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " " + quote(ebsynth) + " -style " +
                       quote(c.dir + "/eb_style.png") + " -guide " + quote(c.dir + "/eb_source.png") + " " +
-                      quote(c.dir + "/eb_target.png") + " -backend cpu -output " + quote(out) + " " + row.flags;
+                      quote(c.dir + "/eb_target.png") + " -backend cpu -output " + quote(out) + " " + flags;
             cmd += " > " + quote(c.dir + "/log_" + std::to_string(ri) + ".txt") + " 2>&1";
             int status = 0;
             double cpu = 0;

@@ -19,7 +19,10 @@ namespace {
 struct SynthFlags {
     std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind;
     SynthOptions options;
-    bool noNormalize = false, noRestoreSpread = false;
+    bool noNormalize = false, noRestoreSpread = false, noFitOperator = false;
+    // options whose default is per input (recommendedSynthOptions): used only when given
+    CLI::Option *levels = nullptr, *emIterations = nullptr, *knn = nullptr, *pmFirst = nullptr, *fitOperator = nullptr,
+                *noFit = nullptr, *operatorPrior = nullptr;
 };
 
 // The input's gradient and its kind: a PNG/JPG is a photo; a gradient EXR declares its
@@ -63,7 +66,22 @@ cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, 
 }
 
 int runSynth(SynthFlags f) {
+    GradientKind kind = GradientKind::Unknown;
+    const cv::Mat g = readInputGradient(f.input, f.inputKind, kind);
+    const ExemplarSet set = ExemplarSet::load(f.exemplars);
+    // the per-input defaults (issue 18, measured in synth_indep_bench), then every flag given
+    const ExemplarGradients requested = f.gradients == "texture" ? ExemplarGradients::Texture
+                                        : f.gradients == "relit" ? ExemplarGradients::Relit
+                                                                 : ExemplarGradients::Auto;
+    const SynthOptions preset = recommendedSynthOptions(kind, set, !f.light.empty(), requested);
     SynthOptions o = f.options;
+    o.inputKind = kind;
+    if (!f.levels->count()) o.pyramidLevels = preset.pyramidLevels;
+    if (!f.emIterations->count()) o.emIterations = preset.emIterations;
+    if (!f.knn->count()) o.enrichmentK = preset.enrichmentK;
+    if (!f.pmFirst->count()) o.pmIterationsFirst = preset.pmIterationsFirst;
+    if (!f.operatorPrior->count()) o.operatorFit.priorWeight = preset.operatorFit.priorWeight;
+    o.fitOperator = f.fitOperator->count() ? true : f.noFit->count() ? false : preset.fitOperator;
     o.normalizeContrast = !f.noNormalize;
     o.restoreSpread = !f.noRestoreSpread;
     if (f.engine == "exact") o.engine = NnEngine::Exact;
@@ -79,13 +97,11 @@ int runSynth(SynthFlags f) {
         o.hasLight = true;
         o.light = lightFromAngles(v[0], v[1], v.size() > 2 ? v[2] : 0.35);
     }
-    const cv::Mat g = readInputGradient(f.input, f.inputKind, o.inputKind);
     cv::Mat mask;
     if (!f.mask.empty()) {
         mask = readGrayImage(f.mask);
         if (mask.size() != g.size()) throw InvalidInputError(fileMessage(f.mask, "mask size differs from the input's"));
     }
-    const ExemplarSet set = ExemplarSet::load(f.exemplars);
     const SynthResult r = synthesize(g, mask, set, o, terminalProgress());
     ExrImage out;
     out.add("h", r.height);
@@ -128,8 +144,9 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--report", f->report, "JSON with energies, timings and the light used");
     sub->add_option("--patch-size", f->options.patchSize, "window side w in pixels (odd)")->capture_default_str();
     sub->add_option("--lambda", f->options.lambda, "weight of the height term of Eq. 1 (heights in mm)")->capture_default_str();
-    sub->add_option("--em-iterations", f->options.emIterations, "EM iterations per pyramid level")->capture_default_str();
-    sub->add_option("--levels", f->options.pyramidLevels, "pyramid levels (1 = single scale)")->capture_default_str();
+    f->emIterations = sub->add_option("--em-iterations", f->options.emIterations,
+                                      "EM iterations per pyramid level (default per input, see README)");
+    f->levels = sub->add_option("--levels", f->options.pyramidLevels, "pyramid levels (1 = single scale; default per input)");
     sub->add_option("--engine", f->engine, "nearest-neighbour engine: patchmatch or exact (slow oracle)")->capture_default_str();
     sub->add_option("--threads,-j", f->options.threads, "worker threads (results do not depend on it)")->capture_default_str();
     sub->add_option("--seed", f->options.seed, "PatchMatch seed")->capture_default_str();
@@ -146,10 +163,11 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
                                          "for --gradients relit; default: estimated from the input");
     sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
-    sub->add_flag("--fit-operator", f->options.fitOperator,
-                  "texture route: refine the height through a linear operator fitted to it and the input (K * H ~ G_f)");
-    sub->add_option("--operator-prior", f->options.operatorFit.priorWeight, "operator fit: weight of the EM height")
-        ->capture_default_str();
+    f->fitOperator = sub->add_flag("--fit-operator", "texture route: refine the height through a linear operator fitted to it "
+                                                    "and the input, K * H ~ G_f (default for photos on the texture route)");
+    f->noFit = sub->add_flag("--no-fit-operator", "do not run the operator fit");
+    f->operatorPrior = sub->add_option("--operator-prior", f->options.operatorFit.priorWeight,
+                                       "operator fit: weight of the EM height (default per input)");
     sub->add_option("--operator-kernel", f->options.operatorFit.kernelSize, "operator fit: kernel side (odd)")
         ->capture_default_str();
     sub->add_option("--operator-rounds", f->options.operatorFit.rounds, "operator fit: fit / solve rounds")
@@ -157,9 +175,10 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--pm-em", f->options.pmIterationsEm, "PatchMatch sweeps per later M-step")->capture_default_str();
     sub->add_option("--pm-level", f->options.pmIterationsLevel, "PatchMatch sweeps of a finer level's first M-step")
         ->capture_default_str();
-    sub->add_option("--knn", f->options.enrichmentK, "k-NN enrichment: nearest exemplar windows per window (0 = off)")
-        ->capture_default_str();
-    sub->add_option("--pm-first", f->options.pmIterationsFirst, "PatchMatch sweeps of the first pass")->capture_default_str();
+    f->knn = sub->add_option("--knn", f->options.enrichmentK,
+                             "k-NN enrichment: nearest exemplar windows per window (0 = off; default per input)");
+    f->pmFirst = sub->add_option("--pm-first", f->options.pmIterationsFirst,
+                                 "PatchMatch sweeps of the first pass (default per input)");
     sub->add_flag("--robust-voting", f->options.robustVoting, "E-step weights |d|^-0.6 (Kwatra r = 0.8)");
     sub->callback([f, &exitCode] { exitCode = runSynth(*f); });
 }

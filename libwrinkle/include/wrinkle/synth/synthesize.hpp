@@ -89,6 +89,20 @@ struct SynthOptions {
     void validate() const;
 };
 
+/// Options measured best for one input of `inputKind` against `set` as a whole process
+/// (tests/bench/synth_indep_bench, issue 18), the defaults of `wrinkle-synth synth`:
+///  - photo (Luminance or Unknown) on the texture route (no light given, a set with texture
+///    gradients): Auto, one pyramid level, the gradient-only pass (emIterations 0, 3 sweeps), no
+///    k-NN tables, and the operator fit (priorWeight 0.01);
+///  - photo on the relit route (a light given, a height-only set, or `requested` Relit): the
+///    library defaults;
+///  - height gradient: the height route with emIterations 0 and no k-NN tables.
+/// The k-NN tables are off because a cold table costs more than it saves for one input against a
+/// small set; with many inputs against one set they are cached (SynthOptions::cacheKnn).
+/// exemplarGradients is `requested` (Auto: the route follows the kinds and the light).
+SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& set, bool lightGiven,
+                                     ExemplarGradients requested = ExemplarGradients::Auto);
+
 /// Per-pixel match: exemplar id (-1 = not synthesized) and window centre in it.
 struct SynthResult {
     cv::Mat height;               ///< CV_32F, input size, mm; 0 outside the mask
