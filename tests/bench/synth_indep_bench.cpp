@@ -261,6 +261,7 @@ int main(int argc, char** argv) {
             for (const auto& e : fs::directory_iterator(c.dir + "/set"))
                 if (e.path().filename().string().rfind("cache_", 0) == 0) fs::remove(e.path());
             std::string cmd, flags = row.flags;
+            if (flags.find("{LIGHT}") != std::string::npos && c.light.empty()) continue;  // no light: a height case
             for (size_t at; (at = flags.find("{LIGHT}")) != std::string::npos;) flags.replace(at, 7, c.light);
             if (!row.ebsynth)
                 cmd = quote(tool) + " synth --input " + quote(c.input) + " --exemplars " + quote(c.dir + "/set") + " -o " +
