@@ -100,6 +100,7 @@ OperatorFitResult fitHeightToOperator(const cv::Mat& heightMm, const cv::Mat& gx
     R.explainedBefore = explained(R.op, heightMm, gx, gy, w);
     cv::Mat H = heightMm.clone();
     const cv::Mat H0 = heightMm;
+    double lambdaMax = 0;  // of the first round's operator; later rounds' kernels differ little
     for (int round = 0; round < o.rounds; ++round) {
         if (round > 0) R.op = fitGradientOperator(H, gx, gy, mask, o);
         const cv::Mat fx = flipped(R.op.kx), fy = flipped(R.op.ky);
@@ -117,14 +118,15 @@ OperatorFitResult fitHeightToOperator(const cv::Mat& heightMm, const cv::Mat& gx
         };
         // mu from the largest eigenvalue of K^T W K (power iteration, fixed start)
         cv::Mat p(H.size(), CV_32F), Ap;
-        cv::RNG rng(12345);
-        rng.fill(p, cv::RNG::NORMAL, 0, 1);
-        double lambdaMax = 0;
-        for (int it = 0; it < 10; ++it) {
-            p /= std::max(1e-30, cv::norm(p));
-            apply(p, Ap);
-            Ap.copyTo(p);
-            lambdaMax = cv::norm(p);
+        if (round == 0) {
+            cv::RNG rng(12345);
+            rng.fill(p, cv::RNG::NORMAL, 0, 1);
+            for (int it = 0; it < 10; ++it) {
+                p /= std::max(1e-30, cv::norm(p));
+                apply(p, Ap);
+                Ap.copyTo(p);
+                lambdaMax = cv::norm(p);
+            }
         }
         if (!(lambdaMax > 0)) break;
         mu = o.priorWeight * lambdaMax;
