@@ -17,27 +17,71 @@ namespace wrinkle::cli {
 namespace {
 
 struct SynthFlags {
-    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "relit", light;
+    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind;
     SynthOptions options;
-    bool noNormalize = false, noRestoreSpread = false;
+    bool noNormalize = false, noRestoreSpread = false, noFitOperator = false;
+    // options whose default is per input (recommendedSynthOptions): used only when given
+    CLI::Option *levels = nullptr, *emIterations = nullptr, *knn = nullptr, *pmFirst = nullptr, *fitOperator = nullptr,
+                *noFit = nullptr, *operatorPrior = nullptr;
 };
 
-cv::Mat readInputGradient(const std::string& path) {
+// The input's gradient and its kind: a PNG/JPG is a photo; a gradient EXR declares its
+// kind (attribute wrinkleGradientKind) or --input-kind does; neither is an error (issue 18:
+// an undeclared height gradient went down the photo route and scored below a flat zero).
+cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, GradientKind& kind) {
     if (!std::filesystem::is_regular_file(path)) throw IoError(fileMessage(path, "input not found"));
     std::string ext = std::filesystem::path(path).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    const GradientKind given = flagKind.empty() ? GradientKind::Unknown : parseGradientKind(flagKind, "--input-kind");
     if (ext == ".exr") {
         const ExrImage img = readExr(path, {"gx", "gy"});
+        GradientKind declared = GradientKind::Unknown;
+        const auto a = img.attributes.find(kGradientKindAttribute);
+        if (a != img.attributes.end()) {
+            try {
+                declared = parseGradientKind(a->second, std::string("attribute ") + kGradientKindAttribute);
+            } catch (const InvalidInputError& e) {
+                throw InvalidInputError(fileMessage(path, e.what()));
+            }
+        }
+        if (declared != GradientKind::Unknown && given != GradientKind::Unknown && declared != given)
+            throw InvalidInputError(fileMessage(path, std::string("the EXR declares '") + toString(declared) +
+                                                          "' gradients but --input-kind says '" + toString(given) + "'"));
+        kind = declared != GradientKind::Unknown ? declared : given;
+        if (kind == GradientKind::Unknown)
+            throw InvalidInputError(fileMessage(path, std::string("the gradient EXR does not say what it is (no '") +
+                                                          kGradientKindAttribute +
+                                                          "' attribute): pass --input-kind photo (a luminance gradient), "
+                                                          "height-sobel or height-central (mm per pixel)"));
         cv::Mat g;
         cv::merge(std::vector<cv::Mat>{img.channel("gx"), img.channel("gy")}, g);
         if (!cv::checkRange(g)) throw InvalidInputError(fileMessage(path, "gradient has NaN or infinite values"));
         return g;
     }
+    if (isHeightKind(given))
+        throw InvalidInputError(fileMessage(path, std::string("--input-kind ") + toString(given) +
+                                                      " needs a gradient EXR; a PNG/JPG input is a photo"));
+    kind = GradientKind::Luminance;
     return gradientFromImage(readColorImage(path));
 }
 
 int runSynth(SynthFlags f) {
+    GradientKind kind = GradientKind::Unknown;
+    const cv::Mat g = readInputGradient(f.input, f.inputKind, kind);
+    const ExemplarSet set = ExemplarSet::load(f.exemplars);
+    // the per-input defaults (issue 18, measured in synth_indep_bench), then every flag given
+    const ExemplarGradients requested = f.gradients == "texture" ? ExemplarGradients::Texture
+                                        : f.gradients == "relit" ? ExemplarGradients::Relit
+                                                                 : ExemplarGradients::Auto;
+    const SynthOptions preset = recommendedSynthOptions(kind, set, !f.light.empty(), requested);
     SynthOptions o = f.options;
+    o.inputKind = kind;
+    if (!f.levels->count()) o.pyramidLevels = preset.pyramidLevels;
+    if (!f.emIterations->count()) o.emIterations = preset.emIterations;
+    if (!f.knn->count()) o.enrichmentK = preset.enrichmentK;
+    if (!f.pmFirst->count()) o.pmIterationsFirst = preset.pmIterationsFirst;
+    if (!f.operatorPrior->count()) o.operatorFit.priorWeight = preset.operatorFit.priorWeight;
+    o.fitOperator = f.fitOperator->count() ? true : f.noFit->count() ? false : preset.fitOperator;
     o.normalizeContrast = !f.noNormalize;
     o.restoreSpread = !f.noRestoreSpread;
     if (f.engine == "exact") o.engine = NnEngine::Exact;
@@ -45,20 +89,19 @@ int runSynth(SynthFlags f) {
     else throw InvalidInputError("--engine must be 'exact' or 'patchmatch'");
     if (f.gradients == "texture") o.exemplarGradients = ExemplarGradients::Texture;
     else if (f.gradients == "relit") o.exemplarGradients = ExemplarGradients::Relit;
-    else throw InvalidInputError("--gradients must be 'texture' or 'relit'");
+    else if (f.gradients == "auto") o.exemplarGradients = ExemplarGradients::Auto;
+    else throw InvalidInputError("--gradients must be 'auto', 'texture' or 'relit'");
     if (!f.light.empty()) {
         const std::vector<double> v = parseNumberList(f.light, "--light");
         if (v.size() < 2 || v.size() > 3) throw InvalidInputError("--light takes AZIMUTH,ELEVATION[,AMBIENT] in degrees");
         o.hasLight = true;
         o.light = lightFromAngles(v[0], v[1], v.size() > 2 ? v[2] : 0.35);
     }
-    const cv::Mat g = readInputGradient(f.input);
     cv::Mat mask;
     if (!f.mask.empty()) {
         mask = readGrayImage(f.mask);
         if (mask.size() != g.size()) throw InvalidInputError(fileMessage(f.mask, "mask size differs from the input's"));
     }
-    const ExemplarSet set = ExemplarSet::load(f.exemplars);
     const SynthResult r = synthesize(g, mask, set, o, terminalProgress());
     ExrImage out;
     out.add("h", r.height);
@@ -74,6 +117,7 @@ int runSynth(SynthFlags f) {
                             {"engine", r.engine}, {"windows", r.windows}, {"energy", r.energy},
                             {"energyLevel", r.energyLevel}, {"contrastScale", r.contrastScale},
                             {"spreadScale", r.spreadScale}, {"relit", r.relit},
+                            {"route", r.route}, {"inputKind", toString(o.inputKind)},
                             {"seconds", {{"total", r.timeTotal}, {"prepare", r.timePrepare}, {"search", r.timeSearch},
                                          {"vote", r.timeVote}, {"knn", r.timeKnn}, {"light", r.timeLight}}}};
         if (r.relit) {
@@ -100,19 +144,41 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--report", f->report, "JSON with energies, timings and the light used");
     sub->add_option("--patch-size", f->options.patchSize, "window side w in pixels (odd)")->capture_default_str();
     sub->add_option("--lambda", f->options.lambda, "weight of the height term of Eq. 1 (heights in mm)")->capture_default_str();
-    sub->add_option("--em-iterations", f->options.emIterations, "EM iterations per pyramid level")->capture_default_str();
-    sub->add_option("--levels", f->options.pyramidLevels, "pyramid levels (1 = single scale)")->capture_default_str();
+    f->emIterations = sub->add_option("--em-iterations", f->options.emIterations,
+                                      "EM iterations per pyramid level (default per input, see README)");
+    f->levels = sub->add_option("--levels", f->options.pyramidLevels, "pyramid levels (1 = single scale; default per input)");
     sub->add_option("--engine", f->engine, "nearest-neighbour engine: patchmatch or exact (slow oracle)")->capture_default_str();
     sub->add_option("--threads,-j", f->options.threads, "worker threads (results do not depend on it)")->capture_default_str();
     sub->add_option("--seed", f->options.seed, "PatchMatch seed")->capture_default_str();
     sub->add_option("--mm-per-pixel", f->options.inputMmPerPixel, "input pitch in mm/px; 0 = same as the exemplars")->capture_default_str();
+    sub->add_option("--input-kind", f->inputKind,
+                    "what a gradient EXR input is, when it does not say (attribute wrinkleGradientKind): photo (luminance "
+                    "gradient), height-sobel or height-central (mm per pixel); PNG/JPG inputs are photos");
     sub->add_option("--gradients", f->gradients,
-                    "exemplar gradients: relit (shade exemplar heights under the photo's light) or texture (the set's own, the paper)")
+                    "exemplar gradients for a photo: auto (relit under --light, else the set's texture gradients; relit under "
+                    "an estimated light for a height-only set), relit (shade exemplar heights under the photo's light) or "
+                    "texture (the set's own, the paper); height-gradient inputs always use the exemplars' height gradients")
         ->capture_default_str();
     sub->add_option("--light", f->light, "photo light AZIMUTH,ELEVATION[,AMBIENT] (deg; azimuth -90 = from the top) "
                                          "for --gradients relit; default: estimated from the input");
     sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
+    f->fitOperator = sub->add_flag("--fit-operator", "texture route: refine the height through a linear operator fitted to it "
+                                                    "and the input, K * H ~ G_f (default for photos on the texture route)");
+    f->noFit = sub->add_flag("--no-fit-operator", "do not run the operator fit");
+    f->operatorPrior = sub->add_option("--operator-prior", f->options.operatorFit.priorWeight,
+                                       "operator fit: weight of the EM height (default per input)");
+    sub->add_option("--operator-kernel", f->options.operatorFit.kernelSize, "operator fit: kernel side (odd)")
+        ->capture_default_str();
+    sub->add_option("--operator-rounds", f->options.operatorFit.rounds, "operator fit: fit / solve rounds")
+        ->capture_default_str();
+    sub->add_option("--pm-em", f->options.pmIterationsEm, "PatchMatch sweeps per later M-step")->capture_default_str();
+    sub->add_option("--pm-level", f->options.pmIterationsLevel, "PatchMatch sweeps of a finer level's first M-step")
+        ->capture_default_str();
+    f->knn = sub->add_option("--knn", f->options.enrichmentK,
+                             "k-NN enrichment: nearest exemplar windows per window (0 = off; default per input)");
+    f->pmFirst = sub->add_option("--pm-first", f->options.pmIterationsFirst,
+                                 "PatchMatch sweeps of the first pass (default per input)");
     sub->add_flag("--robust-voting", f->options.robustVoting, "E-step weights |d|^-0.6 (Kwatra r = 0.8)");
     sub->callback([f, &exitCode] { exitCode = runSynth(*f); });
 }
