@@ -13,7 +13,9 @@ set(WRINKLE_GLTF_VALIDATOR_DIR ${WRINKLE_NPM_DIR}/node_modules/gltf-validator)
 option(WRINKLE_WITH_NPM "Install three.js and gltf-validator from npm into the build tree" ON)
 find_program(WRINKLE_NPM npm)
 find_program(WRINKLE_NODE node)
-if(WRINKLE_WITH_NPM AND WRINKLE_NPM AND (NOT EXISTS ${WRINKLE_THREEJS_FILE} OR NOT EXISTS ${WRINKLE_GLTF_VALIDATOR_DIR}/package.json))
+# A failed install (offline, registry down) is not retried on every reconfigure of this
+# build folder: delete WRINKLE_NPM_FAILED from the cache (or the folder) to try again.
+if(WRINKLE_WITH_NPM AND WRINKLE_NPM AND NOT WRINKLE_NPM_FAILED AND (NOT EXISTS ${WRINKLE_THREEJS_FILE} OR NOT EXISTS ${WRINKLE_GLTF_VALIDATOR_DIR}/package.json))
   message(STATUS "libwrinkle: npm install three@${WRINKLE_THREEJS_VERSION} gltf-validator@${WRINKLE_GLTF_VALIDATOR_VERSION} into ${WRINKLE_NPM_DIR}")
   file(MAKE_DIRECTORY ${WRINKLE_NPM_DIR})
   execute_process(
@@ -22,6 +24,7 @@ if(WRINKLE_WITH_NPM AND WRINKLE_NPM AND (NOT EXISTS ${WRINKLE_THREEJS_FILE} OR N
     RESULT_VARIABLE npm_result OUTPUT_VARIABLE npm_out ERROR_VARIABLE npm_out TIMEOUT 300)
   if(NOT npm_result EQUAL 0)
     message(STATUS "libwrinkle: npm install failed (${npm_result}): ${npm_out}")
+    set(WRINKLE_NPM_FAILED ON CACHE INTERNAL "npm install of the viewer packages failed in this build folder")
   endif()
 endif()
 if(EXISTS ${WRINKLE_THREEJS_FILE})

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace wrinkle::test {
 
@@ -43,11 +44,26 @@ inline int runShell(const std::string& cmd, std::string* out = nullptr, bool mer
 /// The npm folder the build installed (cmake/WrinkleWebPackages.cmake).
 inline std::string npmModules() { return std::string(WRINKLE_BUILD_DIR) + "/npm/node_modules"; }
 
+/// The browser profile of this test process: one folder under the temporary directory,
+/// removed when the process ends.
+inline std::string chromiumProfileDir() {
+    struct Profile {
+        std::filesystem::path dir =
+            std::filesystem::temp_directory_path() / ("wrinkle_chromium_" + std::to_string(::getpid()));
+        ~Profile() {
+            std::error_code ec;
+            std::filesystem::remove_all(dir, ec);
+        }
+    };
+    static const Profile profile;
+    return profile.dir.string();
+}
+
 /// Headless Chromium (Debian: chromium) with software WebGL (SwiftShader).
 inline std::string chromiumCommand(const std::string& chromium, int w, int h) {
     return "'" + chromium + "' --headless=new --no-sandbox --disable-dev-shm-usage --hide-scrollbars --mute-audio " +
            "--use-angle=swiftshader --enable-unsafe-swiftshader --ignore-gpu-blocklist --no-first-run " +
-           "--user-data-dir=/tmp/wrinkle_chromium_" + std::to_string(::getpid()) + " --window-size=" + std::to_string(w) +
+           "--user-data-dir='" + chromiumProfileDir() + "' --window-size=" + std::to_string(w) +
            "," + std::to_string(h);
 }
 

@@ -462,7 +462,7 @@ TEST(RealData, BidenThroughTheCliWithAFittedCamera) {
                                 (dir / "exemplars").string() + " > " + (dir / "extract.txt").string() + " 2>&1";
     ASSERT_EQ(std::system(extract.c_str()), 0) << slurp(dir / "extract.txt");
     const fs::path out = dir / "out";
-    const ToolRun r = run("--image " + data + "/photos/biden.jpg --mesh builtin --camera fit --exemplars " +
+    const ToolRun r = run("--image " + data + "/photos/biden.jpg --mesh procedural --camera fit --exemplars " +
                           (dir / "exemplars").string() + " --out " + out.string() + " --preview");
     std::printf("%s", r.out.c_str());
     ASSERT_EQ(r.code, 0) << r.out << r.err;

@@ -16,12 +16,11 @@
 #include "commands.hpp"
 #include "run_wrinkles.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/blendshape/rig_template.hpp"
 #include "wrinkle/blendshape/viewer_html.hpp"
 #include "wrinkle/capture/frame_sources.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/error.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
-#include "wrinkle/facelab/ict_rig.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
@@ -38,22 +37,6 @@ using namespace wrinkle;
 constexpr double kRgbLandmarkWeight = 0.02;
 constexpr double kRgbLandmarkHuberPx = 3.0;  // TrackerOptions::landmarkHuberPx with --landmarks dlib
 constexpr int kRgbLandmarkBiasFrames = 30;  // TrackerOptions::landmarkBiasFrames with --landmarks dlib
-
-// "builtin", "ict" / "ict:DIR", or a rig folder (manifest.json) / .gltf / .glb file.
-Rig loadRig(const std::string& spec) {
-    if (spec == "builtin") return builtinFace();
-    if (spec == "ict" || spec.rfind("ict:", 0) == 0) {
-        std::string dir = spec.size() > 4 ? spec.substr(4) : std::string();
-        if (dir.empty()) {
-            const char* env = std::getenv("WRINKLE_DATA_DIR");
-            dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
-        }
-        return loadIctRig(dir);
-    }
-    const std::filesystem::path p(spec);
-    if (p.extension() == ".gltf" || p.extension() == ".glb") return importGltfRig(spec);
-    return readRigFolder(spec);
-}
 
 struct RunArgs {
     std::string rig = "builtin", source, out, landmarks = "off";
@@ -108,7 +91,7 @@ private:
 };
 
 int runCommand(const RunArgs& a) {
-    const Rig rig = loadRig(a.rig);
+    const Rig rig = loadRigSpec(a.rig);
     TrackerOptions opt;
     opt.smoothing.frames = a.smoothingFrames;
     opt.fitIterations = a.fitIterations;
@@ -258,7 +241,7 @@ int main(int argc, char** argv) {
         RunArgs a;
         int exitCode = 0;
         auto* run = app.add_subcommand("run", "track a stream: per-frame weights + pose CSV, glTF animation, meshes");
-        run->add_option("--rig", a.rig, "rig: builtin, ict[:DIR], a rig folder (manifest.json) or .gltf/.glb")
+        run->add_option("--rig", a.rig, "rig: builtin, ict[:DIR] (without ../shared: data/ict_face.wfm), a .wfm face model, a rig folder (manifest.json) or .gltf/.glb")
             ->capture_default_str();
         run->add_option("--source", a.source, "tum:DIR | images:DIR | oni:FILE | openni2[:URI] (openni2:Dummy = OpenNI2's test device)")
             ->required();

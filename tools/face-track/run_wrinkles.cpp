@@ -53,6 +53,8 @@ cv::Mat wrinkledPreview(const Frame& f, const Rig& rig, const TrackResult& r, do
             if (clipped.area() > 64) box = clipped;
         }
     }
+    if (box.width <= 0 || box.height <= 0) box = cv::Rect(0, 0, std::max(1, input.cols), std::max(1, input.rows));
+    if (input.empty()) input = cv::Mat(box.size(), CV_8UC3, cv::Scalar(40, 0, 0));  // a frame with no image and no size
     const double s = double(height) / box.height;
     const cv::Size out(std::max(1, int(std::lround(box.width * s))), height);
     cv::Mat left;

@@ -14,16 +14,6 @@
 
 namespace wrinkle::cli {
 
-Rig loadRigSpec(const std::string& spec) {
-    if (spec == "builtin") return builtinFace();
-    std::string dir = spec;
-    if (spec == "ict") {
-        const char* env = std::getenv("WRINKLE_DATA_DIR");
-        dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
-    }
-    return loadIctRig(dir);
-}
-
 void addFaceCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("face", "write a rig (neutral + expressions as OBJ, rig.json) and preview PNGs");
     struct Args {

@@ -165,7 +165,7 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
     f->fitOperator = sub->add_flag("--fit-operator", "texture route: refine the height through a linear operator fitted to it "
                                                     "and the input, K * H ~ G_f (default for photos on the texture route)");
-    f->noFit = sub->add_flag("--no-fit-operator", "do not run the operator fit");
+    f->noFit = sub->add_flag("--no-fit-operator", "do not run the operator fit")->excludes(f->fitOperator);
     f->operatorPrior = sub->add_option("--operator-prior", f->options.operatorFit.priorWeight,
                                        "operator fit: weight of the EM height (default per input)");
     sub->add_option("--operator-kernel", f->options.operatorFit.kernelSize, "operator fit: kernel side (odd)")

@@ -17,6 +17,37 @@ namespace wrinkle {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// Where "ict" / "ict:DIR" points: the folder given, else $WRINKLE_DATA_DIR/ict-facekit or
+// ../shared/data/ict-facekit, else (no such folder) the repository's data/ict_face.wfm.
+std::string resolveIct(const std::string& spec) {
+    if (spec.size() > 4) return spec.substr(4);  // "ict:DIR"
+    const char* env = std::getenv("WRINKLE_DATA_DIR");
+    const std::string dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
+    if (detail::pathExists(dir + "/generic_neutral_mesh.obj")) return dir;
+    return findDefaultData(kDefaultFaceModelFile);
+}
+
+bool endsWith(const std::string& s, const char* tail) {
+    const std::string t(tail);
+    return s.size() >= t.size() && s.compare(s.size() - t.size(), t.size(), t) == 0;
+}
+
+}  // namespace
+
+Rig loadRigSpec(const std::string& spec) {
+    if (spec == "builtin") return builtinFace();
+    std::string path = spec;
+    if (spec == "ict" || spec.rfind("ict:", 0) == 0) path = resolveIct(spec);
+    if (endsWith(path, ".wfm")) return readFaceModel(path).rig;
+    if (endsWith(path, ".gltf") || endsWith(path, ".glb")) return importGltfRig(path);
+    if (detail::pathExists(path + "/manifest.json") || detail::pathExists(path + "/rig.json")) return readRigFolder(path);
+    if (detail::pathExists(path + "/generic_neutral_mesh.obj")) return loadIctRig(path);
+    throw IoError(fileMessage(path, "not a rig: expected 'builtin', 'ict[:DIR]', a .wfm face model, an ICT-FaceKit "
+                                    "folder, a rig folder (manifest.json) or a .gltf/.glb file"));
+}
+
 RigTemplate loadRigTemplate(const std::string& spec) {
     RigTemplate t;
     t.name = spec;
@@ -31,13 +62,8 @@ RigTemplate loadRigTemplate(const std::string& spec) {
         t.identityModes = std::move(m.identityModes);
         return t;
     };
-    if (spec.size() > 4 && spec.compare(spec.size() - 4, 4, ".wfm") == 0) return fromModel(spec);
-    if (spec == "ict") {
-        const char* env = std::getenv("WRINKLE_DATA_DIR");
-        dir = (env && *env) ? std::string(env) + "/ict-facekit" : "../shared/data/ict-facekit";
-        // no ICT-FaceKit folder: the repository's compact copy (data/ict_face.wfm)
-        if (!detail::pathExists(dir + "/generic_neutral_mesh.obj")) return fromModel(findDefaultData(kDefaultFaceModelFile));
-    }
+    if (spec == "ict" || spec.rfind("ict:", 0) == 0) dir = resolveIct(spec);
+    if (endsWith(dir, ".wfm")) return fromModel(dir);
     if (detail::pathExists(dir + "/manifest.json") || detail::pathExists(dir + "/rig.json")) {
         t.rig = readRigFolder(dir);
         return t;

@@ -21,12 +21,18 @@ struct RigTemplate {
     std::vector<int> fitVertices;                  ///< face-area vertices used for fitting (empty = all)
 };
 
-/// "builtin" (model/ procedural built-in face, mm), "ict" ($WRINKLE_DATA_DIR/ict-facekit, else
+/// "builtin" (model/ procedural built-in face, mm), "ict" or "ict:DIR" ($WRINKLE_DATA_DIR/ict-facekit, else
 /// ../shared/data/ict-facekit, else the repository's data/ict_face.wfm), a `.wfm` face
 /// model file (model/face_model_io.hpp), a folder with the ICT-FaceKit layout (identity
 /// modes and idx_to_fitting_verts are read when present), or a rig folder (rig_io.hpp).
 /// Throws IoError / InvalidInputError naming what is missing or wrong.
 RigTemplate loadRigTemplate(const std::string& spec);
+
+/// A rig as the CLIs name it (`--rig`): "builtin" (the procedural built-in face), "ict" (as
+/// loadRigTemplate resolves it, falling back to data/ict_face.wfm), "ict:DIR", a `.wfm` face
+/// model, an ICT-FaceKit folder, a rig folder (manifest.json / rig.json) or a .gltf/.glb
+/// file. Only the rig: no identity modes. Throws IoError naming the path when it is none of these.
+Rig loadRigSpec(const std::string& spec);
 
 /// One capture of the paper's list as a mix of template shapes (e.g. ICT "smile" =
 /// mouthSmile_L + mouthSmile_R).

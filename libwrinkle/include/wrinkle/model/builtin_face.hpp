@@ -40,7 +40,8 @@ Rig builtinFace(const FaceLabOptions& options = {});
 
 /// The built-in face's neutral alone (no expression deltas), mm, on a 121x101 grid
 /// (about 12k vertices): the face for a photo without a mesh of its own
-/// (`wrinkle-synth run --mesh builtin`); landmarkVertices as in builtinFace().
+/// with an analytic surface (`wrinkle-synth run --mesh procedural`; `--mesh builtin` is
+/// the ICT mean face); landmarkVertices as in builtinFace().
 Rig builtinNeutralFace();
 
 /// The grid vertex index of (column, row) in builtinFace()'s mesh.

@@ -36,6 +36,11 @@ class WrinkleMapBlender {
 public:
     static constexpr int kTile = 64;
     WrinkleMapBlender() = default;
+    // perTile_ points into storage_: a copy would point into the original's buffers.
+    WrinkleMapBlender(const WrinkleMapBlender&) = delete;
+    WrinkleMapBlender& operator=(const WrinkleMapBlender&) = delete;
+    WrinkleMapBlender(WrinkleMapBlender&&) = default;
+    WrinkleMapBlender& operator=(WrinkleMapBlender&&) = default;
     /// Throws InvalidInputError when the maps are empty, invalid or differ in size.
     explicit WrinkleMapBlender(const std::vector<WrinkleMap>& maps, const WrinkleBlendOptions& options = {});
 
