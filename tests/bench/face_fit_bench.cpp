@@ -15,6 +15,7 @@
 
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/facelab/landmark_calibration.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/model/face_fit.hpp"
@@ -72,52 +73,13 @@ int main(int argc, char** argv) {
     for (int v = 0; v < model.numVertices(); ++v)
         if (model.rig.neutral.normals(v, 2) > 0.3) front.push_back(v);
     std::vector<int> calibrated;
-    if (const char* e = std::getenv("FIT_CALIBRATE")) {
-        const int T = std::atoi(e);
-        std::mt19937 trng(seed + 1000);
-        std::vector<Eigen::Vector3d> sum(68, Eigen::Vector3d::Zero());
-        std::vector<int> count(68, 0);
-        for (int c = 0; c < T; ++c) {
-            Eigen::VectorXd id(model.numIdentityModes());
-            for (int k = 0; k < id.size(); ++k) id[k] = normal(trng);
-            const Rig person = model.person(id);
-            CaptureOptions co;
-            co.intrinsics.width = 720;
-            co.intrinsics.height = 900;
-            co.intrinsics.fx = co.intrinsics.fy = 1300;
-            co.intrinsics.cx = 359.5;
-            co.intrinsics.cy = 449.5;
-            const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
-                                                 frontalHeadPose(person, 0.6, yawDist(trng) * 0.5, pitchDist(trng)), co, 7 + c);
-            const FaceLandmarks lm = dlib.detect(f.rgb);
-            if (!lm.found()) continue;
-            for (int i = 17; i < 68; ++i) {
-                const int x = int(std::lround(lm.points[size_t(i)].x)), y = int(std::lround(lm.points[size_t(i)].y));
-                if (x < 0 || y < 0 || x >= f.rgb.cols || y >= f.rgb.rows) continue;
-                const int tri = f.clean.triangleId.at<int>(y, x);
-                if (tri < 0) continue;
-                const cv::Vec3f b = f.clean.barycentric.at<cv::Vec3f>(y, x);
-                Eigen::Vector3d p = Eigen::Vector3d::Zero();  // the same surface point on the mean face
-                for (int j = 0; j < 3; ++j) p += double(b[j]) * model.rig.neutral.vertices.row(model.rig.neutral.triangles(tri, j)).transpose();
-                sum[size_t(i)] += p;
-                ++count[size_t(i)];
-            }
-        }
-        calibrated = model.rig.landmarkVertices;
-        double moved = 0;
-        for (int i = 17; i < 68; ++i) {
-            if (count[size_t(i)] == 0) continue;
-            const Eigen::Vector3d m = sum[size_t(i)] / count[size_t(i)];
-            int best = 0;
-            double bd = 1e30;
-            for (int v = 0; v < model.numVertices(); ++v) {
-                const double d = (model.rig.neutral.vertices.row(v).transpose() - m).squaredNorm();
-                if (d < bd) { bd = d; best = v; }
-            }
-            moved += mm * (model.rig.neutral.vertices.row(best) - model.rig.neutral.vertices.row(calibrated[size_t(i)])).norm();
-            calibrated[size_t(i)] = best;
-        }
-        std::printf("calibrated inner landmark vertices on %d renders: mean move %.2f mm\n", T, moved / 51);
+    if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)
+        LandmarkCalibrationOptions lo;
+        lo.renders = std::atoi(e);
+        lo.seed = seed + 1000;
+        const LandmarkCalibration cal = calibrateDetectorLandmarks(model, dlib, lo);
+        calibrated = cal.vertices;
+        std::printf("calibrated landmark vertices: %s\n", cal.report().c_str());
     }
     double sumFit = 0, sumMean = 0, sumFitFront = 0, sumMeanFront = 0, sumRms = 0, sumSec = 0;
     int used = 0, missed = 0;
