@@ -330,6 +330,31 @@ TEST(Resume, CompletionMarkerAndStaleStagingFolders) {
     fs::remove_all(d);
 }
 
+TEST(Resume, ARerunRemovesOptionalOutputsItDoesNotWrite) {
+    // An earlier run with a face fit and UVs left fitted.obj and the wrinkle map; this one
+    // (a given mesh without known units) writes neither: they must not stay beside its report.
+    const fs::path out = test::tempDir("rerun_optional") / "out";
+    fs::create_directories(out);
+    for (const char* n : {"fitted.obj", "wrinkle_map.exr", "wrinkle_map_normal.png"}) std::ofstream(out / n) << "old";
+    { std::ofstream os(out / "notes.txt"); os << "the user's own file"; }
+    WrinkleSynthInput in;
+    in.name = "photo.png";
+    in.image = cv::Mat(6, 8, CV_8UC3, cv::Scalar(100, 110, 120));
+    in.mesh = test::unitQuad();
+    in.mapping = ImageMapping::throughUv();
+    WrinkleSynthResult r;
+    r.displace.mesh = test::unitQuad();
+    r.heightMm = cv::Mat::zeros(6, 8, CV_32F);
+    const auto names = saveWrinkleSynthOutputs(r, in, out.string());
+    for (const char* n : {"fitted.obj", "wrinkle_map.exr", "wrinkle_map_normal.png"}) {
+        EXPECT_EQ(std::count(names.begin(), names.end(), n), 0) << n;
+        EXPECT_FALSE(fs::exists(out / n)) << n;
+    }
+    EXPECT_TRUE(fs::exists(out / "notes.txt"));  // files that are not outputs stay
+    EXPECT_TRUE(wrinkleSynthOutputsComplete(out.string(), "photo.png"));
+    fs::remove_all(out.parent_path());
+}
+
 TEST(ImageContainer, ExrChannelListOverrunningItsSizeIsRefused) {
     // fuzz_exr timeout unit (377 bytes): the channel list holds more entries than its
     // size says; OpenEXR follows the entries, lands on garbage and allocates 2 GB

@@ -305,6 +305,10 @@ std::vector<std::string> saveWrinkleSynthOutputs(const WrinkleSynthResult& r, co
         writeJson(add("report.json"), reportJson(r, in));
         // report.json is the completion marker: an older one goes first, the new one moves in last.
         fs::remove(fs::path(folder) / "report.json");
+        // Optional outputs of an earlier run into this folder that this run does not write
+        // (no face fit, no UVs) would sit beside a report that does not describe them.
+        for (const char* n : {"fitted.obj", "fitted.ply", "wrinkle_map.exr", "wrinkle_map_normal.png"})
+            if (std::find(names.begin(), names.end(), n) == names.end()) fs::remove(fs::path(folder) / n);
         for (const auto& n : names) {
             fs::rename(stage / n, fs::path(folder) / n);
             moved.push_back(n);
