@@ -11,6 +11,8 @@
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/facelab/landmark_calibration.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/model/face_fit.hpp"
 #include "wrinkle/model/face_model_io.hpp"
@@ -147,6 +149,109 @@ TEST(FaceFit, RecoversAProjectedPerson) {
     EXPECT_GE(fit.expression.minCoeff(), 0.0);
     EXPECT_LE(fit.expression.maxCoeff(), 1.0);
     EXPECT_THROW(fitFaceModel(model, FaceLandmarks{}, cv::Size(640, 800)), InvalidInputError);
+}
+
+namespace {
+
+/// The calibration's renders: 720x900, f = 1300, the head 0.6 m away, frontal (maxYawDeg 0).
+Camera calibrationCamera(const Rig& rig) {
+    Camera cam;
+    cam.intrinsics.width = 720;
+    cam.intrinsics.height = 900;
+    cam.intrinsics.fx = cam.intrinsics.fy = 1300;
+    cam.intrinsics.cx = 359.5;
+    cam.intrinsics.cy = 449.5;
+    cam.worldToCamera = frontalHeadPose(rig, 0.6);
+    return cam;
+}
+
+/// Returns the given landmark sets in turn (a detector whose answers the test chooses).
+class ScriptedDetector : public LandmarkDetector {
+public:
+    explicit ScriptedDetector(std::vector<FaceLandmarks> answers) : answers_(std::move(answers)) {}
+    FaceLandmarks detect(const cv::Mat&) override { return answers_[calls_++ % answers_.size()]; }
+
+private:
+    std::vector<FaceLandmarks> answers_;
+    size_t calls_ = 0;
+};
+
+}  // namespace
+
+TEST(FaceFit, LandmarkCalibrationKeepsDetectorVerticesOnTheSeenSkin) {
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const Camera cam = calibrationCamera(model.rig);
+    const FaceLandmarks base = projectMeshLandmarks(model.rig.neutral.vertices * (mm / 1000), model.rig.landmarkVertices, cam);
+    ASSERT_TRUE(base.found());
+    // landmark 62 (upper inner lip) alternates between the upper and the lower lip's outer
+    // midpoints (51, 57), whose average lies inside the mouth; landmark 30 (nose tip) slips
+    // once onto the forehead (an outlier 4 cm away)
+    std::vector<FaceLandmarks> answers(4, base);
+    for (int r = 0; r < 4; ++r) answers[size_t(r)].points[62] = base.points[r % 2 ? 57 : 51];
+    answers[3].points[30] = cv::Point2f(base.points[30].x, base.points[30].y - 220);
+    ScriptedDetector detector(answers);
+    LandmarkCalibrationOptions o;
+    o.renders = 4;
+    o.maxYawDeg = 0;
+    const LandmarkCalibration cal = calibrateDetectorLandmarks(model, detector, o);
+    ASSERT_EQ(cal.rendersUsed, 4);
+    ASSERT_EQ(cal.vertices.size(), 68u);
+    ASSERT_EQ(cal.spreadMm.size(), 68u);
+    const Eigen::MatrixX3d& V = model.rig.neutral.vertices;
+    auto dist = [&](int a, int b) { return mm * (V.row(a) - V.row(b)).norm(); };
+    // the lip landmark takes a vertex of the lips, not of the mouth's inner wall
+    const int lip = cal.vertices[62];
+    EXPECT_LT(std::min(dist(lip, model.rig.landmarkVertices[51]), dist(lip, model.rig.landmarkVertices[57])), 6.0)
+        << "vertex " << lip;
+    EXPECT_GT(model.rig.neutral.normals(lip, 2), 0.0) << "the lip landmark's vertex faces away from the camera";
+    // the nose tip ignores the outlier (identities differ: a few mm)
+    EXPECT_LT(dist(cal.vertices[30], model.rig.landmarkVertices[30]), 4.0);
+    EXPECT_LT(cal.spreadMm[30], 4.0);
+    // jaw landmarks keep the model's vertices
+    for (int i = 0; i < 17; ++i) EXPECT_EQ(cal.vertices[size_t(i)], model.rig.landmarkVertices[size_t(i)]);
+}
+
+TEST(FaceFit, JawLandmarksKeepTheirVerticesWhereNoContourIsNearer) {
+    // a near-frontal person with exact landmarks: the chin's neighbours lie on no occluding
+    // contour, so the contour step must not move them to a contour centimetres away
+    const FaceModel model = loadDefaultFaceModel();
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd id(model.numIdentityModes());
+    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Rig person = model.person(id);
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    Camera cam = calibrationCamera(person);
+    cam.worldToCamera = frontalHeadPose(person, 0.6, 6.0, -3.0);
+    const std::vector<int>& lmv = model.detectorLandmarkVertices.empty() ? model.rig.landmarkVertices : model.detectorLandmarkVertices;
+    const FaceLandmarks lm = projectMeshLandmarks(person.neutral.vertices * (mm / 1000), lmv, cam);
+    ASSERT_TRUE(lm.found());
+    FaceFitOptions o;
+    o.focalPx = 1300;
+    o.fitFocal = false;
+    o.fitExpressions = false;
+    const FaceFit fit = fitFaceModel(model, lm, cv::Size(720, 900), o);
+    EXPECT_LT(fit.rmsPx, 3.0) << fit.report();
+    for (int i = 4; i <= 12; ++i)
+        EXPECT_LT(mm * (model.rig.neutral.vertices.row(fit.landmarkVertices[size_t(i)]) -
+                        model.rig.neutral.vertices.row(lmv[size_t(i)])).norm(),
+                  15.0)
+            << "jaw landmark " << i;
+    // per-landmark weights: 68 finite values >= 0 or nothing
+    o.landmarkWeights.assign(67, 1.0);
+    EXPECT_THROW(fitFaceModel(model, lm, cv::Size(720, 900), o), InvalidInputError);
+    o.landmarkWeights.assign(68, 1.0);
+    o.landmarkWeights[30] = -1;
+    EXPECT_THROW(fitFaceModel(model, lm, cv::Size(720, 900), o), InvalidInputError);
+    // a zero weight frees a landmark: moved far away, it no longer pulls the fit
+    FaceLandmarks moved = lm;
+    moved.points[30].y += 60;
+    o.landmarkWeights.assign(68, 1.0);
+    o.landmarkWeights[30] = 0;
+    const FaceFit freed = fitFaceModel(model, moved, cv::Size(720, 900), o);
+    EXPECT_LT(freed.rmsInnerPx, 60.0 / std::sqrt(51.0) + 2.0) << freed.report();
+    EXPECT_LT(mm * alignedMeanVertexError(freed.mesh.vertices, fit.mesh.vertices), 0.5);
 }
 
 TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {

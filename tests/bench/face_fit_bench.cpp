@@ -3,7 +3,13 @@
 // dlib's 68 landmarks on the render, then the fit; the figure is the mean vertex error
 // of the fitted face after a similarity alignment (mm), beside the generic neutral's error
 // (the mean face, same alignment) measured on the same cases. Issue 21 target: <= 2 mm.
-// Usage: face_fit_bench [CASES] [--no-contour] [--depth] [--seed N]
+// Usage: face_fit_bench [CASES] [--no-contour] [--depth] [--seed N] [--save]
+// Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
+// FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
+// FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
+// FIT_SPREAD_WEIGHTS=floor_mm), FIT_DROP=A-B (landmarks A..B weight 0), FIT_TRUE_LM=sigma_px
+// (oracle: the true projections of the model's landmark vertices plus noise instead of dlib),
+// FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS).
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -65,7 +71,16 @@ int main(int argc, char** argv) {
         }
         return 0;
     }
-    std::mt19937 rng(seed);
+    if (std::getenv("FIT_DEBUG") && model.detectorLandmarkVertices.size() == 68) {
+        std::printf("model %d vertices; detector vs model landmark vertex (mm):\n", model.numVertices());
+        for (int i = 0; i < 68; ++i) {
+            const Eigen::Vector3d a = model.rig.neutral.vertices.row(model.rig.landmarkVertices[size_t(i)]),
+                                  b = model.rig.neutral.vertices.row(model.detectorLandmarkVertices[size_t(i)]);
+            std::printf("  %2d: %5.1f (%5.1f %5.1f %5.1f)%s", i, mm * (a - b).norm(), mm * (b - a).x(), mm * (b - a).y(),
+                        mm * (b - a).z(), i % 4 == 3 ? "\n" : "");
+        }
+    }
+    std::mt19937 rng(seed), noiseRng(seed + 7);
     std::normal_distribution<double> normal(0.0, 1.0);
     std::uniform_real_distribution<double> yawDist(-30.0, 30.0), pitchDist(-8.0, 8.0);
     // the face's front (vertices whose neutral normal faces forward): what a photo shows
@@ -73,12 +88,21 @@ int main(int argc, char** argv) {
     for (int v = 0; v < model.numVertices(); ++v)
         if (model.rig.neutral.normals(v, 2) > 0.3) front.push_back(v);
     std::vector<int> calibrated;
+    std::vector<double> spreadWeights;
     if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)
         LandmarkCalibrationOptions lo;
         lo.renders = std::atoi(e);
         lo.seed = seed + 1000;
+        if (const char* y = std::getenv("FIT_CALIBRATE_YAW")) lo.maxYawDeg = std::atof(y);
         const LandmarkCalibration cal = calibrateDetectorLandmarks(model, dlib, lo);
         calibrated = cal.vertices;
+        if (const char* w = std::getenv("FIT_SPREAD_WEIGHTS")) {  // weight = (floor / max(spread, floor))^power
+            const double floorMm = std::atof(w);
+            spreadWeights.assign(68, 1.0);
+            for (int i = 17; i < 68; ++i) spreadWeights[size_t(i)] = floorMm / std::max(floorMm, cal.spreadMm[size_t(i)]);
+            for (int i = 17; i < 68; ++i) std::printf("%d:%.1f ", i, cal.spreadMm[size_t(i)]);
+            std::printf("\n");
+        }
         std::printf("calibrated landmark vertices: %s\n", cal.report().c_str());
     }
     double sumFit = 0, sumMean = 0, sumFitFront = 0, sumMeanFront = 0, sumRms = 0, sumSec = 0;
@@ -100,7 +124,16 @@ int main(int argc, char** argv) {
             renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), frontalHeadPose(person, 0.6, yaw, pitch), co,
                           seed * 100 + unsigned(c));
         if (save) writeImage("face_fit_case" + std::to_string(c) + ".png", f.rgb);
-        const FaceLandmarks lm = dlib.detect(f.rgb);
+        FaceLandmarks lm = dlib.detect(f.rgb);
+        // oracle (FIT_TRUE_LM=sigma px): the true projections of the model's own landmark
+        // vertices plus Gaussian noise, no contour matching: what the model allows
+        const char* trueLm = std::getenv("FIT_TRUE_LM");
+        if (trueLm && lm.found()) {
+            std::normal_distribution<double> noise(0.0, std::atof(trueLm));
+            for (int i = 0; i < 68; ++i)
+                lm.points[size_t(i)] = cv::Point2f(float(f.landmarks[size_t(i)].x() + noise(noiseRng)),
+                                                   float(f.landmarks[size_t(i)].y() + noise(noiseRng)));
+        }
         if (!lm.found()) {
             std::printf("%4d %5.1f %5.1f  miss (%s)\n", c, yaw, pitch, lm.reason.c_str());
             ++missed;
@@ -122,7 +155,15 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_NO_EXPR")) fo.fitExpressions = std::atoi(e) == 0;
         if (const char* e = std::getenv("FIT_LM_SIGMA")) fo.landmarkSigma = std::atof(e);
         if (const char* e = std::getenv("FIT_JAW")) fo.jawWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
         if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+        fo.landmarkWeights = spreadWeights;
+        if (const char* e = std::getenv("FIT_DROP")) {  // FIT_DROP=A-B: landmarks A..B get weight 0
+            int a = 0, b = -1;
+            std::sscanf(e, "%d-%d", &a, &b);
+            if (fo.landmarkWeights.empty()) fo.landmarkWeights.assign(68, 1.0);
+            for (int i = a; i <= b && i < 68; ++i) fo.landmarkWeights[size_t(i)] = 0;
+        }
         if (depth) {  // an RGB-D frame comes with its camera: the depth camera's focal length is known
             fo.depth = f.depth;
             fo.focalPx = co.intrinsics.fx;
@@ -133,7 +174,11 @@ int main(int argc, char** argv) {
             fo.fitFocal = false;
         }
         FaceModel m2 = model;
-        if (!calibrated.empty()) m2.rig.landmarkVertices = calibrated;
+        if (!calibrated.empty()) m2.detectorLandmarkVertices = calibrated;  // what fitFaceModel matches
+        if (trueLm) {
+            m2.detectorLandmarkVertices.clear();
+            fo.contour = false;
+        }
         const FaceFit fit = fitFaceModel(m2, lm, f.rgb.size(), fo);
         if (save) {
             cv::Mat img = f.rgb.clone();

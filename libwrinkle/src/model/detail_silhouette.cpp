@@ -72,12 +72,19 @@ std::vector<int> JawSilhouette::match(const Eigen::MatrixX3d& V, const Intrinsic
     };
     for (int i = 0; i < 17; ++i) {
         if (candidates_[i].empty()) continue;
-        double best = std::numeric_limits<double>::infinity();
+        auto distance = [&](int v) {
+            if (!(V(v, 2) > 0)) return std::numeric_limits<double>::infinity();
+            const double u = k.fx * V(v, 0) / V(v, 2) + k.cx, w = k.fy * V(v, 1) / V(v, 2) + k.cy;
+            return std::hypot(u - points[i].x, w - points[i].y);
+        };
+        // the default vertex stays when it projects nearer than every contour candidate (a
+        // jaw point seen from the front is on no occluding contour: the nearest one is then
+        // under the chin or at the mesh's border, centimetres away)
+        double best = distance(defaults[size_t(i)]);
         int bestV = -1;
         for (int v : candidates_[i]) {
-            if (!onContour(v) || !(V(v, 2) > 0)) continue;
-            const double u = k.fx * V(v, 0) / V(v, 2) + k.cx, w = k.fy * V(v, 1) / V(v, 2) + k.cy;
-            const double d = std::hypot(u - points[i].x, w - points[i].y);
+            if (!onContour(v)) continue;
+            const double d = distance(v);
             if (d < best) {
                 best = d;
                 bestV = v;

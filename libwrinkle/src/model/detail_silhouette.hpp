@@ -15,7 +15,9 @@ namespace wrinkle::detail {
 /// width of the plane normal to the jaw curve there, on the same side of the face,
 /// within a radius). match() picks, per landmark, the candidate on the current
 /// occluding contour (front-facing with a back-facing neighbour, or on the mesh
-/// border) whose projection is nearest to the image landmark.
+/// border) whose projection is nearest to the image landmark, unless the default vertex
+/// projects nearer still (a jaw point seen from the front lies on no occluding contour;
+/// the nearest one is then under the chin or at the mesh border, centimetres away).
 class JawSilhouette {
 public:
     /// `mesh`: the model's neutral (its units); `landmarks`: its 68 landmark vertices.

@@ -243,6 +243,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
         o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0))
         throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight >= 0");
+    if (!o.landmarkWeights.empty() &&
+        (o.landmarkWeights.size() != size_t(kNumFaceLandmarks) ||
+         !std::all_of(o.landmarkWeights.begin(), o.landmarkWeights.end(), [](double w) { return w >= 0 && std::isfinite(w); })))
+        throw InvalidInputError("fitFaceModel: landmarkWeights must be empty or 68 finite weights >= 0");
     if (!o.depth.empty() && (o.depth.type() != CV_32F || o.depth.size() != size))
         throw InvalidInputError("fitFaceModel: depth must be CV_32F metres of the image's size");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
@@ -298,7 +302,9 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     auto targets = [&](const std::vector<int>& vs) {
         std::vector<Target> t;
         for (int i = 0; i < kNumFaceLandmarks; ++i)
-            t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y), (i < 17 ? o.jawWeight : 1.0) / sigmaPx});
+            t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y),
+                         (i < 17 ? o.jawWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) /
+                             sigmaPx});
         return t;
     };
     auto project = [&](const State& st, const std::vector<int>& vs) {

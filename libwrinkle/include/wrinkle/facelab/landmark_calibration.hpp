@@ -4,8 +4,10 @@
 /// edge, ...), dlib's follow the iBUG annotators', a few mm apart. Renders of random
 /// identities of the model (face lab, exact geometry) are given to the detector; each
 /// inner landmark (17-67) it finds is carried to the model's mean face through the
-/// rendered triangle and barycentrics, and the mean face vertex nearest to the average
-/// of those points becomes that landmark's detector vertex. Jaw landmarks (0-16) keep
+/// rendered triangle and barycentrics; the average of those points within 5 mm of their
+/// median (a robust centre: a point that slips onto another surface is dropped) picks
+/// the nearest vertex of the triangles hit, which becomes that landmark's detector
+/// vertex (a vertex of the skin that was seen, never one inside the mouth). Jaw landmarks (0-16) keep
 /// the model's vertices: the fit matches them to the silhouette.
 #pragma once
 
@@ -30,6 +32,9 @@ struct LandmarkCalibration {
     std::vector<int> vertices;     ///< 68 detector landmark vertices (jaw: the model's)
     int rendersUsed = 0;           ///< renders the detector found a face in
     double meanShiftMm = 0;        ///< mean distance between the model's and the detector's inner vertices
+    /// Per landmark (68): RMS distance (mm, on the mean face) of the detector's points from
+    /// their mean over the renders, how far the detector wanders there (jaw: 0, not measured).
+    std::vector<double> spreadMm;
     std::string report() const;
 };
 

@@ -8,7 +8,8 @@
 /// over the skin as the head turns; they are matched to the model's silhouette
 /// (as in eos, Huber et al. 2016): after each solve, each jaw landmark takes the
 /// vertex of a band of candidates across the model's jaw line that lies on the
-/// current occluding contour and projects nearest to it. Inner landmarks keep
+/// current occluding contour and projects nearest to it (the fixed vertex stays where it
+/// projects nearer than every contour vertex). Inner landmarks keep
 /// their fixed vertices (the model's detectorLandmarkVertices when it has them). With a depth image of the photo's pixels a point-to-depth
 /// term joins the landmarks.
 #pragma once
@@ -34,6 +35,9 @@ struct FaceFitOptions {
     /// stronger pull to the mean face, measured best on face-lab renders: face_fit_bench).
     double identitySigma = 0.5;
     double expressionSigma = 0.1;    ///< prior std of an expression weight (small: the fit cannot tell a smile from a wide mouth)
+    /// Optional per-landmark weights (68, relative to 1; empty = all 1), e.g. the inverse of
+    /// how far the detector wanders at each landmark; multiplied with jawWeight on the jaw.
+    std::vector<double> landmarkWeights;
     double jawWeight = 0.3;          ///< weight of the 17 jaw landmarks (outline, less certain) vs the inner ones
     bool contour = true;             ///< match jaw landmarks to the model's silhouette
     bool fitFocal = true;            ///< fit the focal length (else keep focalPx)
