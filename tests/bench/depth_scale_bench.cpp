@@ -5,6 +5,13 @@
 // with the height scale from shading (default) and without it (the exemplars' depth), same
 // run. Issue 21 target: RMS within 0.8-1.25x of the truth, correlation >= 0.7.
 // Usage: depth_scale_bench [CASES]
+// Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
+// DS_LIGHT=exemplar|global|per-region, DS_TEXTURE=1 (the texture route with the synth module's
+// recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
+// DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_PITCH (the
+// synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
+// DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
+// correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
@@ -15,6 +22,9 @@
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/io/image_io.hpp"
+#include <opencv2/imgproc.hpp>
+#include "wrinkle/synth/synthesize.hpp"
 
 using namespace wrinkle;
 
@@ -55,11 +65,90 @@ int main(int argc, char** argv) {
         const cv::Mat truth = heightInImage(rig.neutral, clean, field.heightMm);
         double figures[2][3];
         for (int k = 0; k < 2; ++k) {
+            if (k == 1 && std::getenv("DS_ONLY_SCALE")) {
+                for (int j = 0; j < 3; ++j) figures[1][j] = 0;
+                continue;
+            }
             WrinkleSynthOptions o;
             o.synth.threads = 2;
             o.heightFromShading = k == 0;
+            if (const char* e = std::getenv("DS_LIGHT")) o.light = parseLightMode(e);
+            if (const char* e = std::getenv("DS_TEXTURE")) {  // the texture route with the synth module's measured options
+                if (std::atoi(e)) {
+                    const double pitch = o.synth.inputMmPerPixel;
+                    o.synth = recommendedSynthOptions(GradientKind::Luminance, lps, false, ExemplarGradients::Texture);
+                    o.synth.inputMmPerPixel = pitch;
+                    o.synth.threads = 2;
+                    o.light = LightMode::Exemplar;
+                }
+            }
+            if (const char* e = std::getenv("DS_PITCH")) o.synth.inputMmPerPixel = std::atof(e);  // the synthesizer's belief
+            if (const char* e = std::getenv("DS_PATCH")) o.synth.patchSize = std::atoi(e);
+            if (const char* e = std::getenv("DS_LAMBDA")) o.synth.lambda = std::atof(e);
+            if (const char* e = std::getenv("DS_PRIOR")) o.synth.gradientFit.priorWeight = std::atof(e);
+            if (const char* e = std::getenv("DS_CG")) o.synth.gradientFit.cgIterations = std::atoi(e);
+            if (const char* e = std::getenv("DS_GN")) o.synth.gradientFit.gaussNewtonSteps = std::atoi(e);
+            if (const char* e = std::getenv("DS_GFIT")) o.synth.fitGradients = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_OPFIT")) o.synth.fitOperator = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_LEVELS")) o.synth.pyramidLevels = std::atoi(e);
+            if (const char* e = std::getenv("DS_EM")) o.synth.emIterations = std::atoi(e);
+            if (const char* e = std::getenv("DS_FLAT")) o.flattenRegions = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
+            if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
+            if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
+            if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
+                o.knownLight = true;
+                const RenderOptions ro0;
+                const DirectionalLight& dl = ro0.lights.front();
+                o.cameraLight.direction = dl.towardLight.normalized();
+                o.cameraLight.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
+            }
             const WrinkleSynthResult r = runWrinkleSynth(in, o);
             const HeightComparison hc = compareHeights(r.heightMm, truth, r.detect.wrinkleMask);
+            if (k == 0 && std::getenv("DS_DEBUG")) {  // what limits the correlation
+                for (double sg : {1.0, 2.0, 3.0}) {
+                    cv::Mat b;
+                    cv::GaussianBlur(r.heightMm, b, cv::Size(), sg);
+                    std::printf("    synth blurred %.0f px: corr %.3f\n", sg, compareHeights(b, truth, r.detect.wrinkleMask).correlation);
+                }
+                cv::Mat neg = cv::min(r.heightMm, 0.0f);
+                const HeightComparison hn = compareHeights(neg, truth, r.detect.wrinkleMask);
+                std::printf("    synth clipped at 0 (furrows only): corr %.3f, RMS ratio %.2f\n", hn.correlation,
+                            hn.synthRmsMm / hn.trueRmsMm);
+                {
+                    double lo, hi;
+                    cv::minMaxLoc(truth, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
+                    std::printf("    truth range in mask %.3f..%.3f mm\n", lo, hi);
+                    cv::minMaxLoc(r.heightMm, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
+                    std::printf("    synth range in mask %.3f..%.3f mm\n", lo, hi);
+                }
+                {  // registration: the best correlation over shifts of the synthesized height
+                    double best = -2;
+                    int bx = 0, by = 0;
+                    for (int dy = -3; dy <= 3; ++dy)
+                        for (int dx = -3; dx <= 3; ++dx) {
+                            cv::Mat sh;
+                            const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+                            cv::warpAffine(r.heightMm, sh, M, r.heightMm.size());
+                            const double cc = compareHeights(sh, truth, r.detect.wrinkleMask).correlation;
+                            if (cc > best) {
+                                best = cc;
+                                bx = dx;
+                                by = dy;
+                            }
+                        }
+                    std::printf("    best shift (%d, %d) px: corr %.3f\n", bx, by, best);
+                }
+                cv::Mat tb;
+                cv::GaussianBlur(truth, tb, cv::Size(), 2.0);
+                std::printf("    truth vs truth blurred 2 px: corr %.3f; mm/px %.3f; mask px %d, furrow coverage %.2f\n",
+                            compareHeights(tb, truth, r.detect.wrinkleMask).correlation, r.mmPerPixel, hc.pixels, hc.furrowCoverage);
+                if (!r.heightScales.empty())
+                    writeImage("ds_region" + std::to_string(c) + ".png",
+                               heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), r.heightScales[0].box, 300));
+                writeImage("ds_case" + std::to_string(c) + ".png",
+                           heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), cv::Rect(), 480));
+            }
             figures[k][0] = hc.synthRmsMm / std::max(1e-9, hc.trueRmsMm);
             figures[k][1] = hc.correlation;
             figures[k][2] = hc.trueRmsMm;
