@@ -62,8 +62,10 @@ cv::Rect closeUpBox(const WrinkleSynthResult& r, cv::Size image) {
 cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, int width, cv::Rect box,
                     const std::string& what) {
     if (box.area() == 0 || r.heightMm.empty()) return {};
+    // tiles of the window's own shape, `tile` wide (no padding beside a tall face window),
+    // at most 1.6 tiles tall (a taller window is scaled to that height and padded at the side)
     const int tile = width / 2;
-    const double scale = double(tile) / std::max(box.width, box.height);
+    const double scale = std::min(double(tile) / box.width, 1.6 * tile / box.height);
     Camera cam = in.mapping.camera;
     Intrinsics& k = cam.intrinsics;
     k.fx *= scale;
@@ -91,9 +93,9 @@ cv::Mat makeCloseUp(const WrinkleSynthResult& r, const WrinkleSynthInput& in, in
     cv::resize(heightColours(r.heightMm(box), range), height, sz, 0, 0, cv::INTER_NEAREST);
     char heightText[64];
     std::snprintf(heightText, sizeof heightText, "height, +-%.2f mm (span %.2f)", range, span);
-    auto pad = [&](const cv::Mat& m) {  // to tile x tile (the window may be clipped to a non-square)
-        cv::Mat t(tile, tile, CV_8UC3, cv::Scalar(36, 30, 28));
-        const cv::Rect part(0, 0, std::min(m.cols, tile), std::min(m.rows, tile));
+    auto pad = [&](const cv::Mat& m) {  // to tile x the window's height (a window capped in height is narrower)
+        cv::Mat t(k.height, tile, CV_8UC3, cv::Scalar(36, 30, 28));
+        const cv::Rect part(0, 0, std::min(m.cols, tile), std::min(m.rows, k.height));
         m(part).copyTo(t(part));
         return t;
     };
