@@ -137,6 +137,12 @@ TEST(WrinkleSynthCli, RunsTheWholeStageAndWritesEveryOutput) {
     cv::absdiff(before(cv::Rect(0, 30, t, t - 30)), after(cv::Rect(0, 30, t, t - 30)), diff);  // below the labels
     EXPECT_GT(cv::mean(diff)[0], 0.3) << "close-up before and after look the same";
     EXPECT_GT(cv::countNonZero(diff > 8), t * t / 200) << "no visible furrow in the close-up";
+    // below the modelling views, the face and close-up tiles take their window's shape: no
+    // padding (its colour 36,30,28) beside a window taller than wide
+    const cv::Mat lower = pv(cv::Rect(0, 2 * 560, pv.cols, pv.rows - 2 * 560));
+    cv::Mat padColour;
+    cv::inRange(lower, cv::Scalar(36, 30, 28), cv::Scalar(36, 30, 28), padColour);
+    EXPECT_LT(cv::countNonZero(padColour), int(lower.total() / 100)) << "padded preview tiles";
 }
 
 TEST(WrinkleSynthCli, MismatchedImageAndCameraIsAClearErrorWithNoOutputs) {
