@@ -291,3 +291,49 @@ TEST(RigBuild, UnusableCapturesAreSkippedAndAnUnusableNeutralStops) {
     EXPECT_THROW(buildRig(c.templ, dir.string()), InvalidInputError);
     fs::remove_all(dir);
 }
+
+namespace {
+
+// A three-vertex template whose shapes are ICT names, each delta a distinct constant.
+RigTemplate tinyTemplate(const std::vector<std::string>& names) {
+    RigTemplate t;
+    t.name = "tiny";
+    t.rig.neutral.units = "cm";
+    t.rig.neutral.vertices = Eigen::MatrixX3d::Zero(3, 3);
+    t.rig.neutral.vertices(1, 0) = t.rig.neutral.vertices(2, 1) = 1.0;
+    t.rig.neutral.triangles = Eigen::MatrixX3i(1, 3);
+    t.rig.neutral.triangles << 0, 1, 2;
+    for (size_t k = 0; k < names.size(); ++k) {
+        t.rig.names.push_back(names[k]);
+        t.rig.deltas.push_back(Eigen::MatrixX3d::Constant(3, 3, 0.1 * (k + 1)));
+    }
+    return t;
+}
+
+}  // namespace
+
+TEST(RigBuild, TemplateShapesFillWhatNoCaptureGave) {
+    const RigTemplate t = tinyTemplate({"mouthSmile_L", "mouthSmile_R", "jawOpen", "mouthLowerDown_L", "eyeBlink_L"});
+    RigBuildResult built;
+    built.rig.neutral = t.rig.neutral;
+    built.rig.neutral.vertices.array() += 0.5;  // the fitted neutral: the template shapes ride on it
+    // Captured: "smile" (a recipe of mouthSmile_L + _R at 1), "grin" (mouthLowerDown at 0.5 only) and eyeBlink_L itself.
+    for (const char* n : {"smile", "grin", "eyeBlink_L"}) {
+        built.rig.names.push_back(n);
+        built.rig.deltas.push_back(Eigen::MatrixX3d::Constant(3, 3, -1.0));
+        built.views.emplace_back();
+    }
+    EXPECT_EQ(addTemplateShapes(t, built), 2);
+    ASSERT_EQ(built.rig.names, (std::vector<std::string>{"smile", "grin", "eyeBlink_L", "jawOpen", "mouthLowerDown_L"}));
+    EXPECT_EQ(built.templateShapes, 2);
+    EXPECT_TRUE(built.rig.deltas[3].isApprox(t.rig.deltas[2]));
+    EXPECT_TRUE(built.rig.deltas[4].isApprox(t.rig.deltas[3]));
+    EXPECT_TRUE(built.rig.deltas[2].isApprox(Eigen::MatrixX3d::Constant(3, 3, -1.0)));  // a captured shape is kept
+    ASSERT_EQ(built.views.size(), 5u);
+    EXPECT_TRUE(built.views[2].captured);
+    EXPECT_FALSE(built.views[3].captured);
+    ASSERT_EQ(built.info.sources.size(), 2u);  // sources of the captured shapes are buildRig's (none here)
+    EXPECT_EQ(built.info.sources[1], "template:tiny");
+    EXPECT_NO_THROW(built.rig.validate("filled rig"));
+    EXPECT_EQ(addTemplateShapes(t, built), 0);  // nothing left to add
+}

@@ -8,9 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 
+#include "test_support.hpp"
 #include "track_sequence.hpp"
+#include "wrinkle/config.hpp"
+#include "wrinkle/io/image_io.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/track/rgb_landmarks.hpp"
@@ -154,6 +158,70 @@ TEST(TrackerLandmarks, RgbLandmarkerTracksTheFaceBoxInFullImageCoordinates) {
     EXPECT_THROW(RgbLandmarker(nullptr), InvalidInputError);
 }
 
+namespace {
+
+// SquareDetector with a face box (the square grown by 10 px, like a detector's own box
+// convention) and a box-only mode that looks for the square inside the box alone.
+class BoxSquareDetector : public SquareDetector {
+public:
+    int boxCalls = 0;
+    cv::Rect2f lastBox;
+    FaceLandmarks detect(const cv::Mat& image) override {
+        FaceLandmarks f = SquareDetector::detect(image);
+        if (f.found()) f.faceBox = cv::Rect2f(f.points[0].x - 10, f.points[0].y - 10, 92, 76);
+        return f;
+    }
+    FaceLandmarks detectInBox(const cv::Mat& image, const cv::Rect2f& box) override {
+        ++boxCalls;
+        lastBox = box;
+        const cv::Rect r = cv::Rect(box) & cv::Rect(0, 0, image.cols, image.rows);
+        FaceLandmarks f = SquareDetector::detect(image(r));
+        for (auto& p : f.points) p += cv::Point2f(static_cast<float>(r.x), static_cast<float>(r.y));
+        f.faceBox = box;
+        return f;
+    }
+};
+
+}  // namespace
+
+TEST(TrackerLandmarks, RgbLandmarkerRunsOnlyTheShapeStepOnATrackedBox) {
+    auto det = std::make_unique<BoxSquareDetector>();
+    BoxSquareDetector* d = det.get();
+    RgbLandmarker lm(std::move(det));
+    Frame f = squareFrame(300, 200);
+    ASSERT_TRUE(lm.annotate(f));  // first frame: a face search
+    EXPECT_EQ(d->boxCalls, 0);
+    // Next frames: the box comes from the last landmarks in the searched box's relation to
+    // them (10 px above and left of the first point), and no search runs.
+    Frame g = squareFrame(304, 203);
+    ASSERT_TRUE(lm.annotate(g));
+    EXPECT_EQ(d->boxCalls, 1);
+    EXPECT_EQ(d->calls, 2);  // the box step's own inner call
+    EXPECT_NEAR(d->lastBox.x, 290.0, 1e-3);
+    EXPECT_NEAR(d->lastBox.y, 190.0, 1e-3);
+    EXPECT_NEAR(d->lastBox.width, 92.0, 1e-3);
+    EXPECT_NEAR(g.landmarks[20].x(), 304.0, 1e-9);
+    EXPECT_NEAR(g.landmarks[20].y(), 219.0, 1e-9);
+    EXPECT_EQ(lm.stats().tracked, 1);
+    // The face left the box: lost, then the crop and full-image searches find it.
+    Frame h = squareFrame(50, 400);
+    ASSERT_TRUE(lm.annotate(h));
+    EXPECT_NEAR(h.landmarks[30].x(), 50.0, 1e-9);
+    EXPECT_EQ(lm.stats().lost, 1);
+    EXPECT_EQ(lm.stats().fullSearches, 2);
+    // trackBox off: the face search on every frame, never the box step.
+    RgbLandmarkOptions o;
+    o.trackBox = false;
+    auto det2 = std::make_unique<BoxSquareDetector>();
+    BoxSquareDetector* d2 = det2.get();
+    RgbLandmarker search(std::move(det2), o);
+    Frame a = squareFrame(300, 200), b = squareFrame(304, 203);
+    ASSERT_TRUE(search.annotate(a));
+    ASSERT_TRUE(search.annotate(b));
+    EXPECT_EQ(d2->boxCalls, 0);
+    EXPECT_NEAR(b.landmarks[20].x(), 304.0, 1e-9);
+}
+
 TEST(TrackerLandmarks, DetectorOffsetIsLearnedOnline) {
     // A detector whose eye and brow points sit 4 px above the rig's landmark vertices
     // (dlib on ICT renders: 3.6 px): raw, the landmark term pulls the lid and brow
@@ -185,3 +253,31 @@ TEST(TrackerLandmarks, DetectorOffsetIsLearnedOnline) {
     EXPECT_LT(learned.weightMae, 0.8 * raw.weightMae);
     EXPECT_LT(learned.vertexMm, raw.vertexMm);
 }
+
+#if WRINKLE_HAVE_DLIB
+TEST(TrackerLandmarks, DlibShapeStepOnABoxMatchesItsFullDetection) {
+    WRINKLE_REQUIRE_DATA("photos");
+    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
+        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    DlibLandmarkDetector d;
+    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
+    const FaceLandmarks full = d.detect(img);
+    ASSERT_TRUE(full.found()) << full.report();
+    const FaceLandmarks boxed = d.detectInBox(img, full.faceBox);  // the same box, without the search
+    ASSERT_TRUE(boxed.found()) << boxed.report();
+    double worst = 0;
+    for (int i = 0; i < kNumFaceLandmarks; ++i) worst = std::max(worst, double(cv::norm(boxed.points[i] - full.points[i])));
+    EXPECT_LT(worst, 1.5);
+    // A box off by 3 % of the face: the points follow the face, not the box.
+    cv::Rect2f moved = full.faceBox;
+    moved.x += 0.03f * moved.width;
+    const FaceLandmarks shifted = d.detectInBox(img, moved);
+    ASSERT_TRUE(shifted.found());
+    double mean = 0;
+    for (int i = 17; i < kNumFaceLandmarks; ++i) mean += cv::norm(shifted.points[i] - full.points[i]) / (kNumFaceLandmarks - 17);
+    EXPECT_LT(mean, 0.02 * full.faceWidth()) << mean;
+    const FaceLandmarks outside = d.detectInBox(img, cv::Rect2f(-500, -500, 100, 100));
+    EXPECT_FALSE(outside.found());
+    EXPECT_FALSE(outside.reason.empty());
+}
+#endif

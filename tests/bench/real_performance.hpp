@@ -56,6 +56,12 @@ struct RealPerformanceOptions {
     double translationRangeMm = 36.0;                                    // peak-to-peak along x
     unsigned seed = 19;
     Intrinsics intrinsics = Intrinsics::kinect();
+    /// > 0: the person's expressions are not the template's: each delta is scaled per
+    /// vertex by 1 + expressionVariation * g(x), g a smooth random field of the neutral
+    /// position in [-1, 1] (wavelengths 4-10 cm, its own per shape), so that a rig
+    /// built from the template's deltas alone is measurably wrong (mixIdentity keeps
+    /// the template's deltas unchanged, which a template-transfer rig would match exactly).
+    double expressionVariation = 0.0;
 };
 
 /// What the renderer makes of one frame.
@@ -80,6 +86,7 @@ public:
         makeWeights(rng);
         makePoses(rng);
         skinAlbedo();
+        if (o.expressionVariation > 0) varyExpressions(o.expressionVariation, o.seed + 1000u);
     }
 
     const Rig& person() const { return person_; }
@@ -216,6 +223,31 @@ public:
     }
 
 private:
+    // Per-shape smooth gain field (RealPerformanceOptions::expressionVariation); its own
+    // random stream, so the weights and poses of a seed do not change with it.
+    void varyExpressions(double amount, unsigned seed) {
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> U(0, 1);
+        const Eigen::MatrixX3d& X = person_.neutral.vertices;
+        const double unitM = s_;
+        for (auto& d : person_.deltas) {
+            Eigen::Vector3d dir[3];
+            double freq[3], phase[3];
+            for (int t = 0; t < 3; ++t) {
+                dir[t] = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
+                const double wavelengthM = 0.04 + 0.06 * U(rng);
+                freq[t] = 2 * M_PI / wavelengthM;
+                phase[t] = 2 * M_PI * U(rng);
+            }
+            for (int v = 0; v < X.rows(); ++v) {
+                const Eigen::Vector3d x = unitM * X.row(v).transpose();
+                double g = 0;
+                for (int t = 0; t < 3; ++t) g += std::sin(freq[t] * dir[t].dot(x) + phase[t]) / 3.0;
+                d.row(v) *= 1.0 + amount * g;
+            }
+        }
+    }
+
     // ---- weights -------------------------------------------------------------
     // Raised-cosine envelope: 0 before t0, rises over `a`, holds `h`, falls over `r`.
     static double envelope(double t, double t0, double a, double h, double r) {

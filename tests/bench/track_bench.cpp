@@ -3,7 +3,7 @@
 // blendshapes, one thread. Not run by ctest.
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
-//               [--identity-scale X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
+//               [--identity-scale X] [--person-variation X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
@@ -32,6 +32,7 @@
 #include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
@@ -260,6 +261,8 @@ std::string gWriteTum, gRealRig, gSaveRig;
 int gRealModes = 5;
 int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
 double gIdentityScale = 3.0;
+double gExpressionVariation = 0.0;
+RigBuildOptions gBuild;  // --rig-* flags: the pipeline's build options (A/B runs)  // --person-variation X: the person's deltas differ from the template's
 
 RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
                     const std::vector<Frame>& frames) {
@@ -343,6 +346,45 @@ void printShapes(const Rig& person, const RealScore& s) {
     std::printf("\n");
 }
 
+// The built rig's own geometry against the person's (same topology, rig frame, mm):
+// the neutral (all vertices, and the template + fitted identity modes alone when
+// `identity` is given), and the deltas of the captured shapes and of the others.
+void rigGeometry(const Rig& person, const Rig& built, const std::vector<std::string>& captured, const Rig& templ,
+                 const std::vector<Eigen::MatrixX3d>& modes, const Eigen::VectorXd& identity) {
+    if (built.numVertices() != person.numVertices()) return;
+    const double mm = millimetresPerUnit(person.neutral.units);
+    auto meanDist = [&](const Eigen::MatrixX3d& a, const Eigen::MatrixX3d& b) { return mm * (a - b).rowwise().norm().mean(); };
+    const Eigen::Isometry3d A = rigidAlign(built.neutral.vertices, person.neutral.vertices);
+    Eigen::MatrixX3d aligned = built.neutral.vertices;
+    for (int v = 0; v < aligned.rows(); ++v) aligned.row(v) = (A * Eigen::Vector3d(aligned.row(v).transpose())).transpose();
+    std::printf("  built rig vs the person's (same topology, rig frame): neutral %.2f mm mean vertex distance (%.2f after "
+                "a rigid alignment of %.2f deg, %.2f mm)",
+                meanDist(built.neutral.vertices, person.neutral.vertices), meanDist(aligned, person.neutral.vertices),
+                Eigen::AngleAxisd(A.linear()).angle() * 180 / M_PI, mm * A.translation().norm());
+    if (identity.size() > 0 && identity.size() <= static_cast<Eigen::Index>(modes.size())) {
+        Eigen::MatrixX3d m = templ.neutral.vertices;
+        for (Eigen::Index k = 0; k < identity.size(); ++k) m += identity[k] * modes[k];
+        std::printf(" (template + %d fitted identity modes alone %.2f mm)", static_cast<int>(identity.size()),
+                    meanDist(m, person.neutral.vertices));
+    }
+    double dc = 0, du = 0, tc = 0;
+    int nc = 0, nu = 0;
+    for (int k = 0; k < built.numShapes(); ++k) {
+        const int j = person.find(built.names[k]);
+        if (j < 0) continue;
+        const double e = meanDist(built.deltas[k], person.deltas[j]);
+        if (std::find(captured.begin(), captured.end(), built.names[k]) != captured.end()) {
+            dc += e, ++nc;
+            const int t = templ.find(built.names[k]);
+            if (t >= 0) tc += meanDist(templ.deltas[t], person.deltas[j]);
+        } else {
+            du += e, ++nu;
+        }
+    }
+    std::printf("; deltas of %d captured shapes %.2f mm (the template's own %.2f), of %d others %.2f mm\n", nc,
+                dc / std::max(1, nc), tc / std::max(1, nc), nu, du / std::max(1, nu));
+}
+
 void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const TrackerOptions& opt) {
     bench::RealPerformanceOptions ro;
     ro.frames = frames;
@@ -350,6 +392,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     ro.noise = gNoise;
     ro.identityModes = gRealModes;
     ro.identityScale = gIdentityScale;
+    ro.expressionVariation = gExpressionVariation;
     const auto tg = std::chrono::steady_clock::now();
     const bench::RealPerformance perf(ictRig, ictDir, ro);
     std::vector<Frame> fs;
@@ -425,9 +468,22 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.02;
         if (!gLandmarkBiasSet) ol.landmarkBiasFrames = 30;
         if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = 3.0;
+        const double lmMs = 1000.0 * lm.stats().seconds / std::max<long long>(1, lm.stats().frames);
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
         printReal("exact rig + dlib landmarks", exl);
         printShapes(perf.person(), exl);
+        std::printf("  with landmarks: %.2f ms/frame = tracker %.2f + dlib %.2f (57 shapes)\n", exl.msPerFrame + lmMs,
+                    exl.msPerFrame, lmMs);
+        {  // the baseline: dlib's face search on every frame (RgbLandmarkOptions::trackBox off)
+            RgbLandmarkOptions so;
+            so.trackBox = false;
+            RgbLandmarker search(std::make_unique<DlibLandmarkDetector>(), so);
+            std::vector<Frame> fsr = fs;
+            for (auto& f : fsr) search.annotate(f);
+            const RealScore exs = trackReal(perf, perf.person(), ol, false, fsr);
+            std::printf("  dlib, face search on every frame: %s\n", search.stats().report().c_str());
+            printReal("exact rig + dlib (search each frame)", exs);
+        }
         if (!gRealOnlyExact) {
             const RealScore genl = trackReal(perf, ictRig, ol, false, fl);
             printReal("generic ICT rig + dlib landmarks", genl);
@@ -451,32 +507,45 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         std::vector<std::string> scans = ex;
         scans.insert(scans.begin(), "neutral");
         writeScanSet(dir, perf.person(), scans, ScanSetOptions{}, CaptureOptions{}, gSeed);
-        const RigBuildResult built = buildRig(loadRigTemplate(ictDir), dir);
+        RigBuildOptions bo = gBuild;
+        bo.addTemplateShapes = true;  // the captured-only rig is its first shapes (tracked below too)
+        const RigBuildResult built = buildRig(loadRigTemplate(ictDir), dir, bo);
         std::filesystem::remove_all(dir);
         const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
-        std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT) in %.0f s: %s\n", ex.size(), bs,
+        std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT, template shapes added, expression "
+                    "prior %g, expression refinement %s) in %.0f s: %s\n",
+                    ex.size(), bo.expression.weights.regularization, bo.expression.refine ? "on" : "off", bs,
                     built.report().c_str());
         if (!gSaveRig.empty()) writeRigFolder(gSaveRig, built.rig, built.info), std::printf("  wrote %s\n", gSaveRig.c_str());
+        rigGeometry(perf.person(), built.rig, ex, ictRig, loadIctIdentityModes(ictDir, 10), built.neutralFit.identity);
+        std::printf("  identity coefficients: true");
+        for (Eigen::Index k = 0; k < perf.identity().size(); ++k) std::printf(" %+.2f", perf.identity()[k]);
+        std::printf("; fitted");
+        for (Eigen::Index k = 0; k < built.neutralFit.identity.size(); ++k) std::printf(" %+.2f", built.neutralFit.identity[k]);
+        std::printf("\n  %s\n", built.neutralFit.report().c_str());
+        Rig capturedOnly = built.rig;  // the paper's rig: the captured expressions only
+        capturedOnly.names.resize(built.rig.numShapes() - built.templateShapes);
+        capturedOnly.deltas.resize(capturedOnly.names.size());
+        char label[96];
+        const RealScore bc = trackReal(perf, capturedOnly, o, false, fs);
+        std::snprintf(label, sizeof label, "built rig (%d captured)", capturedOnly.numShapes());
+        printReal(label, bc);
         const RealScore b = trackReal(perf, built.rig, o, false, fs);
-        char label[64];
-        std::snprintf(label, sizeof label, "built rig (%d expressions)", built.rig.numShapes());
+        std::snprintf(label, sizeof label, "built rig (%d captured + %d template)", capturedOnly.numShapes(),
+                      built.templateShapes);
         printReal(label, b);
         printShapes(perf.person(), b);
+        if (!fl.empty()) {
+            const RealScore bl = trackReal(perf, built.rig, ol, false, fl);
+            printReal("  ... + dlib landmarks", bl);
+        }
     }
     if (!gRealRig.empty()) {
-        const Rig built = readRigFolder(gRealRig);
-        if (built.numVertices() == perf.person().numVertices()) {  // the build's own geometry error, rig frame
-            const double mm = 10.0 * (built.neutral.vertices - perf.person().neutral.vertices).rowwise().norm().mean();
-            double ex = 0;
-            int cnt = 0;
-            for (int k = 0; k < built.numShapes(); ++k) {
-                const int j = perf.person().find(built.names[k]);
-                if (j < 0) continue;
-                ex += 10.0 * (built.deltas[k] - perf.person().deltas[j]).rowwise().norm().mean(), ++cnt;
-            }
-            std::printf("  built rig vs the person's (same topology, rig frame): neutral %.2f mm mean vertex distance, "
-                        "expression deltas %.2f mm (mean over %d shapes)\n", mm, ex / std::max(1, cnt), cnt);
-        }
+        RigFolderInfo builtInfo;
+        const Rig built = readRigFolder(gRealRig, &builtInfo);
+        std::vector<std::string> captured;  // the shapes a capture gave (the manifest's sources: <captures>/<name>)
+        for (const auto& src : builtInfo.sources) captured.push_back(std::filesystem::path(src).filename().string());
+        rigGeometry(perf.person(), built, captured, ictRig, {}, Eigen::VectorXd());
         {  // the floor for a rig with these shapes: the person's exact rig cut to the same names
             Rig cut = perf.person();
             cut.names.clear();
@@ -506,6 +575,10 @@ int main(int argc, char** argv) {
     bool doAcc = true, doSpeed = true, doDiag = false, doPipeline = false;
     std::string ict = std::string(WRINKLE_SOURCE_DIR) + "/../shared/data/ict-facekit";
     TrackerOptions topt;
+    // The pipeline's build (--real-pipeline): face-track build-rig --template-shapes --expression-prior 3
+    // --no-expression-refine, the settings measured best there (README "Tracking").
+    gBuild.expression.weights.regularization = 3.0;
+    gBuild.expression.refine = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--no-noise")) gNoise = false;
         if (!std::strcmp(argv[i], "--k") && i + 1 < argc) topt.smoothing.frames = std::atoi(argv[++i]);
@@ -554,6 +627,12 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--real-pipeline") && i + 1 < argc) gRealPipeline = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--person-variation") && i + 1 < argc) gExpressionVariation = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rig-expr-refine") && i + 1 < argc) gBuild.expression.refine = std::atoi(argv[++i]) != 0;
+        else if (!std::strcmp(argv[i], "--rig-neutral-refine") && i + 1 < argc) gBuild.neutral.refine = std::atoi(argv[++i]) != 0;
+        else if (!std::strcmp(argv[i], "--rig-identity-reg") && i + 1 < argc) gBuild.neutral.identity.regularization = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rig-expr-weights") && i + 1 < argc) gBuild.expression.fitTemplateWeights = std::atoi(argv[++i]) != 0;
+        else if (!std::strcmp(argv[i], "--rig-expr-reg") && i + 1 < argc) gBuild.expression.weights.regularization = std::atof(argv[++i]);
     }
     gOpt = topt;
     const Rig face = builtinFace();

@@ -4,6 +4,7 @@
 // every expression (wrinkled/<name>.obj, wrinkled/<name>.refined.obj, the wrinkle
 // map wrinkled/<name>.exr + <name>_normal.png and rig_wrinkled.gltf, blendshape/rig_wrinkles.hpp).
 //   face-track build-rig --captures DIR --out RIG [--template builtin|ict|DIR] [--exemplars DIR]
+//                        [--template-shapes] [--expression-prior X] [--no-expression-refine]
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -22,7 +23,8 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("build-rig", "build a personalized blendshape rig from capture folders (one per expression)");
     struct Args {
         std::string captures, out, templ = "builtin", exemplars, init = "template", expressions;
-        bool nonrigid = false, gltf = true, refined = true;
+        bool nonrigid = false, gltf = true, refined = true, templateShapes = false, expressionRefine = true;
+        double expressionPrior = ExpressionFitOptions{}.weights.regularization;
         int maxFrames = 0, threads = 2;
     };
     auto a = std::make_shared<Args>();
@@ -41,6 +43,15 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
         ->check(CLI::IsMember({"template", "neutral"}))
         ->capture_default_str();
     cmd->add_flag("--nonrigid", a->nonrigid, "also run cluster-rigid non-rigid registration (always on with --init neutral)");
+    cmd->add_flag("--template-shapes", a->templateShapes,
+                  "also add every template shape no capture gives, as the template's delta on the fitted neutral "
+                  "(a real performance moves most shapes; ICT template, 20 captures: 57 shapes)");
+    cmd->add_option("--expression-prior", a->expressionPrior,
+                    "Tikhonov weight keeping an expression's template-delta weights at their start (mm^2; larger = "
+                    "closer to the template)")
+        ->capture_default_str();
+    cmd->add_flag("!--no-expression-refine", a->expressionRefine,
+                  "no normal refinement of the expressions onto their scans (the fitted template mix is kept)");
     cmd->add_option("--expressions", a->expressions, "comma-separated capture names to use (default: all)");
     cmd->add_option("--max-frames", a->maxFrames, "frames read per capture (0 = all)")->capture_default_str();
     cmd->add_flag("!--no-gltf", a->gltf, "do not write rig.gltf");
@@ -51,6 +62,9 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
         o.expression.init = a->init == "neutral" ? ExpressionInit::Neutral : ExpressionInit::TemplateDelta;
         o.expression.fitTemplateWeights = a->init != "neutral";
         o.expression.nonrigid = a->nonrigid || a->init == "neutral";
+        o.expression.weights.regularization = a->expressionPrior;
+        o.expression.refine = a->expressionRefine;
+        o.addTemplateShapes = a->templateShapes;
         if (!a->expressions.empty()) {
             std::stringstream ss(a->expressions);
             std::string n;

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 std::string RigBuildResult::report() const {
     std::ostringstream s;
     s << "rig: " << rig.numShapes() << " expressions + neutral, " << rig.numVertices() << " vertices ("
-      << rig.neutral.units << "), " << skipped.size() << " captures skipped, " << seconds << " s";
+      << rig.neutral.units << "), " << (templateShapes > 0 ? std::to_string(templateShapes) + " of them from the template, " : std::string()) << skipped.size() << " captures skipped, " << seconds << " s";
     return s.str();
 }
 
@@ -42,6 +42,7 @@ nlohmann::json RigBuildResult::toJson() const {
                         {"fit", c.fitReport}});
     return {{"captures", caps},
             {"skipped", skipped},
+            {"templateShapes", templateShapes},
             {"neutralFit", neutralFit.report()},
             {"identity", std::vector<double>(neutralFit.identity.data(),
                                              neutralFit.identity.data() + neutralFit.identity.size())},
@@ -102,6 +103,29 @@ std::vector<std::string> listCaptures(const std::string& dir) {
 }
 
 }  // namespace
+
+int addTemplateShapes(const RigTemplate& templ, RigBuildResult& res) {
+    const int before = res.templateShapes;
+    std::vector<std::string> given = res.rig.names;
+    for (const auto& r : paperExpressionRecipes())
+        if (std::find(res.rig.names.begin(), res.rig.names.end(), r.name) != res.rig.names.end() &&
+            templ.rig.find(r.name) < 0)
+            for (const auto& sh : r.shapes)
+                if (sh.second >= 0.8) given.push_back(sh.first);  // the recipe's main shapes, not grin's 0.5 lip parts
+    for (int k = 0; k < templ.rig.numShapes(); ++k) {
+        const std::string& name = templ.rig.names[k];
+        if (std::find(given.begin(), given.end(), name) != given.end()) continue;
+        res.rig.names.push_back(name);
+        res.rig.deltas.push_back(templ.rig.deltas[k]);
+        res.info.sources.push_back("template:" + templ.name);
+        FrontalView view;
+        view.captured = false;
+        view.camera.worldToCamera = res.neutralFit.pose;
+        res.views.push_back(view);
+        ++res.templateShapes;
+    }
+    return res.templateShapes - before;
+}
 
 std::vector<Frame> readCapture(const std::string& dir, int maxFrames) {
     if (!detail::isDirectory(dir)) throw IoError(fileMessage(dir, "capture folder not found"));
@@ -218,6 +242,7 @@ RigBuildResult buildRig(const RigTemplate& templ, const std::string& capturesDir
         res.captures.push_back(rep);
         reportProgress(progress, names[e], (2.0 + e) / steps);
     }
+    if (o.addTemplateShapes) addTemplateShapes(templ, res);
     res.seconds = since(t0);
     res.info.tool = "face-track build-rig";
     res.info.build = res.toJson();

@@ -107,6 +107,7 @@ RigWrinkleResult synthesizeRigWrinkles(const Rig& rig, const std::vector<Frontal
         in.exemplars = exemplars;
         in.landmarkVertices = rig.landmarkVertices;  // projected through the fitted camera
         try {
+            if (!views[i].captured) throw InvalidInputError("a template shape, no capture saw it");
             if (in.image.empty()) throw InvalidInputError("the capture has no colour frame");
             const WrinkleSynthResult r = runWrinkleSynth(in, o.synth, progress ? ProgressCallback([&](const std::string& s, double f) {
                 reportProgress(progress, stage + " " + s, lo + span * f);

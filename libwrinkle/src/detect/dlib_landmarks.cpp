@@ -151,4 +151,41 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
     return finish();
 }
 
+FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::Rect2f& faceBox) {
+    const auto t0 = Clock::now();
+    if (image.empty()) throw InvalidInputError("DlibLandmarkDetector: empty image");
+    FaceLandmarks lm;
+    lm.source = "dlib";
+    lm.faceBox = faceBox;
+    auto finish = [&]() {
+        lm.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        return lm;
+    };
+    // The predictor reads pixels near the box only: convert the box grown by half its size on each side.
+    const cv::Rect full(0, 0, image.cols, image.rows);
+    const float mx = 0.5f * faceBox.width, my = 0.5f * faceBox.height;
+    const cv::Rect crop = cv::Rect(cv::Rect2f(faceBox.x - mx, faceBox.y - my, faceBox.width + 2 * mx, faceBox.height + 2 * my)) & full;
+    if (!(faceBox.width >= 16 && faceBox.height >= 16) || crop.width < 16 || crop.height < 16) {
+        lm.reason = "face box outside the image or too small";
+        return finish();
+    }
+    try {
+        const cv::Mat grey = toGrey8(image(crop));
+        dlib::array2d<unsigned char> img;
+        toDlib(grey, img);
+        // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
+        const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
+        const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
+        const dlib::full_object_detection shape = impl_->predictor(img, box);
+        for (unsigned long i = 0; i < shape.num_parts(); ++i)
+            lm.points.emplace_back(static_cast<float>(shape.part(i).x() + crop.x), static_cast<float>(shape.part(i).y() + crop.y));
+        lm.facesFound = 1;
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(std::string("DlibLandmarkDetector: dlib failed: ") + e.what());
+    }
+    return finish();
+}
+
 }  // namespace wrinkle

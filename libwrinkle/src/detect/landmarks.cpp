@@ -171,6 +171,9 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions&) {
 }
 DlibLandmarkDetector::~DlibLandmarkDetector() = default;
 FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat&) { throw Error("DlibLandmarkDetector: built without dlib"); }
+FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat&, const cv::Rect2f&) {
+    throw Error("DlibLandmarkDetector: built without dlib");
+}
 double DlibLandmarkDetector::loadSeconds() const { return 0.0; }
 #endif
 

@@ -15,7 +15,8 @@ std::string RgbLandmarkStats::report() const {
     os.setf(std::ios::fixed);
     os.precision(1);
     os << "landmarks on " << found << " of " << frames << " frames (" << noRgb << " without rgb, " << fullSearches
-       << " full-image searches), " << (frames ? 1000.0 * seconds / frames : 0.0) << " ms/frame";
+       << " full-image searches, " << boxSearches << " crop searches, " << tracked << " tracked boxes, " << lost
+       << " lost), " << (frames ? 1000.0 * seconds / frames : 0.0) << " ms/frame";
     return os.str();
 }
 
@@ -41,7 +42,29 @@ bool RgbLandmarker::annotate(Frame& frame) {
     FaceLandmarks lm;
     cv::Point2f offset(0, 0);
     const bool periodic = opt_.redetectEvery > 0 && stats_.frames % opt_.redetectEvery == 0;
-    if (haveBox_ && !periodic) {
+    bool searched = true;  // the detector searched for the face (its faceBox is in its own convention)
+    if (haveBox_ && !periodic && opt_.trackBox && haveRelation_) {
+        const cv::Vec4f& r = faceFromLandmarks_;
+        const cv::Rect2f faceBox(box_.x + r[0] * box_.width, box_.y + r[1] * box_.height, r[2] * box_.width,
+                                 r[3] * box_.height);
+        lm = detector_->detectInBox(frame.rgb, faceBox);
+        if (lm.found()) {
+            float w0 = 1e9f, w1 = -1e9f;
+            for (const auto& p : lm.points) w0 = std::min(w0, p.x), w1 = std::max(w1, p.x);
+            const double ratio = (w1 - w0) / std::max(1.0f, box_.width);
+            if (ratio > opt_.maxBoxScaleChange || ratio < 1.0 / opt_.maxBoxScaleChange) {
+                lm = FaceLandmarks();
+                ++stats_.lost;
+            } else {
+                ++stats_.tracked;
+                searched = false;
+            }
+        } else {
+            ++stats_.lost;
+        }
+    }
+    if (!lm.found() && haveBox_ && !periodic) {
+        ++stats_.boxSearches;
         const float mx = static_cast<float>(opt_.boxMargin) * box_.width, my = static_cast<float>(opt_.boxMargin) * box_.height;
         const cv::Rect crop = cv::Rect(cv::Rect2f(box_.x - mx, box_.y - my, box_.width + 2 * mx, box_.height + 2 * my)) & full;
         if (crop.width > 32 && crop.height > 32) {
@@ -69,7 +92,13 @@ bool RgbLandmarker::annotate(Frame& frame) {
         frame.landmarks[i] = (i < 17 && !opt_.useJawContour) ? Eigen::Vector2d(nan, nan) : Eigen::Vector2d(p.x, p.y);
     }
     box_ = cv::Rect2f(x0, y0, x1 - x0, y1 - y0);
-    haveBox_ = true;
+    haveBox_ = box_.width > 1 && box_.height > 1;
+    if (searched && haveBox_ && lm.faceBox.width > 0) {
+        const cv::Rect2f fb(lm.faceBox.x + offset.x, lm.faceBox.y + offset.y, lm.faceBox.width, lm.faceBox.height);
+        faceFromLandmarks_ = cv::Vec4f((fb.x - box_.x) / box_.width, (fb.y - box_.y) / box_.height, fb.width / box_.width,
+                                       fb.height / box_.height);
+        haveRelation_ = true;
+    }
     ++stats_.found;
     return true;
 }

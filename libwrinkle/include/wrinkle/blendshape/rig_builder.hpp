@@ -33,6 +33,15 @@ struct RigBuildOptions {
     ScanFusionOptions fusion;
     NeutralFitOptions neutral;
     ExpressionFitOptions expression;
+    /// Also add every template shape that no capture gives (by name, and not part of a
+    /// captured recipe such as "smile" = mouthSmile_L + mouthSmile_R, templateDelta()) as
+    /// the template's delta carried over to the fitted neutral (the template's shapes
+    /// are in its own frame, like the fitted neutral). The paper builds only the captured
+    /// expressions; a real performance moves most shapes at once (issue 19), and a rig
+    /// without them leaves that motion unexplained. Measured with track_bench --real
+    /// --real-pipeline 20 (ICT template, 20 captured shapes of a random ICT person): see
+    /// README "Tracking".
+    bool addTemplateShapes = false;
 };
 
 /// What happened to one capture.
@@ -52,13 +61,15 @@ struct CaptureBuildReport {
 struct FrontalView {
     cv::Mat rgb;                            ///< CV_8UC3 BGR frontal frame (empty for depth-only sources)
     Camera camera;                          ///< frontal intrinsics + the fit's head pose
+    bool captured = true;                   ///< false: a template shape (addTemplateShapes), no capture saw it
 };
 /// What buildRig() returns: the rig, its provenance record and per-capture reports.
 struct RigBuildResult {
     Rig rig;                                ///< neutral + deltas, template topology/units/frame
     RigFolderInfo info;                     ///< sources + build record (for writeRigFolder)
     NeutralFitResult neutralFit;
-    std::vector<ExpressionFitResult> expressionFits;  ///< per rig shape
+    std::vector<ExpressionFitResult> expressionFits;  ///< per captured rig shape (the first ones, rig.names order)
+    int templateShapes = 0;                 ///< shapes added from the template (addTemplateShapes), after the captured ones
     std::vector<FrontalView> views;                   ///< per rig shape (rig.names order)
     std::vector<CaptureBuildReport> captures;         ///< neutral first, then every capture tried
     std::vector<std::string> skipped;       ///< "name: reason" per capture left out
@@ -71,6 +82,14 @@ struct RigBuildResult {
 /// and attaches the frontal landmarks of landmarks.csv / landmarks.json when present.
 /// Throws IoError / InvalidInputError when the folder is not a readable source.
 std::vector<Frame> readCapture(const std::string& dir, int maxFrames = 0);
+
+/// Appends to `built` (rig, info.sources = "template:<name>", views with captured = false,
+/// templateShapes) every shape of `templ` that no capture gave: one is given when a rig
+/// shape has its name, or a rig shape is a paper recipe that is not a template shape
+/// (templateDelta(), e.g. "smile") and mixes it with weight >= 0.8 (smile: mouthSmile_L
+/// and _R; grin's 0.5 lip parts stay). Each is the template's delta unchanged, on the
+/// fitted neutral (same frame). Returns how many were added.
+int addTemplateShapes(const RigTemplate& templ, RigBuildResult& built);
 
 /// Builds the rig. Captures that cannot be used (no frames, no usable depth, fit
 /// failure) are skipped and listed; throws InvalidInputError naming the folder

@@ -49,6 +49,14 @@ public:
     /// `image`: CV_8UC1/3/4 (BGR), any size. Throws InvalidInputError for an empty
     /// image or unsupported pixel type.
     virtual FaceLandmarks detect(const cv::Mat& image) = 0;
+    /// Landmarks of the face in `faceBox` (pixels, in the detector's own box convention:
+    /// FaceLandmarks::faceBox of an earlier detect()) without searching the image for a
+    /// face, for tracking a face from frame to frame. The default ignores the box and
+    /// calls detect(); dlib runs only its shape predictor on the box. Throws as detect().
+    virtual FaceLandmarks detectInBox(const cv::Mat& image, const cv::Rect2f& faceBox) {
+        (void)faceBox;
+        return detect(image);
+    }
 };
 
 /// Default model path (Debian libdlib-data).
@@ -72,6 +80,10 @@ public:
     DlibLandmarkDetector(const DlibLandmarkDetector&) = delete;
     DlibLandmarkDetector& operator=(const DlibLandmarkDetector&) = delete;
     FaceLandmarks detect(const cv::Mat& image) override;
+    /// The shape predictor alone on `faceBox` (about 1 ms; the HOG search of a 640x480
+    /// frame takes about 9 ms); only the box's surroundings are converted. A box
+    /// outside the image or smaller than 16 px gives found() == false with a reason.
+    FaceLandmarks detectInBox(const cv::Mat& image, const cv::Rect2f& faceBox) override;
     /// Seconds the model took to load.
     double loadSeconds() const;
 

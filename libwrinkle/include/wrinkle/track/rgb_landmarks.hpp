@@ -21,13 +21,21 @@ struct RgbLandmarkOptions {
     double boxMargin = 0.6;   ///< the search crop = the last landmarks' box grown by this fraction per side
     bool useJawContour = false;///< true: keep landmarks 0-16 (contour), else they are NaN
     int redetectEvery = 0;    ///< > 0: search the whole image every n-th frame anyway
+    /// true: after a found face, the next frame's landmarks come from the detector's
+    /// shape predictor alone (LandmarkDetector::detectInBox) on a box placed from the last
+    /// landmarks (in the relation of the last searched box to its landmarks); the face
+    /// search runs only on the first frame, after a loss (no face, or the landmarks' box
+    /// changed size by more than maxBoxScaleChange) and every redetectEvery frames.
+    /// dlib at 640x480: about 1 ms per frame instead of about 9 ms.
+    bool trackBox = true;
+    double maxBoxScaleChange = 1.3;  ///< landmark box width ratio to the last frame's beyond which a tracked box counts as lost
 };
 
 /// Counters of an RgbLandmarker.
 struct RgbLandmarkStats {
-    long long frames = 0, found = 0, noRgb = 0, fullSearches = 0;
+    long long frames = 0, found = 0, noRgb = 0, fullSearches = 0, boxSearches = 0, tracked = 0, lost = 0;
     double seconds = 0.0;  ///< detector wall time
-    /// "landmarks on 330 of 335 frames (0 without rgb, 2 full-image searches), 4.1 ms/frame"
+    /// "landmarks on 330 of 335 frames (0 without rgb, 2 full-image searches, 328 tracked boxes, 0 lost), 1.1 ms/frame"
     std::string report() const;
 };
 
@@ -52,8 +60,11 @@ private:
     RgbLandmarkOptions opt_;
     RgbLandmarkStats stats_;
     std::string reason_;
-    cv::Rect2f box_;
+    cv::Rect2f box_;         // the last landmarks' bounding box (all 68 points)
     bool haveBox_ = false;
+    // The last searched face box relative to its landmarks' box: x, y offsets and sizes in units of its size.
+    cv::Vec4f faceFromLandmarks_{0, 0, 1, 1};
+    bool haveRelation_ = false;
 };
 
 }  // namespace wrinkle
