@@ -10,6 +10,11 @@
 // --real: an independent co-activated performance (real_performance.hpp) of a random
 // ICT identity, tracked with the generic ICT rig and the person's exact rig.
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
+// --real-pipeline N: the person's scan sets -> buildRig (template shapes added, expression
+// prior 3, no expression refinement; --rig-expr-reg X, --rig-expr-refine 0|1,
+// --rig-expr-weights 0|1, --rig-neutral-refine 0|1, --rig-identity-reg X for A/B runs),
+// tracked as built and cut to its captured shapes. --person-variation X: the person's
+// deltas differ from the template's (real_performance.hpp expressionVariation).
 #include <opencv2/core.hpp>
 
 #include <algorithm>

@@ -27,6 +27,22 @@ RgbLandmarker::RgbLandmarker(std::unique_ptr<LandmarkDetector> detector, const R
 
 RgbLandmarker::~RgbLandmarker() = default;
 
+namespace {
+
+// A frame of the face that expressions barely move: centre = the mean of the eye
+// corners (36, 39, 42, 45) and the nose (27-35), size = the outer eye-corner distance.
+bool stableFrame(const std::vector<cv::Point2f>& p, cv::Point2f& centre, float& size) {
+    if (p.size() != static_cast<size_t>(kNumFaceLandmarks)) return false;
+    centre = cv::Point2f(0, 0);
+    int n = 0;
+    for (int i : {36, 39, 42, 45, 27, 28, 29, 30, 31, 32, 33, 34, 35}) centre += p[i], ++n;
+    centre *= 1.0f / n;
+    size = static_cast<float>(cv::norm(p[45] - p[36]));
+    return size > 2.0f;
+}
+
+}  // namespace
+
 bool RgbLandmarker::annotate(Frame& frame) {
     ++stats_.frames;
     frame.landmarks.clear();
@@ -45,14 +61,15 @@ bool RgbLandmarker::annotate(Frame& frame) {
     bool searched = true;  // the detector searched for the face (its faceBox is in its own convention)
     if (haveBox_ && !periodic && opt_.trackBox && haveRelation_) {
         const cv::Vec4f& r = faceFromLandmarks_;
-        const cv::Rect2f faceBox(box_.x + r[0] * box_.width, box_.y + r[1] * box_.height, r[2] * box_.width,
-                                 r[3] * box_.height);
+        const cv::Rect2f faceBox(stableCentre_.x + r[0] * stableSize_, stableCentre_.y + r[1] * stableSize_,
+                                 r[2] * stableSize_, r[3] * stableSize_);
         lm = detector_->detectInBox(frame.rgb, faceBox);
         if (lm.found()) {
-            float w0 = 1e9f, w1 = -1e9f;
-            for (const auto& p : lm.points) w0 = std::min(w0, p.x), w1 = std::max(w1, p.x);
-            const double ratio = (w1 - w0) / std::max(1.0f, box_.width);
-            if (ratio > opt_.maxBoxScaleChange || ratio < 1.0 / opt_.maxBoxScaleChange) {
+            cv::Point2f c;
+            float size = 0;
+            const bool ok = stableFrame(lm.points, c, size);
+            const double ratio = size / std::max(1.0f, stableSize_);
+            if (!ok || ratio > opt_.maxBoxScaleChange || ratio < 1.0 / opt_.maxBoxScaleChange) {
                 lm = FaceLandmarks();
                 ++stats_.lost;
             } else {
@@ -93,10 +110,14 @@ bool RgbLandmarker::annotate(Frame& frame) {
     }
     box_ = cv::Rect2f(x0, y0, x1 - x0, y1 - y0);
     haveBox_ = box_.width > 1 && box_.height > 1;
-    if (searched && haveBox_ && lm.faceBox.width > 0) {
+    std::vector<cv::Point2f> pts(lm.points.size());
+    for (size_t i = 0; i < lm.points.size(); ++i) pts[i] = lm.points[i] + offset;
+    const bool stable = stableFrame(pts, stableCentre_, stableSize_);
+    if (!stable) haveRelation_ = false;
+    if (searched && stable && lm.faceBox.width > 0) {
         const cv::Rect2f fb(lm.faceBox.x + offset.x, lm.faceBox.y + offset.y, lm.faceBox.width, lm.faceBox.height);
-        faceFromLandmarks_ = cv::Vec4f((fb.x - box_.x) / box_.width, (fb.y - box_.y) / box_.height, fb.width / box_.width,
-                                       fb.height / box_.height);
+        faceFromLandmarks_ = cv::Vec4f((fb.x - stableCentre_.x) / stableSize_, (fb.y - stableCentre_.y) / stableSize_,
+                                       fb.width / stableSize_, fb.height / stableSize_);
         haveRelation_ = true;
     }
     ++stats_.found;

@@ -20,15 +20,15 @@ namespace wrinkle {
 struct RgbLandmarkOptions {
     double boxMargin = 0.6;   ///< the search crop = the last landmarks' box grown by this fraction per side
     bool useJawContour = false;///< true: keep landmarks 0-16 (contour), else they are NaN
-    int redetectEvery = 0;    ///< > 0: search the whole image every n-th frame anyway
+    int redetectEvery = 10;   ///< > 0: search for the face every n-th frame anyway (bounds a tracked box's drift)
     /// true: after a found face, the next frame's landmarks come from the detector's
     /// shape predictor alone (LandmarkDetector::detectInBox) on a box placed from the last
-    /// landmarks (in the relation of the last searched box to its landmarks); the face
+    /// landmarks' eye corners and nose (in the relation of the last searched box to them); the face
     /// search runs only on the first frame, after a loss (no face, or the landmarks' box
     /// changed size by more than maxBoxScaleChange) and every redetectEvery frames.
     /// dlib at 640x480: about 1 ms per frame instead of about 9 ms.
     bool trackBox = true;
-    double maxBoxScaleChange = 1.3;  ///< landmark box width ratio to the last frame's beyond which a tracked box counts as lost
+    double maxBoxScaleChange = 1.3;  ///< eye-corner distance ratio to the last frame's beyond which a tracked box counts as lost
 };
 
 /// Counters of an RgbLandmarker.
@@ -62,7 +62,11 @@ private:
     std::string reason_;
     cv::Rect2f box_;         // the last landmarks' bounding box (all 68 points)
     bool haveBox_ = false;
-    // The last searched face box relative to its landmarks' box: x, y offsets and sizes in units of its size.
+    // The last landmarks' expression-stable frame (eye corners + nose: centre, outer eye-corner
+    // distance), and the last searched face box in it (x, y offsets from the centre, width,
+    // height, in units of that distance): a mouth opening does not stretch the tracked box.
+    cv::Point2f stableCentre_{0, 0};
+    float stableSize_ = 0;
     cv::Vec4f faceFromLandmarks_{0, 0, 1, 1};
     bool haveRelation_ = false;
 };
