@@ -15,7 +15,8 @@ std::string RgbLandmarkStats::report() const {
     os.setf(std::ios::fixed);
     os.precision(1);
     os << "landmarks on " << found << " of " << frames << " frames (" << noRgb << " without rgb, " << fullSearches
-       << " full-image searches), " << (frames ? 1000.0 * seconds / frames : 0.0) << " ms/frame";
+       << " full-image searches, " << boxSearches << " crop searches, " << tracked << " tracked boxes, " << lost
+       << " lost), " << (frames ? 1000.0 * seconds / frames : 0.0) << " ms/frame";
     return os.str();
 }
 
@@ -25,6 +26,22 @@ RgbLandmarker::RgbLandmarker(std::unique_ptr<LandmarkDetector> detector, const R
 }
 
 RgbLandmarker::~RgbLandmarker() = default;
+
+namespace {
+
+// A frame of the face that expressions barely move: centre = the mean of the eye
+// corners (36, 39, 42, 45) and the nose (27-35), size = the outer eye-corner distance.
+bool stableFrame(const std::vector<cv::Point2f>& p, cv::Point2f& centre, float& size) {
+    if (p.size() != static_cast<size_t>(kNumFaceLandmarks)) return false;
+    centre = cv::Point2f(0, 0);
+    int n = 0;
+    for (int i : {36, 39, 42, 45, 27, 28, 29, 30, 31, 32, 33, 34, 35}) centre += p[i], ++n;
+    centre *= 1.0f / n;
+    size = static_cast<float>(cv::norm(p[45] - p[36]));
+    return size > 2.0f;
+}
+
+}  // namespace
 
 bool RgbLandmarker::annotate(Frame& frame) {
     ++stats_.frames;
@@ -41,7 +58,30 @@ bool RgbLandmarker::annotate(Frame& frame) {
     FaceLandmarks lm;
     cv::Point2f offset(0, 0);
     const bool periodic = opt_.redetectEvery > 0 && stats_.frames % opt_.redetectEvery == 0;
-    if (haveBox_ && !periodic) {
+    bool searched = true;  // the detector searched for the face (its faceBox is in its own convention)
+    if (haveBox_ && !periodic && opt_.trackBox && haveRelation_) {
+        const cv::Vec4f& r = faceFromLandmarks_;
+        const cv::Rect2f faceBox(stableCentre_.x + r[0] * stableSize_, stableCentre_.y + r[1] * stableSize_,
+                                 r[2] * stableSize_, r[3] * stableSize_);
+        lm = detector_->detectInBox(frame.rgb, faceBox);
+        if (lm.found()) {
+            cv::Point2f c;
+            float size = 0;
+            const bool ok = stableFrame(lm.points, c, size);
+            const double ratio = size / std::max(1.0f, stableSize_);
+            if (!ok || ratio > opt_.maxBoxScaleChange || ratio < 1.0 / opt_.maxBoxScaleChange) {
+                lm = FaceLandmarks();
+                ++stats_.lost;
+            } else {
+                ++stats_.tracked;
+                searched = false;
+            }
+        } else {
+            ++stats_.lost;
+        }
+    }
+    if (!lm.found() && haveBox_ && !periodic) {
+        ++stats_.boxSearches;
         const float mx = static_cast<float>(opt_.boxMargin) * box_.width, my = static_cast<float>(opt_.boxMargin) * box_.height;
         const cv::Rect crop = cv::Rect(cv::Rect2f(box_.x - mx, box_.y - my, box_.width + 2 * mx, box_.height + 2 * my)) & full;
         if (crop.width > 32 && crop.height > 32) {
@@ -69,7 +109,17 @@ bool RgbLandmarker::annotate(Frame& frame) {
         frame.landmarks[i] = (i < 17 && !opt_.useJawContour) ? Eigen::Vector2d(nan, nan) : Eigen::Vector2d(p.x, p.y);
     }
     box_ = cv::Rect2f(x0, y0, x1 - x0, y1 - y0);
-    haveBox_ = true;
+    haveBox_ = box_.width > 1 && box_.height > 1;
+    std::vector<cv::Point2f> pts(lm.points.size());
+    for (size_t i = 0; i < lm.points.size(); ++i) pts[i] = lm.points[i] + offset;
+    const bool stable = stableFrame(pts, stableCentre_, stableSize_);
+    if (!stable) haveRelation_ = false;
+    if (searched && stable && lm.faceBox.width > 0) {
+        const cv::Rect2f fb(lm.faceBox.x + offset.x, lm.faceBox.y + offset.y, lm.faceBox.width, lm.faceBox.height);
+        faceFromLandmarks_ = cv::Vec4f((fb.x - stableCentre_.x) / stableSize_, (fb.y - stableCentre_.y) / stableSize_,
+                                       fb.width / stableSize_, fb.height / stableSize_);
+        haveRelation_ = true;
+    }
     ++stats_.found;
     return true;
 }
