@@ -6,9 +6,13 @@
 // correlation of the output height with the hidden truth. With EBSYNTH=PATH (or
 // --ebsynth PATH) the same cases also go through Ebsynth's CPU build (style = the
 // exemplar height, guide = the gradients, 8-bit with one fixed range) in the same run.
+// Beside it, the face lab's rows through the same CLI path (family facelab: synth_bench's
+// four quality cases, photos under the exemplar texture's light and 60 deg from it, and
+// their height gradients, against its 6-exemplar texture set), so that a default chosen
+// for the independent photos shows what it does to the face lab's (issue 18).
 //
 // Usage: synth_indep_bench [--seed N] [--cases N] [--threads N] [--dir DIR]
-//          [--tool PATH_TO_wrinkle-synth] [--ebsynth PATH] [--families photo,height]
+//          [--tool PATH_TO_wrinkle-synth] [--ebsynth PATH] [--families photo,height,facelab]
 //          [--route NAME=FLAGS ...] [--undeclared] [--verbose]
 //   --route   extra routes (wrinkle-synth synth flags), e.g. --route "1level=--levels 1";
 //             without any, the rows are the CLI defaults and the plain texture route. In FLAGS,
@@ -30,6 +34,7 @@
 #include <vector>
 
 #include "bench/indep_skin.hpp"
+#include "bench/synth_skin_cases.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/synth/gradient.hpp"
@@ -42,6 +47,8 @@ namespace {
 
 struct Case {
     std::string family, dir, input;  // input file
+    std::string set;                 // exemplar set folder
+    bool facelab = false;            // scored as synth_bench scores (skin::score, no border)
     std::string light;               // photos: the true light as AZIMUTH,ELEVATION,AMBIENT
     cv::Mat truth;
 };
@@ -115,7 +122,7 @@ int main(int argc, char** argv) {
     std::string dir = (fs::temp_directory_path() / "wrinkle_synth_indep").string();
     std::string tool = std::string(WRINKLE_TOOLS_DIR) + "/wrinkle-synth";
     std::string ebsynth = std::getenv("EBSYNTH") ? std::getenv("EBSYNTH") : "";
-    std::string families = "photo,height";
+    std::string families = "photo,height,facelab";
     std::vector<Route> routes;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -151,7 +158,8 @@ int main(int argc, char** argv) {
     const double mm = 0.25;
     const int n = 512, en = 256;
     std::printf("synth_indep_bench: independent set (tests/bench/indep_skin.hpp), seed %u, %d photo + %d height-gradient "
-                "cases, %dx%d at %.2f mm/px vs one %dx%d exemplar, %d threads, whole process per case\n",
+                "cases, %dx%d at %.2f mm/px vs one %dx%d exemplar; face lab (synth_skin_cases.hpp): 4 cases x (same light, "
+                "60 deg, height gradient) vs 6 exemplars of 256x256; %d threads, whole process per case\n",
                 seed, cases, cases, n, n, mm, en, en, threads);
 
     // --- the cases ---------------------------------------------------------------
@@ -164,7 +172,8 @@ int main(int argc, char** argv) {
             Case c;
             c.family = fam;
             c.dir = dir + "/" + fam + "_" + std::to_string(k);
-            fs::create_directories(c.dir + "/set");
+            c.set = c.dir + "/set";
+            fs::create_directories(c.set);
             const indep::Style si = indep::drawStyle(g), se = indep::drawStyle(g);
             c.truth = indep::makeHeight(n, mm, si, g);
             const cv::Mat eh = indep::makeHeight(en, mm, se, g);
@@ -242,6 +251,60 @@ int main(int argc, char** argv) {
         }
     }
 
+    // --- the face lab's cases (synth_bench's quality cases and its 6-exemplar texture set,
+    // tests/bench/synth_skin_cases.hpp), written as files and run through the same CLI path:
+    // same light as the exemplar texture, 60 deg apart, and the height gradient (Sobel)
+    if (families.find("facelab") != std::string::npos) {
+        skin::Light texLight;
+        texLight.azimuthDeg = -120;
+        const std::string setDir = dir + "/facelab_set";
+        ExemplarSet texSet = skin::makeExemplarSet(256, mm, 7, texLight, 6);
+        texSet.gradientKind = GradientKind::Luminance;
+        texSet.save(setDir);
+        struct FaceCase { const char* name; double orient, jitter; unsigned seed; cv::Vec3d tone; double exposure; };
+        const FaceCase fc[] = {{"forehead", 0, 15, 101, {0.55, 0.66, 0.86}, 1.0},
+                               {"mixed", 0, 90, 102, {0.35, 0.48, 0.70}, 0.8},
+                               {"oblique", 45, 20, 103, {0.60, 0.70, 0.90}, 1.1},
+                               {"forehead2", 10, 20, 104, {0.45, 0.55, 0.75}, 0.7}};
+        for (const FaceCase& f : fc) {
+            skin::CaseOptions o;
+            o.size = 512;
+            o.furrows = 24;
+            o.orientationDeg = f.orient;
+            o.jitterDeg = f.jitter;
+            o.seed = f.seed;
+            const cv::Mat truth = skin::makeHeight(o);
+            for (const std::string fam : {"facelab-same", "facelab-60", "facelab-height"}) {
+                Case c;
+                c.family = fam;
+                c.facelab = true;
+                c.set = setDir;
+                c.truth = truth;
+                c.dir = dir + "/" + fam + "_" + f.name;
+                fs::create_directories(c.dir);
+                if (fam == "facelab-height") {
+                    const cv::Mat g = gradientFromHeight(truth);
+                    std::vector<cv::Mat> p;
+                    cv::split(g, p);
+                    ExrImage in;
+                    in.add("gx", p[0]);
+                    in.add("gy", p[1]);
+                    if (!undeclared) in.attributes[kGradientKindAttribute] = toString(GradientKind::HeightSobel);
+                    c.input = c.dir + "/input.exr";
+                    writeExr(c.input, in);
+                } else {
+                    skin::Light l = texLight;
+                    if (fam == "facelab-60") l.azimuthDeg += 60;
+                    c.light = std::to_string(l.azimuthDeg) + "," + std::to_string(l.elevationDeg) + "," +
+                              std::to_string(l.ambient);
+                    c.input = c.dir + "/input.png";
+                    writeImage(c.input, skin::shade(truth, mm, l, f.tone, f.exposure));
+                }
+                all.push_back(c);
+            }
+        }
+    }
+
     // --- the runs ----------------------------------------------------------------
     struct Row { std::string name; bool ebsynth; std::string flags; };
     std::vector<Row> rows;
@@ -258,13 +321,14 @@ int main(int argc, char** argv) {
             const std::string out = c.dir + "/out_" + std::to_string(ri) + (row.ebsynth ? ".png" : ".exr");
             fs::remove(out);
             // every run cold: no k-NN tables cached beside the set by an earlier run or row
-            for (const auto& e : fs::directory_iterator(c.dir + "/set"))
+            if (row.ebsynth && c.facelab) continue;  // a 6-exemplar set: Ebsynth takes one style image
+            for (const auto& e : fs::directory_iterator(c.set))
                 if (e.path().filename().string().rfind("cache_", 0) == 0) fs::remove(e.path());
             std::string cmd, flags = row.flags;
             if (flags.find("{LIGHT}") != std::string::npos && c.light.empty()) continue;  // no light: a height case
             for (size_t at; (at = flags.find("{LIGHT}")) != std::string::npos;) flags.replace(at, 7, c.light);
             if (!row.ebsynth)
-                cmd = quote(tool) + " synth --input " + quote(c.input) + " --exemplars " + quote(c.dir + "/set") + " -o " +
+                cmd = quote(tool) + " synth --input " + quote(c.input) + " --exemplars " + quote(c.set) + " -o " +
                       quote(out) + " --threads " + std::to_string(threads) + " " + flags;
             else
                 cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " " + quote(ebsynth) + " -style " +
@@ -289,7 +353,7 @@ int main(int argc, char** argv) {
                 cv::Mat g8 = readGrayImage(out);
                 g8.convertTo(h, CV_32F, (hi - lo) / 255.0, lo);
             }
-            const double corr = indep::correlation(h, c.truth);
+            const double corr = c.facelab ? skin::score(h, c.truth).correlation : indep::correlation(h, c.truth);
             s.corr.push_back(corr);
             s.wall.push_back(wall);
             s.cpu.push_back(cpu);
@@ -299,9 +363,22 @@ int main(int argc, char** argv) {
         }
     }
 
-    // --- the table ---------------------------------------------------------------
-    for (const auto& [fam, byRow] : stats) {
-        std::printf("%s (mean of %d cases):\n", fam == "photo" ? "photos" : "height gradients", cases);
+    // --- the table: the face lab's rows first, then the independent set's --------------
+    const std::vector<std::pair<std::string, std::string>> order = {
+        {"facelab-same", "face lab, same light as the exemplar texture (synth_bench's cases, 6-exemplar set)"},
+        {"facelab-60", "face lab, photo light 60 deg from the exemplar texture's"},
+        {"facelab-height", "face lab, height gradients (Sobel)"},
+        {"photo", "independent set, photos"},
+        {"height", "independent set, height gradients (central differences)"}};
+    for (const auto& [fam, title] : order) {
+        const auto fit = stats.find(fam);
+        if (fit == stats.end()) continue;
+        const auto& byRow = fit->second;
+        const bool face = fam.rfind("facelab", 0) == 0;
+        const std::string label = face ? fam : "indep-" + fam;
+        size_t n = 0;
+        for (const auto& [name, s] : byRow) n = std::max(n, s.corr.size() + size_t(s.failures));
+        std::printf("%s (mean of %zu cases):\n", title.c_str(), n);
         for (const Row& row : rows) {
             const auto it = byRow.find(row.name);
             if (it == byRow.end()) continue;
@@ -309,20 +386,21 @@ int main(int argc, char** argv) {
             const auto [mn, mx] = s.corr.empty() ? std::pair<double, double>{0, 0}
                                                  : std::pair<double, double>{*std::min_element(s.corr.begin(), s.corr.end()),
                                                                              *std::max_element(s.corr.begin(), s.corr.end())};
-            std::printf("independent %-6s %-34s corr %.3f (%.2f..%.2f)  wall %.2f s/case, CPU %.2f s%s\n", fam.c_str(),
+            std::printf("  %-14s %-34s corr %.3f (%.2f..%.2f)  wall %.2f s/case, CPU %.2f s%s\n", label.c_str(),
                         row.name.c_str(), s.mean(s.corr), mn, mx, s.mean(s.wall), s.mean(s.cpu),
                         s.failures ? (" (" + std::to_string(s.failures) + " failed)").c_str() : "");
         }
+        if (face) continue;  // Ebsynth takes one style image; the face lab's set has six
         if (!haveEb) {
-            std::printf("independent %-6s ebsynth side by side: skipped (set EBSYNTH=PATH to its CPU build)\n", fam.c_str());
+            std::printf("  %-14s ebsynth side by side: skipped (set EBSYNTH=PATH to its CPU build)\n", label.c_str());
             continue;
         }
         const Stat& ours = byRow.at(rows.front().name);
         const Stat& fast = byRow.at("ebsynth fast");
         const Stat& def = byRow.at("ebsynth default");
-        std::printf("independent %-6s %s vs ebsynth: corr %+.3f vs default (target >= +0.05 on photos), %+.3f vs fast; "
+        std::printf("  %-14s %s vs ebsynth: corr %+.3f vs default (target >= +0.05 on photos), %+.3f vs fast; "
                     "wall x%.2f of fast's (target <= 0.5), x%.2f of default's; CPU x%.2f of fast's\n",
-                    fam.c_str(), rows.front().name.c_str(), ours.mean(ours.corr) - def.mean(def.corr),
+                    label.c_str(), rows.front().name.c_str(), ours.mean(ours.corr) - def.mean(def.corr),
                     ours.mean(ours.corr) - fast.mean(fast.corr), ours.mean(ours.wall) / fast.mean(fast.wall),
                     ours.mean(ours.wall) / def.mean(def.wall), ours.mean(ours.cpu) / fast.mean(fast.cpu));
     }

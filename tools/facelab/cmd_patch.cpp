@@ -1,5 +1,6 @@
 // facelab patch: a flat skin patch with known wrinkles (synthesis benchmark case).
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "commands.hpp"
@@ -9,8 +10,17 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/synth/gradient_kind.hpp"
 
 namespace wrinkle::cli {
+
+namespace {
+std::string formatMmPerPixel(double mm) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", mm);
+    return buf;
+}
+}  // namespace
 
 void addPatchCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("patch", "flat skin patch: height.exr (h), gradient.exr (gx, gy), photo.png, truth.json");
@@ -46,6 +56,10 @@ void addPatchCommand(CLI::App& app, int& exitCode) {
         ExrImage ge;
         ge.add("gx", g[0]);
         ge.add("gy", g[1]);
+        // the patch's gradient is a slope (central differences / (2 * pitch), mm per mm): declared
+        // with its pitch so that wrinkle-synth synth takes it as it is (synth/gradient_kind.hpp)
+        ge.attributes[kGradientKindAttribute] = toString(GradientKind::SlopeCentral);
+        ge.attributes[kMmPerPixelAttribute] = formatMmPerPixel(p.mmPerPixel);
         writeExr(*out + "/gradient.exr", ge);
         writeImage(*out + "/photo.png", p.photo);
         writeImage(*out + "/mask.png", p.mask);

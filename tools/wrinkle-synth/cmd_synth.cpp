@@ -1,4 +1,6 @@
 // wrinkle-synth synth: height image from a gradient image or photo (paper 3.3, Eq. 1).
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -17,18 +19,21 @@ namespace wrinkle::cli {
 namespace {
 
 struct SynthFlags {
-    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind;
+    std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind,
+        lightElevations;
     SynthOptions options;
     bool noNormalize = false, noRestoreSpread = false, noFitOperator = false;
     // options whose default is per input (recommendedSynthOptions): used only when given
     CLI::Option *levels = nullptr, *emIterations = nullptr, *knn = nullptr, *pmFirst = nullptr, *fitOperator = nullptr,
-                *noFit = nullptr, *operatorPrior = nullptr;
+                *noFit = nullptr, *operatorPrior = nullptr, *lightCrop = nullptr, *lightStep = nullptr,
+                *operatorCg = nullptr, *mmPerPixel = nullptr;
 };
 
 // The input's gradient and its kind: a PNG/JPG is a photo; a gradient EXR declares its
 // kind (attribute wrinkleGradientKind) or --input-kind does; neither is an error (issue 18:
 // an undeclared height gradient went down the photo route and scored below a flat zero).
-cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, GradientKind& kind) {
+cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, GradientKind& kind, double& declaredMm) {
+    declaredMm = 0;
     if (!std::filesystem::is_regular_file(path)) throw IoError(fileMessage(path, "input not found"));
     std::string ext = std::filesystem::path(path).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -44,6 +49,14 @@ cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, 
                 throw InvalidInputError(fileMessage(path, e.what()));
             }
         }
+        const auto pitch = img.attributes.find(kMmPerPixelAttribute);
+        if (pitch != img.attributes.end()) {
+            char* end = nullptr;
+            declaredMm = std::strtod(pitch->second.c_str(), &end);
+            if (end == pitch->second.c_str() || *end != 0 || !(declaredMm > 0) || !std::isfinite(declaredMm))
+                throw InvalidInputError(fileMessage(path, std::string("attribute ") + kMmPerPixelAttribute + " '" +
+                                                              pitch->second + "' is not a positive number"));
+        }
         if (declared != GradientKind::Unknown && given != GradientKind::Unknown && declared != given)
             throw InvalidInputError(fileMessage(path, std::string("the EXR declares '") + toString(declared) +
                                                           "' gradients but --input-kind says '" + toString(given) + "'"));
@@ -52,7 +65,8 @@ cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, 
             throw InvalidInputError(fileMessage(path, std::string("the gradient EXR does not say what it is (no '") +
                                                           kGradientKindAttribute +
                                                           "' attribute): pass --input-kind photo (a luminance gradient), "
-                                                          "height-sobel or height-central (mm per pixel)"));
+                                                          "height-sobel or height-central (mm per pixel) or "
+                                                          "slope-central (mm per mm)"));
         cv::Mat g;
         cv::merge(std::vector<cv::Mat>{img.channel("gx"), img.channel("gy")}, g);
         if (!cv::checkRange(g)) throw InvalidInputError(fileMessage(path, "gradient has NaN or infinite values"));
@@ -67,7 +81,8 @@ cv::Mat readInputGradient(const std::string& path, const std::string& flagKind, 
 
 int runSynth(SynthFlags f) {
     GradientKind kind = GradientKind::Unknown;
-    const cv::Mat g = readInputGradient(f.input, f.inputKind, kind);
+    double declaredMm = 0;
+    const cv::Mat g = readInputGradient(f.input, f.inputKind, kind, declaredMm);
     const ExemplarSet set = ExemplarSet::load(f.exemplars);
     // the per-input defaults (issue 18, measured in synth_indep_bench), then every flag given
     const ExemplarGradients requested = f.gradients == "texture" ? ExemplarGradients::Texture
@@ -76,11 +91,17 @@ int runSynth(SynthFlags f) {
     const SynthOptions preset = recommendedSynthOptions(kind, set, !f.light.empty(), requested);
     SynthOptions o = f.options;
     o.inputKind = kind;
+    if (!f.mmPerPixel->count() && declaredMm > 0) o.inputMmPerPixel = declaredMm;  // the EXR's wrinkleMmPerPixel
     if (!f.levels->count()) o.pyramidLevels = preset.pyramidLevels;
     if (!f.emIterations->count()) o.emIterations = preset.emIterations;
     if (!f.knn->count()) o.enrichmentK = preset.enrichmentK;
     if (!f.pmFirst->count()) o.pmIterationsFirst = preset.pmIterationsFirst;
     if (!f.operatorPrior->count()) o.operatorFit.priorWeight = preset.operatorFit.priorWeight;
+    if (!f.operatorCg->count()) o.operatorFit.cgIterations = preset.operatorFit.cgIterations;
+    if (!f.lightCrop->count()) o.lightSearch.maxSide = preset.lightSearch.maxSide;
+    if (!f.lightStep->count()) o.lightSearch.azimuthStepDeg = preset.lightSearch.azimuthStepDeg;
+    if (!f.lightElevations.empty()) o.lightSearch.elevationsDeg = parseNumberList(f.lightElevations, "--light-elevations");
+    else o.lightSearch.elevationsDeg = preset.lightSearch.elevationsDeg;
     o.fitOperator = f.fitOperator->count() ? true : f.noFit->count() ? false : preset.fitOperator;
     o.normalizeContrast = !f.noNormalize;
     o.restoreSpread = !f.noRestoreSpread;
@@ -150,10 +171,13 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
     sub->add_option("--engine", f->engine, "nearest-neighbour engine: patchmatch or exact (slow oracle)")->capture_default_str();
     sub->add_option("--threads,-j", f->options.threads, "worker threads (results do not depend on it)")->capture_default_str();
     sub->add_option("--seed", f->options.seed, "PatchMatch seed")->capture_default_str();
-    sub->add_option("--mm-per-pixel", f->options.inputMmPerPixel, "input pitch in mm/px; 0 = same as the exemplars")->capture_default_str();
+    f->mmPerPixel = sub->add_option("--mm-per-pixel", f->options.inputMmPerPixel,
+                                    "input pitch in mm/px; 0 = the EXR's wrinkleMmPerPixel attribute, else the exemplars'")
+                        ->capture_default_str();
     sub->add_option("--input-kind", f->inputKind,
                     "what a gradient EXR input is, when it does not say (attribute wrinkleGradientKind): photo (luminance "
-                    "gradient), height-sobel or height-central (mm per pixel); PNG/JPG inputs are photos");
+                    "gradient), height-sobel or height-central (mm per pixel), slope-central (mm per mm, e.g. "
+                    "facelab patch's gradient.exr); PNG/JPG inputs are photos");
     sub->add_option("--gradients", f->gradients,
                     "exemplar gradients for a photo: auto (relit under --light, else the set's texture gradients; relit under "
                     "an estimated light for a height-only set), relit (shade exemplar heights under the photo's light) or "
@@ -161,6 +185,12 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
         ->capture_default_str();
     sub->add_option("--light", f->light, "photo light AZIMUTH,ELEVATION[,AMBIENT] (deg; azimuth -90 = from the top) "
                                          "for --gradients relit; default: estimated from the input");
+    f->lightCrop = sub->add_option("--light-crop", f->options.lightSearch.maxSide,
+                                   "relit route, light estimated: side of the input crop searched (px; default per input)");
+    f->lightStep = sub->add_option("--light-step", f->options.lightSearch.azimuthStepDeg,
+                                   "relit route, light estimated: coarse azimuth step (deg; default per input)");
+    sub->add_option("--light-elevations", f->lightElevations,
+                    "relit route, light estimated: elevations tried, comma-separated degrees (default per input)");
     sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
     f->fitOperator = sub->add_flag("--fit-operator", "texture route: refine the height through a linear operator fitted to it "
@@ -172,6 +202,8 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
         ->capture_default_str();
     sub->add_option("--operator-rounds", f->options.operatorFit.rounds, "operator fit: fit / solve rounds")
         ->capture_default_str();
+    f->operatorCg = sub->add_option("--operator-cg", f->options.operatorFit.cgIterations,
+                                    "operator fit: CG iterations per solve (default per input)");
     sub->add_option("--pm-em", f->options.pmIterationsEm, "PatchMatch sweeps per later M-step")->capture_default_str();
     sub->add_option("--pm-level", f->options.pmIterationsLevel, "PatchMatch sweeps of a finer level's first M-step")
         ->capture_default_str();

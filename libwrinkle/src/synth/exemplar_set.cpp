@@ -36,6 +36,15 @@ std::string fileNameFor(int index, const std::string& name) {
 
 }  // namespace
 
+bool ExemplarSet::texturesShareOneLight() const {
+    bool allRelit = !exemplars.empty(), sameRotation = true;
+    for (const Exemplar& e : exemplars) {
+        allRelit = allRelit && e.meta.is_object() && e.meta.contains("relit");
+        sameRotation = sameRotation && std::fabs(std::remainder(e.rotationDeg - exemplars.front().rotationDeg, 360.0)) < 0.5;
+    }
+    return allRelit || sameRotation;
+}
+
 cv::Mat Exemplar::validMask() const {
     if (mask.empty()) return cv::Mat(h.size(), CV_8U, cv::Scalar(255));
     cv::Mat m;

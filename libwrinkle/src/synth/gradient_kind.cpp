@@ -2,6 +2,7 @@
 #include "wrinkle/synth/gradient_kind.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "wrinkle/error.hpp"
@@ -14,6 +15,7 @@ const char* toString(GradientKind kind) {
         case GradientKind::Luminance: return "luminance";
         case GradientKind::HeightSobel: return "height-sobel";
         case GradientKind::HeightCentral: return "height-central";
+        case GradientKind::SlopeCentral: return "slope-central";
         case GradientKind::Unknown: break;
     }
     return "unknown";
@@ -23,8 +25,9 @@ GradientKind parseGradientKind(const std::string& name, const std::string& what)
     if (name == "luminance" || name == "photo") return GradientKind::Luminance;
     if (name == "height-sobel") return GradientKind::HeightSobel;
     if (name == "height-central") return GradientKind::HeightCentral;
+    if (name == "slope-central") return GradientKind::SlopeCentral;
     throw InvalidInputError(what + ": gradient kind '" + name +
-                            "' is not one of photo (= luminance), height-sobel, height-central");
+                            "' is not one of photo (= luminance), height-sobel, height-central, slope-central");
 }
 
 void heightGradient(const cv::Mat& h, GradientKind kind, cv::Mat& gx, cv::Mat& gy) {
@@ -33,7 +36,8 @@ void heightGradient(const cv::Mat& h, GradientKind kind, cv::Mat& gx, cv::Mat& g
         sobelGradient(h, gx, gy);
         return;
     }
-    if (kind != GradientKind::HeightCentral) throw InvalidInputError("heightGradient: not a height gradient kind");
+    if (kind != GradientKind::HeightCentral)
+        throw InvalidInputError("heightGradient: not a mm-per-pixel height gradient kind (height-sobel, height-central)");
     gx = cv::Mat(h.size(), CV_32F);
     gy = cv::Mat(h.size(), CV_32F);
     const int W = h.cols, H = h.rows;
@@ -51,11 +55,15 @@ void heightGradient(const cv::Mat& h, GradientKind kind, cv::Mat& gx, cv::Mat& g
     }
 }
 
-cv::Mat sobelEquivalent(const cv::Mat& g, GradientKind kind) {
-    if (kind != GradientKind::HeightCentral) return g;
+cv::Mat sobelEquivalent(const cv::Mat& g, GradientKind kind, double mmPerPixel) {
+    if (kind != GradientKind::HeightCentral && kind != GradientKind::SlopeCentral) return g;
     if (g.empty() || g.type() != CV_32FC2) throw InvalidInputError("sobelEquivalent: need a CV_32FC2 gradient");
+    if (kind == GradientKind::SlopeCentral && !(mmPerPixel > 0 && std::isfinite(mmPerPixel)))
+        throw InvalidInputError("sobelEquivalent: a slope-central gradient (mm per mm) needs the input's pitch in mm/px");
     cv::Mat p[2];
     cv::split(g, p);
+    if (kind == GradientKind::SlopeCentral)
+        for (cv::Mat& c : p) c *= mmPerPixel;  // mm per mm -> mm per pixel
     const cv::Mat k121 = (cv::Mat_<float>(3, 1) << 0.25f, 0.5f, 0.25f), one = (cv::Mat_<float>(1, 1) << 1.f);
     cv::sepFilter2D(p[0], p[0], CV_32F, one, k121, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);  // gx: smooth along y
     cv::sepFilter2D(p[1], p[1], CV_32F, k121.t(), one, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);  // gy: along x

@@ -107,14 +107,16 @@ OperatorFitResult fitHeightToOperator(const cv::Mat& heightMm, const cv::Mat& gx
         cv::Mat tx, ty, ux, uy;
         double mu = 0;
         // A d = K^T W K d + mu d
+        // in place on reused planes: a fresh 1 MB plane per operation cost more than the filters
         auto apply = [&](const cv::Mat& d, cv::Mat& out) {
             correlate(d, R.op.kx, tx);
             correlate(d, R.op.ky, ty);
-            tx = tx.mul(w);
-            ty = ty.mul(w);
+            cv::multiply(tx, w, tx);
+            cv::multiply(ty, w, ty);
             correlate(tx, fx, ux);
             correlate(ty, fy, uy);
-            out = ux + uy + mu * d;
+            cv::add(ux, uy, out);
+            cv::scaleAdd(d, mu, out, out);
         };
         // mu from the largest eigenvalue of K^T W K (power iteration, fixed start)
         cv::Mat p(H.size(), CV_32F), Ap;

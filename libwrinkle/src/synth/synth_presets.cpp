@@ -3,6 +3,11 @@
 
 namespace wrinkle {
 
+ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven) {
+    if (lightGiven || isHeightKind(set.gradientKind) || !set.texturesShareOneLight()) return ExemplarGradients::Relit;
+    return ExemplarGradients::Texture;
+}
+
 SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& set, bool lightGiven,
                                      ExemplarGradients requested) {
     SynthOptions o;
@@ -14,8 +19,17 @@ SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& 
         o.enrichmentK = 0;
         return o;
     }
-    if (requested == ExemplarGradients::Relit) return o;
-    if (requested == ExemplarGradients::Auto && (lightGiven || isHeightKind(set.gradientKind))) return o;  // relit
+    const ExemplarGradients route = requested == ExemplarGradients::Auto ? autoExemplarGradients(set, lightGiven) : requested;
+    if (route == ExemplarGradients::Relit) {
+        // synth_indep_bench, the face lab's 4 + 4 photos (same light / 60 deg): library defaults
+        // 0.842 / 0.832 at 5.6 s CPU with cold k-NN tables; 1 level, gradient-only pass, no k-NN
+        // tables 0.835 / 0.842 at 2.8 s (most of it the light search)
+        o.pyramidLevels = 1;
+        o.emIterations = 0;
+        o.pmIterationsFirst = 3;
+        o.enrichmentK = 0;
+        return o;
+    }
     // synth_indep_bench, 4 photo cases: texture route 0.622; + operator fit 0.785; 1 level,
     // gradient-only pass, no k-NN tables + operator fit 0.855 (prior 0.01: 0.861)
     o.pyramidLevels = 1;

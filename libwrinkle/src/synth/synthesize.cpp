@@ -60,7 +60,7 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
         I.set.gradientKind = GradientKind::HeightSobel;
         I.mode = ExemplarGradients::Texture;
     } else if (options.exemplarGradients == ExemplarGradients::Auto) {
-        I.mode = options.hasLight || isHeightKind(set.gradientKind) ? ExemplarGradients::Relit : ExemplarGradients::Texture;
+        I.mode = autoExemplarGradients(set, options.hasLight);
     } else {
         I.mode = options.exemplarGradients;
         if (I.mode == ExemplarGradients::Texture && options.inputKind == GradientKind::Luminance &&
@@ -97,7 +97,11 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientIn, const cv::Mat& mas
     if (!gradientIn.empty() && gradientIn.type() != CV_32FC2)
         throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
     // central differences become Sobel's values: the operator of the exemplars and the fit
-    const cv::Mat gradientXY = heightRoute ? sobelEquivalent(gradientIn, opt.inputKind) : gradientIn;
+    // (a slope in mm per mm times the input's pitch)
+    const cv::Mat gradientXY =
+        heightRoute && !gradientIn.empty()
+            ? sobelEquivalent(gradientIn, opt.inputKind, opt.inputMmPerPixel > 0 ? opt.inputMmPerPixel : exMm)
+            : gradientIn;
     Impl& I = *this;
     const SynthOptions& o = I.opt;
     if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");

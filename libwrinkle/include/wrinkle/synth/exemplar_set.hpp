@@ -58,6 +58,12 @@ struct ExemplarSet {
     std::string folder;         ///< folder it was loaded from / saved to ("" when in memory)
 
     int size() const { return static_cast<int>(exemplars.size()); }
+    /// True when the exemplars' own gradients can share one light in the image frame: every
+    /// exemplar has the same rotationDeg, or its meta says it was relit (relightExemplar).
+    /// A rotated copy of a shaded crop carries the crop's light rotated with it, so the texture
+    /// gradients of the paper's set (one crop at 0, 30, ..., 150 deg) disagree about the light
+    /// by up to 150 deg and no single photo matches them all (issue 18).
+    bool texturesShareOneLight() const;
     bool empty() const { return exemplars.empty(); }
 
     /// Throws InvalidInputError when the set is empty or any exemplar is invalid.

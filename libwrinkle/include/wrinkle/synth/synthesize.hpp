@@ -35,10 +35,19 @@ enum class NnEngine {
 enum class ExemplarGradients {
     Texture,  ///< the set's own gx, gy (Sobel of the scan's texture; the paper)
     Relit,    ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
-    Auto      ///< Relit under a given light (hasLight); else Texture when the set has texture
-              ///< gradients (luminance or undeclared), Relit under an estimated light when it has
-              ///< height gradients only (issue 18: an estimated light measured worse than the texture)
+    Auto      ///< autoExemplarGradients(): Relit under a given light (hasLight); else Texture when the
+              ///< set's own gradients share one light (ExemplarSet::texturesShareOneLight), Relit under
+              ///< an estimated light when they do not (rotated copies) or the set has height gradients only
 };
+
+/// The route ExemplarGradients::Auto takes for a photo against `set` (issue 18, measured in
+/// tests/bench/synth_indep_bench on the independent set and the face lab's): Relit when a
+/// light is given, when the set has height gradients only, or when its texture gradients do
+/// not share one light (the paper's rotated copies: their texture route scores 0.695 / 0.619
+/// on the face lab's photos, relit 0.84); Texture otherwise (one light in the textures: the
+/// operator fit learns the photo's response; relit under an estimated light scored -0.02 on
+/// the independent photos, whose shading is not the relit model's).
+ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven);
 /// Options of synthesize() (paper 3.3, Eq. 1); sizes in px of the input gradient.
 struct SynthOptions {
     int patchSize = 5;            ///< w, window side in pixels (odd, >= 3)
@@ -91,11 +100,11 @@ struct SynthOptions {
 
 /// Options measured best for one input of `inputKind` against `set` as a whole process
 /// (tests/bench/synth_indep_bench, issue 18), the defaults of `wrinkle-synth synth`:
-///  - photo (Luminance or Unknown) on the texture route (no light given, a set with texture
-///    gradients): Auto, one pyramid level, the gradient-only pass (emIterations 0, 3 sweeps), no
-///    k-NN tables, and the operator fit (priorWeight 0.01);
-///  - photo on the relit route (a light given, a height-only set, or `requested` Relit): the
-///    library defaults;
+///  - photo (Luminance or Unknown) on the texture route (autoExemplarGradients, or `requested`
+///    Texture): one pyramid level, the gradient-only pass (emIterations 0, 3 sweeps), no k-NN
+///    tables, and the operator fit (priorWeight 0.01);
+///  - photo on the relit route (a light given, a height-only set, rotated copies, or `requested`
+///    Relit): one level, the gradient-only pass (3 sweeps), no k-NN tables, then the gradient fit;
 ///  - height gradient: the height route with emIterations 0 and no k-NN tables.
 /// The k-NN tables are off because a cold table costs more than it saves for one input against a
 /// small set; with many inputs against one set they are cached (SynthOptions::cacheKnn).
