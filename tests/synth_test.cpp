@@ -10,6 +10,7 @@
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/image_io.hpp"
+#include "wrinkle/io/json_io.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/gradient_kind.hpp"
@@ -458,9 +459,45 @@ TEST(SynthCli, HeightExrAndPreviewFromGradientExr) {
     std::filesystem::remove_all(dir);
 }
 
+TEST(SynthCli, FacelabPatchGradientIsDeclaredAndRunsWithoutInputKind) {
+    // facelab patch's gradient.exr is a slope (mm per mm): tagged slope-central with its pitch,
+    // wrinkle-synth synth takes it without --input-kind, as the same gradient in mm per pixel
+    const std::string synth = test::toolPath("wrinkle-synth"), facelab = test::toolPath("facelab");
+    if (!std::filesystem::exists(synth) || !std::filesystem::exists(facelab)) GTEST_SKIP() << "tools not built";
+    const auto dir = test::tempDir("synthpatch");
+    const std::string d = dir.string();
+    ASSERT_EQ(std::system((facelab + " patch --size 64 --mm-per-pixel 0.5 -o " + d + "/patch > /dev/null").c_str()), 0);
+    const ExrImage g = readExr(d + "/patch/gradient.exr", {"gx", "gy"});
+    EXPECT_EQ(g.attributes.at(kGradientKindAttribute), "slope-central");
+    EXPECT_EQ(g.attributes.at(kMmPerPixelAttribute), "0.5");
+    SmallCase c = smallCase();
+    for (Exemplar& e : c.set.exemplars) e.mmPerPixel = 0.5;  // the patch's pitch: no resampling
+    c.set.save(d + "/set");
+    const std::string run = synth + " synth --exemplars " + d + "/set --report " + d + "/r.json --input ";
+    ASSERT_EQ(WEXITSTATUS(std::system((run + d + "/patch/gradient.exr -o " + d + "/a.exr > /dev/null").c_str())), 0);
+    EXPECT_EQ(readJson(d + "/r.json").at("inputKind"), "slope-central");
+    ExrImage px;  // the same gradient in mm per pixel
+    px.add("gx", g.channel("gx") * 0.5);
+    px.add("gy", g.channel("gy") * 0.5);
+    px.attributes[kGradientKindAttribute] = "height-central";
+    writeExr(d + "/px.exr", px);
+    ASSERT_EQ(WEXITSTATUS(std::system((run + d + "/px.exr -o " + d + "/b.exr > /dev/null").c_str())), 0);
+    EXPECT_EQ(cv::norm(readExr(d + "/a.exr").channel("h"), readExr(d + "/b.exr").channel("h"), cv::NORM_INF), 0.0);
+    ExrImage bad = g;  // a pitch that is not a number: invalid input naming the file
+    bad.attributes[kMmPerPixelAttribute] = "quarter";
+    writeExr(d + "/bad.exr", bad);
+    const int rc = std::system((run + d + "/bad.exr -o " + d + "/c.exr > /dev/null 2> " + d + "/err.txt").c_str());
+    EXPECT_EQ(WEXITSTATUS(rc), 2);
+    EXPECT_NE(readAll(dir / "err.txt").find("bad.exr"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir / "c.exr"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST(GradientKind, NamesRoundTripAndBadNamesAreErrors) {
-    for (GradientKind k : {GradientKind::Luminance, GradientKind::HeightSobel, GradientKind::HeightCentral})
+    for (GradientKind k : {GradientKind::Luminance, GradientKind::HeightSobel, GradientKind::HeightCentral,
+                           GradientKind::SlopeCentral})
         EXPECT_EQ(parseGradientKind(toString(k), "test"), k);
+    EXPECT_TRUE(isHeightKind(GradientKind::SlopeCentral));
     EXPECT_EQ(parseGradientKind("photo", "test"), GradientKind::Luminance);
     EXPECT_THROW(parseGradientKind("sobel", "test"), InvalidInputError);
     EXPECT_TRUE(isHeightKind(GradientKind::HeightCentral));
@@ -482,6 +519,33 @@ TEST(GradientKind, CentralDifferencesConvertToSobelValues) {
     EXPECT_LT(cv::norm(e[1](inner), sy(inner), cv::NORM_INF), 1e-5);
     // and central differences are not Sobel's values themselves
     EXPECT_GT(cv::norm(cx(inner), sx(inner), cv::NORM_INF), 1e-3);
+}
+
+TEST(GradientKind, SlopesBecomeHeightGradientsWithThePitch) {
+    // a slope (mm per mm) is the mm-per-pixel gradient divided by the pitch: converted with
+    // the input's pitch it gives the same Sobel values and the same synthesis
+    const SmallCase c = smallCase();
+    cv::Mat cx, cy, central, slope;
+    heightGradient(c.truth, GradientKind::HeightCentral, cx, cy);
+    cv::merge(std::vector<cv::Mat>{cx, cy}, central);
+    slope = central / 0.25;  // the exemplars' pitch (a power of two: exact)
+    EXPECT_EQ(cv::norm(sobelEquivalent(slope, GradientKind::SlopeCentral, 0.25),
+                       sobelEquivalent(central, GradientKind::HeightCentral), cv::NORM_INF), 0.0);
+    EXPECT_THROW(sobelEquivalent(slope, GradientKind::SlopeCentral, 0.0), InvalidInputError);  // no pitch
+    SynthOptions o;
+    o.inputKind = GradientKind::HeightCentral;
+    const SynthResult a = synthesize(central, {}, c.set, o);
+    o.inputKind = GradientKind::SlopeCentral;  // pitch 0: the exemplars' 0.25 mm/px
+    const SynthResult b = synthesize(slope, {}, c.set, o);
+    EXPECT_EQ(b.route, "height-gradient");
+    EXPECT_EQ(cv::norm(a.height, b.height, cv::NORM_INF), 0.0);
+    // taken as mm per pixel the slope is 4x too steep: 4x deeper heights
+    o.inputKind = GradientKind::HeightCentral;
+    const SynthResult wrong = synthesize(slope, {}, c.set, o);
+    cv::Scalar m, sa, sw;
+    cv::meanStdDev(a.height, m, sa);
+    cv::meanStdDev(wrong.height, m, sw);
+    EXPECT_GT(sw[0], 2.5 * sa[0]);
 }
 
 TEST(GradientKind, DeclaredInExrAttributeAndManifest) {
@@ -538,7 +602,22 @@ TEST(Synthesize, AutoRouteFollowsTheSetAndTheLight) {
     o.exemplarGradients = ExemplarGradients::Auto;
     o.inputKind = GradientKind::Luminance;
     o.lightSearch.maxSide = 48;
-    EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "texture");  // texture set, no light
+    // the small set is one crop at 0, 60, 120 deg: its textures carry three lights -> relit
+    EXPECT_FALSE(c.set.texturesShareOneLight());
+    EXPECT_EQ(autoExemplarGradients(c.set, false), ExemplarGradients::Relit);
+    EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "relit");
+    const SynthOptions relitPreset = recommendedSynthOptions(GradientKind::Luminance, c.set, false);
+    EXPECT_FALSE(relitPreset.fitOperator);
+    EXPECT_EQ(relitPreset.enrichmentK, 0);
+    ExemplarSet one = c.set;  // one light in every texture (no rotated copies): the texture route
+    for (Exemplar& e : one.exemplars) e.rotationDeg = 0;
+    EXPECT_TRUE(one.texturesShareOneLight());
+    EXPECT_EQ(autoExemplarGradients(one, false), ExemplarGradients::Texture);
+    EXPECT_EQ(autoExemplarGradients(one, true), ExemplarGradients::Relit);
+    EXPECT_TRUE(recommendedSynthOptions(GradientKind::Luminance, one, false).fitOperator);
+    EXPECT_EQ(synthesize(c.gradient, {}, one, o).route, "texture");
+    const ExemplarSet relit = relightExemplarSet(c.set, Light{});  // rotated, but relit under one light
+    EXPECT_TRUE(relit.texturesShareOneLight());
     o.hasLight = true;
     EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "relit");    // a given light
     o.hasLight = false;

@@ -38,6 +38,7 @@ SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& 
     o.enrichmentK = 0;
     o.fitOperator = true;
     o.operatorFit.priorWeight = 0.01;
+    o.operatorFit.cgIterations = 15;  // 8 photo cases: 30 -> 15 iterations 0.839 -> 0.839, -0.03 s CPU
     return o;
 }
 

@@ -102,7 +102,7 @@ struct SynthOptions {
 /// (tests/bench/synth_indep_bench, issue 18), the defaults of `wrinkle-synth synth`:
 ///  - photo (Luminance or Unknown) on the texture route (autoExemplarGradients, or `requested`
 ///    Texture): one pyramid level, the gradient-only pass (emIterations 0, 3 sweeps), no k-NN
-///    tables, and the operator fit (priorWeight 0.01);
+///    tables, and the operator fit (priorWeight 0.01, 15 CG iterations);
 ///  - photo on the relit route (a light given, a height-only set, rotated copies, or `requested`
 ///    Relit): one level, the gradient-only pass (3 sweeps), no k-NN tables, then the gradient fit;
 ///  - height gradient: the height route with emIterations 0 and no k-NN tables.
