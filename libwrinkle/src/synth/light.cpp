@@ -121,6 +121,19 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
     return est;
 }
 
+namespace {
+
+double spreadOf(const ExemplarSet& s) {
+    std::vector<float> v;
+    for (const Exemplar& e : s.exemplars)
+        for (int i = 0; i < int(e.gx.total()); i += 3) {
+            v.push_back(e.gx.at<float>(i));
+            v.push_back(e.gy.at<float>(i));
+        }
+    return detail::robustSpread(std::move(v));
+}
+
+}  // namespace
 
 LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Mat& mask, const ExemplarSet& set,
                                          const LightSearchOptions& o) {
@@ -159,30 +172,15 @@ LightEstimate estimateLightFromGradients(const cv::Mat& gradientXY, const cv::Ma
     so.threads = o.threads;
     so.seed = o.seed;
     so.restoreSpread = false;
-    so.fitGradients = false;
-    so.cacheKnn = false;
-    // one relit synthesizer for every candidate: its light-independent pyramid is built once and
-    // a candidate light only re-forms the relit gradients (Synthesizer::run(..., light))
-    so.exemplarGradients = ExemplarGradients::Relit;
-    Synthesizer synth(small, so);
+    so.exemplarGradients = ExemplarGradients::Texture;  // the candidate set is already relit
     const double exMm = small.exemplars.front().mmPerPixel;
     std::vector<cv::Mat> gp;
     cv::split(g, gp);
-    double inputSpread = 0;  // the contrast normalization scales the input to the relit set's spread:
-    {                        // set spread = contrastScale * input spread
-        std::vector<float> v;
-        for (int y = 0; y < g.rows; ++y)
-            for (int x = 0; x < g.cols; ++x)
-                if (m.empty() || m.at<uchar>(y, x)) {
-                    v.push_back(gp[0].at<float>(y, x));
-                    v.push_back(gp[1].at<float>(y, x));
-                }
-        inputSpread = v.empty() ? 0.0 : detail::robustSpread(std::move(v));
-    }
     auto evaluate = [&](double az, double el) {
         const Light L = lightFromAngles(az, el, o.ambient);
-        const SynthResult r = synth.run(g, m, L);
-        const double s = r.contrastScale * inputSpread;
+        const ExemplarSet relit = relightExemplarSet(small, L);
+        const SynthResult r = synthesize(g, m, relit, so);
+        const double s = spreadOf(relit);
         const double energy = r.meanPatchDistance / std::max(1e-12, s * s);
         if (!o.rerender) return std::make_pair(energy, r.windows);
         // Re-render consistency: windows matched independently can each fit a wrong light,
