@@ -521,6 +521,39 @@ TEST(GradientKind, CentralDifferencesConvertToSobelValues) {
     EXPECT_GT(cv::norm(cx(inner), sx(inner), cv::NORM_INF), 1e-3);
 }
 
+TEST(Synthesize, OperatorRelightReformsRotatedCopiesUnderTheCropsLight) {
+    // a 64^2 photo under the crop's light against the crop at 0, 45, 90, 135 deg: the copies'
+    // own textures carry rotated lights; re-formed through the operator fitted to the unrotated
+    // crop they match the photo better, and the caller's set is left as it was
+    skin::Light light;
+    const ExemplarSet set = skin::makeExemplarSet(48, 0.25, 11, light, 4);
+    ASSERT_FALSE(set.texturesShareOneLight());
+    const cv::Mat before = set.exemplars[1].gx.clone();
+    double plain = 0, relit = 0;
+    for (unsigned seed : {21u, 22u, 23u}) {
+        skin::CaseOptions co;
+        co.size = 64;
+        co.furrows = 5;
+        co.orientationDeg = 60;
+        co.seed = seed;
+        const cv::Mat truth = skin::makeHeight(co);
+        const cv::Mat g = gradientFromImage(skin::shade(truth, 0.25, light, {0.5, 0.6, 0.8}, 0.8));
+        SynthOptions o;
+        o.exemplarGradients = ExemplarGradients::Texture;
+        o.pyramidLevels = 1;
+        o.emIterations = 0;
+        o.enrichmentK = 0;
+        o.cacheKnn = false;
+        plain += skin::score(synthesize(g, {}, set, o).height, truth).correlation / 3;
+        o.operatorRelight = true;
+        const SynthResult r = synthesize(g, {}, set, o);
+        EXPECT_EQ(r.route, "texture");
+        relit += skin::score(r.height, truth).correlation / 3;
+    }
+    EXPECT_GT(relit, plain + 0.2) << "operator relight " << relit << " vs the copies' own textures " << plain;
+    EXPECT_EQ(cv::norm(set.exemplars[1].gx, before, cv::NORM_INF), 0.0);
+}
+
 TEST(GradientKind, SlopesBecomeHeightGradientsWithThePitch) {
     // a slope (mm per mm) is the mm-per-pixel gradient divided by the pitch: converted with
     // the input's pitch it gives the same Sobel values and the same synthesis
@@ -602,11 +635,20 @@ TEST(Synthesize, AutoRouteFollowsTheSetAndTheLight) {
     o.exemplarGradients = ExemplarGradients::Auto;
     o.inputKind = GradientKind::Luminance;
     o.lightSearch.maxSide = 48;
-    // the small set is one crop at 0, 60, 120 deg: its textures carry three lights -> relit
+    // the small set is one crop at 0, 60, 120 deg: its textures carry three lights -> relit,
+    // or the texture route with the copies re-formed through the crop's operator
     EXPECT_FALSE(c.set.texturesShareOneLight());
     EXPECT_EQ(autoExemplarGradients(c.set, false), ExemplarGradients::Relit);
+    EXPECT_EQ(autoExemplarGradients(c.set, false, true), ExemplarGradients::Texture);
     EXPECT_EQ(synthesize(c.gradient, {}, c.set, o).route, "relit");
-    const SynthOptions relitPreset = recommendedSynthOptions(GradientKind::Luminance, c.set, false);
+    const SynthOptions cli = recommendedSynthOptions(GradientKind::Luminance, c.set, false);
+    EXPECT_TRUE(cli.operatorRelight);
+    EXPECT_TRUE(cli.fitOperator);
+    EXPECT_EQ(synthesize(c.gradient, {}, c.set, [&] { SynthOptions q = cli; q.lightSearch.maxSide = 48; return q; }()).route,
+              "texture");
+    EXPECT_FALSE(recommendedSynthOptions(GradientKind::Luminance, c.set, false, ExemplarGradients::Texture).operatorRelight);
+    const SynthOptions relitPreset =
+        recommendedSynthOptions(GradientKind::Luminance, c.set, false, ExemplarGradients::Relit);
     EXPECT_FALSE(relitPreset.fitOperator);
     EXPECT_EQ(relitPreset.enrichmentK, 0);
     ExemplarSet one = c.set;  // one light in every texture (no rotated copies): the texture route

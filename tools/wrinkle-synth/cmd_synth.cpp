@@ -22,7 +22,7 @@ struct SynthFlags {
     std::string input, mask, exemplars, out, preview, report, engine = "patchmatch", gradients = "auto", light, inputKind,
         lightElevations;
     SynthOptions options;
-    bool noNormalize = false, noRestoreSpread = false, noFitOperator = false;
+    bool noNormalize = false, noRestoreSpread = false, noFitOperator = false, noOperatorRelight = false;
     // options whose default is per input (recommendedSynthOptions): used only when given
     CLI::Option *levels = nullptr, *emIterations = nullptr, *knn = nullptr, *pmFirst = nullptr, *fitOperator = nullptr,
                 *noFit = nullptr, *operatorPrior = nullptr, *lightCrop = nullptr, *lightStep = nullptr,
@@ -88,9 +88,13 @@ int runSynth(SynthFlags f) {
     const ExemplarGradients requested = f.gradients == "texture" ? ExemplarGradients::Texture
                                         : f.gradients == "relit" ? ExemplarGradients::Relit
                                                                  : ExemplarGradients::Auto;
-    const SynthOptions preset = recommendedSynthOptions(kind, set, !f.light.empty(), requested);
+    SynthOptions preset = recommendedSynthOptions(kind, set, !f.light.empty(), requested);
+    if (f.noOperatorRelight && requested == ExemplarGradients::Auto && kind != GradientKind::Unknown && !isHeightKind(kind))
+        preset = recommendedSynthOptions(kind, set, !f.light.empty(),
+                                         autoExemplarGradients(set, !f.light.empty(), false));
     SynthOptions o = f.options;
     o.inputKind = kind;
+    o.operatorRelight = preset.operatorRelight && !f.noOperatorRelight;
     if (!f.mmPerPixel->count() && declaredMm > 0) o.inputMmPerPixel = declaredMm;  // the EXR's wrinkleMmPerPixel
     if (!f.levels->count()) o.pyramidLevels = preset.pyramidLevels;
     if (!f.emIterations->count()) o.emIterations = preset.emIterations;
@@ -179,8 +183,9 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
                     "gradient), height-sobel or height-central (mm per pixel), slope-central (mm per mm, e.g. "
                     "facelab patch's gradient.exr); PNG/JPG inputs are photos");
     sub->add_option("--gradients", f->gradients,
-                    "exemplar gradients for a photo: auto (relit under --light, else the set's texture gradients; relit under "
-                    "an estimated light for a height-only set), relit (shade exemplar heights under the photo's light) or "
+                    "exemplar gradients for a photo: auto (relit under --light, else the set's texture gradients, a set of "
+                    "rotated copies re-formed through its unrotated exemplar's operator; relit under an estimated light for a "
+                    "height-only set), relit (shade exemplar heights under the photo's light) or "
                     "texture (the set's own, the paper); height-gradient inputs always use the exemplars' height gradients")
         ->capture_default_str();
     sub->add_option("--light", f->light, "photo light AZIMUTH,ELEVATION[,AMBIENT] (deg; azimuth -90 = from the top) "
@@ -191,6 +196,10 @@ void addSynthCommand(CLI::App& app, int& exitCode) {
                                    "relit route, light estimated: coarse azimuth step (deg; default per input)");
     sub->add_option("--light-elevations", f->lightElevations,
                     "relit route, light estimated: elevations tried, comma-separated degrees (default per input)");
+    sub->add_flag("--no-operator-relight", f->noOperatorRelight,
+                  "a set of rotated copies: do not re-form the copies' gradients through a linear operator fitted to "
+                  "the unrotated exemplar (the default, then the texture route); --gradients auto then relights them "
+                  "under an estimated light");
     sub->add_flag("--no-normalize", f->noNormalize, "do not match the input's gradient contrast to the exemplars'");
     sub->add_flag("--no-restore-spread", f->noRestoreSpread, "keep the averaged (flatter) heights of the E-step");
     f->fitOperator = sub->add_flag("--fit-operator", "texture route: refine the height through a linear operator fitted to it "

@@ -3,9 +3,10 @@
 
 namespace wrinkle {
 
-ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven) {
-    if (lightGiven || isHeightKind(set.gradientKind) || !set.texturesShareOneLight()) return ExemplarGradients::Relit;
-    return ExemplarGradients::Texture;
+ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven, bool operatorRelight) {
+    if (lightGiven || isHeightKind(set.gradientKind)) return ExemplarGradients::Relit;
+    if (set.texturesShareOneLight() || operatorRelight) return ExemplarGradients::Texture;
+    return ExemplarGradients::Relit;
 }
 
 SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& set, bool lightGiven,
@@ -19,11 +20,15 @@ SynthOptions recommendedSynthOptions(GradientKind inputKind, const ExemplarSet& 
         o.enrichmentK = 0;
         return o;
     }
-    const ExemplarGradients route = requested == ExemplarGradients::Auto ? autoExemplarGradients(set, lightGiven) : requested;
+    // synth_indep_bench, the face lab's 4 + 4 photos (same light / 60 deg) against its 6 rotated
+    // copies: texture + operator fit 0.695 / 0.619; relit under an estimated light 0.842 / 0.832
+    // (library defaults, 5.6 s CPU with cold k-NN tables; 1 level, gradient-only pass, no k-NN
+    // 0.835 / 0.842 at 2.5 s, most of it the light search); the copies re-formed through the
+    // crop's operator (operatorRelight) + texture route + operator fit 0.834 / 0.856 at 0.82 s
+    o.operatorRelight = requested == ExemplarGradients::Auto;  // Texture asked for: the set's own, the paper's
+    const ExemplarGradients route =
+        requested == ExemplarGradients::Auto ? autoExemplarGradients(set, lightGiven, o.operatorRelight) : requested;
     if (route == ExemplarGradients::Relit) {
-        // synth_indep_bench, the face lab's 4 + 4 photos (same light / 60 deg): library defaults
-        // 0.842 / 0.832 at 5.6 s CPU with cold k-NN tables; 1 level, gradient-only pass, no k-NN
-        // tables 0.835 / 0.842 at 2.8 s (most of it the light search)
         o.pyramidLevels = 1;
         o.emIterations = 0;
         o.pmIterationsFirst = 3;

@@ -60,7 +60,7 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
         I.set.gradientKind = GradientKind::HeightSobel;
         I.mode = ExemplarGradients::Texture;
     } else if (options.exemplarGradients == ExemplarGradients::Auto) {
-        I.mode = autoExemplarGradients(set, options.hasLight);
+        I.mode = autoExemplarGradients(set, options.hasLight, options.operatorRelight);
     } else {
         I.mode = options.exemplarGradients;
         if (I.mode == ExemplarGradients::Texture && options.inputKind == GradientKind::Luminance &&
@@ -68,6 +68,31 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
             throw InvalidInputError("synthesize: the input is a photo (luminance gradient) but the exemplar set has height "
                                     "gradients (" + std::string(toString(set.gradientKind)) +
                                     "): its own gradients cannot match a photo; use relit exemplar gradients");
+    }
+    if (I.mode == ExemplarGradients::Texture && !I.heightRoute && options.operatorRelight && !set.texturesShareOneLight()) {
+        // the rotated copies' textures re-formed under the unrotated crop's light through a linear
+        // operator fitted to the crop's own height and texture (no shading model, no light)
+        std::vector<int> ref;
+        for (int i = 0; i < set.size(); ++i)
+            if (std::fabs(std::remainder(set.exemplars[i].rotationDeg, 360.0)) < 0.5) ref.push_back(i);
+        if (ref.empty()) ref.push_back(0);
+        cv::Mat hs, gxs, gys, ms;
+        {
+            std::vector<cv::Mat> hv, gxv, gyv, mv;
+            for (int i : ref) {
+                const Exemplar& e = set.exemplars[i];
+                hv.push_back(e.h); gxv.push_back(e.gx); gyv.push_back(e.gy); mv.push_back(e.validMask());
+            }
+            cv::vconcat(hv, hs); cv::vconcat(gxv, gxs); cv::vconcat(gyv, gys); cv::vconcat(mv, ms);
+        }
+        const LinearGradientOperator K = fitGradientOperator(hs, gxs, gys, ms, options.operatorFit);
+        for (int i = 0; i < set.size(); ++i)
+            if (std::find(ref.begin(), ref.end(), i) == ref.end()) {
+                cv::Mat gx, gy;  // fresh planes: the caller's set shares its planes with I.set
+                K.apply(set.exemplars[i].h, gx, gy);
+                I.set.exemplars[i].gx = gx;
+                I.set.exemplars[i].gy = gy;
+            }
     }
     if (I.mode == ExemplarGradients::Texture) I.prepareFor(nullptr);
     else if (options.hasLight) I.prepareFor(&options.light);

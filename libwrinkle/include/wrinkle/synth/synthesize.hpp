@@ -35,19 +35,19 @@ enum class NnEngine {
 enum class ExemplarGradients {
     Texture,  ///< the set's own gx, gy (Sobel of the scan's texture; the paper)
     Relit,    ///< gx, gy of the exemplar heights shaded under the photo's light (relightExemplar)
-    Auto      ///< autoExemplarGradients(): Relit under a given light (hasLight); else Texture when the
-              ///< set's own gradients share one light (ExemplarSet::texturesShareOneLight), Relit under
-              ///< an estimated light when they do not (rotated copies) or the set has height gradients only
+    Auto      ///< autoExemplarGradients(set, hasLight, operatorRelight)
 };
 
 /// The route ExemplarGradients::Auto takes for a photo against `set` (issue 18, measured in
 /// tests/bench/synth_indep_bench on the independent set and the face lab's): Relit when a
-/// light is given, when the set has height gradients only, or when its texture gradients do
-/// not share one light (the paper's rotated copies: their texture route scores 0.695 / 0.619
-/// on the face lab's photos, relit 0.84); Texture otherwise (one light in the textures: the
-/// operator fit learns the photo's response; relit under an estimated light scored -0.02 on
-/// the independent photos, whose shading is not the relit model's).
-ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven);
+/// light is given or the set has height gradients only; Texture when the set's own gradients
+/// share one light (ExemplarSet::texturesShareOneLight: the operator fit learns the photo's
+/// response; relit under an estimated light scored -0.02 on the independent photos, whose
+/// shading is not the relit model's); for the paper's rotated copies, whose textures carry
+/// the crop's light rotated with them, Texture with `operatorRelight` (the copies re-formed
+/// under the crop's light, SynthOptions::operatorRelight), else Relit under an estimated light
+/// (texture gradients as they are scored 0.695 / 0.619 on the face lab's photos).
+ExemplarGradients autoExemplarGradients(const ExemplarSet& set, bool lightGiven, bool operatorRelight = false);
 /// Options of synthesize() (paper 3.3, Eq. 1); sizes in px of the input gradient.
 struct SynthOptions {
     int patchSize = 5;            ///< w, window side in pixels (odd, >= 3)
@@ -70,6 +70,9 @@ struct SynthOptions {
     bool fitOperator = false;     ///< beyond the paper (issue 18): on the texture route, after EM, fit a linear operator
                                   ///< K (G_f ~ K * H) to H_s and the input and refine H_s through it (synth/operator_fit.hpp)
     OperatorFitOptions operatorFit;
+    bool operatorRelight = false; ///< texture route on a set whose textures do not share one light (rotated copies):
+                                  ///< re-form the rotated copies' gradients as K * h with K fitted to the unrotated
+                                  ///< exemplars' height and texture (synth/operator_fit.hpp), all under the crop's light
     double inputMmPerPixel = 0.0; ///< pitch of the input, mm/px; 0 = same as the exemplars (no resampling)
     double stopTolerance = 1e-3;  ///< stop a level's EM when the relative energy change is below this
     // PatchMatch engine
@@ -103,8 +106,10 @@ struct SynthOptions {
 ///  - photo (Luminance or Unknown) on the texture route (autoExemplarGradients, or `requested`
 ///    Texture): one pyramid level, the gradient-only pass (emIterations 0, 3 sweeps), no k-NN
 ///    tables, and the operator fit (priorWeight 0.01, 15 CG iterations);
-///  - photo on the relit route (a light given, a height-only set, rotated copies, or `requested`
-///    Relit): one level, the gradient-only pass (3 sweeps), no k-NN tables, then the gradient fit;
+///    with operatorRelight on when `requested` is Auto (a set of rotated copies takes the texture
+///    route through it);
+///  - photo on the relit route (a light given, a height-only set, or `requested` Relit): one
+///    level, the gradient-only pass (3 sweeps), no k-NN tables, then the gradient fit;
 ///  - height gradient: the height route with emIterations 0 and no k-NN tables.
 /// The k-NN tables are off because a cold table costs more than it saves for one input against a
 /// small set; with many inputs against one set they are cached (SynthOptions::cacheKnn).
