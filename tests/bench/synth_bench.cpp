@@ -120,8 +120,9 @@ int main(int argc, char** argv) {
     if (!compareOnly && !speedOnly) {
     Row same, sameRelitEst, diffTex, diffRelitEst, diffRelitTrue, grad, samePreset, diffPreset;
     // wrinkle-synth synth's defaults for a photo against this set of rotated copies (issue 18:
-    // autoExemplarGradients takes the relit route, one level, gradient-only pass, no k-NN;
-    // measured on tests/bench/synth_indep_bench, which also runs these cases through the CLI)
+    // the copies re-formed through the unrotated crop's operator, then the texture route with one
+    // level, the gradient-only pass and the operator fit; measured on tests/bench/synth_indep_bench,
+    // which also runs these cases through the CLI)
     const SynthOptions preset = [&] {
         SynthOptions p = recommendedSynthOptions(GradientKind::Luminance, texSet, false);
         p.threads = threads;
@@ -176,8 +177,8 @@ int main(int argc, char** argv) {
     diffRelitEst.print("60 deg, relit exemplars, estimated light (>= 0.75)");
     diffRelitTrue.print("60 deg, relit exemplars, true light");
     grad.print("height-gradient input (>= 0.95)");
-    samePreset.print("same light, CLI photo defaults (relit, fast)");
-    diffPreset.print("60 deg apart, CLI photo defaults (relit, fast)");
+    samePreset.print("same light, CLI photo defaults (operator relight)");
+    diffPreset.print("60 deg apart, CLI photo defaults (operator relight)");
     std::printf("  mean light azimuth error %.1f deg\n", azErr / same.n);
     }  // quality
 
