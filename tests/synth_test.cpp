@@ -548,6 +548,7 @@ TEST(Synthesize, OperatorRelightReformsRotatedCopiesUnderTheCropsLight) {
         o.operatorRelight = true;
         const SynthResult r = synthesize(g, {}, set, o);
         EXPECT_EQ(r.route, "texture");
+        EXPECT_TRUE(r.operatorRelit);
         relit += skin::score(r.height, truth).correlation / 3;
     }
     EXPECT_GT(relit, plain + 0.2) << "operator relight " << relit << " vs the copies' own textures " << plain;

@@ -141,7 +141,7 @@ int runSynth(SynthFlags f) {
                             {"input", f.input}, {"mask", f.mask}, {"exemplars", f.exemplars},
                             {"engine", r.engine}, {"windows", r.windows}, {"energy", r.energy},
                             {"energyLevel", r.energyLevel}, {"contrastScale", r.contrastScale},
-                            {"spreadScale", r.spreadScale}, {"relit", r.relit},
+                            {"spreadScale", r.spreadScale}, {"relit", r.relit}, {"operatorRelight", r.operatorRelit},
                             {"route", r.route}, {"inputKind", toString(o.inputKind)},
                             {"seconds", {{"total", r.timeTotal}, {"prepare", r.timePrepare}, {"search", r.timeSearch},
                                          {"vote", r.timeVote}, {"knn", r.timeKnn}, {"light", r.timeLight}}}};

@@ -61,6 +61,7 @@ struct Synthesizer::Impl {
     enum GradModel { kTexture, kHeight, kRelit };
     ExemplarGradients mode = ExemplarGradients::Texture;  // the resolved route: Texture or Relit (never Auto)
     bool heightRoute = false;        // a height-gradient input: exemplar gradients = Sobel of their heights
+    bool operatorRelit = false;      // rotated copies' gradients re-formed through the crop's operator
     GradModel gradModel = kTexture;  // how the prepared exemplar gradients relate to their heights
     double prepSeconds = 0;
     // Relit sets: per level and exemplar, the level's gradients of the unit normal's three

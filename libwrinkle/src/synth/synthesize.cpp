@@ -38,6 +38,7 @@ std::string SynthResult::report() const {
       << " per window after " << energy.size() << " M-steps, contrast x" << contrastScale << ", spread x"
       << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
       << timeVote << "; k-NN tables " << timeKnn << ")";
+    if (operatorRelit) s << "; rotated copies re-formed through the unrotated exemplar's operator";
     if (relit) s << "; relit, " << light.report() << " (" << timeLight << " s)";
     if (operatorFitted) s << "; operator fit, explained " << explainedBefore << " -> " << explainedAfter << " (" << timeFit << " s)";
     if (fitted) s << "; gradient fit " << fitResidualBefore << " -> " << fitResidualAfter << " (" << timeFit << " s)";
@@ -86,6 +87,7 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
             cv::vconcat(hv, hs); cv::vconcat(gxv, gxs); cv::vconcat(gyv, gys); cv::vconcat(mv, ms);
         }
         const LinearGradientOperator K = fitGradientOperator(hs, gxs, gys, ms, options.operatorFit);
+        I.operatorRelit = true;
         for (int i = 0; i < set.size(); ++i)
             if (std::find(ref.begin(), ref.end(), i) == ref.end()) {
                 cv::Mat gx, gy;  // fresh planes: the caller's set shares its planes with I.set
@@ -148,6 +150,7 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientIn, const cv::Mat& mas
     R.matchPosition = cv::Mat::zeros(gradientXY.size(), CV_32SC2);
     if (cv::countNonZero(mask) == 0) { R.timeTotal = since(t0); return R; }
     R.route = I.heightRoute ? "height-gradient" : I.mode == ExemplarGradients::Relit ? "relit" : "texture";
+    R.operatorRelit = I.operatorRelit;
     if (I.mode == ExemplarGradients::Relit) {
         const auto tl = Clock::now();
         R.relit = true;

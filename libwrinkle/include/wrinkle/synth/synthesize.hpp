@@ -132,6 +132,7 @@ struct SynthResult {
     std::string engine;           ///< "exact" or "patchmatch"
     std::string route;            ///< "texture", "relit" or "height-gradient": what the exemplars were matched with
     bool relit = false;           ///< exemplar gradients were relit under `light`
+    bool operatorRelit = false;   ///< texture route with the rotated copies re-formed (SynthOptions::operatorRelight)
     LightEstimate light;          ///< the light used (method "given" or "gradients") when relit
     double timeLight = 0;         ///< seconds spent estimating the light and relighting
     bool fitted = false;          ///< the gradient fit ran (fitGradients and a known gradient model)
