@@ -38,6 +38,7 @@ std::string SynthResult::report() const {
       << " per window after " << energy.size() << " M-steps, contrast x" << contrastScale << ", spread x"
       << spreadScale << ", " << timeTotal << " s (prepare " << timePrepare << ", search " << timeSearch << ", vote "
       << timeVote << "; k-NN tables " << timeKnn << ")";
+    if (operatorRelit) s << "; rotated copies re-formed through the unrotated exemplar's operator";
     if (relit) s << "; relit, " << light.report() << " (" << timeLight << " s)";
     if (operatorFitted) s << "; operator fit, explained " << explainedBefore << " -> " << explainedAfter << " (" << timeFit << " s)";
     if (fitted) s << "; gradient fit " << fitResidualBefore << " -> " << fitResidualAfter << " (" << timeFit << " s)";
@@ -60,7 +61,7 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
         I.set.gradientKind = GradientKind::HeightSobel;
         I.mode = ExemplarGradients::Texture;
     } else if (options.exemplarGradients == ExemplarGradients::Auto) {
-        I.mode = options.hasLight || isHeightKind(set.gradientKind) ? ExemplarGradients::Relit : ExemplarGradients::Texture;
+        I.mode = autoExemplarGradients(set, options.hasLight, options.operatorRelight);
     } else {
         I.mode = options.exemplarGradients;
         if (I.mode == ExemplarGradients::Texture && options.inputKind == GradientKind::Luminance &&
@@ -68,6 +69,32 @@ Synthesizer::Synthesizer(const ExemplarSet& set, const SynthOptions& options) : 
             throw InvalidInputError("synthesize: the input is a photo (luminance gradient) but the exemplar set has height "
                                     "gradients (" + std::string(toString(set.gradientKind)) +
                                     "): its own gradients cannot match a photo; use relit exemplar gradients");
+    }
+    if (I.mode == ExemplarGradients::Texture && !I.heightRoute && options.operatorRelight && !set.texturesShareOneLight()) {
+        // the rotated copies' textures re-formed under the unrotated crop's light through a linear
+        // operator fitted to the crop's own height and texture (no shading model, no light)
+        std::vector<int> ref;
+        for (int i = 0; i < set.size(); ++i)
+            if (std::fabs(std::remainder(set.exemplars[i].rotationDeg, 360.0)) < 0.5) ref.push_back(i);
+        if (ref.empty()) ref.push_back(0);
+        cv::Mat hs, gxs, gys, ms;
+        {
+            std::vector<cv::Mat> hv, gxv, gyv, mv;
+            for (int i : ref) {
+                const Exemplar& e = set.exemplars[i];
+                hv.push_back(e.h); gxv.push_back(e.gx); gyv.push_back(e.gy); mv.push_back(e.validMask());
+            }
+            cv::vconcat(hv, hs); cv::vconcat(gxv, gxs); cv::vconcat(gyv, gys); cv::vconcat(mv, ms);
+        }
+        const LinearGradientOperator K = fitGradientOperator(hs, gxs, gys, ms, options.operatorFit);
+        I.operatorRelit = true;
+        for (int i = 0; i < set.size(); ++i)
+            if (std::find(ref.begin(), ref.end(), i) == ref.end()) {
+                cv::Mat gx, gy;  // fresh planes: the caller's set shares its planes with I.set
+                K.apply(set.exemplars[i].h, gx, gy);
+                I.set.exemplars[i].gx = gx;
+                I.set.exemplars[i].gy = gy;
+            }
     }
     if (I.mode == ExemplarGradients::Texture) I.prepareFor(nullptr);
     else if (options.hasLight) I.prepareFor(&options.light);
@@ -97,7 +124,11 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientIn, const cv::Mat& mas
     if (!gradientIn.empty() && gradientIn.type() != CV_32FC2)
         throw InvalidInputError("synthesize: input gradient must be CV_32FC2 (gx, gy)");
     // central differences become Sobel's values: the operator of the exemplars and the fit
-    const cv::Mat gradientXY = heightRoute ? sobelEquivalent(gradientIn, opt.inputKind) : gradientIn;
+    // (a slope in mm per mm times the input's pitch)
+    const cv::Mat gradientXY =
+        heightRoute && !gradientIn.empty()
+            ? sobelEquivalent(gradientIn, opt.inputKind, opt.inputMmPerPixel > 0 ? opt.inputMmPerPixel : exMm)
+            : gradientIn;
     Impl& I = *this;
     const SynthOptions& o = I.opt;
     if (gradientXY.empty()) throw InvalidInputError("synthesize: empty input gradient");
@@ -119,6 +150,7 @@ SynthResult Synthesizer::Impl::run(const cv::Mat& gradientIn, const cv::Mat& mas
     R.matchPosition = cv::Mat::zeros(gradientXY.size(), CV_32SC2);
     if (cv::countNonZero(mask) == 0) { R.timeTotal = since(t0); return R; }
     R.route = I.heightRoute ? "height-gradient" : I.mode == ExemplarGradients::Relit ? "relit" : "texture";
+    R.operatorRelit = I.operatorRelit;
     if (I.mode == ExemplarGradients::Relit) {
         const auto tl = Clock::now();
         R.relit = true;
