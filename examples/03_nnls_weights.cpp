@@ -1,19 +1,18 @@
 // Example 3: blendshape weights by non-negative least squares (paper 4.1, Eq. 2)
-// and reconstruction E = N + sum_i alpha_i B_i (Eq. 3) on the built-in face.
+// and reconstruction E = N + sum_i alpha_i B_i (Eq. 3) on the repository's ICT-FaceKit
+// face (data/ict_face.wfm: 9,409 vertices, 55 ARKit-named expressions).
 // Usage: example_03_nnls_weights
 #include <iostream>
 
-#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/model/default_data.hpp"
 #include "wrinkle/track/nnls.hpp"
 
 int main() {
-    wrinkle::FaceLabOptions fo;
-    fo.columns = 61;
-    fo.rows = 51;
-    const wrinkle::Rig rig = wrinkle::builtinFace(fo);
+    const wrinkle::Rig rig = wrinkle::loadDefaultFaceModel().rig;
     Eigen::VectorXd truth = Eigen::VectorXd::Zero(rig.numShapes());
-    truth[rig.find("smile")] = 0.7;
-    truth[rig.find("browRaiser")] = 0.4;
+    for (const char* name : {"mouthSmile_L", "mouthSmile_R"}) truth[rig.find(name)] = 0.7;
+    for (const char* name : {"browInnerUp_L", "browInnerUp_R"}) truth[rig.find(name)] = 0.4;
+    truth[rig.find("jawOpen")] = 0.25;
     const Eigen::MatrixX3d observed = rig.reconstruct(truth);
 
     // Stack every vertex coordinate: A = [B_1 ... B_n], b = observed - N.

@@ -1,29 +1,28 @@
 // Example 5: salient wrinkle region detection (paper 3.2) on a rendered face.
-// The built-in face with ground-truth wrinkles (browRaiser deepens the forehead
-// lines) is rendered as a 960x720 photo; landmarks come from the mesh's landmark
-// vertices. Prints the regions and the share of true furrow pixels they cover.
+// The repository's ICT-FaceKit face (data/ict_face.wfm) with ground-truth wrinkles
+// (raised brows deepen the forehead lines) is rendered as a 720x960 portrait photo;
+// landmarks come from the mesh's landmark vertices. Prints the regions and the share of true furrow pixels they cover.
 // Usage: example_05_detect_regions [OUT_DIR]
 #include <iostream>
 #include <opencv2/imgproc.hpp>
 
 #include "wrinkle/detect/wrinkle_regions.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/image_io.hpp"
+#include "wrinkle/model/default_data.hpp"
 
 int main(int argc, char** argv) {
     const std::string out = argc > 1 ? argv[1] : ".";
     wrinkle::ensureDirectory(out);
-    wrinkle::FaceLabOptions fo;
-    fo.columns = 121;
-    fo.rows = 101;
-    const wrinkle::Rig rig = wrinkle::builtinFace(fo);
+    const wrinkle::Rig rig = wrinkle::loadDefaultFaceModel().rig;
     Eigen::VectorXd w = Eigen::VectorXd::Zero(rig.numShapes());
-    w[rig.find("browRaiser")] = 0.9;
+    for (const char* name : {"browInnerUp_L", "browInnerUp_R"}) w[rig.find(name)] = 0.8;
+    for (const char* name : {"browOuterUp_L", "browOuterUp_R"}) w[rig.find(name)] = 0.6;
 
     wrinkle::CaptureOptions co;
-    co.intrinsics = {1400, 1400, 479.5, 359.5, 960, 720};  // about 2.8 px per mm at 0.5 m
+    co.intrinsics = {1400, 1400, 359.5, 479.5, 720, 960};  // about 2.8 px per mm at 0.5 m
     co.wrinkles = std::make_shared<const wrinkle::WrinkleField>(
         wrinkle::generateWrinkleField(rig.neutral, rig.landmarkVertices));
     co.wrinkleRestAmplitude = 0.6;

@@ -1,6 +1,6 @@
 // Example 6: wrinkle geometry from a height image (paper 3.3, last paragraph).
-// The built-in face's ground-truth wrinkle heights (mm, in its UV space) are put
-// on the wrinkle-free mesh: faces over the wrinkles are refined, vertices move
+// Ground-truth wrinkle heights (mm) generated in the UV space of the repository's
+// ICT-FaceKit face (data/ict_face.wfm, centimetres) are put on its wrinkle-free mesh: faces over the wrinkles are refined, vertices move
 // along their normals, the offsets are Laplacian-smoothed. Prints what moved and
 // how closely the displaced vertices follow the true heights.
 // Usage: example_06_displace_mesh [OUT_DIR]
@@ -8,18 +8,16 @@
 #include <iostream>
 
 #include "wrinkle/displace/wrinkle_displacement.hpp"
-#include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 #include "wrinkle/io/mesh_io.hpp"
+#include "wrinkle/model/default_data.hpp"
 
 int main(int argc, char** argv) {
     const std::string out = argc > 1 ? argv[1] : ".";
     wrinkle::ensureDirectory(out);
-    wrinkle::FaceLabOptions fo;
-    fo.allExpressions = false;  // the neutral is all we need
-    const wrinkle::Rig rig = wrinkle::builtinFace(fo);
+    const wrinkle::Rig rig = wrinkle::loadDefaultFaceModel().rig;  // the neutral is all we use
     wrinkle::WrinkleFieldOptions wo;
     wo.size = 512;
     wo.poreAmplitudeMm = 0;
