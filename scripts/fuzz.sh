@@ -16,7 +16,7 @@ mkdir -p build-fuzz
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DWRINKLE_BUILD_FUZZERS=ON -DWRINKLE_SANITIZE=ON -DWRINKLE_BUILD_TESTS=OFF -DWRINKLE_BUILD_TOOLS=OFF \
   -DWRINKLE_BUILD_EXAMPLES=OFF >build-fuzz.configure.log
-targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum fuzz_face_model)
+targets=(fuzz_mesh fuzz_exr fuzz_depth_png fuzz_json fuzz_tum fuzz_face_model fuzz_landmark_cache)
 cmake --build build-fuzz --target "${targets[@]}"
 shift || true
 if [ $# -gt 0 ]; then targets=("$@"); fi
@@ -33,6 +33,14 @@ seed fuzz_exr; seed fuzz_depth_png
 # the face model's header and the start of its payload (data/ict_face.wfm); the target seals
 # the checksum of odd-ending inputs so that the structural checks get fuzzed
 seed fuzz_face_model; head -c 400 data/ict_face.wfm > "$out/fuzz_face_model/corpus/head.wfm"
+# a landmark model cache of 1 part, 1 cascade, 2 feature pixels, one depth-1 tree (the target seals it)
+seed fuzz_landmark_cache
+python3 - "$out/fuzz_landmark_cache/corpus/tiny.wlmc" <<'PY'
+import struct, sys
+payload = struct.pack("<I2f", 2, 0.5, 0.5) + struct.pack("<III", 1, 2, 1) + struct.pack("<2I", 0, 0) + \
+    struct.pack("<4f", 0.1, 0.2, -0.1, 0.3) + struct.pack("<I2If", 1, 0, 1, 0.05) + struct.pack("<4f", 0.01, 0.02, 0.03, 1.0)
+open(sys.argv[1], "wb").write(b"WRKLLMC\0" + struct.pack("<IIQqQQ", 1, 0, 0, 0, len(payload), 0) + payload)
+PY
 python3 - "$out" <<'PY' || true
 import struct, sys, zlib
 out = sys.argv[1]

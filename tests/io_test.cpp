@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_support.hpp"
@@ -56,6 +59,40 @@ TEST_F(IoTest, ObjRoundTripIsExactWithPerCornerUvs) {
     EXPECT_EQ(r.vertices, m.vertices);
     EXPECT_EQ(r.triangles, m.triangles);
     EXPECT_EQ(r.uvs, m.uvs);
+    EXPECT_EQ(r.uvTriangles, m.uvTriangles);
+}
+
+TEST_F(IoTest, ObjRoundTripIsExactForAnyDoubleOverSeveralWriteChunks) {
+    // ~9 MB of text: the writer's buffer is flushed several times; values of every
+    // magnitude and sign (shortest round-trip text must read back bit for bit).
+    const int n = 150000;
+    FaceMesh m;
+    m.units = "mm";
+    m.vertices.resize(n, 3);
+    m.uvs.resize(n, 2);
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> mant(-1.0, 1.0);
+    std::uniform_int_distribution<int> expo(-300, 300);
+    for (int i = 0; i < n; ++i) {
+        for (int k = 0; k < 3; ++k) m.vertices(i, k) = std::ldexp(mant(rng), i % 7 == 0 ? expo(rng) : expo(rng) / 30);
+        m.uvs(i, 0) = std::abs(mant(rng));
+        m.uvs(i, 1) = i % 5 == 0 ? 0.0 : 1.0 / (i + 1);
+    }
+    m.vertices(0, 0) = std::numeric_limits<double>::denorm_min();
+    m.vertices(1, 1) = -std::numeric_limits<double>::max();
+    m.triangles.resize(n - 2, 3);
+    m.uvTriangles.resize(n - 2, 3);
+    for (int t = 0; t < n - 2; ++t) {
+        m.triangles.row(t) << t, t + 1, t + 2;
+        m.uvTriangles.row(t) << n - 1 - t, t, (t * 7) % n;
+    }
+    const std::string p = (dir / "big.obj").string();
+    writeMesh(p, m);
+    EXPECT_GT(fs::file_size(p), size_t(2) * (4u << 20));
+    const FaceMesh r = readMesh(p, "mm");
+    EXPECT_EQ(r.vertices, m.vertices);
+    EXPECT_EQ(r.uvs, m.uvs);
+    EXPECT_EQ(r.triangles, m.triangles);
     EXPECT_EQ(r.uvTriangles, m.uvTriangles);
 }
 

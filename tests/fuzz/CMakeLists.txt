@@ -1,13 +1,14 @@
 # libFuzzer targets for the file readers (scripts/fuzz.sh builds them with clang
 # and runs each for a bounded time). Built only with -DWRINKLE_BUILD_FUZZERS=ON.
-# The readers live in core, io, capture and model/ (the face model file), which depend on nothing else in the
-# library, so the fuzzers compile just those sources (a fraction of the build).
+# The readers live in core, io, capture, model/ (the face model file) and detect/ (the landmark model
+# cache), which depend on nothing else in the library, so the fuzzers compile just those sources (a
+# fraction of the build).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "WRINKLE_BUILD_FUZZERS needs clang (CXX=clang++)")
 endif()
 set(src ${PROJECT_SOURCE_DIR}/libwrinkle/src)
 file(GLOB WRINKLE_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${src}/core/*.cpp ${src}/io/*.cpp ${src}/capture/*.cpp
-  ${src}/model/face_model.cpp ${src}/model/face_model_io.cpp)
+  ${src}/model/face_model.cpp ${src}/model/face_model_io.cpp ${src}/detect/landmark_model_cache.cpp)
 if(NOT WRINKLE_HAVE_OPENNI2)
   list(FILTER WRINKLE_FUZZ_LIB_SOURCES EXCLUDE REGEX ".*/openni2_[a-z_]*\\.cpp$")
 endif()

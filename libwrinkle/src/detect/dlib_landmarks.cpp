@@ -1,35 +1,33 @@
 // dlib backend of the landmark interface: HOG frontal face detector + 68-point
-// shape predictor. Compiled only when dlib is found (CMake drops dlib_*.cpp
+// shape predictor, loaded through the landmark model cache (landmark_model_cache.hpp)
+// when it can be. Compiled only when dlib is found (CMake drops dlib_*.cpp
 // otherwise; landmarks.cpp then provides a throwing fallback). dlib's heavy
 // headers stay in this file.
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/revision.h>
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <opencv2/imgproc.hpp>
 
 #include "detail/fs_query.hpp"
+#include "landmark_model_cache.hpp"
 #include "wrinkle/config.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/io/atomic_file.hpp"
 
 namespace wrinkle {
-
-struct DlibLandmarkDetector::Impl {
-    DlibLandmarkOptions options;
-    dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
-    dlib::shape_predictor predictor;
-    double loadSeconds = 0;
-};
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void toDlib(const cv::Mat& grey, dlib::array2d<unsigned char>& out) {
+void toDlibImage(const cv::Mat& grey, dlib::array2d<unsigned char>& out) {
     out.set_size(grey.rows, grey.cols);
     for (int y = 0; y < grey.rows; ++y) {
         const uchar* src = grey.ptr<uchar>(y);
@@ -54,7 +52,191 @@ cv::Mat toGrey8(const cv::Mat& image) {
     return grey;
 }
 
+/// The 68-point predictor evaluated on a parsed cache (landmark_model_cache.hpp) in place:
+/// the cascade of shape_predictor::operator() (dlib/image_processing/shape_predictor.h),
+/// with dlib's own feature pixel extraction and transforms, and the trees and leaves read
+/// where they lie in the mapped cache file. Same arithmetic in the same order as dlib's,
+/// so the same landmarks (tests/detect_test.cpp compares them with dlib's).
+class CachedPredictor {
+public:
+    CachedPredictor(detail::CacheBytes bytes, const detail::PredictorSource& source, const std::string& what)
+        : bytes_(std::move(bytes)), view_(detail::parsePredictorCache(bytes_.data(), bytes_.size(), source, what)) {
+        initial_.set_size(view_.shapeSize);
+        std::copy_n(view_.initialShape, view_.shapeSize, initial_.begin());
+        for (const auto& c : view_.cascades) {
+            anchors_.emplace_back(c.anchor, c.anchor + c.pixels);
+            auto& d = deltas_.emplace_back(c.pixels);
+            for (uint32_t i = 0; i < c.pixels; ++i) d[i] = dlib::vector<float, 2>(c.deltas[2 * i], c.deltas[2 * i + 1]);
+        }
+    }
+    unsigned long numParts() const { return view_.shapeSize / 2; }
+
+    dlib::full_object_detection operator()(const dlib::array2d<unsigned char>& img, const dlib::rectangle& rect) const {
+        dlib::matrix<float, 0, 1> current = initial_;
+        float* shape = &current(0);
+        const uint32_t L = view_.shapeSize;
+        std::vector<float> pixels;
+        for (size_t c = 0; c < view_.cascades.size(); ++c) {
+            dlib::impl::extract_feature_pixel_values(img, rect, current, initial_, anchors_[c], deltas_[c], pixels);
+            for (const auto& t : view_.cascades[c].trees) {
+                uint32_t i = 0;
+                while (i < t.splits) i = pixels[t.idx1[i]] - pixels[t.idx2[i]] > t.thresh[i] ? 2 * i + 1 : 2 * i + 2;
+                const float* leaf = t.leaves + size_t(i - t.splits) * L;
+                for (uint32_t k = 0; k < L; ++k) shape[k] += leaf[k];
+            }
+        }
+        const dlib::point_transform_affine toImage = dlib::impl::unnormalizing_tform(rect);
+        std::vector<dlib::point> parts(L / 2);
+        for (unsigned long i = 0; i < parts.size(); ++i) parts[i] = toImage(dlib::impl::location(current, i));
+        return dlib::full_object_detection(rect, parts);
+    }
+
+private:
+    detail::CacheBytes bytes_;
+    detail::PredictorView view_;
+    dlib::matrix<float, 0, 1> initial_;
+    std::vector<std::vector<unsigned long>> anchors_;
+    std::vector<std::vector<dlib::vector<float, 2>>> deltas_;
+};
+
+/// dlib's own deserialization of the whole predictor (the reference path).
+dlib::shape_predictor readDlibPredictor(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(fileMessage(path, "cannot open the landmark model"));
+    dlib::shape_predictor p;
+    try {
+        dlib::deserialize(p, in);
+    } catch (const std::exception& e) {
+        throw IoError(fileMessage(path, std::string("not a dlib shape predictor: ") + e.what()));
+    }
+    return p;
+}
+
+/// The model file's parts, read with dlib's deserialize in the order dlib writes them
+/// (shape_predictor.h: version 1, initial shape, forests, anchor indices, deltas).
+detail::PredictorModel readDlibParts(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(fileMessage(path, "cannot open the landmark model"));
+    detail::PredictorModel m;
+    try {
+        int version = 0;
+        dlib::deserialize(version, in);
+        if (version != 1) throw IoError(fileMessage(path, "dlib shape predictor version " + std::to_string(version) + ", not 1"));
+        dlib::matrix<float, 0, 1> initial;
+        dlib::deserialize(initial, in);
+        m.initialShape.assign(initial.begin(), initial.end());
+        std::vector<std::vector<dlib::impl::regression_tree>> forests;
+        dlib::deserialize(forests, in);
+        std::vector<std::vector<unsigned long>> anchors;
+        dlib::deserialize(anchors, in);
+        std::vector<std::vector<dlib::vector<float, 2>>> deltas;
+        dlib::deserialize(deltas, in);
+        if (forests.size() != anchors.size() || forests.size() != deltas.size())
+            throw IoError(fileMessage(path, "dlib shape predictor with mismatched cascade counts"));
+        m.cascades.resize(forests.size());
+        for (size_t c = 0; c < forests.size(); ++c) {
+            auto& out = m.cascades[c];
+            if (anchors[c].size() != deltas[c].size())
+                throw IoError(fileMessage(path, "dlib shape predictor with mismatched feature pixel counts"));
+            for (unsigned long a : anchors[c]) out.anchor.push_back(static_cast<uint32_t>(a));
+            for (const auto& d : deltas[c]) out.deltas.insert(out.deltas.end(), {d.x(), d.y()});
+            out.trees.resize(forests[c].size());
+            for (size_t t = 0; t < forests[c].size(); ++t) {
+                auto& tree = forests[c][t];
+                auto& o = out.trees[t];
+                for (const auto& sp : tree.splits) {
+                    o.idx1.push_back(static_cast<uint32_t>(sp.idx1));
+                    o.idx2.push_back(static_cast<uint32_t>(sp.idx2));
+                    o.thresh.push_back(sp.thresh);
+                }
+                if (tree.leaf_values.size() != tree.splits.size() + 1)
+                    throw IoError(fileMessage(path, "dlib shape predictor with an incomplete tree"));
+                for (const auto& leaf : tree.leaf_values) {
+                    if (leaf.size() != initial.size())
+                        throw IoError(fileMessage(path, "dlib shape predictor leaf of another size than the shape"));
+                    o.leaves.insert(o.leaves.end(), leaf.begin(), leaf.end());
+                }
+                tree = {};  // keep the peak memory down
+            }
+        }
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw IoError(fileMessage(path, std::string("not a dlib shape predictor: ") + e.what()));
+    }
+    return m;
+}
+
+std::string readFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    if (!in) throw IoError(fileMessage(path, "cannot open"));
+    const std::streamoff n = in.tellg();
+    if (n < 0) throw IoError(fileMessage(path, "cannot read"));
+    std::string bytes(static_cast<size_t>(n), '\0');
+    in.seekg(0);
+    if (!in.read(bytes.data(), n)) throw IoError(fileMessage(path, "cannot read"));
+    return bytes;
+}
+
+/// Writes `bytes` to `path` (temporary name, then rename); a failure is returned as
+/// text (the cache is an optimization: never an error).
+std::string writeCacheFile(const std::string& dir, const std::string& path, const std::string& bytes) {
+    try {
+        ensureDirectory(dir);
+        writeAtomically(path, [&](const std::string& tmp) {
+            std::ofstream out(tmp, std::ios::binary);
+            out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+            out.close();
+            if (!out) throw IoError(fileMessage(tmp, "write failed"));
+        });
+        return "";
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+}
+
+std::string dlibVersion() {
+    return "dlib " + std::to_string(DLIB_MAJOR_VERSION) + "." + std::to_string(DLIB_MINOR_VERSION) + "." +
+           std::to_string(DLIB_PATCH_VERSION);
+}
+
+/// dlib's HOG face detector: get_frontal_face_detector() decodes it from data compiled
+/// into dlib (~0.4 s); its serialized form, cached in `cacheDir` keyed by dlib's
+/// version, loads in a few ms. `report` gets how it was loaded.
+dlib::frontal_face_detector loadFaceDetector(const std::string& cacheDir, std::string& report) {
+    if (cacheDir.empty()) return dlib::get_frontal_face_detector();
+    const std::string path = (std::filesystem::path(cacheDir) / "frontal_face_detector.wlmc").string();
+    std::string why = "no cache yet";
+    if (detail::isRegularFile(path)) {
+        try {
+            const std::string bytes = readFile(path);
+            std::istringstream in(detail::openBlob(bytes.data(), bytes.size(), dlibVersion(), path));
+            dlib::frontal_face_detector d;
+            dlib::deserialize(d, in);
+            report = "face detector from cache";
+            return d;
+        } catch (const std::exception& e) {
+            why = e.what();
+        }
+    }
+    dlib::frontal_face_detector d = dlib::get_frontal_face_detector();
+    std::ostringstream out;
+    dlib::serialize(d, out);
+    const std::string failed = writeCacheFile(cacheDir, path, detail::sealBlob(dlibVersion(), out.str()));
+    report = "face detector from dlib (" + why + (failed.empty() ? "; cached" : "; not cached: " + failed) + ")";
+    return d;
+}
+
 }  // namespace
+
+struct DlibLandmarkDetector::Impl {
+    DlibLandmarkOptions options;
+    dlib::frontal_face_detector detector;
+    dlib::shape_predictor predictor;           ///< dlib's (no cache)
+    std::unique_ptr<CachedPredictor> cached;   ///< or the cache's
+    double loadSeconds = 0;
+    std::string loadReport;
+};
 
 DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
     const auto t0 = Clock::now();
@@ -65,22 +247,57 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
                                         "the path of shape_predictor_68_face_landmarks.dat)"));
     impl_ = std::make_unique<Impl>();
     impl_->options = options;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(fileMessage(path, "cannot open the landmark model"));
-    try {
-        dlib::deserialize(impl_->predictor, in);
-    } catch (const std::exception& e) {
-        throw IoError(fileMessage(path, std::string("not a dlib shape predictor: ") + e.what()));
+    const std::string cacheDir = !options.useCache ? "" : options.cacheDir.empty() ? defaultCacheDir() : options.cacheDir;
+    if (cacheDir.empty()) {
+        impl_->detector = dlib::get_frontal_face_detector();
+        impl_->predictor = readDlibPredictor(path);
+        impl_->loadReport = "dlib " + path + (options.useCache ? " (no cache folder: neither XDG_CACHE_HOME nor HOME is set)" : " (cache off)");
+    } else {
+        std::string faceReport;
+        impl_->detector = loadFaceDetector(cacheDir, faceReport);
+        std::error_code ec;
+        const std::string absolute = std::filesystem::absolute(path, ec).lexically_normal().string();
+        const detail::PredictorSource src = detail::predictorSource(ec ? path : absolute);
+        const std::string cache = detail::predictorCachePath(cacheDir, src.path);
+        std::string why = "no cache yet";
+        if (detail::isRegularFile(cache)) {
+            try {
+                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::map(cache), src, cache);
+                impl_->loadReport = "cache " + cache;
+            } catch (const Error& e) {
+                why = e.what();
+            }
+        }
+        if (!impl_->cached) {
+            std::string bytes;
+            try {  // dlib's parts -> cache bytes, used now as a later run will use the file
+                bytes = detail::encodePredictorCache(readDlibParts(path), src);
+            } catch (const Error& e) {
+                why += std::string("; not cacheable: ") + e.what();
+            }
+            if (bytes.empty()) {
+                impl_->predictor = readDlibPredictor(path);
+                impl_->loadReport = "dlib " + path + " (" + why + ")";
+            } else {
+                const std::string failed = writeCacheFile(cacheDir, cache, bytes);
+                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::own(std::move(bytes)), src, cache);
+                impl_->loadReport = "dlib " + path + " (" + why + "); " +
+                                    (failed.empty() ? "cache written to " + cache : "cache not written: " + failed);
+            }
+        }
+        impl_->loadReport += "; " + faceReport;
     }
-    if (impl_->predictor.num_parts() != static_cast<unsigned long>(kNumFaceLandmarks))
-        throw IoError(fileMessage(path, "shape predictor has " + std::to_string(impl_->predictor.num_parts()) +
-                                            " parts, need 68"));
+    const unsigned long parts = impl_->cached ? impl_->cached->numParts() : impl_->predictor.num_parts();
+    if (parts != static_cast<unsigned long>(kNumFaceLandmarks))
+        throw IoError(fileMessage(path, "shape predictor has " + std::to_string(parts) + " parts, need 68"));
     impl_->loadSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 DlibLandmarkDetector::~DlibLandmarkDetector() = default;
 
 double DlibLandmarkDetector::loadSeconds() const { return impl_->loadSeconds; }
+
+const std::string& DlibLandmarkDetector::loadReport() const { return impl_->loadReport; }
 
 FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
     const auto t0 = Clock::now();
@@ -111,7 +328,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
             if (s == 1.0) scaled = grey;
             else cv::resize(grey, scaled, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
             dlib::array2d<unsigned char> img;
-            toDlib(scaled, img);
+            toDlibImage(scaled, img);
             faces = impl_->detector(img);
             used = s;
             if (!faces.empty()) break;
@@ -139,8 +356,8 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
         lm.faceBox = cv::Rect2f(static_cast<float>(box.left()), static_cast<float>(box.top()), static_cast<float>(box.width()),
                                 static_cast<float>(box.height()));
         dlib::array2d<unsigned char> full;
-        toDlib(grey, full);
-        const dlib::full_object_detection shape = impl_->predictor(full, box);
+        toDlibImage(grey, full);
+        const dlib::full_object_detection shape = impl_->cached ? (*impl_->cached)(full, box) : impl_->predictor(full, box);
         for (unsigned long i = 0; i < shape.num_parts(); ++i)
             lm.points.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
     } catch (const Error&) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -41,6 +42,14 @@ std::string FaceLandmarks::report() const {
 }
 
 std::string defaultLandmarkModelPath() { return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"; }
+
+std::string defaultCacheDir() {
+    const char* xdg = std::getenv("XDG_CACHE_HOME");
+    if (xdg && xdg[0] == '/') return std::string(xdg) + "/libwrinkle";
+    const char* home = std::getenv("HOME");
+    if (home && home[0] != '\0') return std::string(home) + "/.cache/libwrinkle";
+    return "";
+}
 
 FaceLandmarks projectMeshLandmarks(const Eigen::MatrixX3d& vertices, const std::vector<int>& idx, const Camera& camera) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -172,6 +181,10 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions&) {
 DlibLandmarkDetector::~DlibLandmarkDetector() = default;
 FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat&) { throw Error("DlibLandmarkDetector: built without dlib"); }
 double DlibLandmarkDetector::loadSeconds() const { return 0.0; }
+const std::string& DlibLandmarkDetector::loadReport() const {
+    static const std::string none = "built without dlib";
+    return none;
+}
 #endif
 
 }  // namespace wrinkle

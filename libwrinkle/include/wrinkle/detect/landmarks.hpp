@@ -53,16 +53,27 @@ public:
 
 /// Default model path (Debian libdlib-data).
 std::string defaultLandmarkModelPath();
+/// The user's cache folder for derived files: $XDG_CACHE_HOME/libwrinkle when
+/// XDG_CACHE_HOME is an absolute path, else $HOME/.cache/libwrinkle; "" when neither is set.
+std::string defaultCacheDir();
 /// Options of the dlib landmark detector (HOG face detector + 68-point shape predictor).
 struct DlibLandmarkOptions {
     std::string modelPath = defaultLandmarkModelPath();  ///< shape_predictor_68_face_landmarks.dat
     int maxDetectSide = 1000;  ///< the HOG detector runs on a copy scaled so its longer side is at most this (px; 0 = full size)
     int upsampleSmall = 1;     ///< pyramid up-steps tried when no face is found in an image whose longer side < 800 px
     int faceIndex = 0;         ///< several faces: landmarks of this one, largest first (0 = the largest)
+    /// Load the model from a compact copy in `cacheDir` (about 0.1 s instead of dlib's ~1 s
+    /// deserialization). The copy is made from the model file on first use, named after its
+    /// path and checked against its size and modification time and a checksum; a missing,
+    /// stale or damaged copy is replaced from the model file (same predictor, same landmarks).
+    /// The model itself is never copied anywhere else. false: always dlib's deserialization.
+    bool useCache = true;
+    std::string cacheDir;      ///< "" = defaultCacheDir() (no cache when that is "" too)
 };
 
 /// dlib's HOG frontal face detector + 68-point shape predictor. The model (about
-/// 100 MB, ~1 s) is loaded once in the constructor; detect() can be called many times.
+/// 100 MB; ~1 s through dlib, ~0.1 s from the cache, see DlibLandmarkOptions::useCache)
+/// is loaded once in the constructor; detect() can be called many times.
 /// Throws IoError naming the file when the model is missing or unreadable, and
 /// wrinkle::Error when libwrinkle was built without dlib (WRINKLE_HAVE_DLIB == 0).
 class DlibLandmarkDetector : public LandmarkDetector {
@@ -74,6 +85,9 @@ public:
     FaceLandmarks detect(const cv::Mat& image) override;
     /// Seconds the model took to load.
     double loadSeconds() const;
+    /// How the model was loaded, one line: "cache FILE", or "dlib FILE" with why the cache
+    /// was not used (off, none yet, stale, damaged: the reason) and whether it was (re)written.
+    const std::string& loadReport() const;
 
 private:
     struct Impl;
