@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The demo (README command 1): runs the pipeline on the built-in face with the
-# CLIs, writes results and previews to OUT, and a static OUT/index.html with the
-# pictures and the figures measured in this run.
+# The demo (README command 1): runs the pipeline on the ICT-FaceKit face (the
+# repository's data/ict_face.wfm) with the CLIs, writes results and previews to OUT,
+# and a static OUT/index.html with the pictures and the figures measured in this run.
 # Usage: scripts/demo.sh BUILD_DIR OUT_DIR   (WRINKLE_DATA_DIR=... adds real-data stages)
 set -euo pipefail
 build=${1:?build folder}
@@ -32,10 +32,9 @@ stage() {
   printf '%s\t%s\t%s\t%s\n' "$name" "$desc" "$secs" "$status" >>"$out/stages.tsv"
 }
 
-stage face "built-in face rig + preview" "$tools/facelab" face --rig builtin --expression smile --out "$out/face"
-if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
-  WRINKLE_DATA_DIR=$data stage ict "ICT-FaceKit rig + preview" "$tools/facelab" face --rig ict --expression mouthSmile_L --out "$out/ict"
-fi
+# The face every stage below uses: the ICT-FaceKit face model (the repository's
+# data/ict_face.wfm; with ../shared its ict-facekit folder), a real scanned face.
+stage face "ICT-FaceKit face rig + preview" "$tools/facelab" face --rig ict --expression mouthSmile_L --out "$out/face"
 
 # Exemplars (paper 3.1): from a built-in wrinkled scan, six rotations; with real data
 # also from the Lee Perry-Smith scan (base mesh + displacement map route).
@@ -102,23 +101,26 @@ if [ -n "$data" ] && [ -f "$data/photos/biden.jpg" ]; then
     "$tools/wrinkle-synth" run --image "$data/photos/biden.jpg" --out "$out/run_biden" --preview
 fi
 
-# Personalized rig (paper 4) from rendered RGB-D scan sets, then tracking (4.1).
-stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig builtin --mode scans \
-  --expressions neutral,smile,browRaiser,mouthOpen,browLower --out "$out/scans"
-stage rig "personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" --out "$out/rig"
+# Personalized rig (paper 4) from rendered RGB-D scan sets of the ICT-FaceKit face (cm,
+# ARKit-named shapes; the template is the ICT model with its identity modes), then
+# tracking (4.1).
+stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig ict --mode scans \
+  --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L,mouthPucker --out "$out/scans"
+stage rig "personalized rig on the ICT template (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" \
+  --template ict --out "$out/rig"
 # Wrinkled blendshapes (paper 4): scan sets with the face lab's true wrinkles, seen by a
 # closer, sharper camera than a Kinect (0.48 mm per pixel, as the photo above); the rig
 # keeps each expression smooth and wrinkled (wrinkled/<name>.obj, rig_wrinkled.gltf).
-stage scans_wrinkled "rendered RGB-D scan sets with true wrinkles (720x900)" "$tools/facelab" capture --rig builtin \
+stage scans_wrinkled "rendered RGB-D scan sets with true wrinkles (720x900)" "$tools/facelab" capture --rig ict \
   --mode scans --wrinkles --width 720 --height 900 --focal 1150 --distance 0.55 \
-  --expressions neutral,browRaiser,smile --out "$out/scans_wrinkled"
+  --expressions neutral,browInnerUp_L,mouthSmile_L --out "$out/scans_wrinkled"
 stage rig_wrinkled "personalized rig with wrinkled expressions" "$tools/face-track" build-rig \
-  --captures "$out/scans_wrinkled" --exemplars "$exemplars" --out "$out/rig_wrinkled"
-# The performance moves the shapes the personalized rig has; it is tracked with that rig
-# (paper 4.1) and, for comparison, with the true rig.
-stage sequence "rendered RGB-D performance (90 frames, 4 shapes)" "$tools/facelab" capture --rig builtin \
-  --mode sequence --frames 90 --shapes smile,browRaiser,mouthOpen,browLower --out "$out/sequence"
-stage score_rig "built rig vs the true face" "$tools/facelab" compare --rig "$out/rig" --true-rig builtin \
+  --captures "$out/scans_wrinkled" --template ict --exemplars "$exemplars" --out "$out/rig_wrinkled"
+# The performance moves shapes the personalized rig has; it is tracked with that rig
+# (paper 4.1) and, for comparison, with the true rig (all of the model's shapes).
+stage sequence "rendered RGB-D performance (90 frames, 4 shapes)" "$tools/facelab" capture --rig ict \
+  --mode sequence --frames 90 --shapes jawOpen,mouthSmile_L,browInnerUp_L,mouthPucker --out "$out/sequence"
+stage score_rig "built rig vs the true face" "$tools/facelab" compare --rig "$out/rig" --true-rig ict \
   --report "$out/rig/score.json"
 stage track "tracked with the personalized rig (CSV + glTF)" "$tools/face-track" run --rig "$out/rig" \
   --source "tum:$out/sequence" --out "$out/track" --preview --frames 90
@@ -128,26 +130,10 @@ stage score_track "tracked (personalized rig) vs true weights and head pose" "$t
 # blended by the tracked weights in the previews and in viewer.html (linked below).
 stage track_wrinkled "tracked with the wrinkled rig (viewer.html, wrinkled previews)" "$tools/face-track" run \
   --rig "$out/rig_wrinkled" --source "tum:$out/sequence" --out "$out/track_wrinkled" --preview --frames 90
-stage track_true_rig "tracked with the true rig" "$tools/face-track" run --rig builtin --source "tum:$out/sequence" \
+stage track_true_rig "tracked with the true rig" "$tools/face-track" run --rig ict --source "tum:$out/sequence" \
   --out "$out/track_true_rig" --frames 90
 stage score_track_true_rig "tracked (true rig) vs true weights and head pose" "$tools/facelab" compare \
   --tracking "$out/track_true_rig/tracking.csv" --true-sequence "$out/sequence" --report "$out/track_true_rig/score.json"
-# With real data, the same on the ICT-FaceKit rig (cm, 57 ARKit shapes; template = ICT).
-if [ -n "$data" ] && [ -d "$data/ict-facekit" ]; then
-  export WRINKLE_DATA_DIR=$data
-  stage ict_scans "ICT: rendered RGB-D scan sets" "$tools/facelab" capture --rig ict --mode scans \
-    --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L,browDown_R --out "$out/ict_scans"
-  stage ict_rig "ICT: personalized rig (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/ict_scans" \
-    --template ict --out "$out/ict_rig"
-  stage score_ict_rig "ICT: built rig vs the true face" "$tools/facelab" compare --rig "$out/ict_rig" --true-rig ict \
-    --report "$out/ict_rig/score.json"
-  stage ict_sequence "ICT: rendered RGB-D performance (90 frames)" "$tools/facelab" capture --rig ict \
-    --mode sequence --frames 90 --out "$out/ict_sequence"
-  stage ict_track "ICT: tracked performance (CSV + glTF)" "$tools/face-track" run --rig ict \
-    --source "tum:$out/ict_sequence" --out "$out/ict_track" --frames 90
-  stage score_ict_track "ICT: tracked vs true weights and head pose" "$tools/facelab" compare \
-    --tracking "$out/ict_track/tracking.csv" --true-sequence "$out/ict_sequence" --report "$out/ict_track/score.json"
-fi
 
 # ---- index.html --------------------------------------------------------------
 {

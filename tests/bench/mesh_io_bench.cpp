@@ -2,7 +2,8 @@
 // wrinkled.obj on the Biden portrait (~250k vertices, per-corner UVs, computed doubles),
 // against a baseline measured in the same run: the printf("%.17g") writer libwrinkle
 // used before (kept here as the reference). Prints seconds, MB and the ratio.
-// Usage: mesh_io_bench [REPEATS]
+// Usage: mesh_io_bench [REPEATS] [MESH.obj]   (a mesh with UVs, e.g. a wrinkled.obj; default: a
+//        synthetic 500x500 grid with noisy computed coordinates)
 #include <unistd.h>
 
 #include <algorithm>
@@ -71,7 +72,11 @@ double seconds(const std::function<void()>& f) {
 
 int main(int argc, char** argv) {
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
-    const FaceMesh m = gridMesh(500, 500);
+    const FaceMesh m = argc > 2 ? readMesh(argv[2], "cm") : gridMesh(500, 500);
+    if (!m.hasUvs()) {
+        std::fprintf(stderr, "mesh_io_bench: %s has no UVs\n", argv[2]);
+        return 2;
+    }
     const auto dir = std::filesystem::temp_directory_path() / ("mesh_io_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     const std::string a = (dir / "printf.obj").string(), b = (dir / "writeMesh.obj").string();
