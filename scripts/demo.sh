@@ -66,18 +66,25 @@ stage synth "height from the photo (PatchMatch EM)" "$tools/wrinkle-synth" synth
 # (camera.json), the wrinkle-free mesh it was rendered from (mesh.obj), its landmark
 # vertices and the true height at every pixel (true_height.exr); wrinkle-synth run
 # detects, synthesizes and displaces; facelab compare scores it.
-stage capture_photo "rendered wrinkled ICT face photo (520x760)" "$tools/facelab" capture --rig ict --mode frame \
+# 780x1140 at focal 1725 px: 0.32 mm of skin per pixel on the forehead (at 520x760, 0.48 mm
+# per pixel, the synthesized forehead lines came out as broken, noisy bands: correlation with
+# the truth 0.29 with the Lee Perry-Smith exemplars, 0.50 here with --photo-smooth 0.5).
+stage capture_photo "rendered wrinkled ICT face photo (780x1140)" "$tools/facelab" capture --rig ict --mode frame \
   --wrinkles --weights browInnerUp_L=0.8,browInnerUp_R=0.8,browOuterUp_L=0.6,browOuterUp_R=0.6 \
-  --width 520 --height 760 --focal 1150 --distance 0.55 --out "$out/photo"
+  --width 780 --height 1140 --focal 1725 --distance 0.55 --out "$out/photo"
 stage detect "salient wrinkle regions (dlib landmarks)" "$tools/wrinkle-synth" detect --image "$out/photo/rgb.png" \
   --out "$out/detect"
+# --photo-smooth 0.5: the photo band-limited (sigma 0.5 mm of skin) before matching, which
+# raised the correlation with the truth on this photo (0.47 -> 0.50 with the Lee Perry-Smith
+# exemplars, 0.51 -> 0.56 with the built-in scan's).
 run_synth() {  # $1 = stage suffix, $2 = exemplar folder, $3 = description
   stage "run$1" "photo -> detect -> synthesize -> displace ($3)" "$tools/wrinkle-synth" run --image "$out/photo/rgb.png" \
     --mesh "$out/photo/mesh.obj" --units cm --camera "$out/photo/camera.json" \
-    --landmark-vertices "$out/photo/landmark_vertices.json" --exemplars "$2" --out "$out/run$1" --preview
+    --landmark-vertices "$out/photo/landmark_vertices.json" --exemplars "$2" --photo-smooth 0.5 --out "$out/run$1" --preview
   stage "score_run$1" "synthesized vs true height ($3)" "$tools/facelab" compare --height "$out/run$1/height.exr" \
     --true-height "$out/photo/true_height.exr" --report "$out/run$1/score.json" --picture "$out/run$1/comparison.png" \
-    --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --mesh-units cm --camera "$out/photo/camera.json"
+    --picture-height 480 --photo "$out/photo/rgb.png" --mesh "$out/run$1/wrinkled.obj" --mesh-units cm \
+    --camera "$out/photo/camera.json"
 }
 run_synth "" "$exemplars" "exemplars of the built-in scan"
 # the repository's Lee Perry-Smith set (data/exemplars_lps, made by scripts/make-default-data.sh;
@@ -109,7 +116,7 @@ stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture -
 stage rig "personalized rig on the ICT template (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" \
   --template ict --out "$out/rig"
 # Wrinkled blendshapes (paper 4): scan sets with the face lab's true wrinkles, seen by a
-# closer, sharper camera than a Kinect (0.48 mm per pixel, as the photo above); the rig
+# closer, sharper camera than a Kinect (0.48 mm per pixel); the rig
 # keeps each expression smooth and wrinkled (wrinkled/<name>.obj, rig_wrinkled.gltf).
 stage scans_wrinkled "rendered RGB-D scan sets with true wrinkles (720x900)" "$tools/facelab" capture --rig ict \
   --mode scans --wrinkles --width 720 --height 900 --focal 1150 --distance 0.55 \

@@ -14,6 +14,7 @@
 #include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/facelab/skin_scan.hpp"
+#include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
 
 using namespace wrinkle;
@@ -151,6 +152,22 @@ TEST(FacelabEvaluation, CaptureWritesWhatRunNeedsAndCompareScoresIt) {
     const nlohmann::json j = readJson(report);
     EXPECT_NEAR(j["height"]["correlation"].get<double>(), 1.0, 1e-6);
     EXPECT_NEAR(j["height"]["rmseMm"].get<double>(), 0.0, 1e-9);
+    // The picture: photo | true | synthesized tiles, --picture-height px tall (default 320).
+    for (const int tile : {0, 200}) {
+        const std::string pic = (dir / ("pic" + std::to_string(tile) + ".png")).string();
+        ASSERT_EQ(std::system((fl + " compare --height " + photo + "/true_height.exr --true-height " + photo +
+                               "/true_height.exr --picture " + pic + " --photo " + photo + "/rgb.png" +
+                               (tile ? " --picture-height " + std::to_string(tile) : std::string()) + " > /dev/null")
+                                  .c_str()),
+                  0);
+        const cv::Mat img = readColorImage(pic);
+        EXPECT_EQ(img.rows, tile ? tile : 320) << pic;
+        EXPECT_GT(img.cols, 2 * img.rows) << pic;  // three tiles side by side
+    }
+    EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare --height " + photo + "/true_height.exr --true-height " + photo +
+                                       "/true_height.exr --picture x.png --photo " + photo +
+                                       "/rgb.png --picture-height 8 2> /dev/null").c_str())),
+              2);
     // Nothing to compare, or half a pair: exit 2.
     EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare 2> /dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare --height x.exr 2> /dev/null").c_str())), 2);

@@ -23,6 +23,7 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
         std::string height, trueHeight, tracking, trueSequence, rig, trueRig = "builtin", report, picture, photo, mesh, meshUnits = "mm",
             camera;
         double furrowMm = 0.05;
+        int pictureHeight = 320;
         bool noAlign = false, allFrames = false;
     };
     auto a = std::make_shared<Args>();
@@ -34,6 +35,9 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
     cmd->add_option("--mesh-units", a->meshUnits, "--picture: units of --mesh (mm, cm, m; ICT meshes are cm)")
         ->capture_default_str();
     cmd->add_option("--camera", a->camera, "--picture: camera JSON of the photo");
+    cmd->add_option("--picture-height", a->pictureHeight, "--picture: height of each tile, px (the face's box is scaled to it)")
+        ->check(CLI::Range(16, 4096))
+        ->capture_default_str();
     cmd->add_option("--furrow-mm", a->furrowMm, "true heights below -this count as furrows (coverage)")->capture_default_str();
     cmd->add_option("--tracking", a->tracking, "face-track run's tracking.csv");
     cmd->add_option("--true-sequence", a->trueSequence, "the facelab TUM sequence it tracked (weights.csv, groundtruth.txt)");
@@ -69,7 +73,7 @@ void addCompareCommand(CLI::App& app, int& exitCode) {
                     rendered = render(readMesh(a->mesh, a->meshUnits), cameraFromJson(readJson(a->camera), a->camera), ro).rgb;
                 }
                 writeImage(a->picture, heightComparisonPicture(readColorImage(a->photo), t.channel("h"), s.channel("h"),
-                                                               rendered));
+                                                               rendered, cv::Rect(), a->pictureHeight));
                 std::cout << "wrote " << a->picture << "\n";
             }
         }
