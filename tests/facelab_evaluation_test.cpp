@@ -162,7 +162,7 @@ TEST(FacelabEvaluation, CaptureWritesWhatRunNeedsAndCompareScoresIt) {
                   0);
         const cv::Mat img = readColorImage(pic);
         EXPECT_EQ(img.rows, tile ? tile : 320) << pic;
-        EXPECT_GT(img.cols, 2 * img.rows) << pic;  // three tiles side by side
+        EXPECT_GT(img.cols, img.rows) << pic;  // three portrait tiles side by side
     }
     EXPECT_EQ(WEXITSTATUS(std::system((fl + " compare --height " + photo + "/true_height.exr --true-height " + photo +
                                        "/true_height.exr --picture x.png --photo " + photo +
