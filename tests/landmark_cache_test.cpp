@@ -168,7 +168,7 @@ std::vector<cv::Mat> faceImages() {
 
 }  // namespace
 
-TEST(LandmarkModelCache, DetectorGivesDlibsLandmarksFromAFreshACachedAndARewrittenCache) {
+TEST(LandmarkModelCache, DetectorGivesDlibsLandmarksWithoutACacheAndFromAFreshACachedAndARewrittenOne) {
     if (!fs::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
     const fs::path dir = test::tempDir("landmark_cache");
     const std::vector<cv::Mat> images = faceImages();
@@ -182,6 +182,17 @@ TEST(LandmarkModelCache, DetectorGivesDlibsLandmarksFromAFreshACachedAndARewritt
         for (const cv::Mat& img : images) reference.push_back(d.detect(img));
     }
     for (const auto& lm : reference) ASSERT_TRUE(lm.found()) << lm.report();
+
+    // A cache folder that cannot be made (under a file): the model still loads, the same
+    // landmarks come out, and the report says the cache was not written.
+    std::ofstream(dir / "file") << "x";
+    DlibLandmarkOptions unwritable;
+    unwritable.cacheDir = (dir / "file" / "cache").string();
+    {
+        DlibLandmarkDetector d(unwritable);
+        EXPECT_NE(d.loadReport().find("cache not written"), std::string::npos) << d.loadReport();
+        for (size_t i = 0; i < images.size(); ++i) EXPECT_TRUE(sameLandmarks(d.detect(images[i]), reference[i])) << i;
+    }
 
     DlibLandmarkOptions cached;
     cached.cacheDir = (dir / "cache").string();

@@ -251,13 +251,13 @@ PredictorView parsePredictorCache(const char* data, size_t size, const Predictor
     return m;
 }
 
-CacheBytes CacheBytes::map(const std::string& path) {
+CacheBytes CacheBytes::map(const std::string& path, size_t maxBytes) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw IoError(fileMessage(path, std::string("cannot open: ") + std::strerror(errno)));
     struct stat st {};
-    if (::fstat(fd, &st) != 0 || st.st_size <= 0) {
+    if (::fstat(fd, &st) != 0 || st.st_size <= 0 || static_cast<uint64_t>(st.st_size) > maxBytes) {
         ::close(fd);
-        throw IoError(fileMessage(path, "cannot read (empty or not a file)"));
+        throw IoError(fileMessage(path, "cannot read (empty, not a file, or larger than " + std::to_string(maxBytes) + " bytes)"));
     }
     void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
     ::close(fd);

@@ -92,8 +92,9 @@ class CacheBytes {
 public:
     CacheBytes() = default;
     /// Maps `path` read-only (the cache is only ever replaced by a rename, never
-    /// rewritten in place, so the mapping stays valid). Throws IoError naming it.
-    static CacheBytes map(const std::string& path);
+    /// rewritten in place, so the mapping stays valid). Throws IoError naming it when it
+    /// cannot, or when the file is empty or larger than `maxBytes`.
+    static CacheBytes map(const std::string& path, size_t maxBytes = size_t(1) << 30);
     /// Takes `bytes` (the std::string's buffer is at least 8-byte aligned).
     static CacheBytes own(std::string bytes);
     CacheBytes(CacheBytes&& o) noexcept;
