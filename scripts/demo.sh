@@ -112,7 +112,7 @@ fi
 # ARKit-named shapes; the template is the ICT model with its identity modes), then
 # tracking (4.1).
 stage scans "rendered RGB-D scan sets (5 views each)" "$tools/facelab" capture --rig ict --mode scans \
-  --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L,mouthPucker --out "$out/scans"
+  --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L --out "$out/scans"
 stage rig "personalized rig on the ICT template (OBJ + glTF)" "$tools/face-track" build-rig --captures "$out/scans" \
   --template ict --out "$out/rig"
 # Wrinkled blendshapes (paper 4): scan sets with the face lab's true wrinkles, seen by a
@@ -120,13 +120,13 @@ stage rig "personalized rig on the ICT template (OBJ + glTF)" "$tools/face-track
 # keeps each expression smooth and wrinkled (wrinkled/<name>.obj, rig_wrinkled.gltf).
 stage scans_wrinkled "rendered RGB-D scan sets with true wrinkles (720x900)" "$tools/facelab" capture --rig ict \
   --mode scans --wrinkles --width 720 --height 900 --focal 1150 --distance 0.55 \
-  --expressions neutral,browInnerUp_L,mouthSmile_L --out "$out/scans_wrinkled"
+  --expressions neutral,jawOpen,mouthSmile_L,browInnerUp_L --out "$out/scans_wrinkled"
 stage rig_wrinkled "personalized rig with wrinkled expressions" "$tools/face-track" build-rig \
   --captures "$out/scans_wrinkled" --template ict --exemplars "$exemplars" --out "$out/rig_wrinkled"
-# The performance moves shapes the personalized rig has; it is tracked with that rig
+# The performance moves the shapes both personalized rigs have; it is tracked with them
 # (paper 4.1) and, for comparison, with the true rig (all of the model's shapes).
-stage sequence "rendered RGB-D performance (90 frames, 4 shapes)" "$tools/facelab" capture --rig ict \
-  --mode sequence --frames 90 --shapes jawOpen,mouthSmile_L,browInnerUp_L,mouthPucker --out "$out/sequence"
+stage sequence "rendered RGB-D performance (90 frames, 3 shapes)" "$tools/facelab" capture --rig ict \
+  --mode sequence --frames 90 --shapes jawOpen,mouthSmile_L,browInnerUp_L --out "$out/sequence"
 stage score_rig "built rig vs the true face" "$tools/facelab" compare --rig "$out/rig" --true-rig ict \
   --report "$out/rig/score.json"
 stage track "tracked with the personalized rig (CSV + glTF)" "$tools/face-track" run --rig "$out/rig" \
