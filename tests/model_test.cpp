@@ -293,3 +293,54 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     EXPECT_DOUBLE_EQ(flat.scale, 1.0);
     EXPECT_THROW(heightScaleFromShading(image, shallow, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
 }
+
+TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
+    // the plane and furrows of the test above; the synthesized height has the wrong furrows
+    const int W = 160, H = 120;
+    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
+    Intrinsics k;
+    k.width = W;
+    k.height = H;
+    k.fx = k.fy = f;
+    k.cx = (W - 1) / 2.0;
+    k.cy = (H - 1) / 2.0;
+    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F), wrong(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+            wrong.at<float>(y, x) = float(-0.2 * std::exp(-std::pow(std::sin((y + 9) * pitch / 2.5), 2) * 8));
+        }
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
+    light.ambient = 0.3;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
+            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
+            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
+            image.at<float>(y, x) = float(0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
+        }
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const cv::Rect inner(30, 30, W - 60, H - 60);
+    auto corr = [&](const cv::Mat& a) {
+        cv::Mat ma, sa, mb, sb, ab;
+        cv::meanStdDev(a(inner), ma, sa);
+        cv::meanStdDev(truth(inner), mb, sb);
+        cv::multiply(a(inner) - ma.at<double>(0), truth(inner) - mb.at<double>(0), ab);
+        return cv::mean(ab)[0] / (sa.at<double>(0) * sb.at<double>(0));
+    };
+    ShadingFitOptions o;
+    o.detailMm = 0.1;  // the wrong height's whole band is coarse: the shading replaces it
+    const cv::Mat fitted = fitHeightToShading(image, wrong, mask, depth, normals, k, light, pitch, o);
+    EXPECT_LT(corr(wrong), 0.0);
+    EXPECT_GT(corr(fitted), 0.8);
+    // off the mask the synthesized height is kept
+    EXPECT_EQ(fitted.at<float>(5, 5), wrong.at<float>(5, 5));
+    // without the shading term the coarse height stays the synthesized one
+    o.shadingWeight = 0;
+    const cv::Mat kept = fitHeightToShading(image, wrong, mask, depth, normals, k, light, pitch, o);
+    EXPECT_LT(cv::norm(kept(inner) - wrong(inner), cv::NORM_INF), 0.02);
+    EXPECT_THROW(fitHeightToShading(image, wrong, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
+}

@@ -2,14 +2,19 @@
 // renders of the ICT mean face (data/ict_face.wfm) with furrows 0.3-1.0 mm deep, the whole
 // wrinkle-synth stage with the Lee Perry-Smith exemplars (data/exemplars_lps), synthesized
 // vs true height inside the detected neighbourhood (image space): RMS ratio and correlation,
-// with the height scale from shading (default) and without it (the exemplars' depth), same
-// run. Issue 21 target: RMS within 0.8-1.25x of the truth, correlation >= 0.7.
+// with the height scale from shading and the shading fit (default), without either (the
+// exemplars' depth) and with the scale only (no shading fit), same run. A face-lab
+// self-check: the render's shading is the Lambertian model that the fit inverts. Issue 21
+// target: RMS within 0.8-1.25x of the truth, correlation >= 0.7.
 // Usage: depth_scale_bench [CASES]
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
 // DS_LIGHT=exemplar|global|per-region, DS_TEXTURE=1 (the texture route with the synth module's
 // recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
 // DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_PITCH (the
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
+// DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
+// shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
+// DS_SFIT_GN (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
@@ -35,8 +40,9 @@ int main(int argc, char** argv) {
     rig.names.clear();
     rig.deltas.clear();
     const ExemplarSet lps = ExemplarSet::load(findDefaultData(kDefaultExemplarsDir));
-    double sums[2][3] = {{0, 0, 0}, {0, 0, 0}};
-    std::printf("case | scale from shading: RMS synth/true, corr | exemplar depth: RMS ratio, corr | true RMS mm\n");
+    double sums[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    std::printf("case | scale from shading + shading fit (default): RMS synth/true, corr | exemplar depth: RMS ratio, corr | "
+                "scale only (no shading fit): RMS ratio, corr | true RMS mm\n");
     for (int c = 0; c < cases; ++c) {
         WrinkleFieldOptions wo;
         wo.minDepthMm = 0.3;
@@ -63,15 +69,15 @@ int main(int argc, char** argv) {
         plain.specular = 0;
         const RenderResult clean = render(rig.neutral, cam, plain);
         const cv::Mat truth = heightInImage(rig.neutral, clean, field.heightMm);
-        double figures[2][3];
-        for (int k = 0; k < 2; ++k) {
+        double figures[3][3];
+        for (int k = 0; k < 3; ++k) {
             if (k == 1 && std::getenv("DS_ONLY_SCALE")) {
                 for (int j = 0; j < 3; ++j) figures[1][j] = 0;
                 continue;
             }
             WrinkleSynthOptions o;
             o.synth.threads = 2;
-            o.heightFromShading = k == 0;
+            o.heightFromShading = k != 1;
             if (const char* e = std::getenv("DS_LIGHT")) o.light = parseLightMode(e);
             if (const char* e = std::getenv("DS_TEXTURE")) {  // the texture route with the synth module's measured options
                 if (std::atoi(e)) {
@@ -96,6 +102,15 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
             if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
             if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_DETAIL")) o.shadingFitOptions.detailMm = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_W")) o.shadingFitOptions.shadingWeight = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_PRIOR")) o.shadingFitOptions.priorWeight = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
+            if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
+            if (k == 2) o.shadingFit = false;
             if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
                 o.knownLight = true;
                 const RenderOptions ro0;
@@ -139,6 +154,40 @@ int main(int argc, char** argv) {
                         }
                     std::printf("    best shift (%d, %d) px: corr %.3f\n", bx, by, best);
                 }
+                {  // shape from the shading alone, on the true mesh view and light: the ceiling of shadingFit
+                    const RenderOptions ro0;
+                    const DirectionalLight& dl = ro0.lights.front();
+                    Light tl;
+                    tl.direction = dl.towardLight.normalized();
+                    tl.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
+                    const cv::Mat m = r.detect.wrinkleMask;
+                    const ShadingScale ts = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
+                                                                   cam.intrinsics, tl, r.mmPerPixel, o.shadingScale);
+                    std::printf("    true height's predicted vs photo contrast (true light): %s\n", ts.report().c_str());
+                    if (std::getenv("DS_DEBUG_BANDS"))
+                        for (double hp : {2.5, 5.0})
+                            for (double lp : {0.0, 0.6, 1.2, 2.5}) {
+                                ShadingScaleOptions so = o.shadingScale;
+                                so.highPassMm = hp;
+                                so.lowPassMm = lp;
+                                const ShadingScale b = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
+                                                                              cam.intrinsics, tl, r.mmPerPixel, so);
+                                std::printf("      high-pass %.1f low-pass %.1f mm: %s\n", hp, lp, b.report().c_str());
+                            }
+                    for (double w : {1.0, 10.0, 100.0}) {
+                        ShadingFitOptions fo = o.shadingFitOptions;
+                        fo.shadingWeight = w;
+                        fo.detailMm = 0.05;
+                        const cv::Mat hs = fitHeightToShading(in.image, cv::Mat::zeros(truth.size(), CV_32F), m, clean.depth,
+                                                              clean.normals, cam.intrinsics, tl, r.mmPerPixel, fo);
+                        const HeightComparison hh = compareHeights(hs, truth, m);
+                        std::printf("    shading alone (true light, weight %.0f): corr %.3f, RMS ratio %.2f\n", w,
+                                    hh.correlation, hh.synthRmsMm / hh.trueRmsMm);
+                        if (w == 10.0 && !r.heightScales.empty())
+                            writeImage("ds_shading" + std::to_string(c) + ".png",
+                                       heightComparisonPicture(in.image, truth, hs, cv::Mat(), r.heightScales[0].box, 300));
+                    }
+                }
                 cv::Mat tb;
                 cv::GaussianBlur(truth, tb, cv::Size(), 2.0);
                 std::printf("    truth vs truth blurred 2 px: corr %.3f; mm/px %.3f; mask px %d, furrow coverage %.2f\n",
@@ -158,11 +207,12 @@ int main(int argc, char** argv) {
                     std::printf("    region %d,%d %dx%d: %s\n", h.box.x, h.box.y, h.box.width, h.box.height,
                                 h.scale.report().c_str());
         }
-        std::printf("%4d | %.2f, %.3f | %.2f, %.3f | %.3f\n", c, figures[0][0], figures[0][1], figures[1][0],
-                    figures[1][1], figures[0][2]);
+        std::printf("%4d | %.2f, %.3f | %.2f, %.3f | %.2f, %.3f | %.3f\n", c, figures[0][0], figures[0][1], figures[1][0],
+                    figures[1][1], figures[2][0], figures[2][1], figures[0][2]);
     }
     std::printf("\nmean of %d cases: scale from shading RMS ratio %.2f (target 0.8-1.25), corr %.3f (target >= 0.7); "
-                "exemplar depth RMS ratio %.2f, corr %.3f\n",
-                cases, sums[0][0] / cases, sums[0][1] / cases, sums[1][0] / cases, sums[1][1] / cases);
+                "exemplar depth RMS ratio %.2f, corr %.3f; scale only (no shading fit) RMS ratio %.2f, corr %.3f\n",
+                cases, sums[0][0] / cases, sums[0][1] / cases, sums[1][0] / cases, sums[1][1] / cases,
+                sums[2][0] / cases, sums[2][1] / cases);
     return 0;
 }

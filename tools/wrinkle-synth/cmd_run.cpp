@@ -114,6 +114,9 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
         ->capture_default_str();
     a.add_flag("!--no-height-from-shading", f.options.heightFromShading,
                "keep the exemplars' depth: do not scale each region's height to the photo's shading contrast");
+    a.add_flag("!--no-shading-fit", f.options.shadingFit,
+               "after the scale, do not refit each region's coarse height (above 1.5 mm) to the photo's Lambertian "
+               "shading; keep the synthesized height's shape");
     // displacement (paper 3.3, last paragraph)
     a.add_option("--neighbourhood", f.options.displace.neighbourhoodPx, "wrinkle neighbourhood radius (px)")
         ->capture_default_str();

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <Eigen/Sparse>
+#include <vector>
 #include <opencv2/imgproc.hpp>
 
 #include "wrinkle/detect/edge_points.hpp"
@@ -92,6 +94,135 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
     if (!(out.correlation >= o.minCorrelation)) return out;
     out.scale = std::clamp(out.photoContrast / out.heightContrast, o.minScale, o.maxScale);
     out.estimated = true;
+    return out;
+}
+
+cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask, const cv::Mat& depthM,
+                           const cv::Mat& normals, const Intrinsics& k, const Light& light, double mmPerPixel,
+                           const ShadingFitOptions& o) {
+    const cv::Size size = heightMm.size();
+    if (heightMm.type() != CV_32F || mask.type() != CV_8U || depthM.type() != CV_32F || normals.type() != CV_32FC3 ||
+        mask.size() != size || depthM.size() != size || normals.size() != size || image.size() != size)
+        throw InvalidInputError("fitHeightToShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
+                                "the image must have one size");
+    if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.detailMm > 0) ||
+        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0))
+        throw InvalidInputError("fitHeightToShading: pitch, sigmas and the prior weight must be > 0, other weights >= 0");
+    const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
+    const double a = std::clamp(light.ambient, 0.0, 0.95);
+    const Eigen::Vector3d l = light.direction.normalized();
+    // the photo's band-passed relative contrast p
+    cv::Mat low, band = lum;
+    const double hp = std::max(0.5, o.highPassMm / mmPerPixel), lp = o.lowPassMm / mmPerPixel;
+    cv::GaussianBlur(lum, low, cv::Size(), hp, hp, cv::BORDER_REPLICATE);
+    if (lp >= 0.3) cv::GaussianBlur(lum, band, cv::Size(), lp, lp, cv::BORDER_REPLICATE);
+    // the synthesized height's coarse band L(H) (the prior and the boundary values)
+    cv::Mat coarse;
+    const double dm = o.detailMm / mmPerPixel;
+    cv::GaussianBlur(heightMm, coarse, cv::Size(), dm, dm, cv::BORDER_REPLICATE);
+
+    cv::Mat index(size, CV_32S, cv::Scalar(-1));
+    int n = 0;
+    for (int y = 1; y + 1 < size.height; ++y)
+        for (int x = 1; x + 1 < size.width; ++x)
+            if (mask.at<uchar>(y, x)) index.at<int>(y, x) = n++;
+    if (n == 0) return heightMm.clone();
+
+    auto point = [&](int x, int y) {  // mm, camera frame
+        const double z = 1000.0 * depthM.at<float>(y, x);
+        return Eigen::Vector3d((x - k.cx) / k.fx * z, (y - k.cy) / k.fy * z, z);
+    };
+    // per pixel: the surface-gradient map M (grad_3d h = M grad_px h), the normal and the unwrinkled shading
+    struct Px {
+        Eigen::Matrix<double, 3, 2> M;
+        Eigen::Vector3d n;
+        double q;  // the photo over its low-pass: the shading ratio to explain
+    };
+    cv::Mat pxIndex(size, CV_32S, cv::Scalar(-1));
+    std::vector<Px> pxs;
+    if (o.shadingWeight > 0)
+        for (int y = 1; y + 1 < size.height; ++y)
+            for (int x = 1; x + 1 < size.width; ++x) {
+                if (index.at<int>(y, x) < 0) continue;
+                if (!(depthM.at<float>(y, x) > 0 && depthM.at<float>(y, x - 1) > 0 && depthM.at<float>(y, x + 1) > 0 &&
+                      depthM.at<float>(y - 1, x) > 0 && depthM.at<float>(y + 1, x) > 0))
+                    continue;
+                const double lo = low.at<float>(y, x);
+                if (!(lo > 1e-3)) continue;
+                Eigen::Matrix<double, 3, 2> J;
+                J.col(0) = 0.5 * (point(x + 1, y) - point(x - 1, y));
+                J.col(1) = 0.5 * (point(x, y + 1) - point(x, y - 1));
+                const Eigen::Matrix2d G = J.transpose() * J;
+                if (!(std::abs(G.determinant()) > 1e-12)) continue;
+                const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+                const Eigen::Vector3d nn = Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized();
+                if (!(nn.dot(l) > 0.05)) continue;
+                pxIndex.at<int>(y, x) = int(pxs.size());
+                pxs.push_back({J * G.inverse(), nn, band.at<float>(y, x) / lo});
+            }
+    // Lambertian shading ratio of the tilted normal n - M hd to the untilted one
+    auto ratio = [&](const Px& px, const Eigen::Vector2d& hd) {
+        const Eigen::Vector3d t = px.n - px.M * hd;
+        return (a + (1.0 - a) * std::max(0.0, t.dot(l) / t.norm())) / (a + (1.0 - a) * px.n.dot(l));
+    };
+    cv::Mat cur = coarse.clone();  // the current coarse height (fixed pixels keep L(H))
+    const double ws = o.smoothWeight / (mmPerPixel * mmPerPixel);
+    Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
+    for (int step = 0; step < std::max(1, o.gaussNewtonSteps); ++step) {
+        std::vector<Eigen::Triplet<double>> trip;
+        std::vector<double> rhs;
+        int row = 0;
+        // one residual sqrt(w) (sum c_j h_j - b): fixed pixels move to the right-hand side
+        auto addRow = [&](double w, std::initializer_list<std::pair<cv::Point, double>> terms, double b) {
+            const double sw = std::sqrt(w);
+            for (const auto& [pt, cf] : terms) {
+                const int j = index.at<int>(pt);
+                if (j >= 0) trip.emplace_back(row, j, sw * cf);
+                else b -= cf * coarse.at<float>(pt);
+            }
+            rhs.push_back(sw * b);
+            ++row;
+        };
+        for (int y = 1; y + 1 < size.height; ++y)
+            for (int x = 1; x + 1 < size.width; ++x) {
+                if (index.at<int>(y, x) < 0) continue;
+                const cv::Point c(x, y);
+                addRow(o.priorWeight, {{c, 1.0}}, coarse.at<float>(y, x));
+                addRow(ws, {{cv::Point(x + 1, y), 1.0}, {c, -1.0}}, 0.0);
+                addRow(ws, {{cv::Point(x, y + 1), 1.0}, {c, -1.0}}, 0.0);
+                if (index.at<int>(y, x - 1) < 0) addRow(ws, {{c, 1.0}, {cv::Point(x - 1, y), -1.0}}, 0.0);
+                if (index.at<int>(y - 1, x) < 0) addRow(ws, {{c, 1.0}, {cv::Point(x, y - 1), -1.0}}, 0.0);
+                const int pi = pxIndex.at<int>(y, x);
+                if (pi < 0) continue;
+                const Px& px = pxs[size_t(pi)];
+                // linearized at the current height: f(hd) ~ f0 + df . (hd - hd0)
+                const Eigen::Vector2d hd0(0.5 * (cur.at<float>(y, x + 1) - cur.at<float>(y, x - 1)),
+                                          0.5 * (cur.at<float>(y + 1, x) - cur.at<float>(y - 1, x)));
+                const double f0 = ratio(px, hd0), e = 1e-4;
+                const Eigen::Vector2d df((ratio(px, hd0 + Eigen::Vector2d(e, 0)) - f0) / e,
+                                         (ratio(px, hd0 + Eigen::Vector2d(0, e)) - f0) / e);
+                addRow(o.shadingWeight,
+                       {{cv::Point(x + 1, y), 0.5 * df.x()}, {cv::Point(x - 1, y), -0.5 * df.x()},
+                        {cv::Point(x, y + 1), 0.5 * df.y()}, {cv::Point(x, y - 1), -0.5 * df.y()}},
+                       px.q - f0 + df.dot(hd0));
+            }
+        Eigen::SparseMatrix<double> A(row, n);
+        A.setFromTriplets(trip.begin(), trip.end());
+        const Eigen::Map<const Eigen::VectorXd> b(rhs.data(), Eigen::Index(rhs.size()));
+        const Eigen::SparseMatrix<double> N = A.transpose() * A;
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(N);
+        if (solver.info() != Eigen::Success) throw InvalidInputError("fitHeightToShading: the normal equations do not factor");
+        h = solver.solve(A.transpose() * b);
+        for (int y = 1; y + 1 < size.height; ++y)
+            for (int x = 1; x + 1 < size.width; ++x)
+                if (const int j = index.at<int>(y, x); j >= 0) cur.at<float>(y, x) = float(h[j]);
+    }
+    cv::Mat out = heightMm.clone();
+    for (int y = 1; y + 1 < size.height; ++y)
+        for (int x = 1; x + 1 < size.width; ++x) {
+            const int j = index.at<int>(y, x);
+            if (j >= 0) out.at<float>(y, x) = float(h[j] + heightMm.at<float>(y, x) - coarse.at<float>(y, x));
+        }
     return out;
 }
 

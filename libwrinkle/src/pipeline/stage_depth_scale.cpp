@@ -15,6 +15,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
     const int grow = c.opt.displace.neighbourhoodPx + 2;
     cv::Mat done = cv::Mat::zeros(c.size, CV_8U);
     std::vector<cv::Mat> masks;
+    std::vector<cv::Rect> rois;
     for (const auto& g : res.detect.regions) {
         const cv::Rect box = cv::Rect(g.box.x - grow, g.box.y - grow, g.box.width + 2 * grow, g.box.height + 2 * grow) & whole;
         if (box.empty()) continue;
@@ -35,6 +36,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
         done |= mask;
         res.heightScales.push_back({box, s});
         masks.push_back(mask);
+        rois.push_back(roi);
     }
     // applied after every estimate, so each region is measured on the synthesized height
     const cv::Mat before = res.heightMm.clone();
@@ -42,6 +44,20 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
         if (res.heightScales[i].scale.estimated) {
             const cv::Mat scaled = before * res.heightScales[i].scale.scale;
             scaled.copyTo(res.heightMm, masks[i]);
+        }
+    // the coarse height refitted to the photo's own shading, the synthesized fine band kept
+    if (c.opt.shadingFit)
+        for (size_t i = 0; i < masks.size(); ++i) {
+            const cv::Rect roi = rois[i];
+            Intrinsics k = c.in.mapping.camera.intrinsics;
+            k.cx -= roi.x;
+            k.cy -= roi.y;
+            k.width = roi.width;
+            k.height = roi.height;
+            const cv::Mat fitted = fitHeightToShading(c.image(roi), res.heightMm(roi), masks[i](roi), c.view.depth(roi),
+                                                      c.view.normals(roi), k, light.cameraLight, res.mmPerPixel,
+                                                      c.opt.shadingFitOptions);
+            fitted.copyTo(res.heightMm(roi), masks[i](roi));
         }
     res.secondsDepthScale = secondsSince(t);
 }

@@ -53,4 +53,32 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
                                     const cv::Mat& depthM, const cv::Mat& normals, const Intrinsics& k,
                                     const Light& light, double mmPerPixel, const ShadingScaleOptions& options = {});
 
+/// Options of fitHeightToShading().
+struct ShadingFitOptions {
+    // defaults measured on depth_scale_bench 2 (ICT face lab, furrows 0.3-1 mm, LPS
+    // exemplars; with DS_SFIT=1 and the DS_SFIT_* overrides)
+    double highPassMm = 2.5;   ///< the photo over its Gaussian blur of this sigma (mm of skin): the shading ratio to explain
+    double lowPassMm = 0.0;    ///< ... the photo Gaussian-blurred at this sigma first (mm; 0 = off)
+    double detailMm = 1.5;     ///< the synthesized height's band kept as is: minus its Gaussian blur of this sigma (mm)
+    double shadingWeight = 10.0;   ///< weight of the shading residual (ratio)^2
+    double priorWeight = 0.05;     ///< weight of (h - coarse synthesized height)^2, per mm^2
+    double smoothWeight = 0.1;     ///< weight of |grad h|^2 (mm per mm of skin)^2
+    int gaussNewtonSteps = 4;      ///< the Lambertian shading is relinearized at the height of the last step
+};
+
+/// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
+/// Over `mask`, solves (Gauss-Newton, sparse normal equations) for the coarse height h_c
+/// (mm) minimizing
+///   shadingWeight * sum (R(grad h_c) - q)^2 + priorWeight * sum (h_c - L(H))^2
+///   + smoothWeight * sum |grad h_c|^2 * mmPerPixel^-2,
+/// where q is the photo over its low-pass, R the Lambertian shading of the mesh normal
+/// tilted by the surface gradient of h over the untilted shading (ambient and direction of
+/// `light`), L a Gaussian blur of sigma detailMm and H = `heightMm`; pixels next to the
+/// mask hold L(H).
+/// Returns h_c + (H - L(H)) inside the mask and H outside (same size and type as
+/// `heightMm`). Arguments as heightScaleFromShading(); throws InvalidInputError likewise.
+cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask, const cv::Mat& depthM,
+                           const cv::Mat& normals, const Intrinsics& k, const Light& light, double mmPerPixel,
+                           const ShadingFitOptions& options = {});
+
 }  // namespace wrinkle

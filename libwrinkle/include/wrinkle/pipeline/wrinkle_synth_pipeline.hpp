@@ -103,6 +103,11 @@ struct WrinkleSynthOptions {
     /// (pipeline/height_from_shading.hpp): the depth follows the photo, not only the exemplars.
     bool heightFromShading = true;
     ShadingScaleOptions shadingScale;
+    /// With heightFromShading, after the scale: the coarse height refitted per region to the
+    /// photo's linearized shading, the synthesized height's fine band kept
+    /// (pipeline/height_from_shading.hpp, fitHeightToShading()).
+    bool shadingFit = true;
+    ShadingFitOptions shadingFitOptions;
 };
 
 /// Per region (or tile of a region): the light used and the synthesis report.
