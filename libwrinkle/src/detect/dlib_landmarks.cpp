@@ -236,6 +236,10 @@ struct DlibLandmarkDetector::Impl {
     std::unique_ptr<CachedPredictor> cached;   ///< or the cache's
     double loadSeconds = 0;
     std::string loadReport;
+    /// The 68 points in `box` through whichever predictor was loaded.
+    dlib::full_object_detection predict(const dlib::array2d<unsigned char>& img, const dlib::rectangle& box) const {
+        return cached ? (*cached)(img, box) : predictor(img, box);
+    }
 };
 
 DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
@@ -357,7 +361,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
                                 static_cast<float>(box.height()));
         dlib::array2d<unsigned char> full;
         toDlibImage(grey, full);
-        const dlib::full_object_detection shape = impl_->cached ? (*impl_->cached)(full, box) : impl_->predictor(full, box);
+        const dlib::full_object_detection shape = impl_->predict(full, box);
         for (unsigned long i = 0; i < shape.num_parts(); ++i)
             lm.points.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
     } catch (const Error&) {
@@ -389,11 +393,11 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
     try {
         const cv::Mat grey = toGrey8(image(crop));
         dlib::array2d<unsigned char> img;
-        toDlib(grey, img);
+        toDlibImage(grey, img);
         // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
         const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
         const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
-        const dlib::full_object_detection shape = impl_->predictor(img, box);
+        const dlib::full_object_detection shape = impl_->predict(img, box);
         for (unsigned long i = 0; i < shape.num_parts(); ++i)
             lm.points.emplace_back(static_cast<float>(shape.part(i).x() + crop.x), static_cast<float>(shape.part(i).y() + crop.y));
         lm.facesFound = 1;
