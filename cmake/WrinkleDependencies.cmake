@@ -1,6 +1,13 @@
 # All third-party dependencies come from Debian 12 packages (scripts/setup-deps.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+# libwrinkle links these OpenCV modules; imgcodecs only through its codec plugin
+# (libwrinkle/plugins/cvcodecs), because it pulls in ~140 libraries (GDAL, DICOM,
+# proj, ...) whose loading dominated every tool's start-up. PNG and JPEG are read
+# and written with libpng and libjpeg directly (which dlib links anyway).
+set(WRINKLE_OPENCV_LIBS opencv_core opencv_imgproc opencv_calib3d)
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(OpenEXR REQUIRED)

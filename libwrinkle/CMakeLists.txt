@@ -42,8 +42,8 @@ target_include_directories(wrinkle
 target_compile_features(wrinkle PUBLIC cxx_std_17)
 # Eigen, OpenCV and nlohmann-json appear in public headers; everything else stays private.
 target_link_libraries(wrinkle
-  PUBLIC  Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE nanoflann::nanoflann Ceres::ceres OpenEXR::OpenEXR OpenMeshCore OpenMeshTools TinyGLTF::TinyGLTF)
+  PUBLIC  Eigen3::Eigen ${WRINKLE_OPENCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PNG::PNG JPEG::JPEG ${CMAKE_DL_LIBS} nanoflann::nanoflann Ceres::ceres OpenEXR::OpenEXR OpenMeshCore OpenMeshTools TinyGLTF::TinyGLTF)
 target_include_directories(wrinkle SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 if(WRINKLE_HAVE_DLIB)
   target_link_libraries(wrinkle PRIVATE dlib::dlib)
@@ -53,6 +53,21 @@ if(WRINKLE_HAVE_OPENNI2)
   target_link_libraries(wrinkle PRIVATE ${OPENNI2_LIBRARY})
 endif()
 wrinkle_set_warnings(wrinkle)
+
+# The image codec plugin (src/io/codec_plugin_abi.hpp): OpenCV's imgcodecs for the
+# formats other than PNG and JPEG, dlopen()ed by libwrinkle on first need from the
+# folder of libwrinkle.so (the build tree's or the install tree's).
+add_library(wrinkle_cvcodecs MODULE plugins/cvcodecs/cvcodecs_plugin.cpp)
+set_target_properties(wrinkle_cvcodecs PROPERTIES PREFIX "lib" OUTPUT_NAME wrinkle_cvcodecs
+                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(wrinkle_cvcodecs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(wrinkle_cvcodecs SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(wrinkle_cvcodecs PRIVATE opencv_core opencv_imgcodecs)
+wrinkle_set_warnings(wrinkle_cvcodecs)
+add_dependencies(wrinkle wrinkle_cvcodecs)  # whatever links libwrinkle can read every format
+install(TARGETS wrinkle_cvcodecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/io/codec_plugin.cpp PROPERTIES COMPILE_DEFINITIONS
+  "WRINKLE_PLUGIN_BUILD_DIR=\"${CMAKE_CURRENT_BINARY_DIR}\";WRINKLE_PLUGIN_INSTALL_DIR=\"${CMAKE_INSTALL_FULL_LIBDIR}\"")
 # where model/default_data.cpp looks for the repository's defaults (data/): the source
 # tree, then the install prefix (WRINKLE_DEFAULTS_DIR overrides both at run time)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/model/default_data.cpp PROPERTIES COMPILE_DEFINITIONS

@@ -7,7 +7,8 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache
   libeigen3-dev            # linear algebra everywhere
-  libopencv-dev            # images, Sobel, resampling, PNG/JPG
+  libopencv-dev            # images, Sobel, resampling; other formats via the codec plugin
+  libpng-dev libjpeg-dev   # PNG/JPEG read directly (start-up: imgcodecs loads ~140 libraries)
   libnanoflann-dev         # kd-trees for closest points
   libopenmesh-dev          # PLY/OFF I/O, subdivision
   libceres-dev             # cluster-rigid registration

@@ -6,7 +6,8 @@ file(GLOB WRINKLE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_t
 foreach(src ${WRINKLE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE wrinkle::wrinkle GTest::gtest_main)
+  # opencv_imgcodecs: tests compare libwrinkle's image I/O with cv::imread and make inputs with it
+  target_link_libraries(${name} PRIVATE wrinkle::wrinkle opencv_imgcodecs GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libwrinkle/src)
   target_compile_definitions(${name} PRIVATE
     WRINKLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -7,7 +7,10 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <dlfcn.h>
+
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
@@ -210,6 +213,128 @@ TEST_F(IoTest, ColorAndDepthImages) {
     writeText(dir / "t.png", "\x89PNG\r\n\x1a\n truncated");
     EXPECT_THROW(readColorImage((dir / "t.png").string()), IoError);
     EXPECT_THROW(readColorImage((dir / "missing.png").string()), IoError);
+}
+
+namespace {
+cv::Mat noiseImage(int type, unsigned seed) {
+    cv::Mat m(37, 53, type);  // odd sizes: row padding and chroma subsampling edges
+    cv::RNG rng(seed);
+    if (CV_MAT_DEPTH(type) == CV_16U) rng.fill(m, cv::RNG::UNIFORM, 0, 65536);
+    else rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    return m;
+}
+std::vector<unsigned char> bytesOf(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+void writeBytes(const fs::path& p, const std::vector<unsigned char>& b) {
+    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+}  // namespace
+
+// libwrinkle decodes PNG itself (libpng): the pixels must be what cv::imread gives.
+TEST_F(IoTest, PngReadAndWriteMatchOpenCv) {
+    for (int type : {CV_8UC1, CV_8UC3, CV_8UC4, CV_16UC1, CV_16UC3, CV_16UC4}) {
+        SCOPED_TRACE(cv::typeToString(type));
+        const cv::Mat img = noiseImage(type, static_cast<unsigned>(type) + 1);
+        const std::string byCv = (dir / "cv.png").string(), byUs = (dir / "us.png").string();
+        ASSERT_TRUE(cv::imwrite(byCv, img));
+        const cv::Mat ours = readImageUnchanged(byCv), theirs = cv::imread(byCv, cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(ours.type(), theirs.type());
+        EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0.0);
+        EXPECT_EQ(cv::norm(ours, img, cv::NORM_INF), 0.0);
+        writeImage(byUs, img);  // our encoder, OpenCV's decoder
+        const cv::Mat back = cv::imread(byUs, cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(back.type(), type);
+        EXPECT_EQ(cv::norm(back, img, cv::NORM_INF), 0.0);
+        const cv::Mat grey = readGrayImage(byCv), greyCv = cv::imread(byCv, cv::IMREAD_GRAYSCALE);
+        ASSERT_EQ(grey.type(), CV_8UC1);
+        EXPECT_LE(cv::norm(grey, greyCv, cv::NORM_INF), 1.0);  // OpenCV converts 16-bit colour in libpng, we after
+    }
+    // 16-bit depth PNG, as readDepthPng reads it
+    const cv::Mat d16 = noiseImage(CV_16UC1, 7);
+    ASSERT_TRUE(cv::imwrite((dir / "d.png").string(), d16));
+    const cv::Mat d = readDepthPng((dir / "d.png").string(), 1.0);
+    cv::Mat expect;
+    cv::imread((dir / "d.png").string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE).convertTo(expect, CV_32F, 1e-3);
+    EXPECT_EQ(cv::norm(d, expect, cv::NORM_INF), 0.0);
+}
+
+TEST_F(IoTest, JpegReadAndWriteMatchOpenCv) {
+    for (int type : {CV_8UC1, CV_8UC3}) {
+        SCOPED_TRACE(cv::typeToString(type));
+        cv::Mat img = noiseImage(type, 3);
+        cv::GaussianBlur(img, img, cv::Size(5, 5), 1.5);  // photo-like, so that JPEG keeps it close
+        const std::string byCv = (dir / "cv.jpg").string(), byUs = (dir / "us.jpeg").string();
+        ASSERT_TRUE(cv::imwrite(byCv, img));
+        const cv::Mat ours = readImageUnchanged(byCv), theirs = cv::imread(byCv, cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(ours.type(), theirs.type());
+        EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0.0);
+        writeImage(byUs, img);
+        const cv::Mat back = cv::imread(byUs, cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(back.type(), type);
+        EXPECT_EQ(cv::norm(readImageUnchanged(byUs), back, cv::NORM_INF), 0.0);
+        EXPECT_LT(cv::norm(back, img, cv::NORM_L1) / static_cast<double>(img.total() * img.channels()), 4.0);
+        EXPECT_EQ(cv::norm(readColorImage(byCv), cv::imread(byCv, cv::IMREAD_COLOR), cv::NORM_INF), 0.0);
+    }
+}
+
+// Damage that the container check (sizes, chunk lengths, markers) does not see reaches
+// libpng / libjpeg: still one typed error naming the file.
+TEST_F(IoTest, CorruptPngAndJpegGiveTypedErrorsNamingTheFile) {
+    const cv::Mat img = noiseImage(CV_8UC3, 5);
+    ASSERT_TRUE(cv::imwrite((dir / "ok.png").string(), img));
+    std::vector<unsigned char> png = bytesOf(dir / "ok.png");
+    ASSERT_GT(png.size(), 100u);
+    for (size_t i = 60; i < 80; ++i) png[i] ^= 0x5a;  // inside IDAT: bad CRC / bad deflate data
+    writeBytes(dir / "corrupt.png", png);
+    std::string e = errorOf([&] { readColorImage((dir / "corrupt.png").string()); });
+    EXPECT_NE(e.find("corrupt.png"), std::string::npos) << e;
+    EXPECT_NE(e.find("PNG"), std::string::npos) << e;
+    EXPECT_THROW(readColorImage((dir / "corrupt.png").string()), IoError);
+    std::vector<unsigned char> cut = bytesOf(dir / "ok.png");
+    cut.resize(cut.size() / 2);
+    writeBytes(dir / "cut.png", cut);
+    e = errorOf([&] { readImageUnchanged((dir / "cut.png").string()); });
+    EXPECT_NE(e.find("cut.png"), std::string::npos) << e;
+    EXPECT_THROW(readImageUnchanged((dir / "cut.png").string()), IoError);
+
+    ASSERT_TRUE(cv::imwrite((dir / "ok.jpg").string(), img));
+    std::vector<unsigned char> jpg = bytesOf(dir / "ok.jpg");
+    size_t sof = 0;
+    for (size_t i = 2; i + 10 < jpg.size() && !sof; ++i)
+        if (jpg[i] == 0xFF && jpg[i + 1] == 0xC0) sof = i;
+    ASSERT_GT(sof, 0u);
+    jpg[sof + 9] = 7;  // 7 components in a 3-component frame header
+    writeBytes(dir / "corrupt.jpg", jpg);
+    e = errorOf([&] { readColorImage((dir / "corrupt.jpg").string()); });
+    EXPECT_NE(e.find("corrupt.jpg"), std::string::npos) << e;
+    EXPECT_NE(e.find("JPEG"), std::string::npos) << e;
+    EXPECT_THROW(readColorImage((dir / "corrupt.jpg").string()), IoError);
+    std::vector<unsigned char> jcut = bytesOf(dir / "ok.jpg");
+    jcut.resize(jcut.size() * 2 / 3);
+    writeBytes(dir / "cut.jpg", jcut);
+    e = errorOf([&] { readColorImage((dir / "cut.jpg").string()); });
+    EXPECT_NE(e.find("cut.jpg"), std::string::npos) << e;
+    EXPECT_THROW(readColorImage((dir / "cut.jpg").string()), IoError);
+}
+
+// Other formats go through the codec plugin (libwrinkle_cvcodecs.so, OpenCV's imgcodecs).
+TEST_F(IoTest, BmpGoesThroughTheCodecPlugin) {
+    const cv::Mat img = noiseImage(CV_8UC3, 9);
+    ASSERT_TRUE(cv::imwrite((dir / "cv.bmp").string(), img));
+    EXPECT_EQ(cv::norm(readColorImage((dir / "cv.bmp").string()), img, cv::NORM_INF), 0.0);
+    writeImage((dir / "us.bmp").string(), img);
+    EXPECT_EQ(cv::norm(cv::imread((dir / "us.bmp").string(), cv::IMREAD_UNCHANGED), img, cv::NORM_INF), 0.0);
+    const std::string plugin = std::string(WRINKLE_BUILD_DIR) + "/libwrinkle/libwrinkle_cvcodecs.so";
+    void* h = dlopen(plugin.c_str(), RTLD_NOW | RTLD_NOLOAD);
+    EXPECT_NE(h, nullptr) << plugin << " was not loaded";
+    if (h) dlclose(h);
+    writeText(dir / "bad.bmp", "BM not really a bitmap");
+    const std::string e = errorOf([&] { readColorImage((dir / "bad.bmp").string()); });
+    EXPECT_NE(e.find("bad.bmp"), std::string::npos) << e;
+    EXPECT_THROW(writeImage((dir / "x.unknownext").string(), img), IoError);
+    EXPECT_FALSE(fs::exists(dir / "x.unknownext"));
 }
 
 TEST_F(IoTest, JsonManifests) {

@@ -16,7 +16,7 @@ add_library(wrinkle_fuzz_readers STATIC ${WRINKLE_FUZZ_LIB_SOURCES})
 target_include_directories(wrinkle_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/libwrinkle/include
   ${PROJECT_BINARY_DIR}/libwrinkle/include ${src})
 target_link_libraries(wrinkle_fuzz_readers PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  OpenEXR::OpenEXR OpenMeshCore Threads::Threads)
+  OpenEXR::OpenEXR OpenMeshCore Threads::Threads PNG::PNG JPEG::JPEG ${CMAKE_DL_LIBS})
 target_compile_options(wrinkle_fuzz_readers PUBLIC -fsanitize=fuzzer-no-link)
 if(WRINKLE_HAVE_OPENNI2)
   target_include_directories(wrinkle_fuzz_readers PRIVATE ${OPENNI2_INCLUDE_DIR})

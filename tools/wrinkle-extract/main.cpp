@@ -2,7 +2,6 @@
 // Thin CLI: flags -> ExemplarExtractOptions, extractExemplars(), save, report.
 #include <filesystem>
 #include <iostream>
-#include <opencv2/imgcodecs.hpp>
 
 #include "cli_common.hpp"
 #include "wrinkle/config.hpp"

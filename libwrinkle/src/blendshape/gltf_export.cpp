@@ -6,12 +6,12 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "wrinkle/wrinklemap/wrinkle_map.hpp"
 #include "wrinkle/error.hpp"
+#include "io/png_codec.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 
 #define TINYGLTF_IMPLEMENTATION
@@ -76,10 +76,11 @@ struct Builder {
 
 // PNG bytes of an 8-bit image (OpenCV order: BGR / BGRA).
 std::vector<unsigned char> encodePng(const cv::Mat& img) {
-    std::vector<unsigned char> out;
-    if (!cv::imencode(".png", img, out, {cv::IMWRITE_PNG_COMPRESSION, 6}))
-        throw IoError("exportGltf: could not encode a wrinkle map texture as PNG");
-    return out;
+    try {
+        return detail::encodePng(img, 6, false, "exportGltf: wrinkle map texture");
+    } catch (const Error& e) {
+        throw IoError(std::string("exportGltf: could not encode a wrinkle map texture as PNG: ") + e.what());
+    }
 }
 
 // Adds a PNG image + texture (linear filtering, clamped) and returns the texture index.

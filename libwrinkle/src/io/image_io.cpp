@@ -13,9 +13,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_* flags only: libwrinkle does not link imgcodecs
 #include <opencv2/imgproc.hpp>
 
+#include "io/codec_plugin.hpp"
+#include "io/jpeg_codec.hpp"
+#include "io/png_codec.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/atomic_file.hpp"
 
@@ -219,6 +222,47 @@ void checkExrHeader(const std::string& path) {
     throw IoError(fileMessage(path, "corrupt EXR header (too many attributes)"));
 }
 
+/// The file's extension, lower case, without the dot ("" when none).
+std::string extensionOf(const std::string& path) {
+    std::string e = std::filesystem::path(path).extension().string();
+    if (!e.empty()) e.erase(0, 1);
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+std::string formatName(const std::string& path) {
+    const std::string e = extensionOf(path);
+    return e.empty() ? std::string("extension-less") : "." + e;
+}
+
+/// Decodes by content: PNG and JPEG here (libpng, libjpeg), anything else through the
+/// codec plugin with OpenCV's `cvFlags`. `gray`: colour PNG/JPEG pixels become grey,
+/// keeping the depth (what IMREAD_ANYDEPTH | IMREAD_GRAYSCALE does). Empty when the
+/// plugin's OpenCV cannot decode the file.
+cv::Mat decodeImage(const std::string& path, int cvFlags, bool gray) {
+    unsigned char head[8] = {};
+    size_t n = 0;
+    {
+        std::ifstream in(path, std::ios::binary);
+        in.read(reinterpret_cast<char*>(head), sizeof head);
+        n = static_cast<size_t>(in.gcount());
+    }
+    cv::Mat img;
+    if (detail::isPngSignature(head, n)) img = detail::readPng(path);
+    else if (detail::isJpegSignature(head, n)) img = detail::readJpeg(path);  // empty: CMYK, left to OpenCV
+    if (img.empty()) return detail::pluginRead(path, cvFlags, formatName(path));
+    if (gray && img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+    else if (gray && img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+    return img;
+}
+
+void writeBytes(const std::string& tmp, const std::string& path, const std::vector<unsigned char>& bytes) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) throw IoError(fileMessage(path, "cannot write image (no space left or unwritable folder)"));
+}
+
 }  // namespace
 
 cv::Mat readImageUnchanged(const std::string& path) {
@@ -226,7 +270,7 @@ cv::Mat readImageUnchanged(const std::string& path) {
     checkHeaderSize(path);
     cv::Mat img;
     try {
-        img = cv::imread(path, cv::IMREAD_UNCHANGED);
+        img = decodeImage(path, cv::IMREAD_UNCHANGED, false);
     } catch (const cv::Exception& e) {
         throw IoError(fileMessage(path, std::string("cannot decode image: ") + e.what()));
     }
@@ -269,14 +313,16 @@ cv::Mat readColorImage(const std::string& path) {
 
 void writeImage(const std::string& path, const cv::Mat& image) {
     if (image.empty()) throw InvalidInputError(fileMessage(path, "cannot write an empty image"));
+    const std::string ext = extensionOf(path);
     writeAtomically(path, [&](const std::string& tmp) {
-        bool ok = false;
+        // OpenCV's imwrite defaults: PNG at zlib level 1 with the RLE strategy, JPEG at quality 95
         try {
-            ok = cv::imwrite(tmp, image);
+            if (ext == "png") writeBytes(tmp, path, detail::encodePng(image, 1, true, path));
+            else if (ext == "jpg" || ext == "jpeg" || ext == "jpe") writeBytes(tmp, path, detail::encodeJpeg(image, 95, path));
+            else detail::pluginWrite(tmp, image, path, formatName(path));
         } catch (const cv::Exception& e) {
             throw IoError(fileMessage(path, std::string("cannot write image: ") + e.what()));
         }
-        if (!ok) throw IoError(fileMessage(path, "cannot write image (no space left, unwritable folder or unknown extension)"));
     });
 }
 
@@ -285,7 +331,7 @@ cv::Mat readDepthPng(const std::string& path, double mmPerUnit) {
     checkHeaderSize(path);
     cv::Mat raw;
     try {
-        raw = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+        raw = decodeImage(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, true);
     } catch (const cv::Exception& e) {
         throw IoError(fileMessage(path, std::string("cannot decode depth image: ") + e.what()));
     }
