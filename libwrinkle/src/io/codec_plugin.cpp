@@ -52,7 +52,7 @@ Plugin load() {
         void* h = dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
         if (!h) {
             const char* e = dlerror();
-            p.problem = "cannot load the image codec plugin " + f + ": " + (e ? e : "dlopen failed");
+            p.problem = "the image codec plugin " + f + ", which cannot be loaded: " + (e ? e : "dlopen failed");
             return p;
         }
         auto abi = reinterpret_cast<wrinkle_cvcodecs_abi_fn>(dlsym(h, "wrinkle_cvcodecs_abi"));
@@ -61,11 +61,11 @@ Plugin load() {
         if (!abi || !p.read || !p.write || abi() != WRINKLE_CVCODECS_ABI) {
             p.read = nullptr;
             p.write = nullptr;
-            p.problem = "the image codec plugin " + f + " is not one this libwrinkle can use (other version)";
+            p.problem = "the image codec plugin " + f + ", which is another version than this libwrinkle's";
         }
         return p;  // the handle stays open for the life of the process
     }
-    p.problem = "the image codec plugin " WRINKLE_CVCODECS_PLUGIN_FILE " is missing (looked for";
+    p.problem = "the image codec plugin " WRINKLE_CVCODECS_PLUGIN_FILE ", which is missing (looked for";
     for (const auto& f : files) p.problem += " " + f;
     p.problem += ")";
     return p;
