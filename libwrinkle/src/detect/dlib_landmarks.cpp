@@ -389,7 +389,7 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
     try {
         const cv::Mat grey = toGrey8(image(crop));
         dlib::array2d<unsigned char> img;
-        toDlib(grey, img);
+        toDlibImage(grey, img);
         // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
         const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
         const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
