@@ -294,6 +294,58 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     EXPECT_THROW(heightScaleFromShading(image, shallow, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
 }
 
+TEST(HeightFromShading, GivesScaleOneOnTheTrueHeightUnderANearFrontalLight) {
+    // deep narrow furrows (1 mm, walls up to ~0.8 mm/mm) under the face lab's near-frontal light:
+    // the shading is far from linear in the gradient (a furrow darkens both its walls), and the
+    // photo has a fine texture that the height does not explain. The true height must come out
+    // at scale ~1, half of it at ~2.
+    const int W = 160, H = 120;
+    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
+    Intrinsics k;
+    k.width = W;
+    k.height = H;
+    k.fx = k.fy = f;
+    k.cx = (W - 1) / 2.0;
+    k.cy = (H - 1) / 2.0;
+    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const double d = std::fmod(y * pitch + 0.3 * x * pitch, 6.0) - 3.0;  // oblique furrows 6 mm apart
+            truth.at<float>(y, x) = float(-1.0 * std::exp(-d * d / (2 * 0.7 * 0.7)));
+        }
+    Light light;
+    light.direction = Eigen::Vector3d(-0.35, -0.45, -1.0).normalized();
+    light.ambient = 0.3;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
+            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
+            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
+            const double texture = 1.0 + 0.03 * std::sin(1.7 * x + 0.3 * y) * std::cos(2.3 * y - 0.7 * x);  // pores, albedo
+            image.at<float>(y, x) =
+                float(texture * 0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
+        }
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const ShadingScale s = heightScaleFromShading(image, truth, mask, depth, normals, k, light, pitch);
+    ASSERT_TRUE(s.estimated) << s.report();
+    EXPECT_NEAR(s.scale, 1.0, 0.12) << s.report();
+    const cv::Mat half = truth * 0.5;
+    const ShadingScale s2 = heightScaleFromShading(image, half, mask, depth, normals, k, light, pitch);
+    EXPECT_NEAR(s2.scale / s.scale, 2.0, 0.1) << s2.report() << " truth: " << s.report();
+    // the first-order shading misses the walls' common darkening: it explains the photo less
+    ShadingScaleOptions linear;
+    linear.nonlinear = false;
+    const ShadingScale sl = heightScaleFromShading(image, truth, mask, depth, normals, k, light, pitch, linear);
+    EXPECT_LT(sl.correlation, s.correlation - 0.05) << sl.report() << " vs " << s.report();
+    // the texture the height does not explain inflates equal standard deviations, not the fit
+    ShadingScaleOptions std;
+    std.contrast = ShadingContrast::Std;
+    const ShadingScale ss = heightScaleFromShading(image, truth, mask, depth, normals, k, light, pitch, std);
+    EXPECT_GT(ss.scale, s.scale) << ss.report() << " vs " << s.report();
+}
+
 TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     // the plane and furrows of the test above; the synthesized height has the wrong furrows
     const int W = 160, H = 120;

@@ -102,6 +102,11 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
             if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
             if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
+            if (const char* e = std::getenv("DS_SS_HP")) o.shadingScale.highPassMm = std::atof(e);
+            if (const char* e = std::getenv("DS_SS_LP")) o.shadingScale.lowPassMm = std::atof(e);
+            if (const char* e = std::getenv("DS_SS_NL")) o.shadingScale.nonlinear = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_SS_FIT"))
+                o.shadingScale.contrast = std::atoi(e) ? ShadingContrast::Fit : ShadingContrast::Std;
             if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
             if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
             if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
@@ -165,11 +170,16 @@ int main(int argc, char** argv) {
                                                                    cam.intrinsics, tl, r.mmPerPixel, o.shadingScale);
                     std::printf("    true height's predicted vs photo contrast (true light): %s\n", ts.report().c_str());
                     if (std::getenv("DS_DEBUG_BANDS"))
+                        for (int nl : {0, 1})
+                        for (int fit : {0, 1})
                         for (double hp : {2.5, 5.0})
                             for (double lp : {0.0, 0.6, 1.2, 2.5}) {
                                 ShadingScaleOptions so = o.shadingScale;
                                 so.highPassMm = hp;
                                 so.lowPassMm = lp;
+                                so.nonlinear = nl != 0;
+                                so.contrast = fit ? ShadingContrast::Fit : ShadingContrast::Std;
+                                std::printf("      %s %s", nl ? "nonlinear" : "linear", fit ? "fit" : "std");
                                 const ShadingScale b = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
                                                                               cam.intrinsics, tl, r.mmPerPixel, so);
                                 std::printf("      high-pass %.1f low-pass %.1f mm: %s\n", hp, lp, b.report().c_str());

@@ -38,10 +38,20 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
     const Eigen::Vector3d l = light.direction.normalized();
 
     // photo: relative contrast against its own low-pass
-    cv::Mat low;
+    cv::Mat low, lumBand;  // (a fresh lumBand: blurring into a header of `lum` would overwrite the caller's image)
     cv::GaussianBlur(lum, low, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-    // prediction: the relative shading change of the height on the mesh's surface
-    cv::Mat pred = cv::Mat::zeros(size, CV_32F);
+    const double fine = o.lowPassMm / mmPerPixel;
+    if (fine >= 0.3) cv::GaussianBlur(lum, lumBand, cv::Size(), fine, fine, cv::BORDER_REPLICATE);
+    else lumBand = lum;
+    // per pixel: the surface-gradient map M (grad_s h = M grad_px h), the unit normal, the height's pixel gradient
+    struct Px {
+        int x, y;
+        Eigen::Matrix<double, 3, 2> M;
+        Eigen::Vector3d n;
+        Eigen::Vector2d hd;
+        double base;  // the unwrinkled shading a + (1 - a) max(n . l, 0.05)
+    };
+    std::vector<Px> pxs;
     auto point = [&](int x, int y) {  // mm, camera frame
         const double z = 1000.0 * depthM.at<float>(y, x);
         return Eigen::Vector3d((x - k.cx) / k.fx * z, (y - k.cy) / k.fy * z, z);
@@ -57,42 +67,107 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
             J.col(1) = 0.5 * (point(x, y + 1) - point(x, y - 1));
             const Eigen::Matrix2d G = J.transpose() * J;
             if (!(std::abs(G.determinant()) > 1e-12)) continue;
+            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+            Eigen::Vector3d nn(nv[0], nv[1], nv[2]);
+            if (!(nn.norm() > 1e-6)) continue;
+            nn.normalize();
             const Eigen::Vector2d hd(0.5 * (heightMm.at<float>(y, x + 1) - heightMm.at<float>(y, x - 1)),
                                      0.5 * (heightMm.at<float>(y + 1, x) - heightMm.at<float>(y - 1, x)));
-            const Eigen::Vector3d g = J * G.inverse() * hd;  // surface gradient of h (mm / mm)
-            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
-            const double nl = std::max(0.05, double(nv[0]) * l.x() + double(nv[1]) * l.y() + double(nv[2]) * l.z());
-            pred.at<float>(y, x) = float((1.0 - a) * -g.dot(l) / (a + (1.0 - a) * nl));
+            pxs.push_back({x, y, J * G.inverse(), nn, hd, a + (1.0 - a) * std::max(0.05, nn.dot(l))});
         }
-    cv::Mat predLow;
-    cv::GaussianBlur(pred, predLow, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-    cv::Mat lumBand = lum, predBand = pred;
-    const double fine = o.lowPassMm / mmPerPixel;
-    if (fine >= 0.3) {
-        cv::GaussianBlur(lum, lumBand, cv::Size(), fine, fine, cv::BORDER_REPLICATE);
-        cv::GaussianBlur(pred, predBand, cv::Size(), fine, fine, cv::BORDER_CONSTANT);
-    }
-    double sp = 0, sq = 0, spp = 0, sqq = 0, spq = 0;
-    int n = 0;
+    // the pixels compared, and the photo's contrast p there
+    std::vector<cv::Point> at;
+    std::vector<double> p;
     for (int y = 1; y + 1 < size.height; ++y)
         for (int x = 1; x + 1 < size.width; ++x) {
             if (!mask.at<uchar>(y, x) || !(depthM.at<float>(y, x) > 0)) continue;
             const double lo = low.at<float>(y, x);
             if (!(lo > 1e-3)) continue;
-            const double p = (lumBand.at<float>(y, x) - lo) / lo;
-            const double q = predBand.at<float>(y, x) - predLow.at<float>(y, x);
-            sp += p; sq += q; spp += p * p; sqq += q * q; spq += p * q;
-            ++n;
+            at.emplace_back(x, y);
+            p.push_back((lumBand.at<float>(y, x) - lo) / lo);
         }
+    // the band-passed relative shading change that the height times s predicts, at those pixels
+    auto predict = [&](double s) {
+        cv::Mat pred = cv::Mat::zeros(size, CV_32F);
+        for (const Px& px : pxs) {
+            const Eigen::Vector3d g = px.M * (s * px.hd);
+            double v;
+            if (o.nonlinear) {  // the tilted normal's Lambertian shading minus the untilted one's, relative
+                // (0 at s = 0 also where the mesh faces away from the light)
+                const Eigen::Vector3d t = px.n - g;
+                v = (1.0 - a) * (std::max(0.0, t.dot(l) / t.norm()) - std::max(0.0, px.n.dot(l))) / px.base;
+            } else {  // its first order in the gradient
+                v = (1.0 - a) * -g.dot(l) / px.base;
+            }
+            pred.at<float>(px.y, px.x) = float(v);
+        }
+        cv::Mat predLow, predBand;
+        cv::GaussianBlur(pred, predLow, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+        if (fine >= 0.3) cv::GaussianBlur(pred, predBand, cv::Size(), fine, fine, cv::BORDER_CONSTANT);
+        else predBand = pred;
+        std::vector<double> q(at.size());
+        for (size_t i = 0; i < at.size(); ++i) q[i] = predBand.at<float>(at[i]) - predLow.at<float>(at[i]);
+        return q;
+    };
+    struct Moments {
+        double vp = 0, vq = 0, cpq = 0;
+    };
+    auto moments = [&](const std::vector<double>& q) {
+        double sp = 0, sq = 0, spp = 0, sqq = 0, spq = 0;
+        const double n = double(p.size());
+        for (size_t i = 0; i < p.size(); ++i) {
+            sp += p[i]; sq += q[i]; spp += p[i] * p[i]; sqq += q[i] * q[i]; spq += p[i] * q[i];
+        }
+        Moments m;
+        m.vp = std::max(0.0, spp / n - (sp / n) * (sp / n));
+        m.vq = std::max(0.0, sqq / n - (sq / n) * (sq / n));
+        m.cpq = spq / n - (sp / n) * (sq / n);
+        return m;
+    };
+    const int n = int(p.size());
     out.pixels = n;
     if (n < std::max(2, o.minPixels)) return out;
-    const double vp = std::max(0.0, spp / n - (sp / n) * (sp / n)), vq = std::max(0.0, sqq / n - (sq / n) * (sq / n));
-    out.photoContrast = std::sqrt(vp);
-    out.heightContrast = std::sqrt(vq);
-    if (!(vp > 0) || !(vq > 0)) return out;
-    out.correlation = (spq / n - (sp / n) * (sq / n)) / std::sqrt(vp * vq);
+    const Moments m1 = moments(predict(1.0));
+    out.photoContrast = std::sqrt(m1.vp);
+    out.heightContrast = std::sqrt(m1.vq);
+    if (!(m1.vp > 0) || !(m1.vq > 0)) return out;
+    out.correlation = m1.cpq / std::sqrt(m1.vp * m1.vq);
     if (!(out.correlation >= o.minCorrelation)) return out;
-    out.scale = std::clamp(out.photoContrast / out.heightContrast, o.minScale, o.maxScale);
+    // the scale whose predicted contrast matches the photo's: Std (equal standard deviations) or
+    // Fit (least squares of the prediction against the photo); the closed forms when linear
+    auto cost = [&](double s) {
+        const Moments m = moments(predict(s));
+        if (o.contrast == ShadingContrast::Std) return std::abs(std::log(std::sqrt(m.vq) / std::sqrt(m.vp)));
+        return m.vq - 2.0 * m.cpq;  // mean (p - q)^2 minus the constant var(p)
+    };
+    double scale;
+    if (!o.nonlinear) {
+        scale = o.contrast == ShadingContrast::Std ? out.photoContrast / out.heightContrast : m1.cpq / m1.vq;
+    } else {  // golden-section search over log s in the clamp range, after a coarse grid
+        const double lo = std::log(o.minScale), hi = std::log(o.maxScale);
+        const int grid = 16;
+        int best = 0;
+        double bestCost = 1e300;
+        for (int i = 0; i <= grid; ++i) {
+            const double c = cost(std::exp(lo + (hi - lo) * i / grid));
+            if (c < bestCost) {
+                bestCost = c;
+                best = i;
+            }
+        }
+        double u = lo + (hi - lo) * std::max(0, best - 1) / grid, v = lo + (hi - lo) * std::min(grid, best + 1) / grid;
+        const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+        double x1 = v - r * (v - u), x2 = u + r * (v - u), f1 = cost(std::exp(x1)), f2 = cost(std::exp(x2));
+        for (int it = 0; it < 20; ++it) {
+            if (f1 < f2) {
+                v = x2; x2 = x1; f2 = f1; x1 = v - r * (v - u); f1 = cost(std::exp(x1));
+            } else {
+                u = x1; x1 = x2; f1 = f2; x2 = u + r * (v - u); f2 = cost(std::exp(x2));
+            }
+        }
+        scale = std::exp(0.5 * (u + v));
+    }
+    out.scale = std::clamp(scale, o.minScale, o.maxScale);
     out.estimated = true;
     return out;
 }
@@ -112,10 +187,11 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
     const double a = std::clamp(light.ambient, 0.0, 0.95);
     const Eigen::Vector3d l = light.direction.normalized();
     // the photo's band-passed relative contrast p
-    cv::Mat low, band = lum;
+    cv::Mat low, band;  // (a fresh band: blurring into a header of `lum` would overwrite the caller's image)
     const double hp = std::max(0.5, o.highPassMm / mmPerPixel), lp = o.lowPassMm / mmPerPixel;
     cv::GaussianBlur(lum, low, cv::Size(), hp, hp, cv::BORDER_REPLICATE);
     if (lp >= 0.3) cv::GaussianBlur(lum, band, cv::Size(), lp, lp, cv::BORDER_REPLICATE);
+    else band = lum;
     // the synthesized height's coarse band L(H) (the prior and the boundary values)
     cv::Mat coarse;
     const double dm = o.detailMm / mmPerPixel;

@@ -5,9 +5,9 @@
 /// shading says how deep its furrows are: with the face mesh's normals and the
 /// estimated light, a height h changes the Lambertian shading by
 /// dI / I = (1 - a) (-grad_s h . l) / (a + (1 - a) max(n . l, 0)) (grad_s: the surface
-/// gradient, from the mesh's depth under each pixel). The scale of the synthesized
-/// height is the ratio of the photo's band-passed relative contrast to the contrast
-/// that the synthesized height predicts, per region.
+/// gradient, from the mesh's depth under each pixel; to first order, ShadingScaleOptions::nonlinear
+/// uses the full ratio). The scale of the synthesized height is the one whose band-passed
+/// predicted contrast best fits the photo's band-passed relative contrast, per region.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -18,14 +18,29 @@
 
 namespace wrinkle {
 
+/// How heightScaleFromShading() matches the predicted contrast to the photo's.
+enum class ShadingContrast {
+    Std,  ///< equal standard deviations (photo contrast the height does not explain inflates the scale)
+    Fit,  ///< least squares of the prediction against the photo (a height unlike the photo's shrinks it)
+};
+
 /// Options of heightScaleFromShading().
 struct ShadingScaleOptions {
     double highPassMm = 2.5;   ///< both contrasts are high-passed: minus a Gaussian blur of this sigma (mm of skin)
     /// ... and low-passed (Gaussian, sigma in mm; 0 = off): the band of a furrow's shading,
     /// without the pores and fine texture that the exemplars' heights and the photo add
-    /// (depth_scale_bench, ICT face lab, furrows 0.3-1 mm, LPS exemplars: RMS ratio 0.73 at
-    /// 0.6 mm, 0.86 at 1.0, 0.90 at 1.2, 0.94 at 1.5; 0.59 without).
+    /// (depth_scale_bench, ICT face lab, furrows 0.3-1 mm, LPS exemplars, the first-order Std
+    /// step without the shading fit: RMS ratio 0.73 at 0.6 mm, 0.86 at 1.0, 0.90 at 1.2, 0.94
+    /// at 1.5; 0.59 without; nonlinear Fit with the shading fit, 4 cases: 0.80 at 0.6 mm,
+    /// 0.83 at 1.2, 0.74 without).
     double lowPassMm = 1.2;
+    /// true: the predicted shading is the full Lambertian ratio of the height-tilted normal
+    /// (with a near-frontal light a furrow darkens both its walls, to second order in the
+    /// gradient); false: its first order only, the dark/bright pair beside a furrow
+    bool nonlinear = true;
+    /// Fit: the true height comes out at scale 0.97 under the true light (depth_scale_bench 1
+    /// DS_DEBUG=1; the first-order Std of before: 2.49)
+    ShadingContrast contrast = ShadingContrast::Fit;
     double minScale = 0.25;    ///< the scale is clamped to [minScale, maxScale]
     double maxScale = 6.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
@@ -37,8 +52,8 @@ struct ShadingScale {
     double scale = 1.0;        ///< multiply the synthesized height by this
     bool estimated = false;    ///< false: too few pixels or no correlation (scale 1)
     double photoContrast = 0;  ///< std of the photo's band-passed relative contrast over the pixels
-    double heightContrast = 0; ///< std of the contrast the synthesized height predicts
-    double correlation = 0;    ///< Pearson correlation of the two
+    double heightContrast = 0; ///< std of the contrast the synthesized height predicts (unscaled)
+    double correlation = 0;    ///< Pearson correlation of the two (unscaled height)
     int pixels = 0;
     std::string report() const;
 };
