@@ -13,6 +13,31 @@
 
 namespace wrinkle {
 
+namespace {
+
+/// The map M from a height's pixel gradient to its gradient on the surface at (x, y)
+/// (grad_s h = M grad_px h), from the camera-frame points (mm) of the depth's four
+/// neighbours; false where one of them has no depth or the surface is degenerate.
+/// (x, y) must be at least one pixel inside the image.
+bool surfaceGradientMap(const cv::Mat& depthM, const Intrinsics& k, int x, int y, Eigen::Matrix<double, 3, 2>& M) {
+    const float l = depthM.at<float>(y, x - 1), r = depthM.at<float>(y, x + 1);
+    const float u = depthM.at<float>(y - 1, x), d = depthM.at<float>(y + 1, x);
+    if (!(l > 0 && r > 0 && u > 0 && d > 0)) return false;
+    auto point = [&](int px, int py, float depth) {
+        const double z = 1000.0 * depth;
+        return Eigen::Vector3d((px - k.cx) / k.fx * z, (py - k.cy) / k.fy * z, z);
+    };
+    Eigen::Matrix<double, 3, 2> J;
+    J.col(0) = 0.5 * (point(x + 1, y, r) - point(x - 1, y, l));
+    J.col(1) = 0.5 * (point(x, y + 1, d) - point(x, y - 1, u));
+    const Eigen::Matrix2d G = J.transpose() * J;
+    if (!(std::abs(G.determinant()) > 1e-12)) return false;
+    M = J * G.inverse();
+    return true;
+}
+
+}  // namespace
+
 std::string ShadingScale::report() const {
     char b[200];
     std::snprintf(b, sizeof b, "%s %.2f (photo contrast %.4f, predicted %.4f, corr %.2f, %d px)",
@@ -52,28 +77,18 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
         double base;  // the unwrinkled shading a + (1 - a) max(n . l, 0.05)
     };
     std::vector<Px> pxs;
-    auto point = [&](int x, int y) {  // mm, camera frame
-        const double z = 1000.0 * depthM.at<float>(y, x);
-        return Eigen::Vector3d((x - k.cx) / k.fx * z, (y - k.cy) / k.fy * z, z);
-    };
     for (int y = 1; y + 1 < size.height; ++y)
         for (int x = 1; x + 1 < size.width; ++x) {
             if (!mask.at<uchar>(y, x)) continue;
-            if (!(depthM.at<float>(y, x - 1) > 0 && depthM.at<float>(y, x + 1) > 0 && depthM.at<float>(y - 1, x) > 0 &&
-                  depthM.at<float>(y + 1, x) > 0))
-                continue;
-            Eigen::Matrix<double, 3, 2> J;
-            J.col(0) = 0.5 * (point(x + 1, y) - point(x - 1, y));
-            J.col(1) = 0.5 * (point(x, y + 1) - point(x, y - 1));
-            const Eigen::Matrix2d G = J.transpose() * J;
-            if (!(std::abs(G.determinant()) > 1e-12)) continue;
+            Eigen::Matrix<double, 3, 2> M;
+            if (!surfaceGradientMap(depthM, k, x, y, M)) continue;
             const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
             Eigen::Vector3d nn(nv[0], nv[1], nv[2]);
             if (!(nn.norm() > 1e-6)) continue;
             nn.normalize();
             const Eigen::Vector2d hd(0.5 * (heightMm.at<float>(y, x + 1) - heightMm.at<float>(y, x - 1)),
                                      0.5 * (heightMm.at<float>(y + 1, x) - heightMm.at<float>(y - 1, x)));
-            pxs.push_back({x, y, J * G.inverse(), nn, hd, a + (1.0 - a) * std::max(0.05, nn.dot(l))});
+            pxs.push_back({x, y, M, nn, hd, a + (1.0 - a) * std::max(0.05, nn.dot(l))});
         }
     // the pixels compared, and the photo's contrast p there
     std::vector<cv::Point> at;
@@ -204,10 +219,6 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
             if (mask.at<uchar>(y, x)) index.at<int>(y, x) = n++;
     if (n == 0) return heightMm.clone();
 
-    auto point = [&](int x, int y) {  // mm, camera frame
-        const double z = 1000.0 * depthM.at<float>(y, x);
-        return Eigen::Vector3d((x - k.cx) / k.fx * z, (y - k.cy) / k.fy * z, z);
-    };
     // per pixel: the surface-gradient map M (grad_3d h = M grad_px h), the normal and the unwrinkled shading
     struct Px {
         Eigen::Matrix<double, 3, 2> M;
@@ -220,21 +231,16 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         for (int y = 1; y + 1 < size.height; ++y)
             for (int x = 1; x + 1 < size.width; ++x) {
                 if (index.at<int>(y, x) < 0) continue;
-                if (!(depthM.at<float>(y, x) > 0 && depthM.at<float>(y, x - 1) > 0 && depthM.at<float>(y, x + 1) > 0 &&
-                      depthM.at<float>(y - 1, x) > 0 && depthM.at<float>(y + 1, x) > 0))
-                    continue;
+                if (!(depthM.at<float>(y, x) > 0)) continue;
                 const double lo = low.at<float>(y, x);
                 if (!(lo > 1e-3)) continue;
-                Eigen::Matrix<double, 3, 2> J;
-                J.col(0) = 0.5 * (point(x + 1, y) - point(x - 1, y));
-                J.col(1) = 0.5 * (point(x, y + 1) - point(x, y - 1));
-                const Eigen::Matrix2d G = J.transpose() * J;
-                if (!(std::abs(G.determinant()) > 1e-12)) continue;
+                Eigen::Matrix<double, 3, 2> M;
+                if (!surfaceGradientMap(depthM, k, x, y, M)) continue;
                 const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
                 const Eigen::Vector3d nn = Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized();
                 if (!(nn.dot(l) > 0.05)) continue;
                 pxIndex.at<int>(y, x) = int(pxs.size());
-                pxs.push_back({J * G.inverse(), nn, band.at<float>(y, x) / lo});
+                pxs.push_back({M, nn, band.at<float>(y, x) / lo});
             }
     // Lambertian shading ratio of the tilted normal n - M hd to the untilted one
     auto ratio = [&](const Px& px, const Eigen::Vector2d& hd) {
