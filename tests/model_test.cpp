@@ -254,31 +254,56 @@ TEST(FaceFit, JawLandmarksKeepTheirVerticesWhereNoContourIsNearer) {
     EXPECT_LT(mm * alignedMeanVertexError(freed.mesh.vertices, fit.mesh.vertices), 0.5);
 }
 
+/// The height-from-shading tests' scene: a fronto-parallel plane 0.5 m away at f = 2000 px
+/// (0.25 mm per pixel), normal (0, 0, -1) toward the camera.
+struct PlaneView {
+    int W = 160, H = 120;
+    double pitch = 1000.0 * 0.5 / 2000;  // mm per pixel
+    Intrinsics k;
+    cv::Mat depth, normals;
+    PlaneView() {
+        k.width = W;
+        k.height = H;
+        k.fx = k.fy = 2000;
+        k.cx = (W - 1) / 2.0;
+        k.cy = (H - 1) / 2.0;
+        depth = cv::Mat(H, W, CV_32F, cv::Scalar(0.5));
+        normals = cv::Mat(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    }
+    /// Lambertian photo (albedo 0.6) of `heightMm` on the plane under `light`; `textured`
+    /// multiplies a fine +-3 % pattern (pores, albedo) that the height does not explain.
+    cv::Mat shade(const cv::Mat& heightMm, const Light& light, bool textured = false) const {
+        cv::Mat image(H, W, CV_32F);
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                auto h = [&](int xx, int yy) {
+                    return double(heightMm.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1)));
+                };
+                const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
+                // the height grows toward the camera (-z) from a plane facing it: n' ~ (-hx, -hy, -1)
+                const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
+                const double texture = textured ? 1.0 + 0.03 * std::sin(1.7 * x + 0.3 * y) * std::cos(2.3 * y - 0.7 * x) : 1.0;
+                image.at<float>(y, x) =
+                    float(texture * 0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
+            }
+        return image;
+    }
+};
+
 TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     // a fronto-parallel plane 0.5 m away, 0.25 mm per pixel, a furrow field lit from above
-    const int W = 160, H = 120;
-    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
-    Intrinsics k;
-    k.width = W;
-    k.height = H;
-    k.fx = k.fy = f;
-    k.cx = (W - 1) / 2.0;
-    k.cy = (H - 1) / 2.0;
-    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    const Intrinsics& k = v.k;
+    const cv::Mat &depth = v.depth, &normals = v.normals;
     cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();  // camera frame: from above, toward the camera
     light.ambient = 0.3;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
-            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
-            // the height grows toward the camera (-z) from a plane facing it (normal (0, 0, -1)): n' ~ (-hx, -hy, -1)
-            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
-            image.at<float>(y, x) = float(0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
-        }
+    image = v.shade(truth, light);
     cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
     mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
     const cv::Mat shallow = truth * 0.3;
@@ -299,15 +324,11 @@ TEST(HeightFromShading, GivesScaleOneOnTheTrueHeightUnderANearFrontalLight) {
     // the shading is far from linear in the gradient (a furrow darkens both its walls), and the
     // photo has a fine texture that the height does not explain. The true height must come out
     // at scale ~1, half of it at ~2.
-    const int W = 160, H = 120;
-    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
-    Intrinsics k;
-    k.width = W;
-    k.height = H;
-    k.fx = k.fy = f;
-    k.cx = (W - 1) / 2.0;
-    k.cy = (H - 1) / 2.0;
-    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    const Intrinsics& k = v.k;
+    const cv::Mat &depth = v.depth, &normals = v.normals;
     cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
@@ -317,15 +338,7 @@ TEST(HeightFromShading, GivesScaleOneOnTheTrueHeightUnderANearFrontalLight) {
     Light light;
     light.direction = Eigen::Vector3d(-0.35, -0.45, -1.0).normalized();
     light.ambient = 0.3;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
-            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
-            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
-            const double texture = 1.0 + 0.03 * std::sin(1.7 * x + 0.3 * y) * std::cos(2.3 * y - 0.7 * x);  // pores, albedo
-            image.at<float>(y, x) =
-                float(texture * 0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
-        }
+    image = v.shade(truth, light, true);
     cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
     mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
     const ShadingScale s = heightScaleFromShading(image, truth, mask, depth, normals, k, light, pitch);
@@ -348,15 +361,11 @@ TEST(HeightFromShading, GivesScaleOneOnTheTrueHeightUnderANearFrontalLight) {
 
 TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     // the plane and furrows of the test above; the synthesized height has the wrong furrows
-    const int W = 160, H = 120;
-    const double f = 2000, z = 0.5, pitch = 1000.0 * z / f;
-    Intrinsics k;
-    k.width = W;
-    k.height = H;
-    k.fx = k.fy = f;
-    k.cx = (W - 1) / 2.0;
-    k.cy = (H - 1) / 2.0;
-    cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), normals(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    const Intrinsics& k = v.k;
+    const cv::Mat &depth = v.depth, &normals = v.normals;
     cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F), wrong(H, W, CV_32F);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
@@ -366,13 +375,7 @@ TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
     light.ambient = 0.3;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
-            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
-            const Eigen::Vector3d n = Eigen::Vector3d(-hx, -hy, -1).normalized();
-            image.at<float>(y, x) = float(0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
-        }
+    image = v.shade(truth, light);
     cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
     mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
     const cv::Rect inner(30, 30, W - 60, H - 60);
