@@ -4,7 +4,15 @@
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
+//               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
+// --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
+// observability on that frame's valid depth (its normal motion per unit weight, and the part
+// of it no rigid motion or other shape explains); the MAE split into unobservable and
+// observable shapes; the depth effect of the weight error; the worst frames and their shapes.
+// --trace: per-frame truth -> tracked of the named shapes. --try "FLAGS": one more exact-rig
+// row (and exact rig + dlib with --rgb-landmarks) with these tracker flags on top, on the same
+// frames, with its CPU-time ratio. FRAME_DEBUG=i (environment) writes /tmp/track_debug_i.png.
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
 // --real: an independent co-activated performance (real_performance.hpp) of a random
@@ -16,6 +24,8 @@
 // tracked as built and cut to its captured shapes. --person-variation X: the person's
 // deltas differ from the template's (real_performance.hpp expressionVariation).
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +33,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -258,16 +270,114 @@ struct RealScore {
     double mouthOpenMm = 0, restMm = 0;
     int frames = 0, flagged = 0, mouthOpenFrames = 0;
     Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
+    std::vector<double> frameMm;           // per frame: mean vertex error, mm
+    std::vector<Eigen::VectorXd> estimate; // per frame: tracked weights mapped to the person's shapes
+    double cpuMs = 0;                      // tracker thread CPU time per frame
 };
 
 bool gConditioning = false, gLandmarkBiasSet = false;
-bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
+bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false, gShapeReport = false;
 std::string gWriteTum, gRealRig, gSaveRig;
+std::vector<std::string> gTry;
+std::vector<std::string> gTrace;
+int gTraceFrom = 0, gTraceTo = 1 << 30;  // --trace-frames A:B  // --trace A,B,...: per-frame truth -> tracked of these shapes (exact-rig rows)  // --try "FLAGS": extra exact-rig rows with these tracker flags on top
 int gRealModes = 5;
 int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
 double gIdentityScale = 3.0;
 double gExpressionVariation = 0.0;
 RigBuildOptions gBuild;  // --rig-* flags: the pipeline's build options (A/B runs)  // --person-variation X: the person's deltas differ from the template's
+
+// Tracker options from the command line (also the rows of --try "FLAGS"): true when
+// argv[i] was one (i then points at its last argument).
+bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
+    const std::string f = argv[i];
+    if (f == "--no-filter") return t.poseFilter.enabled = false, true;
+    if (f == "--one-euro") return t.poseFilter.kind = PoseFilterOptions::Kind::OneEuro, true;
+    if (i + 1 >= argc) return false;
+    const char* v = argv[i + 1];
+    const double x = std::atof(v);
+    const int k = std::atoi(v);
+    if (f == "--k") t.smoothing.frames = k;
+    else if (f == "--refine") t.poseRefinements = k;
+    else if (f == "--oe-min") t.poseFilter.translationMinCutoff = t.poseFilter.rotationMinCutoff = x;
+    else if (f == "--oe-beta-r") t.poseFilter.rotationBeta = x;
+    else if (f == "--oe-beta-t") t.poseFilter.translationBeta = x;
+    else if (f == "--level-gain") t.poseFilter.levelGain = x;
+    else if (f == "--trend-gain") t.poseFilter.trendGain = x;
+    else if (f == "--decay") t.smoothing.decay = x;
+    else if (f == "--gate") t.smoothing.maxDeviation = x;
+    else if (f == "--reg") t.regularization = x;
+    else if (f == "--fit-iterations") t.fitIterations = k;
+    else if (f == "--joint") t.jointIterations = k;
+    else if (f == "--sparsity") t.sparsity = x;
+    else if (f == "--reweight") t.sparsityReweight = x;
+    else if (f == "--landmark-weight") t.landmarkWeight = x;
+    else if (f == "--smoothness") t.smoothness = x;
+    else if (f == "--landmark-bias") t.landmarkBiasFrames = k, gLandmarkBiasSet = true;
+    else if (f == "--landmark-huber") t.landmarkHuberPx = x;
+    else if (f == "--sparsity-cap") t.sparsityCap = x;
+    else if (f == "--samples") t.samples = k;
+    else if (f == "--outlier") t.outlierSigmas = x;
+    else if (f == "--max-corr") t.maxCorrespondenceDistance = x;
+    else if (f == "--upper") t.upperBound = x;
+    else return false;
+    ++i;
+    return true;
+}
+
+// --try "FLAGS": the tracker options `base` changed by FLAGS (whitespace-separated).
+TrackerOptions withFlags(const TrackerOptions& base, const std::string& flags) {
+    TrackerOptions t = base;
+    std::vector<std::string> words;
+    std::istringstream is(flags);
+    for (std::string w; is >> w;) words.push_back(w);
+    std::vector<char*> av;
+    for (auto& w : words) av.push_back(w.data());
+    for (int i = 0; i < static_cast<int>(av.size()); ++i)
+        if (!trackerFlag(static_cast<int>(av.size()), av.data(), i, t))
+            std::fprintf(stderr, "track_bench: --try: unknown tracker flag %s\n", av[i]), std::exit(2);
+    return t;
+}
+
+// FRAME_DEBUG=i (environment): /tmp/track_debug_<i>.png, the frame's depth (grey, holes black) with the
+// tracked mesh's camera-facing vertices: green = depth within 1 cm, blue = depth farther, red = hole;
+// yellow = the true lip landmarks, magenta = the tracked ones.
+void debugFrame(const bench::RealPerformance& perf, const Frame& fr, const Eigen::MatrixX3d& E, const Pose& pose, double s, int i) {
+    const Intrinsics& K = fr.intrinsics;
+    cv::Mat img(K.height, K.width, CV_8UC3, cv::Scalar(0, 0, 0));
+    for (int y = 0; y < K.height; ++y)
+        for (int x = 0; x < K.width; ++x) {
+            const float d = fr.depth.at<float>(y, x);
+            if (d > 0) img.at<cv::Vec3b>(y, x) = cv::Vec3b::all(static_cast<uchar>(std::clamp(255 - (d - 0.6) * 1500, 40.0, 255.0)));
+        }
+    Eigen::MatrixX3d P(E.rows(), 3);
+    for (int v = 0; v < E.rows(); ++v) P.row(v) = (pose * (s * E.row(v).transpose())).transpose();
+    const Eigen::MatrixX3d N = computeVertexNormals(P, perf.person().neutral.triangles);
+    for (int v = 0; v < P.rows(); ++v) {
+        const Eigen::Vector3d p = P.row(v).transpose();
+        Eigen::Vector3d nv = N.row(v).transpose();
+        if (nv.dot(p) > 0) nv = -nv;
+        if (nv.dot(-p.normalized()) < 0.3) continue;
+        const Eigen::Vector2d uv = K.project(p);
+        const int u = static_cast<int>(std::lround(uv.x())), w = static_cast<int>(std::lround(uv.y()));
+        if (u < 0 || w < 0 || u >= K.width || w >= K.height) continue;
+        const float d = fr.depth.at<float>(w, u);
+        const cv::Vec3b c = !(d > 0) ? cv::Vec3b(0, 0, 255) : std::abs(d - p.z()) < 0.01 ? cv::Vec3b(0, 200, 0) : cv::Vec3b(255, 80, 0);
+        img.at<cv::Vec3b>(w, u) = c;
+    }
+    const Eigen::MatrixX3d T = perf.cameraVertices(i);
+    for (int l = 48; l < 68; ++l) {
+        const int v = perf.person().landmarkVertices[l];
+        const Eigen::Vector2d a = K.project(T.row(v).transpose()), b = K.project(P.row(v).transpose());
+        cv::drawMarker(img, cv::Point(std::lround(a.x()), std::lround(a.y())), cv::Scalar(0, 255, 255), cv::MARKER_CROSS, 5);
+        cv::drawMarker(img, cv::Point(std::lround(b.x()), std::lround(b.y())), cv::Scalar(255, 0, 255), cv::MARKER_TILTED_CROSS, 5);
+    }
+    const std::string path = "/tmp/track_debug_" + std::to_string(i) + ".png";
+    cv::Mat big;
+    cv::resize(img(cv::Rect(200, 120, 240, 260)), big, cv::Size(), 3, 3, cv::INTER_NEAREST);
+    cv::imwrite(path, big);
+    std::printf("  wrote %s\n", path.c_str());
+}
 
 RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
                     const std::vector<Frame>& frames) {
@@ -289,7 +399,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             Ee = person.neutral.vertices;
             pose = perf.pose(i);
         } else {
+            const double c0 = threadCpuMs();
             r = tracker.track(frames[i]);
+            sc.cpuMs += threadCpuMs() - c0;
             sc.flagged += r.tracked ? 0 : 1;
             sc.msPerFrame += r.timings.total;
             for (int k = 0; k < rig.numShapes(); ++k)
@@ -297,10 +409,12 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             Ee = r.vertices;
             pose = r.pose;
         }
+        if (!still && std::getenv("FRAME_DEBUG") && std::atoi(std::getenv("FRAME_DEBUG")) == i) debugFrame(perf, frames[i], Ee, pose, s, i);
         const Eigen::VectorXd e = (w - perf.weights(i)).cwiseAbs();
         sc.weightMae += e.mean();
         sc.shapeMae += e;
         sc.shapeBias += w - perf.weights(i);
+        sc.estimate.push_back(w);
         const Eigen::MatrixX3d Pt = perf.cameraVertices(i);
         double sum = 0;
         Eigen::Vector3d ce = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
@@ -312,6 +426,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         const double mm = 1000 * sum / Pt.rows();
         sc.vertexMm += mm;
         sc.worstMm = std::max(sc.worstMm, mm);
+        sc.frameMm.push_back(mm);
         sc.centreMm += 1000 * (ce - ct).norm() / Pt.rows();
         sc.rotationDeg += Eigen::AngleAxisd(pose.linear() * perf.pose(i).linear().transpose()).angle() * 180 / M_PI;
         if (jaw >= 0 && perf.weights(i)[jaw] > 0.4) sc.mouthOpenMm += mm, ++sc.mouthOpenFrames;
@@ -319,7 +434,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         ++sc.frames;
     }
     const double k = 1.0 / std::max(1, sc.frames);
-    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k;
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k;
     sc.shapeMae *= k;
     sc.shapeBias *= k;
     sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
@@ -329,9 +444,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
 
 void printReal(const char* label, const RealScore& s) {
     std::printf("real %-34s weight MAE %.3f, vertex %.2f mm (worst frame %.2f; mouth open %.2f over %d frames, rest "
-                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame\n",
+                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame (thread CPU %.2f)\n",
                 label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
-                s.centreMm, s.flagged, s.msPerFrame);
+                s.centreMm, s.flagged, s.msPerFrame, s.cpuMs);
 }
 
 void printShapes(const Rig& person, const RealScore& s) {
@@ -349,6 +464,156 @@ void printShapes(const Rig& person, const RealScore& s) {
     for (int j = 0; j < 10 && j < person.numShapes(); ++j)
         std::printf(" %s %.3f (%+.3f)", person.names[order[j]].c_str(), s.shapeMae[order[j]], s.shapeBias[order[j]]);
     std::printf("\n");
+}
+
+// --shape-report: how well the frame's depth sees each of the person's shapes. Per
+// frame, the visible vertices (their pixel has depth within 5 mm of the true surface:
+// eye and mouth holes, grazing-angle holes and projector shadows excluded; every 3rd
+// vertex) give point-to-plane rows (camera-frame normal . displacement, mm) for the 6
+// rigid motions and the shapes; their Gram matrix M_f is kept per frame.
+struct Observability {
+    std::vector<Eigen::MatrixXd> gram;  // per frame, (6 + n)^2, mm^2 per vertex (divided by the visible count)
+    std::vector<int> visible;           // per frame, visible vertices used
+    Eigen::VectorXd rmsMm, independentMm;  // per shape, mean over frames: rms normal motion per unit weight, and
+                                           // the part of it no rigid motion or other shapes explain (Schur complement)
+};
+
+Observability shapeObservability(const bench::RealPerformance& perf, const std::vector<Frame>& frames) {
+    const Rig& person = perf.person();
+    const int n = person.numShapes(), D = 6 + n;
+    const double s = perf.metresPerUnit();
+    const Intrinsics& K = frames[0].intrinsics;
+    Observability ob;
+    ob.rmsMm = ob.independentMm = Eigen::VectorXd::Zero(n);
+    for (int f = 0; f < perf.size(); ++f) {
+        const Eigen::MatrixX3d P = perf.cameraVertices(f);
+        const Eigen::MatrixX3d N = computeVertexNormals(P, person.neutral.triangles);
+        const Eigen::Matrix3d R = perf.pose(f).linear();
+        const Eigen::Vector3d c = P.colwise().mean().transpose();
+        Eigen::MatrixXd M = Eigen::MatrixXd::Zero(D, D);
+        Eigen::VectorXd row(D);
+        int cnt = 0;
+        for (int v = 0; v < P.rows(); v += 3) {
+            const Eigen::Vector3d p = P.row(v).transpose();
+            Eigen::Vector3d nv = N.row(v).transpose();
+            if (nv.dot(p) > 0) nv = -nv;  // toward the camera
+            if (nv.dot(-p.normalized()) < 0.2) continue;
+            const Eigen::Vector2d uv = K.project(p);
+            const int u = static_cast<int>(std::lround(uv.x())), w = static_cast<int>(std::lround(uv.y()));
+            if (u < 0 || w < 0 || u >= K.width || w >= K.height) continue;
+            const float d = frames[f].depth.at<float>(w, u);
+            if (!(d > 0) || std::abs(d - p.z()) > 0.005) continue;
+            row.head<3>() = 1000 * (p - c).cross(nv);  // mm per radian about the face centre
+            row.segment<3>(3) = 1000 * nv;              // mm per metre
+            for (int i = 0; i < n; ++i) row[6 + i] = 1000 * s * nv.dot(R * person.deltas[i].row(v).transpose());
+            M.selfadjointView<Eigen::Lower>().rankUpdate(row);
+            ++cnt;
+        }
+        M = M.selfadjointView<Eigen::Lower>();
+        M /= std::max(1, cnt);
+        ob.gram.push_back(M);
+        ob.visible.push_back(cnt);
+        // Independent part of shape i: 1 / (M^-1)_ii (a tiny ridge keeps zero shapes finite).
+        Eigen::MatrixXd Mr = M;
+        Mr.diagonal().array() += 1e-9 + 1e-9 * M.diagonal().maxCoeff();
+        const Eigen::MatrixXd Mi = Mr.ldlt().solve(Eigen::MatrixXd::Identity(D, D));
+        for (int i = 0; i < n; ++i) {
+            ob.rmsMm[i] += std::sqrt(std::max(0.0, M(6 + i, 6 + i)));
+            ob.independentMm[i] += std::sqrt(std::max(0.0, 1.0 / Mi(6 + i, 6 + i) - 1e-9));
+        }
+    }
+    ob.rmsMm /= perf.size();
+    ob.independentMm /= perf.size();
+    return ob;
+}
+
+// The depth effect of a weight error e at frame f: the rms (mm, over the visible
+// vertices) of the point-to-plane motion of e after the best rigid correction.
+double depthEffectMm(const Observability& ob, int f, const Eigen::VectorXd& e) {
+    const Eigen::MatrixXd& M = ob.gram[f];
+    const int n = static_cast<int>(e.size());
+    Eigen::Matrix<double, 6, 6> Mpp = M.topLeftCorner<6, 6>();
+    Mpp.diagonal().array() += 1e-12;
+    const Eigen::Matrix<double, 6, 1> g = M.topRightCorner(6, n) * e;
+    const double q = e.dot(M.bottomRightCorner(n, n) * e) - g.dot(Mpp.ldlt().solve(g));
+    return std::sqrt(std::max(0.0, q));
+}
+
+constexpr double kUnobservableMm = 0.05;  // independent normal motion per unit weight below this: depth cannot see it
+
+void printShapeReport(const bench::RealPerformance& perf, const Observability& ob, const RealScore& sc, bool full = true) {
+    const Rig& person = perf.person();
+    const int n = person.numShapes(), F = perf.size();
+    Eigen::VectorXd meanTrue = Eigen::VectorXd::Zero(n), maxTrue = meanTrue;
+    for (int f = 0; f < F; ++f) meanTrue += perf.weights(f) / F, maxTrue = maxTrue.cwiseMax(perf.weights(f));
+    std::vector<int> order(n);
+    for (int k = 0; k < n; ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return sc.shapeMae[a] > sc.shapeMae[b]; });
+    double visible = 0;
+    for (int c : ob.visible) visible += c;
+    if (full)
+        std::printf("  shape report: weight MAE = mean over all %d frames and all %d shapes of the person's rig (%d driven "
+                "above 0.01; undriven shapes count with truth 0); observability from the true mesh on each frame's "
+                "valid depth (%.0f visible vertices of every 3rd on average)\n",
+                F, n, perf.drivenShapes(), visible / F);
+    if (full)
+        std::printf("    %-18s %6s %5s %6s %7s %8s %8s %s\n", "shape", "truth", "max", "MAE", "bias", "rms", "indep",
+                    "(mm per unit weight: normal motion, the part no rigid motion or other shape explains)");
+    double unobsMae = 0, obsMae = 0;
+    int unobsN = 0;
+    for (int k : order) {
+        const bool unobs = ob.independentMm[k] < kUnobservableMm;
+        (unobs ? unobsMae : obsMae) += sc.shapeMae[k];
+        unobsN += unobs;
+        if (full)
+            std::printf("    %-18s %6.3f %5.2f %6.3f %+7.3f %8.3f %8.3f%s\n", person.names[k].c_str(), meanTrue[k], maxTrue[k],
+                    sc.shapeMae[k], sc.shapeBias[k], ob.rmsMm[k], ob.independentMm[k], unobs ? "  unobservable" : "");
+    }
+    std::printf("    weight MAE %.4f = %.4f from %d unobservable shapes (independent motion < %.2f mm per unit) + %.4f from "
+                "the other %d; MAE over the observable shapes alone %.4f\n",
+                sc.weightMae, unobsMae / n, unobsN, kUnobservableMm, obsMae / n, n - unobsN,
+                obsMae / std::max(1, n - unobsN));
+    if (!gTrace.empty()) {
+        std::printf("    trace: frame, vertex error mm, depth effect mm, then truth -> tracked of");
+        for (const auto& nm : gTrace) std::printf(" %s", nm.c_str());
+        std::printf("\n");
+        for (int f = std::max(0, gTraceFrom); f < std::min(F, gTraceTo + 1); ++f) {
+            std::printf("      %3d %5.2f %5.2f", f, sc.frameMm[f], depthEffectMm(ob, f, sc.estimate[f] - perf.weights(f)));
+            for (const auto& nm : gTrace) {
+                const int k = person.find(nm);
+                if (k >= 0) std::printf("  %.2f->%.2f", perf.weights(f)[k], sc.estimate[f][k]);
+            }
+            std::printf("\n");
+        }
+    }
+    if (!full) return;
+    // Per frame: the depth effect of the weight error (true pose), and the worst frames.
+    std::vector<double> wmae(F), eff(F);
+    double effSum = 0;
+    for (int f = 0; f < F; ++f) {
+        const Eigen::VectorXd e = sc.estimate[f] - perf.weights(f);
+        wmae[f] = e.cwiseAbs().mean();
+        eff[f] = depthEffectMm(ob, f, e);
+        effSum += eff[f];
+    }
+    std::printf("    depth effect of the weight error (rms point-to-plane motion on the visible vertices after the best "
+                "rigid correction): mean %.3f mm per frame\n",
+                effSum / F);
+    std::vector<int> fo(F);
+    for (int f = 0; f < F; ++f) fo[f] = f;
+    std::sort(fo.begin(), fo.end(), [&](int a, int b) { return sc.frameMm[a] > sc.frameMm[b]; });
+    std::printf("    worst frames by vertex error (mm; weight MAE; depth effect mm; largest errors: shape truth -> tracked):\n");
+    for (int j = 0; j < std::min(8, F); ++j) {
+        const int f = fo[j];
+        const Eigen::VectorXd e = sc.estimate[f] - perf.weights(f);
+        std::vector<int> so(n);
+        for (int k = 0; k < n; ++k) so[k] = k;
+        std::partial_sort(so.begin(), so.begin() + 4, so.end(), [&](int a, int b) { return std::abs(e[a]) > std::abs(e[b]); });
+        std::printf("      frame %3d: %.2f mm; %.3f; %.3f;", f, sc.frameMm[f], wmae[f], eff[f]);
+        for (int q = 0; q < 4; ++q)
+            std::printf(" %s %.2f -> %.2f", person.names[so[q]].c_str(), perf.weights(f)[so[q]], sc.estimate[f][so[q]]);
+        std::printf("\n");
+    }
 }
 
 // The built rig's own geometry against the person's (same topology, rig frame, mm):
@@ -433,6 +698,17 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     const RealScore ex = trackReal(perf, perf.person(), o, false, fs);
     printReal("exact rig (57)", ex);
     printShapes(perf.person(), ex);
+    Observability obs;
+    if (gShapeReport) {
+        obs = shapeObservability(perf, fs);
+        printShapeReport(perf, obs, ex);
+    }
+    for (const auto& t : gTry) {  // A/B rows on the same frames; CPU ratio against the row above
+        const RealScore r = trackReal(perf, perf.person(), withFlags(o, t), false, fs);
+        printReal(("exact rig, " + t).c_str(), r);
+        std::printf("     CPU time vs exact rig (57): x%.2f\n", r.cpuMs / std::max(1e-9, ex.cpuMs));
+        if (gShapeReport) printShapeReport(perf, obs, r, false);
+    }
     if (!gRealOnlyExact) {
         TrackerOptions o0 = o;
         o0.sparsity = 0;
@@ -477,6 +753,13 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
         printReal("exact rig + dlib landmarks", exl);
         printShapes(perf.person(), exl);
+        if (gShapeReport) printShapeReport(perf, obs, exl);
+        for (const auto& t : gTry) {
+            const RealScore r = trackReal(perf, perf.person(), withFlags(ol, t), false, fl);
+            printReal(("exact rig + dlib, " + t).c_str(), r);
+            std::printf("     CPU time vs exact rig + dlib landmarks: x%.2f\n", r.cpuMs / std::max(1e-9, exl.cpuMs));
+            if (gShapeReport) printShapeReport(perf, obs, r, false);
+        }
         std::printf("  with landmarks: %.2f ms/frame = tracker %.2f + dlib %.2f (57 shapes)\n", exl.msPerFrame + lmMs,
                     exl.msPerFrame, lmMs);
         {  // the baseline: dlib's face search on every frame (RgbLandmarkOptions::trackBox off)
@@ -586,35 +869,9 @@ int main(int argc, char** argv) {
     gBuild.expression.refine = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--no-noise")) gNoise = false;
-        if (!std::strcmp(argv[i], "--k") && i + 1 < argc) topt.smoothing.frames = std::atoi(argv[++i]);
-        if (!std::strcmp(argv[i], "--no-filter")) topt.poseFilter.enabled = false;
-        if (!std::strcmp(argv[i], "--refine") && i + 1 < argc) topt.poseRefinements = std::atoi(argv[++i]);
-        if (!std::strcmp(argv[i], "--oe-min") && i + 1 < argc)
-            topt.poseFilter.translationMinCutoff = topt.poseFilter.rotationMinCutoff = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--oe-beta-r") && i + 1 < argc) topt.poseFilter.rotationBeta = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--oe-beta-t") && i + 1 < argc) topt.poseFilter.translationBeta = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--one-euro")) topt.poseFilter.kind = PoseFilterOptions::Kind::OneEuro;
-        if (!std::strcmp(argv[i], "--level-gain") && i + 1 < argc) topt.poseFilter.levelGain = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--trend-gain") && i + 1 < argc) topt.poseFilter.trendGain = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--decay") && i + 1 < argc) topt.smoothing.decay = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--gate") && i + 1 < argc) topt.smoothing.maxDeviation = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--reg") && i + 1 < argc) topt.regularization = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--fit-iterations") && i + 1 < argc) topt.fitIterations = std::atoi(argv[++i]);
-        if (!std::strcmp(argv[i], "--joint") && i + 1 < argc) topt.jointIterations = std::atoi(argv[++i]);
-        if (!std::strcmp(argv[i], "--sparsity") && i + 1 < argc) topt.sparsity = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--reweight") && i + 1 < argc) topt.sparsityReweight = std::atof(argv[++i]);
+        if (trackerFlag(argc, argv, i, topt)) continue;
         if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) gSeed = static_cast<unsigned>(std::atoi(argv[++i]));
         if (!std::strcmp(argv[i], "--landmarks") && i + 1 < argc) gLandmarkNoise = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--landmark-weight") && i + 1 < argc) topt.landmarkWeight = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--smoothness") && i + 1 < argc) topt.smoothness = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--landmark-bias") && i + 1 < argc)
-            topt.landmarkBiasFrames = std::atoi(argv[++i]), gLandmarkBiasSet = true;
-        if (!std::strcmp(argv[i], "--landmark-huber") && i + 1 < argc) topt.landmarkHuberPx = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--sparsity-cap") && i + 1 < argc) topt.sparsityCap = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) topt.samples = std::atoi(argv[++i]);
-        if (!std::strcmp(argv[i], "--outlier") && i + 1 < argc) topt.outlierSigmas = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--max-corr") && i + 1 < argc) topt.maxCorrespondenceDistance = std::atof(argv[++i]);
-        if (!std::strcmp(argv[i], "--upper") && i + 1 < argc) topt.upperBound = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--fast-turn") && i + 1 < argc) gFastTurn = std::atof(argv[++i]);
         if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--accuracy-only")) doSpeed = false;
@@ -625,6 +882,14 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
         else if (!std::strcmp(argv[i], "--real")) gReal = true;
         else if (!std::strcmp(argv[i], "--rgb-landmarks")) gRgbLandmarks = true;
+        else if (!std::strcmp(argv[i], "--shape-report")) gShapeReport = true;
+        else if (!std::strcmp(argv[i], "--try") && i + 1 < argc) gTry.push_back(argv[++i]);
+        else if (!std::strcmp(argv[i], "--trace-frames") && i + 1 < argc)
+            std::sscanf(argv[++i], "%d:%d", &gTraceFrom, &gTraceTo);
+        else if (!std::strcmp(argv[i], "--trace") && i + 1 < argc) {
+            std::stringstream ss(argv[++i]);
+            for (std::string nm; std::getline(ss, nm, ',');) gTrace.push_back(nm);
+        }
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];
