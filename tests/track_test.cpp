@@ -221,3 +221,51 @@ TEST(Tracker, SparsityCapFreesShapesThatMoveFewSamples) {
     // the rest. On ICT lids and lips the gain is larger (track_bench --real).
     EXPECT_LT(ec, 0.95 * ep);
 }
+
+TEST(Tracker, FitSamplesFaceTheCamera) {
+    // A "whole head": the small face plus a plate of as many vertices behind it (normals -z), as
+    // on ICT-FaceKit where 46 % of the vertices face away from a frontal camera. With
+    // sampleMinNormalZ -0.5 (default) the fit samples come from the face only, so the
+    // same sample count finds about twice the depth correspondences.
+    const Rig face = smallFace();
+    Rig head = face;
+    const int V = face.numVertices(), F = face.neutral.numTriangles();
+    const double zBack = face.neutral.vertices.col(2).minCoeff();
+    head.neutral.vertices.conservativeResize(2 * V, 3);
+    head.neutral.triangles.conservativeResize(2 * F, 3);
+    for (int v = 0; v < V; ++v) {
+        // A flat back plate just behind the face (hidden from the camera), half its size.
+        head.neutral.vertices.row(V + v) = 0.5 * face.neutral.vertices.row(v);
+        head.neutral.vertices(V + v, 2) = zBack - 1e-3 * face.neutral.vertices(v, 2);
+    }
+    for (int f = 0; f < F; ++f)
+        head.neutral.triangles.row(F + f) << V + face.neutral.triangles(f, 0), V + face.neutral.triangles(f, 2),
+            V + face.neutral.triangles(f, 1);
+    head.neutral.uvs.resize(0, 2);
+    head.neutral.uvTriangles.resize(0, 3);
+    head.neutral.normals = computeVertexNormals(head.neutral.vertices, head.neutral.triangles);
+    for (auto& d : head.deltas) {
+        d.conservativeResize(2 * V, 3);
+        d.bottomRows(V).setZero();
+    }
+    test::PerformanceOptions po;
+    po.frames = 4;
+    po.noise = false;
+    po.fastTurnDeg = 0;
+    test::Performance perf(head, po);
+    auto correspondences = [&](double minZ) {
+        TrackerOptions to;
+        to.samples = 600;
+        to.sampleMinNormalZ = minZ;
+        to.minInlierFraction = 0.1;  // half of the all-vertex samples face away: let both track
+        Tracker tracker(head, to);
+        TrackResult r;
+        for (int i = 0; i < perf.size(); ++i) r = tracker.track(perf.frame(i));
+        EXPECT_TRUE(r.tracked);
+        return r.fitCorrespondences;
+    };
+    const int front = correspondences(-0.5), all = correspondences(-2.0);
+    std::printf("fit correspondences of 600 samples: camera-facing %d, all vertices %d\n", front, all);
+    EXPECT_GT(front, 1.6 * all);
+    EXPECT_LE(front, 600);
+}

@@ -273,6 +273,7 @@ struct RealScore {
     std::vector<double> frameMm;           // per frame: mean vertex error, mm
     std::vector<Eigen::VectorXd> estimate; // per frame: tracked weights mapped to the person's shapes
     double cpuMs = 0;                      // tracker thread CPU time per frame
+    double rounds = 0;                     // weight-fit rounds per frame
 };
 
 bool gConditioning = false, gLandmarkBiasSet = false;
@@ -317,6 +318,7 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--landmark-huber") t.landmarkHuberPx = x;
     else if (f == "--sparsity-cap") t.sparsityCap = x;
     else if (f == "--samples") t.samples = k;
+    else if (f == "--sample-normal-z") t.sampleMinNormalZ = x;
     else if (f == "--outlier") t.outlierSigmas = x;
     else if (f == "--max-corr") t.maxCorrespondenceDistance = x;
     else if (f == "--upper") t.upperBound = x;
@@ -402,6 +404,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             const double c0 = threadCpuMs();
             r = tracker.track(frames[i]);
             sc.cpuMs += threadCpuMs() - c0;
+            sc.rounds += r.fitRounds;
             sc.flagged += r.tracked ? 0 : 1;
             sc.msPerFrame += r.timings.total;
             for (int k = 0; k < rig.numShapes(); ++k)
@@ -434,7 +437,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         ++sc.frames;
     }
     const double k = 1.0 / std::max(1, sc.frames);
-    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k;
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k, sc.rounds *= k;
     sc.shapeMae *= k;
     sc.shapeBias *= k;
     sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
@@ -706,7 +709,8 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     for (const auto& t : gTry) {  // A/B rows on the same frames; CPU ratio against the row above
         const RealScore r = trackReal(perf, perf.person(), withFlags(o, t), false, fs);
         printReal(("exact rig, " + t).c_str(), r);
-        std::printf("     CPU time vs exact rig (57): x%.2f\n", r.cpuMs / std::max(1e-9, ex.cpuMs));
+        std::printf("     CPU time vs exact rig (57): x%.2f; %.2f fit rounds per frame (%.2f)\n", r.cpuMs / std::max(1e-9, ex.cpuMs),
+                    r.rounds, ex.rounds);
         if (gShapeReport) printShapeReport(perf, obs, r, false);
     }
     if (!gRealOnlyExact) {

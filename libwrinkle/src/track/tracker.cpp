@@ -117,6 +117,12 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
         rig.neutral.hasNormals() ? rig.neutral.normals : computeVertexNormals(rig.neutral.vertices, rig.neutral.triangles);
     std::vector<int> all(rig.numVertices());
     std::iota(all.begin(), all.end(), 0);
+    if (o.sampleMinNormalZ >= -1) {
+        std::vector<int> front;
+        for (int v : all)
+            if (normals(v, 2) >= o.sampleMinNormalZ) front.push_back(v);
+        if (static_cast<int>(front.size()) >= o.samples) all = std::move(front);
+    }
     m.fit.build(rig, normals, subsample(all, o.samples, 1), m.s);
     for (size_t j = 0; j < m.fit.index.size(); ++j) m.centre += m.fit.neutral.segment<3>(3 * j).cast<double>();
     m.centre /= static_cast<double>(std::max<size_t>(1, m.fit.index.size()));

@@ -126,6 +126,7 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         }
         const NnlsResult sol = solveNnlsGram(Gr, hr, no, alpha);
         r.nnlsSolves += sol.iterations;
+        ++r.fitRounds;
         if (sol.x.allFinite()) alpha = sol.x;
         if (P) {
             const Eigen::Matrix<double, 6, 1> xi =

@@ -52,6 +52,14 @@ struct TrackerOptions {
     }();                               ///< ICP used for (re-)initialization
     PoseFilterOptions poseFilter;      ///< one-euro filter of the output pose
     int samples = 1500;                ///< rig vertices sampled for the weight fit
+    /// Fit samples are drawn from the vertices whose rig-frame normal has z >= this
+    /// (the rig faces +z, see initialRotation); < -1 = from all vertices (all of them
+    /// too when fewer than `samples` qualify). A whole-head rig (ICT-FaceKit: 46 % of
+    /// its vertices face away from a frontal camera) otherwise spends half its samples
+    /// on the back of the head. -0.5 keeps the sides of the head (turns) and every
+    /// vertex of a face-area rig (the built-in face); 0 measured no better on
+    /// track_bench --real and cost the built-in face's pose (0.31 -> 0.34 mm).
+    double sampleMinNormalZ = -0.5;
     int rigidSamples = 700;            ///< vertices used by ICP (of the rigid set when rigidIcpOnly, else of the fit samples)
     /// true: ICP uses only the rig's rigid vertices (all samples when it has < 50).
     /// false (default): ICP uses the fit samples in the current expression (last
@@ -64,8 +72,14 @@ struct TrackerOptions {
     /// > 0: after the ICP, this many rounds of correspondences + one joint
     /// Gauss-Newton step of pose and weights (pose eliminated by its Schur
     /// complement, NNLS on the weights); replaces poseRefinements / fitIterations.
-    /// 0: alternate ICP (weights fixed) and NNLS (pose fixed) instead.
-    int jointIterations = 3;
+    /// 0: alternate ICP (weights fixed) and NNLS (pose fixed) instead. 4 (was 3):
+    /// projective correspondences follow lips and lids that slide along the skin only
+    /// a little per round; on the co-activated performances of track_bench --real
+    /// (exact rig, --sparsity 0, seeds 3 / 7 / 11) 3 -> 4 rounds with
+    /// sampleMinNormalZ -0.5 took the mean vertex error 0.86 / 1.00 / 0.91 ->
+    /// 0.80 / 0.79 / 0.84 mm for 1.11-1.15x the thread CPU time; 6 rounds reach
+    /// 0.73-0.77 mm at 1.4x. The face-lab rows (track_bench --accuracy-only) hold.
+    int jointIterations = 4;
     double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
     double smoothness = 0.1;           ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
     double regularization = 0.02;      ///< lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0)
@@ -140,6 +154,7 @@ struct TrackResult {
     double fitRmse = 0.0;         ///< m, point-to-plane residual of the weight fit (inliers)
     int fitCorrespondences = 0;
     int nnlsSolves = 0;
+    int fitRounds = 0;            ///< correspondence + solve rounds of the weight fit this frame
     Eigen::MatrixX3d vertices;    ///< E = N + sum alpha_i B_i (rig units, rig frame) when options.reconstruct
     std::string report() const;   ///< one line
 };
