@@ -318,6 +318,11 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--landmark-huber") t.landmarkHuberPx = x;
     else if (f == "--sparsity-cap") t.sparsityCap = x;
     else if (f == "--samples") t.samples = k;
+    else if (f == "--icp-iters") {  // per level, finest first: "A,B,C"
+        t.icp.iterations.clear();
+        std::stringstream ss(v);
+        for (std::string w; std::getline(ss, w, ',');) t.icp.iterations.push_back(std::atoi(w.c_str()));
+    } else if (f == "--icp-levels") t.icp.levels = k;
     else if (f == "--sample-normal-z") t.sampleMinNormalZ = x;
     else if (f == "--outlier") t.outlierSigmas = x;
     else if (f == "--max-corr") t.maxCorrespondenceDistance = x;
