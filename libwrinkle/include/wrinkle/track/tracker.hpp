@@ -55,8 +55,8 @@ struct TrackerOptions {
     /// Fit samples are drawn from the vertices whose rig-frame normal has z >= this
     /// (the rig faces +z, see initialRotation); < -1 = from all vertices (all of them
     /// too when fewer than `samples` qualify). A whole-head rig (ICT-FaceKit: 46 % of
-    /// its vertices face away from a frontal camera) otherwise spends half its samples
-    /// on the back of the head. -0.5 keeps the sides of the head (turns) and every
+    /// its vertices are not seen by a frontal camera) otherwise spends nearly half its
+    /// samples on the back and sides of the head. -0.5 keeps the sides of the head (turns) and every
     /// vertex of a face-area rig (the built-in face); 0 measured no better on
     /// track_bench --real and cost the built-in face's pose (0.31 -> 0.34 mm).
     double sampleMinNormalZ = -0.5;
