@@ -359,6 +359,70 @@ TEST(HeightFromShading, GivesScaleOneOnTheTrueHeightUnderANearFrontalLight) {
     EXPECT_GT(ss.scale, s.scale) << ss.report() << " vs " << s.report();
 }
 
+TEST(HeightFromShading, DividesOutTheMeshShadingBeforeComparing) {
+    // the plane's normals bent like a bumpy face (+-0.5 rad every ~19 mm, inside the high-pass's
+    // reach), furrows on top: the photo's contrast holds the bumps' own shading, which the
+    // height does not explain unless the mesh's unwrinkled shading is divided out first
+    PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const double t = 0.5 * std::sin(x * pitch / 3.0);
+            v.normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(std::sin(t)), 0.0f, float(-std::cos(t)));
+        }
+    Light light;
+    light.direction = Eigen::Vector3d(-0.35, -0.45, -1.0).normalized();
+    light.ambient = 0.3;
+    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
+            const double hx = (h(x + 1, y) - h(x - 1, y)) / (2 * pitch), hy = (h(x, y + 1) - h(x, y - 1)) / (2 * pitch);
+            const cv::Vec3f nv = v.normals.at<cv::Vec3f>(y, x);
+            const Eigen::Vector3d n = (Eigen::Vector3d(nv[0], nv[1], nv[2]) - Eigen::Vector3d(hx, hy, 0)).normalized();
+            image.at<float>(y, x) = float(0.6 * (light.ambient + (1 - light.ambient) * std::max(0.0, n.dot(light.direction))));
+        }
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const ShadingScale on = heightScaleFromShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch);
+    ShadingScaleOptions plain;
+    plain.meshShading = false;
+    const ShadingScale off = heightScaleFromShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, plain);
+    ASSERT_TRUE(on.estimated) << on.report();
+    EXPECT_GT(on.correlation, off.correlation + 0.1) << on.report() << " vs " << off.report();
+    EXPECT_NEAR(on.scale, 1.0, 0.15) << on.report();
+}
+
+TEST(HeightFromShading, ShadeDetailCountsTheKeptFineBandInTheShading) {
+    // the synthesized height is the true one: its fine band (kept) already explains part of the
+    // shading; fitting the coarse band to the whole shading counts that part twice unless the
+    // fine band tilts the normal in the residual too (shadeDetail)
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    cv::Mat truth(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
+    light.ambient = 0.3;
+    const cv::Mat image = v.shade(truth, light);
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const cv::Rect inner(30, 30, W - 60, H - 60);
+    auto rmsError = [&](const cv::Mat& a) { return cv::norm(a(inner) - truth(inner)) / std::sqrt(double(inner.area())); };
+    ShadingFitOptions o;
+    o.detailMm = 0.5;
+    const cv::Mat twice = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    o.shadeDetail = true;
+    const cv::Mat once = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    EXPECT_LT(rmsError(once), 0.6 * rmsError(twice)) << rmsError(once) << " vs " << rmsError(twice);
+    EXPECT_LT(rmsError(once), 0.05) << rmsError(once) << " vs " << rmsError(twice);
+}
+
 TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     // the plane and furrows of the test above; the synthesized height has the wrong furrows
     const PlaneView v;

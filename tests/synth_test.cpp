@@ -301,6 +301,47 @@ TEST(Light, NormalsLeastSquaresRecoversTheLight) {
     EXPECT_THROW(estimateLightFromNormals(normals, cv::Mat(3, 3, CV_32F)), InvalidInputError);
 }
 
+TEST(Light, NormalsGiveTheLightInTheirOwnFrameAndNeverBehindTheSurface) {
+    // camera-frame normals facing the camera (-z), as render() gives them: the light comes out in
+    // that frame (toward the camera, z < 0), so stage_depth_scale sees n . l > 0 on the face
+    const Eigen::Vector3d toward = Eigen::Vector3d(-0.35, -0.45, -1.0).normalized();
+    cv::Mat normals(64, 64, CV_32FC3), lum(64, 64, CV_32F), rim(64, 64, CV_32F);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const double u = (x - 31.5) / 32, v = (y - 31.5) / 32, z2 = 1 - u * u - v * v;
+            const Eigen::Vector3d n = z2 > 0.05 ? Eigen::Vector3d(u, v, -std::sqrt(z2)) : Eigen::Vector3d(0, 0, 0);
+            normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(n.x()), float(n.y()), float(n.z()));
+            const double shade = 0.3 + 0.7 * std::max(0.0, n.dot(toward));
+            lum.at<float>(y, x) = float(0.8 * shade);
+            // a photo whose albedo brightens toward the silhouette (hair, background, a loose fit) under the
+            // same light with more ambient: brighter where the normals turn away from the camera
+            rim.at<float>(y, x) = float(0.4 * (1.0 + (1.0 - std::abs(n.z()))) * (0.5 + 0.5 * std::max(0.0, n.dot(toward))));
+        }
+    const LightEstimate e = estimateLightFromNormals(normals, lum);
+    EXPECT_GT(e.light.direction.dot(toward), std::cos(2 * CV_PI / 180)) << e.report();
+    EXPECT_LT(e.light.direction.z(), 0.0);
+    EXPECT_EQ(e.method, "normals");
+    // the linear fit of the rim-bright photo points behind the surface (c_z > 0); the estimate must not
+    const LightEstimate r = estimateLightFromNormals(normals, rim);
+    EXPECT_NE(r.method.find("clamped"), std::string::npos) << r.report();
+    EXPECT_LT(r.light.direction.z(), 0.0) << r.report();
+    long long lit = 0, all = 0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+            if (cv::norm(nv) < 0.5) continue;
+            ++all;
+            lit += Eigen::Vector3d(nv[0], nv[1], nv[2]).dot(r.light.direction) > 0;
+        }
+    EXPECT_GT(lit, all * 3 / 5) << r.report();
+    // ... and still on the light's side of the face: the image-plane azimuth of the true light
+    EXPECT_NEAR(std::atan2(r.light.direction.y(), r.light.direction.x()), std::atan2(toward.y(), toward.x()), 0.2)
+        << r.report();
+    EXPECT_GT(-r.light.direction.z(), std::cos(61 * CV_PI / 180)) << r.report();  // within the 60 deg cone
+    EXPECT_GE(r.light.ambient, 0.0);
+    EXPECT_LE(r.light.ambient, 0.95);
+}
+
 TEST(Light, GradientSearchFindsTheAzimuth) {
     skin::Light tex;
     const ExemplarSet set = skin::makeExemplarSet(64, 0.25, 11, tex, 3);

@@ -36,6 +36,41 @@ bool surfaceGradientMap(const cv::Mat& depthM, const Intrinsics& k, int x, int y
     return true;
 }
 
+/// The photo's shading ratio: `lum` over its low-pass (Gaussian, sigma `highPx`), after a
+/// Gaussian of sigma `lowPx` (< 0.3: none). With `meshShading`, `lum` is first divided by the
+/// unwrinkled Lambertian shading a + (1 - a) max(n . l, 0.05) of the mesh normals, so that the
+/// low-pass is the albedo alone and the face's own curvature does not enter the ratio (pixels off
+/// the mesh keep their luminance: replicated to the blur's reach).
+cv::Mat photoShadingRatio(const cv::Mat& lum, const cv::Mat& normals, const Light& light, double highPx, double lowPx,
+                          bool meshShading) {
+    cv::Mat albedo;  // (a fresh buffer: a header of `lum` would overwrite the caller's image)
+    if (meshShading) {
+        albedo = lum.clone();
+        const double a = std::clamp(light.ambient, 0.0, 0.95);
+        const Eigen::Vector3d l = light.direction.normalized();
+        for (int y = 0; y < lum.rows; ++y)
+            for (int x = 0; x < lum.cols; ++x) {
+                const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+                const Eigen::Vector3d n(nv[0], nv[1], nv[2]);
+                if (!(n.norm() > 0.5)) continue;
+                albedo.at<float>(y, x) = float(lum.at<float>(y, x) / (a + (1.0 - a) * std::max(0.05, n.normalized().dot(l))));
+            }
+    } else {
+        albedo = lum;
+    }
+    cv::Mat low, band, q;
+    cv::GaussianBlur(albedo, low, cv::Size(), highPx, highPx, cv::BORDER_REPLICATE);
+    if (lowPx >= 0.3) cv::GaussianBlur(albedo, band, cv::Size(), lowPx, lowPx, cv::BORDER_REPLICATE);
+    else band = albedo;
+    q = cv::Mat(lum.size(), CV_32F, cv::Scalar(0));
+    for (int y = 0; y < lum.rows; ++y)
+        for (int x = 0; x < lum.cols; ++x) {
+            const float lo = low.at<float>(y, x);
+            q.at<float>(y, x) = lo > 1e-3f ? band.at<float>(y, x) / lo : 0.0f;  // 0: no ratio (dark or off the image)
+        }
+    return q;
+}
+
 }  // namespace
 
 std::string ShadingScale::report() const {
@@ -63,11 +98,8 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
     const Eigen::Vector3d l = light.direction.normalized();
 
     // photo: relative contrast against its own low-pass
-    cv::Mat low, lumBand;  // (a fresh lumBand: blurring into a header of `lum` would overwrite the caller's image)
-    cv::GaussianBlur(lum, low, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
     const double fine = o.lowPassMm / mmPerPixel;
-    if (fine >= 0.3) cv::GaussianBlur(lum, lumBand, cv::Size(), fine, fine, cv::BORDER_REPLICATE);
-    else lumBand = lum;
+    const cv::Mat ratio = photoShadingRatio(lum, normals, light, sigma, fine, o.meshShading);
     // per pixel: the surface-gradient map M (grad_s h = M grad_px h), the unit normal, the height's pixel gradient
     struct Px {
         int x, y;
@@ -96,10 +128,10 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
     for (int y = 1; y + 1 < size.height; ++y)
         for (int x = 1; x + 1 < size.width; ++x) {
             if (!mask.at<uchar>(y, x) || !(depthM.at<float>(y, x) > 0)) continue;
-            const double lo = low.at<float>(y, x);
-            if (!(lo > 1e-3)) continue;
+            const float r = ratio.at<float>(y, x);
+            if (!(r > 0)) continue;
             at.emplace_back(x, y);
-            p.push_back((lumBand.at<float>(y, x) - lo) / lo);
+            p.push_back(r - 1.0);
         }
     // the band-passed relative shading change that the height times s predicts, at those pixels
     auto predict = [&](double s) {
@@ -201,12 +233,9 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
     const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
     const double a = std::clamp(light.ambient, 0.0, 0.95);
     const Eigen::Vector3d l = light.direction.normalized();
-    // the photo's band-passed relative contrast p
-    cv::Mat low, band;  // (a fresh band: blurring into a header of `lum` would overwrite the caller's image)
+    // the photo's band-passed shading ratio q
     const double hp = std::max(0.5, o.highPassMm / mmPerPixel), lp = o.lowPassMm / mmPerPixel;
-    cv::GaussianBlur(lum, low, cv::Size(), hp, hp, cv::BORDER_REPLICATE);
-    if (lp >= 0.3) cv::GaussianBlur(lum, band, cv::Size(), lp, lp, cv::BORDER_REPLICATE);
-    else band = lum;
+    const cv::Mat ratioImage = photoShadingRatio(lum, normals, light, hp, lp, o.meshShading);
     // the synthesized height's coarse band L(H) (the prior and the boundary values)
     cv::Mat coarse;
     const double dm = o.detailMm / mmPerPixel;
@@ -232,15 +261,15 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
             for (int x = 1; x + 1 < size.width; ++x) {
                 if (index.at<int>(y, x) < 0) continue;
                 if (!(depthM.at<float>(y, x) > 0)) continue;
-                const double lo = low.at<float>(y, x);
-                if (!(lo > 1e-3)) continue;
+                const double q = ratioImage.at<float>(y, x);
+                if (!(q > 0)) continue;
                 Eigen::Matrix<double, 3, 2> M;
                 if (!surfaceGradientMap(depthM, k, x, y, M)) continue;
                 const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
                 const Eigen::Vector3d nn = Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized();
                 if (!(nn.dot(l) > 0.05)) continue;
                 pxIndex.at<int>(y, x) = int(pxs.size());
-                pxs.push_back({M, nn, band.at<float>(y, x) / lo});
+                pxs.push_back({M, nn, q});
             }
     // Lambertian shading ratio of the tilted normal n - M hd to the untilted one
     auto ratio = [&](const Px& px, const Eigen::Vector2d& hd) {
@@ -248,6 +277,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         return (a + (1.0 - a) * std::max(0.0, t.dot(l) / t.norm())) / (a + (1.0 - a) * px.n.dot(l));
     };
     cv::Mat cur = coarse.clone();  // the current coarse height (fixed pixels keep L(H))
+    const cv::Mat fine = heightMm - coarse;  // the synthesized band kept as is
     const double ws = o.smoothWeight / (mmPerPixel * mmPerPixel);
     Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
     for (int step = 0; step < std::max(1, o.gaussNewtonSteps); ++step) {
@@ -278,11 +308,16 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
                 if (pi < 0) continue;
                 const Px& px = pxs[size_t(pi)];
                 // linearized at the current height: f(hd) ~ f0 + df . (hd - hd0)
+                // (with shadeDetail the kept fine band's gradient tilts the normal too)
                 const Eigen::Vector2d hd0(0.5 * (cur.at<float>(y, x + 1) - cur.at<float>(y, x - 1)),
                                           0.5 * (cur.at<float>(y + 1, x) - cur.at<float>(y - 1, x)));
-                const double f0 = ratio(px, hd0), e = 1e-4;
-                const Eigen::Vector2d df((ratio(px, hd0 + Eigen::Vector2d(e, 0)) - f0) / e,
-                                         (ratio(px, hd0 + Eigen::Vector2d(0, e)) - f0) / e);
+                const Eigen::Vector2d hdF =
+                    o.shadeDetail ? Eigen::Vector2d(0.5 * (fine.at<float>(y, x + 1) - fine.at<float>(y, x - 1)),
+                                                    0.5 * (fine.at<float>(y + 1, x) - fine.at<float>(y - 1, x)))
+                                  : Eigen::Vector2d::Zero();
+                const double f0 = ratio(px, hd0 + hdF), e = 1e-4;
+                const Eigen::Vector2d df((ratio(px, hd0 + hdF + Eigen::Vector2d(e, 0)) - f0) / e,
+                                         (ratio(px, hd0 + hdF + Eigen::Vector2d(0, e)) - f0) / e);
                 addRow(o.shadingWeight,
                        {{cv::Point(x + 1, y), 0.5 * df.x()}, {cv::Point(x - 1, y), -0.5 * df.x()},
                         {cv::Point(x, y + 1), 0.5 * df.y()}, {cv::Point(x, y - 1), -0.5 * df.y()}},

@@ -65,6 +65,28 @@ ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light) {
     return out;
 }
 
+namespace {
+
+/// Least squares of I = c0 + c1 max(0, n . l) with c0, c1 >= 0 over the samples; the RMS residual.
+double clampedLambertFit(const std::vector<Eigen::Vector3d>& ns, const std::vector<double>& is, const Eigen::Vector3d& l,
+                         double& c0, double& c1) {
+    double sx = 0, sxx = 0, si = 0, sxi = 0, sii = 0;
+    const double n = double(ns.size());
+    for (size_t i = 0; i < ns.size(); ++i) {
+        const double x = std::max(0.0, ns[i].dot(l));
+        sx += x; sxx += x * x; si += is[i]; sxi += x * is[i]; sii += is[i] * is[i];
+    }
+    const double det = n * sxx - sx * sx;
+    c1 = det > 1e-12 ? (n * sxi - sx * si) / det : 0.0;
+    c0 = (si - c1 * sx) / n;
+    if (c1 < 0) { c1 = 0; c0 = si / n; }
+    if (c0 < 0) { c0 = 0; c1 = sxx > 1e-12 ? std::max(0.0, sxi / sxx) : 0.0; }
+    const double se = sii - 2 * c0 * si - 2 * c1 * sxi + c0 * c0 * n + 2 * c0 * c1 * sx + c1 * c1 * sxx;
+    return std::sqrt(std::max(0.0, se) / n);
+}
+
+}  // namespace
+
 LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask) {
     if (normals.empty() || normals.type() != CV_32FC3) throw InvalidInputError("estimateLightFromNormals: normals must be CV_32FC3");
     if (image.size() != normals.size()) throw InvalidInputError("estimateLightFromNormals: image and normals differ in size");
@@ -82,6 +104,7 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
     Eigen::Vector4d c = Eigen::Vector4d::Zero();
     LightEstimate est;
     est.method = "normals";
+    bool linearLit = true;
     for (int pass = 0; pass < 3; ++pass) {
         Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
         Eigen::Vector4d b = Eigen::Vector4d::Zero();
@@ -98,14 +121,70 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
                 b += a * double(I);
                 ++n;
             }
-        if (n < 16) throw InvalidInputError("estimateLightFromNormals: fewer than 16 usable pixels");
+        if (n < 16 && pass == 0) throw InvalidInputError("estimateLightFromNormals: fewer than 16 usable pixels");
+        if (n < 16) {  // the light of the last pass lit almost nothing: it faces away (see below)
+            linearLit = false;
+            break;
+        }
         c = A.ldlt().solve(b);
         est.samples = n;
     }
+    // The linear fit is only trusted when its light falls on the side the surface faces: on a real
+    // photo whose shading barely follows the mesh (soft frontal light, albedo changes, a fitted
+    // face) it can point behind the face (most pixels n . l <= 0; the Biden portrait gave
+    // (0.30, -0.13, 0.94) for normals facing -z). Then the clamped model c0 + c1 max(0, n . l),
+    // c0, c1 >= 0, is searched over directions within 60 deg of the mean normal (a portrait's key light;
+    // a wider cone lets a grazing light explain a bright rim with ambient ~0.9).
+    std::vector<Eigen::Vector3d> ns;
+    std::vector<double> is;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int y = 0; y < lum.rows; ++y)
+        for (int x = 0; x < lum.cols; ++x) {
+            if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
+            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+            const float I = lum.at<float>(y, x);
+            if (!std::isfinite(I) || !std::isfinite(nv[0]) || cv::norm(nv) < 0.5) continue;
+            ns.emplace_back(Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized());
+            is.push_back(I);
+            mean += ns.back();
+        }
     const double g = c.tail<3>().norm();
-    if (!(g > 1e-9)) throw InvalidInputError("estimateLightFromNormals: image shading does not depend on the normals");
-    est.light.direction = c.tail<3>() / g;
-    est.light.ambient = std::clamp(c[0] / (c[0] + g), 0.0, 0.95);
+    const Eigen::Vector3d lin = g > 1e-9 ? Eigen::Vector3d(c.tail<3>() / g) : Eigen::Vector3d::Zero();
+    long long lit = 0;
+    for (const auto& nn : ns) lit += nn.dot(lin) > 0.0;
+    if (linearLit && g > 1e-9 && mean.norm() > 1e-9 && lin.dot(mean) > 0 && 2 * lit >= (long long)ns.size()) {
+        est.light.direction = lin;
+        est.light.ambient = std::clamp(c[0] / (c[0] + g), 0.0, 0.95);
+    } else {
+        if (!(mean.norm() > 1e-9)) throw InvalidInputError("estimateLightFromNormals: the normals cancel out");
+        const Eigen::Vector3d m = mean.normalized();
+        // an orthonormal frame (u, v, m)
+        const Eigen::Vector3d u = (std::abs(m.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(m).normalized();
+        const Eigen::Vector3d v = m.cross(u);
+        auto dir = [&](double th, double ph) {
+            return Eigen::Vector3d(std::cos(th) * m + std::sin(th) * (std::cos(ph) * u + std::sin(ph) * v));
+        };
+        const double deg = 3.14159265358979323846 / 180.0;
+        double best = 1e300, bt = 0, bp = 0, b0 = 0, b1 = 0;
+        auto tryDir = [&](double th, double ph) {
+            double c0, c1;
+            const double r = clampedLambertFit(ns, is, dir(th, ph), c0, c1);
+            if (r < best) { best = r; bt = th; bp = ph; b0 = c0; b1 = c1; }
+        };
+        for (int t = 0; t <= 12; ++t)
+            for (int q = 0; q < (t ? 24 : 1); ++q) tryDir(5.0 * t * deg, 15.0 * q * deg);
+        const double t0 = bt, p0 = bp;
+        for (int t = -5; t <= 5; ++t)
+            for (int q = -7; q <= 7; ++q) tryDir(std::clamp(t0 + t * deg, 0.0, 60.0 * deg), p0 + q * deg);
+        if (!(b1 > 1e-9)) throw InvalidInputError("estimateLightFromNormals: image shading does not depend on the normals");
+        est.light.direction = dir(bt, bp);
+        est.light.ambient = std::clamp(b0 / (b0 + b1), 0.0, 0.95);
+        est.method = "normals (clamped search: the linear fit's light faced away from the surface)";
+        c << b0, b1 * est.light.direction;
+        long long used = 0;
+        for (const auto& nn : ns) used += nn.dot(est.light.direction) > 0.0;
+        est.samples = used;
+    }
     double se = 0;
     long long n = 0;
     for (int y = 0; y < lum.rows; ++y)

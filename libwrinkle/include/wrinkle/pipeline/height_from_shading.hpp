@@ -41,6 +41,12 @@ struct ShadingScaleOptions {
     /// Fit: the true height comes out at scale 0.97 under the true light (depth_scale_bench 1
     /// DS_DEBUG=1; the first-order Std of before: 2.49)
     ShadingContrast contrast = ShadingContrast::Fit;
+    /// true: the photo is divided by the mesh's unwrinkled shading a + (1 - a) max(n . l, 0.05)
+    /// before its low-pass (the albedo), so that the ratio is the height's shading alone; false:
+    /// the photo over its own low-pass, which keeps the face's curvature shading (depth_scale_bench
+    /// experiment, case 0, true light: correlation with the exact shading ratio of the true height
+    /// 0.963 vs 0.820 at 2.5 mm)
+    bool meshShading = true;
     double minScale = 0.25;    ///< the scale is clamped to [minScale, maxScale]
     double maxScale = 6.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
@@ -74,8 +80,14 @@ struct ShadingFitOptions {
     // exemplars; with DS_SFIT=1 and the DS_SFIT_* overrides)
     double highPassMm = 2.5;   ///< the photo over its Gaussian blur of this sigma (mm of skin): the shading ratio to explain
     double lowPassMm = 0.0;    ///< ... the photo Gaussian-blurred at this sigma first (mm; 0 = off)
+    bool meshShading = true;   ///< the photo over the mesh's unwrinkled shading first (as ShadingScaleOptions::meshShading)
     double detailMm = 1.5;     ///< the synthesized height's band kept as is: minus its Gaussian blur of this sigma (mm)
-    double shadingWeight = 10.0;   ///< weight of the shading residual (ratio)^2
+    /// true: the shading residual is the one of the whole height h_c + (H - L(H)) (the kept
+    /// fine band tilts the normal too); false: of the coarse height h_c alone
+    bool shadeDetail = false;
+    /// weight of the shading residual (ratio)^2 (depth_scale_bench 4 with meshShading: RMS ratio
+    /// 0.75 / corr 0.609 at 10, 0.81 / 0.617 at 30, 0.86 / 0.616 at 100)
+    double shadingWeight = 30.0;
     double priorWeight = 0.05;     ///< weight of (h - coarse synthesized height)^2, per mm^2
     double smoothWeight = 0.1;     ///< weight of |grad h|^2 (mm per mm of skin)^2
     int gaussNewtonSteps = 4;      ///< the Lambertian shading is relinearized at the height of the last step

@@ -47,10 +47,15 @@ Exemplar relightExemplar(const Exemplar& e, const Light& light);
 /// relightExemplar for every exemplar; the result has no folder (k-NN tables are not cached).
 ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light);
 
-/// Least-squares light from unit normals (CV_32FC3, image frame, e.g. a rendered
-/// face mesh aligned with the photo) and the photo (8-bit BGR or CV_32F luminance):
-/// I = c0 + c . n over `mask` (CV_8U, may be empty), refit on pixels facing the light.
-/// Throws InvalidInputError on size mismatch or fewer than 16 usable pixels.
+/// Least-squares light from unit normals (CV_32FC3, e.g. a rendered face mesh aligned
+/// with the photo; the light comes out in the normals' frame, so camera-frame normals
+/// facing the camera (-z) give a camera-frame light with z < 0) and the photo (8-bit BGR
+/// or CV_32F luminance): I = c0 + c . n over `mask` (CV_8U, may be empty), refit on pixels
+/// facing the light. When that light falls behind the surface (its dot product with the
+/// mean normal <= 0, or fewer than half the pixels facing it; shading that barely follows
+/// the normals), the clamped model c0 + c1 max(0, n . l), c0, c1 >= 0, is searched instead
+/// over directions within 60 deg of the mean normal (method says so). Throws
+/// InvalidInputError on size mismatch or fewer than 16 usable pixels.
 LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask = {});
 /// Options of the light estimation (directional light + ambient fitted to a photo).
 struct LightSearchOptions {
