@@ -458,6 +458,19 @@ TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     EXPECT_GT(corr(fitted), 0.8);
     // off the mask the synthesized height is kept
     EXPECT_EQ(fitted.at<float>(5, 5), wrong.at<float>(5, 5));
+    // inside, the result stays within clampRange times the input's range (the true furrows are
+    // 2.5x the wrong ones: clamped at 1.5x, or deeper without the clamp)
+    double lo, hi;
+    cv::minMaxLoc(fitted(inner), &lo, &hi);
+    EXPECT_GE(lo, -0.2 * o.clampRange - 1e-4);
+    {
+        ShadingFitOptions free = o;
+        free.clampRange = 0;
+        const cv::Mat unclamped = fitHeightToShading(image, wrong, mask, depth, normals, k, light, pitch, free);
+        double lo2, hi2;
+        cv::minMaxLoc(unclamped(inner), &lo2, &hi2);
+        EXPECT_LT(lo2, lo - 0.05);
+    }
     // without the shading term the synthesized shape stays (smoothed)
     o.shadingWeight = 0;
     o.gaussNewtonSteps = 1;  // linear then

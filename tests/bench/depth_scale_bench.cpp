@@ -12,9 +12,9 @@
 // recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
 // DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_PITCH (the
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
-// DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
+// DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
-// DS_SFIT_GN, DS_SFIT_SHADE_DETAIL (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
+// DS_SFIT_GN, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
@@ -108,8 +108,11 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_SS_FIT"))
                 o.shadingScale.contrast = std::atoi(e) ? ShadingContrast::Fit : ShadingContrast::Std;
             if (const char* e = std::getenv("DS_SS_MESH")) o.shadingScale.meshShading = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_SS_MINCORR")) o.shadingScale.minCorrelation = std::atof(e);
+            if (const char* e = std::getenv("DS_SS_SHARE")) o.shadingScale.shareScale = std::atoi(e) != 0;
             if (const char* e = std::getenv("DS_SFIT_MESH")) o.shadingFitOptions.meshShading = std::atoi(e) != 0;
             if (const char* e = std::getenv("DS_SFIT_SHADE_DETAIL")) o.shadingFitOptions.shadeDetail = std::atoi(e) != 0;
+            if (const char* e = std::getenv("DS_SFIT_CLAMP")) o.shadingFitOptions.clampRange = std::atof(e);
             if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
             if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
             if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);

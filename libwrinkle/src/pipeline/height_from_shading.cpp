@@ -76,8 +76,10 @@ cv::Mat photoShadingRatio(const cv::Mat& lum, const cv::Mat& normals, const Ligh
 std::string ShadingScale::report() const {
     char b[200];
     std::snprintf(b, sizeof b, "%s %.2f (photo contrast %.4f, predicted %.4f, corr %.2f, %d px)",
-                  estimated ? "scale" : "no scale estimate, kept", scale, photoContrast, heightContrast, correlation,
-                  pixels);
+                  estimated ? "scale"
+                  : shared  ? "no scale estimate, the other regions' median"
+                            : "no scale estimate, kept",
+                  scale, photoContrast, heightContrast, correlation, pixels);
     return b;
 }
 
@@ -228,7 +230,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         throw InvalidInputError("fitHeightToShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
                                 "the image must have one size");
     if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.detailMm > 0) ||
-        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0))
+        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0) || !(o.clampRange >= 0))
         throw InvalidInputError("fitHeightToShading: pitch, sigmas and the prior weight must be > 0, other weights >= 0");
     const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
     const double a = std::clamp(light.ambient, 0.0, 0.95);
@@ -334,11 +336,19 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
             for (int x = 1; x + 1 < size.width; ++x)
                 if (const int j = index.at<int>(y, x); j >= 0) cur.at<float>(y, x) = float(h[j]);
     }
+    // the input's range over the mask, times clampRange
+    double lo = -1e30, hi = 1e30;
+    if (o.clampRange > 0) {
+        cv::minMaxLoc(heightMm, &lo, &hi, nullptr, nullptr, index >= 0);
+        lo = std::min(0.0, lo) * o.clampRange;
+        hi = std::max(0.0, hi) * o.clampRange;
+    }
     cv::Mat out = heightMm.clone();
     for (int y = 1; y + 1 < size.height; ++y)
         for (int x = 1; x + 1 < size.width; ++x) {
             const int j = index.at<int>(y, x);
-            if (j >= 0) out.at<float>(y, x) = float(h[j] + heightMm.at<float>(y, x) - coarse.at<float>(y, x));
+            if (j >= 0)
+                out.at<float>(y, x) = float(std::clamp(h[j] + heightMm.at<float>(y, x) - coarse.at<float>(y, x), lo, hi));
         }
     return out;
 }

@@ -1,4 +1,5 @@
 // Stage: the synthesized height's scale from the photo's shading, per detected region.
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -38,10 +39,22 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
         masks.push_back(mask);
         rois.push_back(roi);
     }
+    // regions without an estimate: the median of the estimated scales (shareScale)
+    std::vector<double> estimated;
+    for (const auto& h : res.heightScales)
+        if (h.scale.estimated) estimated.push_back(h.scale.scale);
+    if (c.opt.shadingScale.shareScale && !estimated.empty()) {
+        std::nth_element(estimated.begin(), estimated.begin() + estimated.size() / 2, estimated.end());
+        for (auto& h : res.heightScales)
+            if (!h.scale.estimated) {
+                h.scale.scale = estimated[estimated.size() / 2];
+                h.scale.shared = true;
+            }
+    }
     // applied after every estimate, so each region is measured on the synthesized height
     const cv::Mat before = res.heightMm.clone();
     for (size_t i = 0; i < masks.size(); ++i)
-        if (res.heightScales[i].scale.estimated) {
+        if (res.heightScales[i].scale.estimated || res.heightScales[i].scale.shared) {
             const cv::Mat scaled = before * res.heightScales[i].scale.scale;
             scaled.copyTo(res.heightMm, masks[i]);
         }

@@ -206,6 +206,7 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
     for (const auto& h : r.heightScales)
         scales.push_back({{"box", {h.box.x, h.box.y, h.box.width, h.box.height}},
                           {"estimated", h.scale.estimated},
+                          {"shared", h.scale.shared},
                           {"scale", h.scale.scale},
                           {"photo_contrast", h.scale.photoContrast},
                           {"predicted_contrast", h.scale.heightContrast},

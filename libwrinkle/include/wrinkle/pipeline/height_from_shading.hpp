@@ -50,13 +50,23 @@ struct ShadingScaleOptions {
     double minScale = 0.25;    ///< the scale is clamped to [minScale, maxScale]
     double maxScale = 6.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
-    double minCorrelation = 0.05;  ///< predicted and photo contrast correlating less: no estimate (scale 1)
+    /// predicted and photo contrast correlating less: no estimate (scale 1, or the shared scale
+    /// below). At a correlation of 0.16 the least-squares scale is set by the contrast ratio alone
+    /// and runs into maxScale (the Biden portrait); depth_scale_bench 4: 0.81 / 0.617 at 0.05,
+    /// 0.81 / 0.618 at 0.3.
+    double minCorrelation = 0.3;
+    /// the pipeline's depth-scale stage: regions without an estimate take the median scale of the
+    /// regions with one (the face's wrinkles share a depth; false: they keep 1, the exemplars'
+    /// depth). Off: depth_scale_bench 4 RMS ratio 0.86 / corr 0.600 with it, 0.81 / 0.618 without
+    /// (the regions without an estimate are mostly false detections, scaled up they add noise).
+    bool shareScale = false;
 };
 
 /// One estimate.
 struct ShadingScale {
     double scale = 1.0;        ///< multiply the synthesized height by this
-    bool estimated = false;    ///< false: too few pixels or no correlation (scale 1)
+    bool estimated = false;    ///< false: too few pixels or no correlation (scale 1, or shared)
+    bool shared = false;       ///< not estimated here: the median scale of the regions estimated (ShadingScaleOptions::shareScale)
     double photoContrast = 0;  ///< std of the photo's band-passed relative contrast over the pixels
     double heightContrast = 0; ///< std of the contrast the synthesized height predicts (unscaled)
     double correlation = 0;    ///< Pearson correlation of the two (unscaled height)
@@ -85,12 +95,18 @@ struct ShadingFitOptions {
     /// true: the shading residual is the one of the whole height h_c + (H - L(H)) (the kept
     /// fine band tilts the normal too); false: of the coarse height h_c alone
     bool shadeDetail = false;
-    /// weight of the shading residual (ratio)^2 (depth_scale_bench 4 with meshShading: RMS ratio
-    /// 0.75 / corr 0.609 at 10, 0.81 / 0.617 at 30, 0.86 / 0.616 at 100)
-    double shadingWeight = 30.0;
+    /// weight of the shading residual (ratio)^2 (depth_scale_bench 4 with meshShading, no clamp:
+    /// RMS ratio 0.75 / corr 0.609 at 10, 0.81 / 0.617 at 30, 0.86 / 0.616 at 100; with
+    /// clampRange 1.5: 0.80 / 0.618 at 30, 0.84 / 0.617 at 100)
+    double shadingWeight = 100.0;
     double priorWeight = 0.05;     ///< weight of (h - coarse synthesized height)^2, per mm^2
     double smoothWeight = 0.1;     ///< weight of |grad h|^2 (mm per mm of skin)^2
     int gaussNewtonSteps = 4;      ///< the Lambertian shading is relinearized at the height of the last step
+    /// the result is clamped to this multiple of the range of `heightMm` over the mask (its
+    /// minimum and maximum, each widened to include 0; 0 = no clamp): on a real photo whose shading
+    /// the Lambertian model explains poorly (albedo, stubble, an ambient-heavy light estimate) the
+    /// fit otherwise invents ridges (the Biden portrait: +2.15 mm against +0.40 mm before the fit)
+    double clampRange = 1.5;
 };
 
 /// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
@@ -102,8 +118,8 @@ struct ShadingFitOptions {
 /// tilted by the surface gradient of h over the untilted shading (ambient and direction of
 /// `light`), L a Gaussian blur of sigma detailMm and H = `heightMm`; pixels next to the
 /// mask hold L(H).
-/// Returns h_c + (H - L(H)) inside the mask and H outside (same size and type as
-/// `heightMm`). Arguments as heightScaleFromShading(); throws InvalidInputError likewise.
+/// Returns h_c + (H - L(H)) inside the mask (clamped to clampRange times H's range there)
+/// and H outside (same size and type as `heightMm`). Arguments as heightScaleFromShading(); throws InvalidInputError likewise.
 cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask, const cv::Mat& depthM,
                            const cv::Mat& normals, const Intrinsics& k, const Light& light, double mmPerPixel,
                            const ShadingFitOptions& options = {});
