@@ -58,7 +58,9 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
             const cv::Mat scaled = before * res.heightScales[i].scale.scale;
             scaled.copyTo(res.heightMm, masks[i]);
         }
-    // the coarse height refitted to the photo's own shading, the synthesized fine band kept
+    // the coarse height refitted to the photo's own shading, the synthesized fine band kept (on the
+    // photo as band-limited by photoSmoothMm, like the synthesis: pores and JPEG noise do not lead)
+    const cv::Mat& fitPhoto = light.smoothed.empty() ? c.image : light.smoothed;
     if (c.opt.shadingFit)
         for (size_t i = 0; i < masks.size(); ++i) {
             const cv::Rect roi = rois[i];
@@ -67,7 +69,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
             k.cy -= roi.y;
             k.width = roi.width;
             k.height = roi.height;
-            const cv::Mat fitted = fitHeightToShading(c.image(roi), res.heightMm(roi), masks[i](roi), c.view.depth(roi),
+            const cv::Mat fitted = fitHeightToShading(fitPhoto(roi), res.heightMm(roi), masks[i](roi), c.view.depth(roi),
                                                       c.view.normals(roi), k, light.cameraLight, res.mmPerPixel,
                                                       c.opt.shadingFitOptions);
             fitted.copyTo(res.heightMm(roi), masks[i](roi));
