@@ -19,6 +19,7 @@
 #include <vector>
 #include <opencv2/imgproc.hpp>
 
+#include "model/detail_outline.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/landmark_calibration.hpp"
@@ -30,10 +31,11 @@ using namespace wrinkle;
 
 int main(int argc, char** argv) {
     int cases = 12;
-    bool contour = true, depth = false, save = false;
+    bool contour = true, depth = false, save = false, outline = true;
     unsigned seed = 21;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--no-contour")) contour = false;
+        else if (!std::strcmp(argv[i], "--no-outline")) outline = false;
         else if (!std::strcmp(argv[i], "--depth")) depth = true;
         else if (!std::strcmp(argv[i], "--save")) save = true;
         else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = unsigned(std::atoi(argv[++i]));
@@ -158,6 +160,11 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
         if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
         fo.landmarkWeights = spreadWeights;
+        if (outline) fo.image = f.rgb;
+        if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
+        if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
+        if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
         if (const char* e = std::getenv("FIT_DROP")) {  // FIT_DROP=A-B: landmarks A..B get weight 0
             int a = 0, b = -1;
             std::sscanf(e, "%d-%d", &a, &b);
@@ -188,6 +195,17 @@ int main(int argc, char** argv) {
                 fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
                 cv::circle(img, lm.points[size_t(i)], 2, cv::Scalar(0, 255, 0), -1);
                 cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 2, cv::Scalar(255, 0, 0), -1);
+            }
+            if (!fo.image.empty()) {  // the outline matches at the end: vertex (yellow) to edge (magenta)
+                const detail::OutlineEdges edges(fo.image, model.rig.neutral, {}, fo.outlineSmooth * lm.faceWidth(), lm.faceBox);
+                Eigen::MatrixX3d camV(V.rows(), 3);
+                for (Eigen::Index v = 0; v < V.rows(); ++v) camV.row(v) = (fit.camera.worldToCamera * V.row(v).transpose()).transpose();
+                for (const auto& m : edges.match(camV, fit.camera.intrinsics, fo.outlineSearch * lm.faceWidth())) {
+                    const Eigen::Vector2d p = fit.camera.intrinsics.project(camV.row(m.vertex).transpose());
+                    cv::line(img, cv::Point2f(float(p.x()), float(p.y())), cv::Point2f(float(m.edge.x()), float(m.edge.y())),
+                             cv::Scalar(255, 0, 255));
+                    cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 1, cv::Scalar(0, 255, 255), -1);
+                }
             }
             writeImage("face_fit_result" + std::to_string(c) + ".png", img);
         }

@@ -6,34 +6,17 @@
 #include <limits>
 #include <utility>
 
+#include "model/detail_outline.hpp"
 #include "wrinkle/error.hpp"
 
 namespace wrinkle::detail {
 
 JawSilhouette::JawSilhouette(const FaceMesh& mesh, const std::vector<int>& lm, double bandMm, double radiusMm)
-    : triangles_(mesh.triangles), neighbours_(mesh.numVertices()), border_(mesh.numVertices(), false),
-      candidates_(17) {
+    : triangles_(mesh.triangles), candidates_(17) {
     if (lm.size() != 68) throw InvalidInputError("JawSilhouette: need 68 landmark vertices");
     const double mm = millimetresPerUnit(mesh.units);
     const int nv = mesh.numVertices();
-    // one-ring neighbours and border vertices (edges used by one triangle)
-    std::vector<std::pair<int, int>> edges;
-    edges.reserve(size_t(mesh.numTriangles()) * 3);
-    for (int f = 0; f < mesh.numTriangles(); ++f)
-        for (int e = 0; e < 3; ++e) {
-            const int a = mesh.triangles(f, e), b = mesh.triangles(f, (e + 1) % 3);
-            edges.emplace_back(std::min(a, b), std::max(a, b));
-        }
-    std::sort(edges.begin(), edges.end());
-    for (size_t i = 0; i < edges.size();) {
-        size_t j = i;
-        while (j < edges.size() && edges[j] == edges[i]) ++j;
-        const auto [a, b] = edges[i];
-        neighbours_[a].push_back(b);
-        neighbours_[b].push_back(a);
-        if (j - i == 1) border_[a] = border_[b] = true;
-        i = j;
-    }
+    vertexRings(mesh.triangles, nv, neighbours_, border_);
     // the face's midline x: mean of the chin and the nose bridge
     const double midX = 0.5 * (mesh.vertices(lm[8], 0) + mesh.vertices(lm[27], 0));
     for (int i = 0; i < 17; ++i) {

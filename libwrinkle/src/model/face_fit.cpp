@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <sstream>
 
+#include "model/detail_outline.hpp"
 #include "model/detail_silhouette.hpp"
 #include "wrinkle/error.hpp"
 
@@ -51,6 +53,19 @@ struct DepthTarget {
     Eigen::Vector3d point, normal;
     double weight;
 };
+/// An outline target: a vertex on the model's silhouette, the photo's edge point across it and
+/// the contour's image normal, for a point-to-line residual (the edge runs along the contour).
+struct LineTarget {
+    int vertex;
+    Eigen::Vector2d pixel, normal;
+    double weight;
+};
+/// Every residual block of one solve.
+struct Targets {
+    std::vector<Target> points;
+    std::vector<LineTarget> lines;
+    std::vector<DepthTarget> depth;
+};
 
 class Problem {
 public:
@@ -68,10 +83,11 @@ public:
     }
 
     /// Residuals and (optionally) their Jacobian in the order [c, w, rotation increment, t, log f].
-    void evaluate(const State& s, const std::vector<Target>& lm, const std::vector<DepthTarget>& depth,
-                  Eigen::VectorXd& r, Eigen::MatrixXd* J) const {
+    void evaluate(const State& s, const Targets& tg, Eigen::VectorXd& r, Eigen::MatrixXd* J) const {
         const int P = numParams();
-        const int rows = 2 * int(lm.size()) + int(depth.size()) + K_ + E_ + 1;
+        const std::vector<Target>& lm = tg.points;
+        const std::vector<DepthTarget>& depth = tg.depth;
+        const int rows = 2 * int(lm.size()) + int(tg.lines.size()) + int(depth.size()) + K_ + E_ + 1;
         r.setZero(rows);
         if (J) J->setZero(rows, P);
         const double f = f0_ * std::exp(s.logFocal);
@@ -103,6 +119,22 @@ public:
                 (*J)(row + 1, P - 1) = tg.weight * f * pc.y() / z;
             }
             row += 2;
+        }
+        for (const auto& ln : tg.lines) {
+            const Eigen::Vector3d q = s.R * modelPoint(s, ln.vertex);
+            const Eigen::Vector3d pc = q + s.t;
+            const double z = std::max(pc.z(), 1e-4);
+            const Eigen::Vector2d uv(f * pc.x() / z + k_.cx, f * pc.y() / z + k_.cy);
+            r[row] = ln.weight * ln.normal.dot(uv - ln.pixel);
+            if (J) {
+                const double nx = ln.normal.x(), ny = ln.normal.y();
+                const Eigen::RowVector3d dn(nx * f / z, ny * f / z, -f * (nx * pc.x() + ny * pc.y()) / (z * z));
+                basisJacobian(ln.vertex, dn, row, ln.weight);
+                J->block(row, K_ + E_, 1, 3) = ln.weight * dn * (-skew(q));
+                J->block(row, K_ + E_ + 3, 1, 3) = ln.weight * dn;
+                (*J)(row, P - 1) = ln.weight * f * (nx * pc.x() + ny * pc.y()) / z;
+            }
+            ++row;
         }
         for (const auto& d : depth) {
             const Eigen::Vector3d pw = modelPoint(s, d.vertex);
@@ -142,13 +174,12 @@ public:
 
     /// Projected Levenberg-Marquardt: expression weights at a bound whose gradient pushes
     /// outward are held for the step.
-    int solve(State& s, const std::vector<Target>& lm, const std::vector<DepthTarget>& depth, int iterations,
-              bool rigidOnly) const {
+    int solve(State& s, const Targets& tg, int iterations, bool rigidOnly) const {
         const int P = numParams();
         Eigen::VectorXd r, rn;
         Eigen::MatrixXd J;
         double lambda = 1e-3;
-        evaluate(s, lm, depth, r, &J);
+        evaluate(s, tg, r, &J);
         double cost = r.squaredNorm();
         int steps = 0;
         for (int it = 0; it < iterations; ++it) {
@@ -181,7 +212,7 @@ public:
                     continue;
                 }
                 State n = step(s, d);
-                evaluate(n, lm, depth, rn, nullptr);
+                evaluate(n, tg, rn, nullptr);
                 const double nc = rn.squaredNorm();
                 if (nc < cost) {
                     s = n;
@@ -195,7 +226,7 @@ public:
             }
             if (!accepted) break;
             const double before = r.squaredNorm();
-            evaluate(s, lm, depth, r, &J);
+            evaluate(s, tg, r, &J);
             if (before - cost < 1e-9 * before) break;
         }
         return steps;
@@ -213,6 +244,24 @@ double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>
     double s = 0;
     for (int i = from; i < to; ++i) s += (a[i] - Eigen::Vector2d(b[i].x, b[i].y)).squaredNorm();
     return std::sqrt(s / std::max(1, to - from));
+}
+
+/// Which vertices may match the photo's outline: all of them, or the face's (between the chin
+/// and above the brows, in front of the ears: hair, ears and collars hide the rest in a photo).
+std::vector<bool> outlineRegion(const FaceModel& m, OutlineRegion region) {
+    const int nv = m.numVertices();
+    if (region == OutlineRegion::Head) return std::vector<bool>(size_t(nv), true);
+    const Eigen::MatrixX3d& V = m.rig.neutral.vertices;
+    const std::vector<int>& lm = m.rig.landmarkVertices;
+    const double mm = millimetresPerUnit(m.rig.neutral.units);
+    double browY = -1e300;
+    for (int i = 17; i < 27; ++i) browY = std::max(browY, V(lm[size_t(i)], 1));
+    const double chinY = V(lm[8], 1);
+    const double earZ = 0.5 * (V(lm[0], 2) + V(lm[16], 2));
+    std::vector<bool> in(size_t(nv), false);
+    for (int v = 0; v < nv; ++v)
+        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + 25.0 / mm && V(v, 2) > earZ;
+    return in;
 }
 
 }  // namespace
@@ -249,6 +298,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         throw InvalidInputError("fitFaceModel: landmarkWeights must be empty or 68 finite weights >= 0");
     if (!o.depth.empty() && (o.depth.type() != CV_32F || o.depth.size() != size))
         throw InvalidInputError("fitFaceModel: depth must be CV_32F metres of the image's size");
+    if (!o.image.empty() && ((o.image.type() != CV_8UC3 && o.image.type() != CV_8UC1) || o.image.size() != size))
+        throw InvalidInputError("fitFaceModel: image must be 8-bit BGR or grey of the image's size");
+    if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0))
+        throw InvalidInputError("fitFaceModel: outlineWeight and outlineSmooth must be >= 0, outlineSearch > 0");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
     const int K = o.identityModes < 0 ? model.numIdentityModes() : std::min(o.identityModes, model.numIdentityModes());
     const int E = o.fitExpressions ? model.rig.numShapes() : 0;
@@ -318,19 +371,37 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     };
     FaceFit fit;
     // rigid pose of the mean face first (the camera-fit baseline), then everything
-    fit.iterations += problem.solve(s, targets(vertices), {}, o.innerIterations, true);
+    fit.iterations += problem.solve(s, Targets{targets(vertices), {}, {}}, o.innerIterations, true);
     fit.initialRmsPx = rms(project(s, vertices), lm.points, 0, kNumFaceLandmarks);
 
     const detail::JawSilhouette jaw(model.rig.neutral, model.rig.landmarkVertices);
+    std::unique_ptr<detail::OutlineEdges> outline;
+    const double facePx = std::max(1.0, lm.faceWidth());
+    if (!o.image.empty() && o.outlineWeight > 0)
+        outline = std::make_unique<detail::OutlineEdges>(o.image, model.rig.neutral, outlineRegion(model, o.outlineRegion),
+                                                          o.outlineSmooth * facePx, lm.faceBox);
     std::vector<DepthTarget> depthTargets;
+    std::vector<LineTarget> lineTargets;
     for (int outer = 0; outer < o.outerIterations; ++outer) {
+        const double f = f0 * std::exp(s.logFocal);
+        Intrinsics kf = k;
+        kf.fx = kf.fy = f;
+        if (outline) {
+            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
+            Eigen::MatrixX3d camV(model.numVertices(), 3);
+            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
+            lineTargets.clear();
+            for (const auto& m : outline->match(camV, kf, o.outlineSearch * facePx))
+                lineTargets.push_back({m.vertex, m.edge, m.normal, 0.0});
+            const double w = lineTargets.empty() ? 0.0
+                                                 : std::sqrt(o.outlineWeight * 2.0 * kNumFaceLandmarks /
+                                                             double(lineTargets.size())) / sigmaPx;
+            for (auto& l : lineTargets) l.weight = w;
+        }
         if (o.contour) {
             Eigen::MatrixX3d camV(model.numVertices(), 3);
             const Eigen::MatrixX3d V = model.shape(s.c, s.w);
             for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
-            const double f = f0 * std::exp(s.logFocal);
-            Intrinsics kf = k;
-            kf.fx = kf.fy = f;
             vertices = jaw.match(camV, kf, lm.points, base);
         }
         if (!o.depth.empty()) {
@@ -356,7 +427,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
                                                               double(depthTargets.size())) / (o.depthSigmaMm / 1000.0);
             for (auto& d : depthTargets) d.weight = w;
         }
-        fit.iterations += problem.solve(s, targets(vertices), depthTargets, o.innerIterations, false);
+        fit.iterations += problem.solve(s, Targets{targets(vertices), lineTargets, depthTargets}, o.innerIterations, false);
     }
 
     const auto px = project(s, vertices);

@@ -9,7 +9,8 @@
 /// (as in eos, Huber et al. 2016): after each solve, each jaw landmark takes the
 /// vertex of a band of candidates across the model's jaw line that lies on the
 /// current occluding contour and projects nearest to it (the fixed vertex stays where it
-/// projects nearer than every contour vertex). Inner landmarks keep
+/// projects nearer than every contour vertex). Given the photo, the whole outer contour
+/// (FaceFitOptions::outlineRegion) is matched to the photo's edges the same way. Inner landmarks keep
 /// their fixed vertices (the model's detectorLandmarkVertices when it has them). With a depth image of the photo's pixels a point-to-depth
 /// term joins the landmarks.
 #pragma once
@@ -24,6 +25,12 @@
 #include "wrinkle/model/face_model.hpp"
 
 namespace wrinkle {
+
+/// Which model vertices may match the photo's outline (FaceFitOptions::image).
+enum class OutlineRegion {
+    Face,  ///< chin to above the brows, in front of the ears (a photo: hair, ears, collars hide the rest)
+    Head,  ///< every vertex off the mesh's border (a bald render against a plain background)
+};
 
 /// Options of fitFaceModel().
 struct FaceFitOptions {
@@ -50,6 +57,15 @@ struct FaceFitOptions {
     cv::Mat depth;
     double depthSigmaMm = 3.0;       ///< depth noise (Kinect at 0.6 m: a few mm)
     double depthWeight = 1.0;        ///< depth term's total weight relative to the landmarks
+    /// Optional photo the landmarks came from (CV_8UC3 BGR or CV_8UC1, the image's size): the
+    /// face's outline in it (the strongest edge across the model's outer occluding contour,
+    /// searched along the contour's normal after each solve) pulls the contour onto it, a
+    /// point-to-line residual per contour vertex.
+    cv::Mat image;
+    double outlineWeight = 1.0;      ///< outline term's total weight relative to the landmarks (0 = off)
+    double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
+    double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
+    OutlineRegion outlineRegion = OutlineRegion::Face;
 };
 
 /// What fitFaceModel() found.
