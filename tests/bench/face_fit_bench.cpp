@@ -29,6 +29,26 @@
 
 using namespace wrinkle;
 
+namespace {
+
+/// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).
+void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model, const FaceFit& fit, const FaceLandmarks& lm) {
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
+    const detail::OutlineEdges edges(fo.image, model.rig.neutral, detail::outlineRegion(model, fo.outlineRegion),
+                                     fo.outlineSmooth * lm.faceWidth(), lm.faceBox);
+    Eigen::MatrixX3d camV(V.rows(), 3);
+    for (Eigen::Index v = 0; v < V.rows(); ++v) camV.row(v) = (fit.camera.worldToCamera * V.row(v).transpose()).transpose();
+    for (const auto& m : edges.match(camV, fit.camera.intrinsics, fo.outlineSearch * lm.faceWidth())) {
+        const Eigen::Vector2d p = fit.camera.intrinsics.project(camV.row(m.vertex).transpose());
+        cv::line(img, cv::Point2f(float(p.x()), float(p.y())), cv::Point2f(float(m.edge.x()), float(m.edge.y())),
+                 cv::Scalar(255, 0, 255));
+        cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 1, cv::Scalar(0, 255, 255), -1);
+    }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     int cases = 12;
     bool contour = true, depth = false, save = false, outline = true;
@@ -53,13 +73,18 @@ int main(int argc, char** argv) {
             std::printf("%s: %s\n", photo, lm.reason.c_str());
             return 1;
         }
-        for (const bool contourOn : {false, true}) {
+        for (const int mode : {0, 1, 2}) {  // no contour, jaw contour, jaw contour + outline
             FaceFitOptions fo;
-            fo.contour = contourOn;
+            fo.contour = mode > 0;
+            if (mode == 2) fo.image = img;
+            if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
             const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
-            std::printf("%s (contour %s): %s\n", photo, contourOn ? "on" : "off", fit.report().c_str());
+            const char* names[] = {"no contour", "jaw contour", "jaw contour + outline"};
+            std::printf("%s (%s): %s\n", photo, names[mode], fit.report().c_str());
             cv::Mat out = img.clone();
             const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
+            if (mode == 2) drawOutline(out, fo, model, fit, lm);
             for (int i = 0; i < 68; ++i) {
                 Eigen::Vector2d p;
                 fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
@@ -69,7 +94,7 @@ int main(int argc, char** argv) {
             cv::Rect box = cv::boundingRect(lm.points);
             box = cv::Rect(box.x - box.width / 4, box.y - box.height / 4, box.width * 3 / 2, box.height * 3 / 2) &
                   cv::Rect(0, 0, out.cols, out.rows);
-            writeImage(contourOn ? "face_fit_photo.png" : "face_fit_photo_nocontour.png", out(box).clone());
+            writeImage("face_fit_photo" + std::to_string(mode) + ".png", out(box).clone());
         }
         return 0;
     }
@@ -162,6 +187,7 @@ int main(int argc, char** argv) {
         fo.landmarkWeights = spreadWeights;
         if (outline) fo.image = f.rgb;
         if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
         if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
@@ -196,17 +222,7 @@ int main(int argc, char** argv) {
                 cv::circle(img, lm.points[size_t(i)], 2, cv::Scalar(0, 255, 0), -1);
                 cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 2, cv::Scalar(255, 0, 0), -1);
             }
-            if (!fo.image.empty()) {  // the outline matches at the end: vertex (yellow) to edge (magenta)
-                const detail::OutlineEdges edges(fo.image, model.rig.neutral, {}, fo.outlineSmooth * lm.faceWidth(), lm.faceBox);
-                Eigen::MatrixX3d camV(V.rows(), 3);
-                for (Eigen::Index v = 0; v < V.rows(); ++v) camV.row(v) = (fit.camera.worldToCamera * V.row(v).transpose()).transpose();
-                for (const auto& m : edges.match(camV, fit.camera.intrinsics, fo.outlineSearch * lm.faceWidth())) {
-                    const Eigen::Vector2d p = fit.camera.intrinsics.project(camV.row(m.vertex).transpose());
-                    cv::line(img, cv::Point2f(float(p.x()), float(p.y())), cv::Point2f(float(m.edge.x()), float(m.edge.y())),
-                             cv::Scalar(255, 0, 255));
-                    cv::circle(img, cv::Point2f(float(p.x()), float(p.y())), 1, cv::Scalar(0, 255, 255), -1);
-                }
-            }
+            if (!fo.image.empty()) drawOutline(img, fo, model, fit, lm);
             writeImage("face_fit_result" + std::to_string(c) + ".png", img);
         }
         if (std::getenv("FIT_DEBUG")) {

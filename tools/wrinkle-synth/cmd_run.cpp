@@ -59,6 +59,10 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
     a.add_flag("!--fit-no-contour", f.fit.contour, "--mesh fit: keep the jaw landmarks on fixed vertices (no silhouette)");
+    a.add_option("--fit-outline-weight", f.fit.outlineWeight,
+                 "--mesh fit: weight of the face's outline in the photo (its edges matched to the model's occluding "
+                 "contour, chin to forehead in front of the ears) relative to the landmarks; 0 = landmarks only")
+        ->capture_default_str();
     a.add_option("--camera", f.camera,
                  "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres); or 'fit': for a "
                  "plain photo, a camera fitted (PnP) to the photo's 68 landmarks (--landmarks, else dlib) through the "

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
@@ -142,5 +143,24 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
     }
     return out;
 }
+
+/// Which vertices may match the photo's outline: all of them, or the face's (between the chin
+/// and above the brows, in front of the ears: hair, ears and collars hide the rest in a photo).
+std::vector<bool> outlineRegion(const FaceModel& m, OutlineRegion region) {
+    const int nv = m.numVertices();
+    if (region == OutlineRegion::Head) return std::vector<bool>(size_t(nv), true);
+    const Eigen::MatrixX3d& V = m.rig.neutral.vertices;
+    const std::vector<int>& lm = m.rig.landmarkVertices;
+    const double mm = millimetresPerUnit(m.rig.neutral.units);
+    double browY = -1e300;
+    for (int i = 17; i < 27; ++i) browY = std::max(browY, V(lm[size_t(i)], 1));
+    const double chinY = V(lm[8], 1);
+    const double earZ = 0.5 * (V(lm[0], 2) + V(lm[16], 2));
+    std::vector<bool> in(size_t(nv), false);
+    for (int v = 0; v < nv; ++v)
+        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + (std::getenv("XT") ? std::atof(std::getenv("XT")) : 25.0) / mm && V(v, 2) > earZ;
+    return in;
+}
+
 
 }  // namespace wrinkle::detail

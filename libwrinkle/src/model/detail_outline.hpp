@@ -7,6 +7,8 @@
 
 #include "wrinkle/camera.hpp"
 #include "wrinkle/face_mesh.hpp"
+#include "wrinkle/model/face_fit.hpp"
+#include "wrinkle/model/face_model.hpp"
 
 namespace wrinkle::detail {
 
@@ -47,5 +49,8 @@ private:
 /// border (an edge used by one triangle).
 void vertexRings(const Eigen::MatrixX3i& triangles, int numVertices, std::vector<std::vector<int>>& neighbours,
                  std::vector<bool>& border);
+
+/// Which vertices of `model` may match the photo's outline (per vertex; FaceFitOptions::outlineRegion).
+std::vector<bool> outlineRegion(const FaceModel& model, OutlineRegion region);
 
 }  // namespace wrinkle::detail

@@ -246,24 +246,6 @@ double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>
     return std::sqrt(s / std::max(1, to - from));
 }
 
-/// Which vertices may match the photo's outline: all of them, or the face's (between the chin
-/// and above the brows, in front of the ears: hair, ears and collars hide the rest in a photo).
-std::vector<bool> outlineRegion(const FaceModel& m, OutlineRegion region) {
-    const int nv = m.numVertices();
-    if (region == OutlineRegion::Head) return std::vector<bool>(size_t(nv), true);
-    const Eigen::MatrixX3d& V = m.rig.neutral.vertices;
-    const std::vector<int>& lm = m.rig.landmarkVertices;
-    const double mm = millimetresPerUnit(m.rig.neutral.units);
-    double browY = -1e300;
-    for (int i = 17; i < 27; ++i) browY = std::max(browY, V(lm[size_t(i)], 1));
-    const double chinY = V(lm[8], 1);
-    const double earZ = 0.5 * (V(lm[0], 2) + V(lm[16], 2));
-    std::vector<bool> in(size_t(nv), false);
-    for (int v = 0; v < nv; ++v)
-        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + 25.0 / mm && V(v, 2) > earZ;
-    return in;
-}
-
 }  // namespace
 
 std::string FaceFit::report() const {
@@ -300,8 +282,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         throw InvalidInputError("fitFaceModel: depth must be CV_32F metres of the image's size");
     if (!o.image.empty() && ((o.image.type() != CV_8UC3 && o.image.type() != CV_8UC1) || o.image.size() != size))
         throw InvalidInputError("fitFaceModel: image must be 8-bit BGR or grey of the image's size");
-    if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0))
-        throw InvalidInputError("fitFaceModel: outlineWeight and outlineSmooth must be >= 0, outlineSearch > 0");
+    if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0) || !(o.outlineTrim >= 0))
+        throw InvalidInputError("fitFaceModel: outlineWeight, outlineSmooth and outlineTrim must be >= 0, outlineSearch > 0");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
     const int K = o.identityModes < 0 ? model.numIdentityModes() : std::min(o.identityModes, model.numIdentityModes());
     const int E = o.fitExpressions ? model.rig.numShapes() : 0;
@@ -378,7 +360,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     std::unique_ptr<detail::OutlineEdges> outline;
     const double facePx = std::max(1.0, lm.faceWidth());
     if (!o.image.empty() && o.outlineWeight > 0)
-        outline = std::make_unique<detail::OutlineEdges>(o.image, model.rig.neutral, outlineRegion(model, o.outlineRegion),
+        outline = std::make_unique<detail::OutlineEdges>(o.image, model.rig.neutral, detail::outlineRegion(model, o.outlineRegion),
                                                           o.outlineSmooth * facePx, lm.faceBox);
     std::vector<DepthTarget> depthTargets;
     std::vector<LineTarget> lineTargets;
@@ -391,12 +373,31 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             Eigen::MatrixX3d camV(model.numVertices(), 3);
             for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
             lineTargets.clear();
-            for (const auto& m : outline->match(camV, kf, o.outlineSearch * facePx))
-                lineTargets.push_back({m.vertex, m.edge, m.normal, 0.0});
+            // robust: an edge much farther than the typical one (hair, a collar, the background's
+            // own edges) is dropped, the others Huber-weighted by their current distance
+            const auto matches = outline->match(camV, kf, o.outlineSearch * facePx);
+            std::vector<double> dist;
+            for (const auto& m : matches) {
+                const Eigen::Vector3d pc = camV.row(m.vertex).transpose();
+                dist.push_back(std::abs(m.normal.dot(Eigen::Vector2d(f * pc.x() / pc.z() + k.cx, f * pc.y() / pc.z() + k.cy) - m.edge)));
+            }
+            double scale = sigmaPx;
+            if (!dist.empty()) {
+                std::vector<double> d = dist;
+                std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
+                scale = std::max(scale, 1.4826 * d[d.size() / 2]);
+            }
+            const double keep = o.outlineTrim * scale, huber = sigmaPx;
+            std::vector<double> hw;
+            for (size_t i = 0; i < matches.size(); ++i) {
+                if (o.outlineTrim > 0 && dist[i] > keep) continue;
+                lineTargets.push_back({matches[i].vertex, matches[i].edge, matches[i].normal, 0.0});
+                hw.push_back(dist[i] > huber ? std::sqrt(huber / dist[i]) : 1.0);
+            }
             const double w = lineTargets.empty() ? 0.0
                                                  : std::sqrt(o.outlineWeight * 2.0 * kNumFaceLandmarks /
                                                              double(lineTargets.size())) / sigmaPx;
-            for (auto& l : lineTargets) l.weight = w;
+            for (size_t i = 0; i < lineTargets.size(); ++i) lineTargets[i].weight = w * hw[i];
         }
         if (o.contour) {
             Eigen::MatrixX3d camV(model.numVertices(), 3);

@@ -14,7 +14,10 @@ void fitFaceToPhoto(WrinkleSynthInput& in, const FaceModel& model, const FaceFit
     }
     if (!in.landmarks.found())
         throw InvalidInputError(fileMessage(what, "no face landmarks to fit the face model to (" + in.landmarks.reason + ")"));
-    auto fit = std::make_shared<FaceFit>(fitFaceModel(model, in.landmarks, in.image.size(), options));
+    FaceFitOptions o = options;
+    if (o.outlineWeight > 0 && o.image.empty() && (in.image.type() == CV_8UC3 || in.image.type() == CV_8UC1))
+        o.image = in.image;  // the face's outline in the photo joins the landmarks
+    auto fit = std::make_shared<FaceFit>(fitFaceModel(model, in.landmarks, in.image.size(), o));
     in.mesh = fit->mesh;
     in.mapping = ImageMapping::throughCamera(fit->camera);
     in.landmarkVertices = model.rig.landmarkVertices;

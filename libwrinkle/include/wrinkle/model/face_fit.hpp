@@ -66,6 +66,10 @@ struct FaceFitOptions {
     double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
     double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
     OutlineRegion outlineRegion = OutlineRegion::Face;
+    /// Outline edges farther than this many robust standard deviations of their distances
+    /// (median-based, at least landmarkSigma's) are dropped each round (0 = keep all); the rest
+    /// are Huber-weighted beyond landmarkSigma.
+    double outlineTrim = 2.5;
 };
 
 /// What fitFaceModel() found.
