@@ -78,6 +78,9 @@ int main(int argc, char** argv) {
             fo.contour = mode > 0;
             if (mode == 2) fo.image = img;
             if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
         if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
             const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
             const char* names[] = {"no contour", "jaw contour", "jaw contour + outline"};
@@ -187,6 +190,9 @@ int main(int argc, char** argv) {
         fo.landmarkWeights = spreadWeights;
         if (outline) fo.image = f.rgb;
         if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
         if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
@@ -54,9 +53,15 @@ OutlineEdges::OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vect
         throw InvalidInputError("face fit outline: the photo must be 8-bit BGR or grey");
     if (!region.empty() && region.size() != size_t(mesh.numVertices()))
         throw InvalidInputError("face fit outline: the region must have one flag per vertex");
+    // the face and a margin of its width around it (a large photo's rest is never searched)
+    const cv::Rect full(0, 0, image.cols, image.rows);
+    const int margin = int(std::ceil(0.75 * std::max(faceBox.width, faceBox.height)));
+    cv::Rect roi = cv::Rect(faceBox.x - margin, faceBox.y - margin, faceBox.width + 2 * margin, faceBox.height + 2 * margin) & full;
+    if (roi.area() == 0) roi = full;
+    origin_ = Eigen::Vector2d(roi.x, roi.y);
     cv::Mat grey;
-    if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-    else grey = image;
+    if (image.channels() == 3) cv::cvtColor(image(roi), grey, cv::COLOR_BGR2GRAY);
+    else grey = image(roi).clone();
     grey.convertTo(grey, CV_32F, 1.0 / 255.0);
     if (smoothPx > 0) cv::GaussianBlur(grey, grey, cv::Size(), smoothPx);
     cv::Sobel(grey, gx_, CV_32F, 1, 0, 3, 0.125);
@@ -66,7 +71,7 @@ OutlineEdges::OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vect
     usable_.assign(size_t(mesh.numVertices()), false);
     for (int v = 0; v < mesh.numVertices(); ++v) usable_[size_t(v)] = !border[size_t(v)] && (region.empty() || region[size_t(v)]);
     // the face's own edge strength: 90th percentile of the gradient magnitude in its box
-    const cv::Rect box = faceBox & cv::Rect(0, 0, image.cols, image.rows);
+    const cv::Rect box = (faceBox & roi) - roi.tl();
     std::vector<float> mags;
     for (int y = box.y; y < box.y + box.height; ++y)
         for (int x = box.x; x < box.x + box.width; ++x) mags.push_back(std::hypot(gx_.at<float>(y, x), gy_.at<float>(y, x)));
@@ -86,7 +91,7 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
     for (int v = 0; v < nv; ++v) {
         facing[size_t(v)] = N.row(v).dot(V.row(v)) < 0 ? 1 : 0;
         const double z = std::max(V(v, 2), 1e-4);
-        px[size_t(v)] = Eigen::Vector2d(k.fx * V(v, 0) / z + k.cx, k.fy * V(v, 1) / z + k.cy);
+        px[size_t(v)] = Eigen::Vector2d(k.fx * V(v, 0) / z + k.cx, k.fy * V(v, 1) / z + k.cy) - origin_;  // the crop's pixels
     }
     // the projected mesh's footprint, holes (eyes, mouth) filled: what lies outside is background
     const int W = gx_.cols, H = gx_.rows;
@@ -120,7 +125,7 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
         // the contour's outward normal in the image: where the vertex normal moves its projection
         const Eigen::Vector3d p = V.row(v).transpose(), q = p + 1e-3 * N.row(v).transpose().normalized();
         if (!(q.z() > 0)) continue;
-        Eigen::Vector2d n = Eigen::Vector2d(k.fx * q.x() / q.z() + k.cx, k.fy * q.y() / q.z() + k.cy) - px[size_t(v)];
+        Eigen::Vector2d n = Eigen::Vector2d(k.fx * q.x() / q.z() + k.cx, k.fy * q.y() / q.z() + k.cy) - origin_ - px[size_t(v)];
         if (!(n.norm() > 1e-9)) continue;
         n.normalize();
         const Eigen::Vector2d& x0 = px[size_t(v)];
@@ -139,7 +144,7 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
         const double a = e[size_t(best - 1)], b = e[size_t(best)], c = e[size_t(best + 1)];
         const double den = a - 2 * b + c;
         const double off = std::abs(den) > 1e-12 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
-        out.push_back({v, x0 + (double(best - steps) + off) * n, n});
+        out.push_back({v, origin_ + x0 + (double(best - steps) + off) * n, n});
     }
     return out;
 }
@@ -158,7 +163,7 @@ std::vector<bool> outlineRegion(const FaceModel& m, OutlineRegion region) {
     const double earZ = 0.5 * (V(lm[0], 2) + V(lm[16], 2));
     std::vector<bool> in(size_t(nv), false);
     for (int v = 0; v < nv; ++v)
-        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + (std::getenv("XT") ? std::atof(std::getenv("XT")) : 25.0) / mm && V(v, 2) > earZ;
+        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + 25.0 / mm && V(v, 2) > earZ;
     return in;
 }
 

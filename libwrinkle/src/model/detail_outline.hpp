@@ -30,7 +30,8 @@ public:
     /// `image`: the photo (CV_8UC3 BGR or CV_8UC1); `mesh`: the model's neutral (topology and,
     /// with `region`, which vertices may take part: empty = all); `smoothPx`: Gaussian sigma of
     /// the edge image; `faceBox`: where the face's own edge strength is measured (an edge
-    /// counts when it is at least `threshold` x the 90th percentile of the gradient there).
+    /// counts when it is at least `threshold` x the 90th percentile of the gradient there; only
+    /// the box and 0.75 of its size around it are searched).
     OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vector<bool> region, double smoothPx,
                  const cv::Rect& faceBox, double threshold = 0.5);
     /// `cameraVertices`: the current shape in the camera frame (metres); `searchPx`: how far
@@ -43,6 +44,7 @@ private:
     std::vector<std::vector<int>> neighbours_;
     std::vector<bool> usable_;  // in the region and not on a mesh border
     double minEdge_ = 0;
+    Eigen::Vector2d origin_;  // the photo's crop (the face box and a margin) that gx_, gy_ cover
 };
 
 /// One-ring neighbours of each of `numVertices` vertices and whether each lies on the mesh's

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <memory>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "model/detail_outline.hpp"
+#include "model/detail_shading.hpp"
 #include "model/detail_silhouette.hpp"
 #include "wrinkle/error.hpp"
 
@@ -61,16 +63,73 @@ struct LineTarget {
     double weight;
 };
 /// Every residual block of one solve.
+/// A shading target: a visible skin vertex whose photo intensity the light predicts from its normal.
+struct ShadeTarget {
+    int vertex;
+    double weight;
+};
 struct Targets {
     std::vector<Target> points;
     std::vector<LineTarget> lines;
     std::vector<DepthTarget> depth;
+    std::vector<ShadeTarget> shade;
+    std::vector<int> shadeVertices;  ///< the shade targets' one-rings (the vertices their normals read)
+    const detail::ShadingImage* image = nullptr;  ///< the photo's shading (with `shade`)
+    Eigen::Matrix<double, 9, 1> light = Eigen::Matrix<double, 9, 1>::Zero();  ///< camera-frame SH light
 };
 
 class Problem {
 public:
     Problem(const FaceModel& m, int K, const Intrinsics& k, double mpu, double f0, const FaceFitOptions& o)
-        : m_(m), K_(K), E_(o.fitExpressions ? m.rig.numShapes() : 0), k_(k), mpu_(mpu), f0_(f0), o_(o) {}
+        : m_(m), K_(K), E_(o.fitExpressions ? m.rig.numShapes() : 0), k_(k), mpu_(mpu), f0_(f0), o_(o) {
+        if (!o.image.empty() && o.shadingWeight > 0) {
+            vertexTriangles_.resize(size_t(m.numVertices()));
+            for (Eigen::Index f = 0; f < m.rig.neutral.triangles.rows(); ++f)
+                for (int c = 0; c < 3; ++c) vertexTriangles_[size_t(m.rig.neutral.triangles(f, c))].push_back(int(f));
+            // the shape basis with each vertex's coefficients side by side (the shading term reads
+            // whole one-rings of vertices: a contiguous block per vertex instead of K + E matrices)
+            basis_.resize(K_ + E_, 3 * Eigen::Index(m.numVertices()));
+            for (int k = 0; k < K_; ++k)
+                for (int v = 0; v < m.numVertices(); ++v) basis_.block<1, 3>(k, 3 * v) = m.identityModes[k].row(v);
+            for (int i = 0; i < E_; ++i)
+                for (int v = 0; v < m.numVertices(); ++v) basis_.block<1, 3>(K_ + i, 3 * v) = m.rig.deltas[i].row(v);
+        }
+    }
+
+    /// The vertices the shading term reads: the one-rings of the targets' vertices.
+    std::vector<int> ringVertices(const std::vector<int>& targets) const {
+        std::vector<int> out;
+        const Eigen::MatrixX3i& T = m_.rig.neutral.triangles;
+        for (int v : targets)
+            for (int f : vertexTriangles_[size_t(v)])
+                for (int c = 0; c < 3; ++c) out.push_back(T(f, c));
+        std::sort(out.begin(), out.end());
+        out.erase(std::unique(out.begin(), out.end()), out.end());
+        return out;
+    }
+    /// modelPoint() of `vertices` into pos_ through the side-by-side basis (shading term).
+    void shadePositions(const State& s, const std::vector<int>& vertices) const {
+        if (pos_.rows() != m_.numVertices()) pos_.setZero(m_.numVertices(), 3);
+        Eigen::VectorXd theta(K_ + E_);
+        theta << s.c, s.w;
+        for (int v : vertices)
+            pos_.row(v) = mpu_ * (m_.rig.neutral.vertices.row(v) +
+                                  (basis_.middleCols<3>(3 * Eigen::Index(v)).transpose() * theta).transpose());
+    }
+
+    /// The area-weighted normal (unnormalized, head frame, metres^2) of vertex v in state s.
+    /// (from pos_, filled by shadePositions())
+    Eigen::Vector3d areaNormal(int v) const {
+        Eigen::Vector3d n = Eigen::Vector3d::Zero();
+        const Eigen::MatrixX3i& T = m_.rig.neutral.triangles;
+        for (int f : vertexTriangles_[size_t(v)]) {
+            const Eigen::Vector3d p0 = pos_.row(T(f, 0)), p1 = pos_.row(T(f, 1)), p2 = pos_.row(T(f, 2));
+            n += (p1 - p0).cross(p2 - p0);
+        }
+        return n;
+    }
+    /// Vertex v's unit normal in the camera frame (the shading term's).
+    Eigen::Vector3d cameraNormal(const State& s, int v) const { return (s.R * areaNormal(v)).normalized(); }
 
     int numParams() const { return K_ + E_ + 7; }
 
@@ -87,7 +146,7 @@ public:
         const int P = numParams();
         const std::vector<Target>& lm = tg.points;
         const std::vector<DepthTarget>& depth = tg.depth;
-        const int rows = 2 * int(lm.size()) + int(tg.lines.size()) + int(depth.size()) + K_ + E_ + 1;
+        const int rows = 2 * int(lm.size()) + int(tg.lines.size()) + int(depth.size()) + int(tg.shade.size()) + K_ + E_ + 1;
         r.setZero(rows);
         if (J) J->setZero(rows, P);
         const double f = f0_ * std::exp(s.logFocal);
@@ -134,6 +193,11 @@ public:
                 J->block(row, K_ + E_ + 3, 1, 3) = ln.weight * dn;
                 (*J)(row, P - 1) = ln.weight * f * (nx * pc.x() + ny * pc.y()) / z;
             }
+            ++row;
+        }
+        if (!tg.shade.empty()) shadePositions(s, tg.shadeVertices);
+        for (const auto& sh : tg.shade) {
+            shadeRow(s, tg, sh, f, row, r, J);
             ++row;
         }
         for (const auto& d : depth) {
@@ -233,11 +297,68 @@ public:
     }
 
 private:
+    /// r = w (I(project(v)) - light . Y(n_v)): the photo's intensity under the vertex against
+    /// the light's prediction from its normal; the Jacobian through both the projection (the
+    /// image gradient) and the normal (its one-ring of triangles).
+    void shadeRow(const State& s, const Targets& tg, const ShadeTarget& sh, double f, int row, Eigen::VectorXd& r,
+                  Eigen::MatrixXd* J) const {
+        const int v = sh.vertex, P = numParams();
+        const Eigen::Vector3d q = s.R * pos_.row(v).transpose();
+        const Eigen::Vector3d pc = q + s.t;
+        const double z = std::max(pc.z(), 1e-4);
+        double I = 0;
+        Eigen::Vector2d g;
+        if (!tg.image->sample(f * pc.x() / z + k_.cx, f * pc.y() / z + k_.cy, I, g)) return;  // off the photo: no residual
+        const Eigen::Vector3d m = areaNormal(v);
+        const double mn = m.norm();
+        if (!(mn > 0)) return;
+        const Eigen::Vector3d nm = m / mn, nc = s.R * nm;
+        Eigen::Matrix<double, 9, 3> dY;
+        const Eigen::Matrix<double, 9, 1> Y = detail::shBasis(nc, &dY);
+        r[row] = sh.weight * (I - tg.light.dot(Y));
+        if (!J) return;
+        const double w = sh.weight;
+        // through the projection
+        const Eigen::RowVector3d dn(g.x() * f / z, g.y() * f / z, -f * (g.x() * pc.x() + g.y() * pc.y()) / (z * z));
+        const Eigen::Vector3d gp = (w * dn * s.R * mpu_).transpose();
+        Eigen::VectorXd dShape = basis_.middleCols<3>(3 * Eigen::Index(v)) * gp;
+        const Eigen::Vector3d gn = dY.transpose() * tg.light;  // d(prediction)/d(n_camera)
+        J->block(row, K_ + E_, 1, 3) = w * dn * (-skew(q)) + w * gn.transpose() * skew(nc);
+        J->block(row, K_ + E_ + 3, 1, 3) = w * dn;
+        (*J)(row, P - 1) = w * f * (g.x() * pc.x() + g.y() * pc.y()) / z;
+        // through the normal: dr/dm = -w gn^T R (I - nm nm^T) / |m|, m = sum over the one-ring of (p1 - p0) x (p2 - p0)
+        const Eigen::Vector3d a = -w * ((Eigen::Matrix3d::Identity() - nm * nm.transpose()) * (s.R.transpose() * gn)) / mn;
+        const Eigen::MatrixX3i& T = m_.rig.neutral.triangles;
+        // each ring vertex's coefficient first (a vertex is in several of the ring's triangles)
+        std::vector<std::pair<int, Eigen::Vector3d>> ring;
+        auto add = [&](int vertex, const Eigen::Vector3d& c) {
+            for (auto& e : ring)
+                if (e.first == vertex) {
+                    e.second += c;
+                    return;
+                }
+            ring.emplace_back(vertex, c);
+        };
+        for (int t : vertexTriangles_[size_t(v)]) {
+            const int i0 = T(t, 0), i1 = T(t, 1), i2 = T(t, 2);
+            const Eigen::Vector3d p0 = pos_.row(i0), e1 = pos_.row(i1).transpose() - p0, e2 = pos_.row(i2).transpose() - p0;
+            const Eigen::Vector3d c1 = mpu_ * e2.cross(a), c2 = mpu_ * a.cross(e1);
+            add(i0, -(c1 + c2));
+            add(i1, c1);
+            add(i2, c2);
+        }
+        for (const auto& [vertex, c] : ring) dShape += basis_.middleCols<3>(3 * Eigen::Index(vertex)) * c;
+        J->row(row).head(K_ + E_) = dShape.transpose();
+    }
+
     const FaceModel& m_;
     int K_, E_;
     Intrinsics k_;
     double mpu_, f0_;
     const FaceFitOptions& o_;
+    std::vector<std::vector<int>> vertexTriangles_;  // with the shading term
+    mutable Eigen::MatrixX3d pos_;  // shadePositions(): the current head-frame positions (metres) of the vertices it was given
+    Eigen::MatrixXd basis_;  // (K + E) x 3V: column 3v + d = every shape coefficient's effect on coordinate d of v
 };
 
 double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>& b, int from, int to) {
@@ -282,8 +403,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         throw InvalidInputError("fitFaceModel: depth must be CV_32F metres of the image's size");
     if (!o.image.empty() && ((o.image.type() != CV_8UC3 && o.image.type() != CV_8UC1) || o.image.size() != size))
         throw InvalidInputError("fitFaceModel: image must be 8-bit BGR or grey of the image's size");
-    if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0) || !(o.outlineTrim >= 0))
-        throw InvalidInputError("fitFaceModel: outlineWeight, outlineSmooth and outlineTrim must be >= 0, outlineSearch > 0");
+    if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0) || !(o.outlineTrim >= 0) ||
+        !(o.shadingWeight >= 0) || !(o.shadingSmooth >= 0) || o.shadingSamples < 1)
+        throw InvalidInputError("fitFaceModel: outline and shading weights, smoothing and trim must be >= 0, "
+                                "outlineSearch > 0, shadingSamples >= 1");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
     const int K = o.identityModes < 0 ? model.numIdentityModes() : std::min(o.identityModes, model.numIdentityModes());
     const int E = o.fitExpressions ? model.rig.numShapes() : 0;
@@ -353,7 +476,9 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     };
     FaceFit fit;
     // rigid pose of the mean face first (the camera-fit baseline), then everything
-    fit.iterations += problem.solve(s, Targets{targets(vertices), {}, {}}, o.innerIterations, true);
+    Targets rigidTargets;
+    rigidTargets.points = targets(vertices);
+    fit.iterations += problem.solve(s, rigidTargets, o.innerIterations, true);
     fit.initialRmsPx = rms(project(s, vertices), lm.points, 0, kNumFaceLandmarks);
 
     const detail::JawSilhouette jaw(model.rig.neutral, model.rig.landmarkVertices);
@@ -364,6 +489,22 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
                                                           o.outlineSmooth * facePx, lm.faceBox);
     std::vector<DepthTarget> depthTargets;
     std::vector<LineTarget> lineTargets;
+    // the photo's shading: skin the landmarks enclose, the light fitted to it each round
+    std::unique_ptr<detail::ShadingImage> shading;
+    cv::Mat skin;
+    std::vector<bool> shadeRegion;
+    std::vector<ShadeTarget> shadeTargets;
+    std::vector<int> shadeVertices;
+    Eigen::Matrix<double, 9, 1> light = Eigen::Matrix<double, 9, 1>::Zero();
+    if (!o.image.empty() && o.shadingWeight > 0) {
+        const cv::Rect box = cv::boundingRect(lm.points);
+        const int margin = int(std::ceil(0.25 * facePx));
+        shading = std::make_unique<detail::ShadingImage>(
+            o.image, o.shadingSmooth * facePx,
+            cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin));
+        skin = detail::skinMask(lm.points, size);
+        shadeRegion = detail::outlineRegion(model, OutlineRegion::Face);
+    }
     for (int outer = 0; outer < o.outerIterations; ++outer) {
         const double f = f0 * std::exp(s.logFocal);
         Intrinsics kf = k;
@@ -399,6 +540,49 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
                                                              double(lineTargets.size())) / sigmaPx;
             for (size_t i = 0; i < lineTargets.size(); ++i) lineTargets[i].weight = w * hw[i];
         }
+        if (shading) {
+            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
+            Eigen::MatrixX3d camV(model.numVertices(), 3);
+            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
+            const Eigen::MatrixX3d N = computeVertexNormals(V, model.rig.neutral.triangles);
+            const std::vector<bool> visible = detail::visibleVertices(camV, model.rig.neutral.triangles, kf);
+            std::vector<int> cand;
+            for (int v = 0; v < model.numVertices(); ++v) {
+                if (!shadeRegion[size_t(v)] || !visible[size_t(v)]) continue;
+                const Eigen::Vector3d pc = camV.row(v).transpose(), nc = s.R * N.row(v).transpose();
+                if (-nc.dot(pc) < 0.35 * pc.norm() * nc.norm()) continue;  // grazing or facing away
+                const int x = int(std::lround(f * pc.x() / pc.z() + k.cx)), y = int(std::lround(f * pc.y() / pc.z() + k.cy));
+                if (x < 0 || y < 0 || x >= size.width || y >= size.height || !skin.at<uchar>(y, x)) continue;
+                cand.push_back(v);
+            }
+            shadeTargets.clear();
+            std::vector<double> I;
+            std::vector<int> chosen;
+            const size_t stride = std::max<size_t>(1, cand.size() / size_t(std::max(1, o.shadingSamples)));
+            for (size_t i = 0; i < cand.size(); i += stride) {
+                const Eigen::Vector3d pc = camV.row(cand[i]).transpose();
+                double value;
+                Eigen::Vector2d g;
+                if (!shading->sample(f * pc.x() / pc.z() + k.cx, f * pc.y() / pc.z() + k.cy, value, g)) continue;
+                shadeTargets.push_back({cand[i], 0.0});
+                I.push_back(value);
+                chosen.push_back(cand[i]);
+            }
+            shadeVertices = problem.ringVertices(chosen);
+            problem.shadePositions(s, shadeVertices);
+            std::vector<Eigen::Vector3d> normals;
+            for (int v : chosen) normals.push_back(problem.cameraNormal(s, v));
+            double scale = 1;
+            light = detail::fitLight(I, normals, scale);
+            const double w = shadeTargets.size() < 9 ? 0.0
+                                                     : std::sqrt(o.shadingWeight * 2.0 * kNumFaceLandmarks /
+                                                                 double(shadeTargets.size())) / scale;
+            for (size_t i = 0; i < shadeTargets.size(); ++i) {  // Huber beyond 1.5 robust sigmas (albedo, highlights)
+                const double res = std::abs(I[i] - light.dot(detail::shBasis(normals[i])));
+                shadeTargets[i].weight = w * (res > 1.5 * scale ? std::sqrt(1.5 * scale / res) : 1.0);
+            }
+            if (w == 0) shadeTargets.clear();
+        }
         if (o.contour) {
             Eigen::MatrixX3d camV(model.numVertices(), 3);
             const Eigen::MatrixX3d V = model.shape(s.c, s.w);
@@ -428,7 +612,15 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
                                                               double(depthTargets.size())) / (o.depthSigmaMm / 1000.0);
             for (auto& d : depthTargets) d.weight = w;
         }
-        fit.iterations += problem.solve(s, Targets{targets(vertices), lineTargets, depthTargets}, o.innerIterations, false);
+        Targets all;
+        all.points = targets(vertices);
+        all.lines = lineTargets;
+        all.depth = depthTargets;
+        all.shade = shadeTargets;
+        all.shadeVertices = shadeVertices;
+        all.image = shading.get();
+        all.light = light;
+        fit.iterations += problem.solve(s, all, o.innerIterations, false);
     }
 
     const auto px = project(s, vertices);

@@ -70,6 +70,13 @@ struct FaceFitOptions {
     /// (median-based, at least landmarkSigma's) are dropped each round (0 = keep all); the rest
     /// are Huber-weighted beyond landmarkSigma.
     double outlineTrim = 2.5;
+    /// Weight of the photo's shading (with image) relative to the landmarks (0 = off): visible
+    /// skin vertices inside the landmarks (eyes, brows, nostrils, lips left out), Lambertian skin
+    /// of one albedo under a light of 9 spherical harmonics fitted after each solve; each
+    /// vertex's photo intensity against the light's prediction from its normal.
+    double shadingWeight = 0.0;
+    double shadingSmooth = 0.01;     ///< Gaussian sigma of the shading image, as a share of the face width
+    int shadingSamples = 1200;       ///< at most this many skin vertices
 };
 
 /// What fitFaceModel() found.
