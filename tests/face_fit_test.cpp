@@ -1,6 +1,7 @@
 // model/face_fit.hpp beyond the landmarks: the face's outline in the photo matched to the
-// model's occluding contour (model/detail_outline.hpp), on face-lab renders of the
-// repository's ICT face.
+// model's occluding contour (model/detail_outline.hpp) and the photo's shading
+// (model/detail_shading.hpp), on synthetic data and face-lab renders of the repository's
+// ICT face.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -10,6 +11,7 @@
 #include <random>
 
 #include "model/detail_outline.hpp"
+#include "model/detail_shading.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/model/default_data.hpp"
@@ -115,6 +117,8 @@ TEST(FaceFitOutline, ThePhotosOutlineImprovesALandmarkFitOfATurnedHead) {
     o.fitExpressions = false;
     const FaceFit plain = fitFaceModel(model, lm, f.rgb.size(), o);
     o.image = f.rgb;
+    o.outlineWeight = 1;
+    o.shadingWeight = 0;
     const FaceFit outlined = fitFaceModel(model, lm, f.rgb.size(), o);
     const double ePlain = mm * alignedMeanVertexError(plain.mesh.vertices, person.neutral.vertices);
     const double eOutline = mm * alignedMeanVertexError(outlined.mesh.vertices, person.neutral.vertices);
@@ -125,5 +129,119 @@ TEST(FaceFitOutline, ThePhotosOutlineImprovesALandmarkFitOfATurnedHead) {
     EXPECT_THROW(fitFaceModel(model, lm, f.rgb.size(), o), InvalidInputError);
     o.image = f.rgb;
     o.outlineTrim = -1;
+    EXPECT_THROW(fitFaceModel(model, lm, f.rgb.size(), o), InvalidInputError);
+}
+
+TEST(FaceFitShading, FitsASphericalHarmonicsLightAndShrugsOffOutliers) {
+    // normals over a hemisphere toward the camera (-z), intensities from a known light, a
+    // tenth of them replaced by dark albedo (brows): the light comes back
+    Eigen::Matrix<double, 9, 1> truth;
+    truth << 0.5, 0.2, -0.1, -0.3, 0.05, 0.02, -0.04, 0.03, 0.06;
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n01;
+    std::vector<double> I;
+    std::vector<Eigen::Vector3d> N;
+    for (int i = 0; i < 600; ++i) {
+        Eigen::Vector3d n(n01(rng), n01(rng), -std::abs(n01(rng)) - 0.3);
+        n.normalize();
+        N.push_back(n);
+        I.push_back(i % 10 == 0 ? 0.05 : truth.dot(detail::shBasis(n)) + 0.002 * n01(rng));
+    }
+    double scale = 0;
+    const auto light = detail::fitLight(I, N, scale);
+    EXPECT_LT((light - truth).norm(), 0.02) << light.transpose();
+    EXPECT_LT(scale, 0.01);
+    // the basis' derivative matches a finite difference
+    Eigen::Matrix<double, 9, 3> d;
+    const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.2, -0.9).normalized();
+    detail::shBasis(n, &d);
+    for (int c = 0; c < 3; ++c) {
+        Eigen::Vector3d e = Eigen::Vector3d::Zero();
+        e[c] = 1e-6;
+        EXPECT_LT(((detail::shBasis(n + e) - detail::shBasis(n - e)) / 2e-6 - d.col(c)).norm(), 1e-6);
+    }
+}
+
+TEST(FaceFitShading, SkinMaskKeepsCheeksAndForeheadAndCutsEyesAndLips) {
+    const FaceModel model = loadDefaultFaceModel();
+    const CaptureOptions co = photoCamera();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    Camera cam;
+    cam.intrinsics = co.intrinsics;
+    cam.worldToCamera = frontalHeadPose(model.rig, 0.6);
+    std::vector<cv::Point2f> p;
+    for (int v : model.rig.landmarkVertices) {
+        Eigen::Vector2d q;
+        ASSERT_TRUE(cam.projectWorld(model.rig.neutral.vertices.row(v).transpose() * (mm / 1000), q));
+        p.emplace_back(float(q.x()), float(q.y()));
+    }
+    const cv::Mat skin = detail::skinMask(p, cv::Size(720, 900));
+    auto at = [&](const cv::Point2f& q) { return skin.at<uchar>(int(std::lround(q.y)), int(std::lround(q.x))) != 0; };
+    const cv::Point2f eye = 0.5f * (p[37] + p[40]), lip = 0.5f * (p[51] + p[62]);
+    EXPECT_FALSE(at(eye));
+    EXPECT_FALSE(at(lip));
+    EXPECT_FALSE(at(p[19]));                                 // brow
+    EXPECT_TRUE(at(0.5f * (p[2] + p[31])));                  // cheek
+    EXPECT_TRUE(at(0.5f * (p[21] + p[22]) - cv::Point2f(0, 0.1f * float(cv::boundingRect(p).width))));  // forehead
+    EXPECT_FALSE(at(cv::Point2f(5, 5)));                     // background
+}
+
+TEST(FaceFitShading, HiddenVerticesAreNotVisible) {
+    // two squares, the near one covering the far one's centre: the far centre is hidden, its
+    // corners (outside the near square) are seen
+    Eigen::MatrixX3d V(8, 3);
+    V << -0.05, -0.05, 0.5, 0.05, -0.05, 0.5, 0.05, 0.05, 0.5, -0.05, 0.05, 0.5,  // near
+        -0.2, -0.2, 0.8, 0.2, -0.2, 0.8, 0.2, 0.2, 0.8, -0.2, 0.2, 0.8;            // far (corners)
+    Eigen::MatrixX3i T(4, 3);
+    T << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+    Intrinsics k;
+    k.width = 200;
+    k.height = 200;
+    k.fx = k.fy = 300;
+    k.cx = k.cy = 99.5;
+    auto vis = detail::visibleVertices(V, T, k);
+    for (int v = 0; v < 8; ++v) EXPECT_TRUE(vis[size_t(v)]) << v;
+    // a far vertex behind the near square's middle
+    Eigen::MatrixX3d W(9, 3);
+    W.topRows(8) = V;
+    W.row(8) << 0.0, 0.0, 0.8;
+    Eigen::MatrixX3i T2(4, 3);
+    T2 << 0, 1, 2, 0, 2, 3, 4, 5, 8, 5, 6, 8;
+    vis = detail::visibleVertices(W, T2, k);
+    EXPECT_FALSE(vis[8]);
+    EXPECT_TRUE(vis[4]);
+}
+
+TEST(FaceFitShading, ThePhotosShadingImprovesALandmarkFitOfATurnedHead) {
+    // the outline test's person and landmarks; the render's shading adds the face's relief
+    // (the default weight: the one the pipeline uses on a photo)
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    std::mt19937 rng(11);
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd id(model.numIdentityModes());
+    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Rig person = model.person(id);
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
+                                         frontalHeadPose(person, 0.6, -25.0, 3.0), co, 5);
+    const std::vector<int>& lmv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
+                                                                              : model.rig.landmarkVertices;
+    FaceLandmarks lm;
+    for (int i = 0; i < 68; ++i) {
+        const Eigen::Vector2d p = co.intrinsics.project(f.cameraVertices.row(lmv[size_t(i)]).transpose());
+        lm.points.emplace_back(float(p.x() + 2 * n01(rng)), float(p.y() + 2 * n01(rng)));
+    }
+    lm.faceBox = cv::boundingRect(lm.points);
+    FaceFitOptions o;
+    o.fitExpressions = false;
+    const FaceFit plain = fitFaceModel(model, lm, f.rgb.size(), o);
+    o.image = f.rgb;  // the default shading weight
+    const FaceFit shaded = fitFaceModel(model, lm, f.rgb.size(), o);
+    const double ePlain = mm * alignedMeanVertexError(plain.mesh.vertices, person.neutral.vertices);
+    const double eShaded = mm * alignedMeanVertexError(shaded.mesh.vertices, person.neutral.vertices);
+    EXPECT_LT(eShaded, 0.8 * ePlain) << "shading " << eShaded << " mm, landmarks only " << ePlain << " mm";
+    EXPECT_LT(shaded.rmsPx, 4.0) << shaded.report();
+    o.shadingSamples = 0;
     EXPECT_THROW(fitFaceModel(model, lm, f.rgb.size(), o), InvalidInputError);
 }

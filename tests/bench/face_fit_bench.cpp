@@ -3,13 +3,18 @@
 // dlib's 68 landmarks on the render, then the fit; the figure is the mean vertex error
 // of the fitted face after a similarity alignment (mm), beside the generic neutral's error
 // (the mean face, same alignment) measured on the same cases. Issue 21 target: <= 2 mm.
-// Usage: face_fit_bench [CASES] [--no-contour] [--depth] [--seed N] [--save]
+// The fit gets the render itself (FaceFitOptions::image: its shading, and its outline when
+// FIT_OUTLINE_W > 0); --no-photo gives it the landmarks only (the earlier fit).
+// Usage: face_fit_bench [CASES] [--no-contour] [--no-photo] [--depth] [--seed N] [--save]
 // Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
 // FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
 // FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
 // FIT_SPREAD_WEIGHTS=floor_mm), FIT_DROP=A-B (landmarks A..B weight 0), FIT_TRUE_LM=sigma_px
 // (oracle: the true projections of the model's landmark vertices plus noise instead of dlib),
-// FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS).
+// FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
+// the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
+// FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
+// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N.
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -51,11 +56,11 @@ void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model,
 
 int main(int argc, char** argv) {
     int cases = 12;
-    bool contour = true, depth = false, save = false, outline = true;
+    bool contour = true, depth = false, save = false, photoTerms = true;
     unsigned seed = 21;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--no-contour")) contour = false;
-        else if (!std::strcmp(argv[i], "--no-outline")) outline = false;
+        else if (!std::strcmp(argv[i], "--no-photo")) photoTerms = false;
         else if (!std::strcmp(argv[i], "--depth")) depth = true;
         else if (!std::strcmp(argv[i], "--save")) save = true;
         else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = unsigned(std::atoi(argv[++i]));
@@ -73,7 +78,40 @@ int main(int argc, char** argv) {
             std::printf("%s: %s\n", photo, lm.reason.c_str());
             return 1;
         }
-        for (const int mode : {0, 1, 2}) {  // no contour, jaw contour, jaw contour + outline
+        // stability without ground truth: the same photo mirrored (dlib run again) and at half
+        // size; the fitted faces' aligned distance to the original's (mm, mirrored through x)
+        cv::Mat mirrored, half;
+        cv::flip(img, mirrored, 1);
+        cv::resize(img, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+        const FaceLandmarks lmMirrored = dlib.detect(mirrored), lmHalf = dlib.detect(half);
+        for (const int mode : {1, 2}) {
+            if (!lmMirrored.found() || !lmHalf.found()) break;
+            auto run = [&](const cv::Mat& im, const FaceLandmarks& l) {
+                FaceFitOptions fo;
+                if (mode == 2) fo.image = im;
+                if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
+                if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+                return fitFaceModel(model, l, im.size(), fo);
+            };
+            const FaceFit a = run(img, lm), b = run(half, lmHalf), c = run(mirrored, lmMirrored);
+            // the model is near mirror-symmetric: compare shapes through the nearest mirrored vertex
+            const Eigen::MatrixX3d& N = model.rig.neutral.vertices;
+            static std::vector<int> mirror;
+            if (mirror.empty())
+                for (Eigen::Index v = 0; v < N.rows(); ++v) {
+                    const Eigen::RowVector3d q(-N(v, 0), N(v, 1), N(v, 2));
+                    Eigen::Index best;
+                    (N.rowwise() - q).rowwise().squaredNorm().minCoeff(&best);
+                    mirror.push_back(int(best));
+                }
+            Eigen::MatrixX3d cm(N.rows(), 3);
+            for (Eigen::Index v = 0; v < N.rows(); ++v) cm.row(v) = c.mesh.vertices.row(mirror[size_t(v)]).cwiseProduct(Eigen::RowVector3d(-1, 1, 1));
+            std::printf("%s: half size %.2f mm, mirrored %.2f mm from the full-size fit (RMS px %.2f / %.2f / %.2f)\n",
+                        mode == 2 ? "landmarks + photo (shading, outline as set)" : "landmarks (jaw contour)",
+                        mm * alignedMeanVertexError(b.mesh.vertices, a.mesh.vertices),
+                        mm * alignedMeanVertexError(cm, a.mesh.vertices), a.rmsPx, b.rmsPx, c.rmsPx);
+        }
+        for (const int mode : {0, 1, 2}) {  // no contour, jaw contour, jaw contour + the photo (shading, outline)
             FaceFitOptions fo;
             fo.contour = mode > 0;
             if (mode == 2) fo.image = img;
@@ -83,7 +121,7 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
         if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
             const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
-            const char* names[] = {"no contour", "jaw contour", "jaw contour + outline"};
+            const char* names[] = {"no contour", "jaw contour", "jaw contour + photo"};
             std::printf("%s (%s): %s\n", photo, names[mode], fit.report().c_str());
             cv::Mat out = img.clone();
             const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
@@ -188,7 +226,7 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
         if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
         fo.landmarkWeights = spreadWeights;
-        if (outline) fo.image = f.rgb;
+        if (photoTerms) fo.image = f.rgb;
         if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
@@ -262,8 +300,8 @@ int main(int argc, char** argv) {
         std::printf("no case had dlib landmarks\n");
         return 1;
     }
-    std::printf("\n%d cases (%d without dlib landmarks), contour %s, depth %s\n", used, missed, contour ? "on" : "off",
-                depth ? "on" : "off");
+    std::printf("\n%d cases (%d without dlib landmarks), contour %s, depth %s, photo terms %s\n", used, missed,
+                contour ? "on" : "off", depth ? "on" : "off", photoTerms ? "on" : "off");
     std::printf("mean vertex error after similarity alignment: fitted %.2f mm (front %.2f), generic neutral %.2f mm "
                 "(front %.2f); ratio %.2f; target <= 2 mm\n",
                 sumFit / used, sumFitFront / used, sumMean / used, sumMeanFront / used, sumFit / sumMean);

@@ -61,7 +61,12 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_flag("!--fit-no-contour", f.fit.contour, "--mesh fit: keep the jaw landmarks on fixed vertices (no silhouette)");
     a.add_option("--fit-outline-weight", f.fit.outlineWeight,
                  "--mesh fit: weight of the face's outline in the photo (its edges matched to the model's occluding "
-                 "contour, chin to forehead in front of the ears) relative to the landmarks; 0 = landmarks only")
+                 "contour, chin to forehead in front of the ears) relative to the landmarks; 0 = off (a photo's hair and "
+                 "background edges mislead it; 1 helps on plain-background renders)")
+        ->capture_default_str();
+    a.add_option("--fit-shading-weight", f.fit.shadingWeight,
+                 "--mesh fit: weight of the photo's shading (skin inside the landmarks, one albedo, a fitted light: "
+                 "each vertex's intensity against its normal's) relative to the landmarks; 0 = off")
         ->capture_default_str();
     a.add_option("--camera", f.camera,
                  "camera JSON: fx, fy, cx, cy, width, height, rotation (9), translation (3, metres); or 'fit': for a "

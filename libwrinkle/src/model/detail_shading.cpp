@@ -127,7 +127,7 @@ Eigen::Matrix<double, 9, 1> fitLight(const std::vector<double>& I, const std::ve
     scale = 1;
     if (I.size() != N.size() || I.size() < 9) return l;
     std::vector<double> w(I.size(), 1.0), r(I.size());
-    for (int round = 0; round < 3; ++round) {
+    for (int round = 0; round < 8; ++round) {
         Eigen::Matrix<double, 9, 9> A = Eigen::Matrix<double, 9, 9>::Identity() * 1e-6;
         Eigen::Matrix<double, 9, 1> b = Eigen::Matrix<double, 9, 1>::Zero();
         for (size_t i = 0; i < I.size(); ++i) {

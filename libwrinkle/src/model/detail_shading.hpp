@@ -39,7 +39,7 @@ std::vector<bool> visibleVertices(const Eigen::MatrixX3d& cameraVertices, const 
 Eigen::Matrix<double, 9, 1> shBasis(const Eigen::Vector3d& n, Eigen::Matrix<double, 9, 3>* d = nullptr);
 
 /// Least-squares light (9 coefficients, albedo folded in) from intensities and camera-frame
-/// normals, Huber-reweighted twice; `scale` returns the residuals' robust std.
+/// normals, Huber-reweighted (8 rounds); `scale` returns the residuals' robust std.
 Eigen::Matrix<double, 9, 1> fitLight(const std::vector<double>& intensity, const std::vector<Eigen::Vector3d>& normals,
                                      double& scale);
 

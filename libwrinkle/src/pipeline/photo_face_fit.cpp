@@ -15,8 +15,9 @@ void fitFaceToPhoto(WrinkleSynthInput& in, const FaceModel& model, const FaceFit
     if (!in.landmarks.found())
         throw InvalidInputError(fileMessage(what, "no face landmarks to fit the face model to (" + in.landmarks.reason + ")"));
     FaceFitOptions o = options;
-    if (o.outlineWeight > 0 && o.image.empty() && (in.image.type() == CV_8UC3 || in.image.type() == CV_8UC1))
-        o.image = in.image;  // the face's outline in the photo joins the landmarks
+    if ((o.outlineWeight > 0 || o.shadingWeight > 0) && o.image.empty() &&
+        (in.image.type() == CV_8UC3 || in.image.type() == CV_8UC1))
+        o.image = in.image;  // the face's outline and shading in the photo join the landmarks
     auto fit = std::make_shared<FaceFit>(fitFaceModel(model, in.landmarks, in.image.size(), o));
     in.mesh = fit->mesh;
     in.mapping = ImageMapping::throughCamera(fit->camera);

@@ -11,8 +11,10 @@
 /// current occluding contour and projects nearest to it (the fixed vertex stays where it
 /// projects nearer than every contour vertex). Given the photo, the whole outer contour
 /// (FaceFitOptions::outlineRegion) is matched to the photo's edges the same way. Inner landmarks keep
-/// their fixed vertices (the model's detectorLandmarkVertices when it has them). With a depth image of the photo's pixels a point-to-depth
-/// term joins the landmarks.
+/// their fixed vertices (the model's detectorLandmarkVertices when it has them). Given the
+/// photo, its shading joins too (analysis by synthesis at the vertices: Lambertian skin of
+/// one albedo under a fitted light). With a depth image of the photo's pixels a
+/// point-to-depth term joins the landmarks.
 #pragma once
 
 #include <Eigen/Core>
@@ -62,7 +64,11 @@ struct FaceFitOptions {
     /// searched along the contour's normal after each solve) pulls the contour onto it, a
     /// point-to-line residual per contour vertex.
     cv::Mat image;
-    double outlineWeight = 1.0;      ///< outline term's total weight relative to the landmarks (0 = off)
+    /// Outline term's total weight relative to the landmarks (0 = off, the default): on face-lab
+    /// renders (bald, black background) 1 lowers the error (face_fit_bench 2.43 -> 2.16 mm without
+    /// shading, nothing more with it); on a real photo hair, ears and the background's edges made
+    /// the fit less stable (Biden mirrored: 0.86 -> 2.44 mm apart), so it is opt-in.
+    double outlineWeight = 0.0;
     double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
     double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
     OutlineRegion outlineRegion = OutlineRegion::Face;
@@ -74,9 +80,10 @@ struct FaceFitOptions {
     /// skin vertices inside the landmarks (eyes, brows, nostrils, lips left out), Lambertian skin
     /// of one albedo under a light of 9 spherical harmonics fitted after each solve; each
     /// vertex's photo intensity against the light's prediction from its normal.
-    double shadingWeight = 0.0;
-    double shadingSmooth = 0.01;     ///< Gaussian sigma of the shading image, as a share of the face width
-    int shadingSamples = 1200;       ///< at most this many skin vertices
+    /// 1: measured on face-lab renders of seeds apart from face_fit_bench's (0.5-4 within 0.1 mm there).
+    double shadingWeight = 1.0;
+    double shadingSmooth = 0.005;    ///< Gaussian sigma of the shading image, as a share of the face width
+    int shadingSamples = 400;        ///< at most this many skin vertices (more: slower, no better on renders)
 };
 
 /// What fitFaceModel() found.

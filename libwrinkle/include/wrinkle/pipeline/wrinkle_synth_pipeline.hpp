@@ -60,7 +60,7 @@ struct WrinkleSynthInput {
 
 /// A plain photo without a mesh of its own: the photo's 68 landmarks (input.landmarks
 /// when found, else dlib with `landmarkOptions`, e.g. which face) fitted by fitFaceModel() (with the
-/// photo itself as options.image for the outline term unless outlineWeight is 0), and the input
+/// photo itself as options.image for the outline and shading terms unless both weights are 0), and the input
 /// completed with the fitted person's mesh (model units), the fitted camera, the
 /// landmarks and the model's landmark vertices. Throws InvalidInputError when no face
 /// is found, IoError when the dlib model is needed and missing.
