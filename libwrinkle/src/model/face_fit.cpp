@@ -509,10 +509,11 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         const double f = f0 * std::exp(s.logFocal);
         Intrinsics kf = k;
         kf.fx = kf.fy = f;
+        // the current shape (model units) and its vertices in the camera frame (metres)
+        const Eigen::MatrixX3d V = model.shape(s.c, s.w);
+        Eigen::MatrixX3d camV(model.numVertices(), 3);
+        for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
         if (outline) {
-            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
-            Eigen::MatrixX3d camV(model.numVertices(), 3);
-            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
             lineTargets.clear();
             // robust: an edge much farther than the typical one (hair, a collar, the background's
             // own edges) is dropped, the others Huber-weighted by their current distance
@@ -541,9 +542,6 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             for (size_t i = 0; i < lineTargets.size(); ++i) lineTargets[i].weight = w * hw[i];
         }
         if (shading) {
-            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
-            Eigen::MatrixX3d camV(model.numVertices(), 3);
-            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
             const Eigen::MatrixX3d N = computeVertexNormals(V, model.rig.neutral.triangles);
             const std::vector<bool> visible = detail::visibleVertices(camV, model.rig.neutral.triangles, kf);
             std::vector<int> cand;
@@ -584,16 +582,11 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             if (w == 0) shadeTargets.clear();
         }
         if (o.contour) {
-            Eigen::MatrixX3d camV(model.numVertices(), 3);
-            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
-            for (int v = 0; v < model.numVertices(); ++v) camV.row(v) = (s.R * (mpu * V.row(v).transpose()) + s.t).transpose();
             vertices = jaw.match(camV, kf, lm.points, base);
         }
         if (!o.depth.empty()) {
             depthTargets.clear();
-            const Eigen::MatrixX3d V = model.shape(s.c, s.w);
             const Eigen::MatrixX3d N = computeVertexNormals(V, model.rig.neutral.triangles);
-            const double f = f0 * std::exp(s.logFocal);
             const int stride = std::max(1, model.numVertices() / 1500);
             for (int v = 0; v < model.numVertices(); v += stride) {
                 const Eigen::Vector3d pc = s.R * (mpu * V.row(v).transpose()) + s.t;
