@@ -222,6 +222,106 @@ TEST(TrackerLandmarks, RgbLandmarkerRunsOnlyTheShapeStepOnATrackedBox) {
     EXPECT_NEAR(b.landmarks[20].x(), 304.0, 1e-9);
 }
 
+namespace {
+
+// BoxSquareDetector that records its region searches (LandmarkDetector::detectInRegion: the
+// default, detect() on the crop, after the call is noted).
+class RegionSquareDetector : public BoxSquareDetector {
+public:
+    int regionCalls = 0;
+    cv::Rect lastRegion;
+    double lastScale = 0;
+    FaceLandmarks detectInRegion(const cv::Mat& image, const cv::Rect& region, double scale) override {
+        ++regionCalls;
+        lastRegion = region;
+        lastScale = scale;
+        return LandmarkDetector::detectInRegion(image, region, scale);
+    }
+};
+
+}  // namespace
+
+TEST(TrackerLandmarks, RgbLandmarkerRedetectsNearTheLastFaceAtAReducedScale) {
+    auto det = std::make_unique<RegionSquareDetector>();
+    RegionSquareDetector* d = det.get();
+    RgbLandmarkOptions o;
+    o.redetectEvery = 4;
+    o.searchFacePx = 36;  // the landmarks' box is 72 px wide: the search runs at half size
+    RgbLandmarker lm(std::move(det), o);
+    for (int i = 0; i < 4; ++i) {
+        Frame f = squareFrame(300 + i, 200);
+        ASSERT_TRUE(lm.annotate(f)) << i;
+        EXPECT_NEAR(f.landmarks[20].x(), 300.0 + i, 1e-9);
+    }
+    // Frame 1: the whole image; 2-3: the tracked box; 4: the periodic search, near the last
+    // face only (its landmarks' box, 72 x 48 px at (302, 200), grown by 15 % per side).
+    EXPECT_EQ(lm.stats().fullSearches, 1);
+    EXPECT_EQ(lm.stats().tracked, 2);
+    EXPECT_EQ(d->regionCalls, 1);
+    EXPECT_EQ(lm.stats().boxSearches, 1);
+    EXPECT_NEAR(d->lastScale, 0.5, 1e-12);
+    EXPECT_NEAR(d->lastRegion.x, 302 - 0.15 * 72, 1.0);
+    EXPECT_NEAR(d->lastRegion.y, 200 - 0.15 * 48, 1.0);
+    EXPECT_NEAR(d->lastRegion.width, 1.3 * 72, 1.5);
+    EXPECT_NEAR(d->lastRegion.height, 1.3 * 48, 1.5);
+    // The default region search returns full-image pixels (the crop's offset added back).
+    EXPECT_LT(d->lastSize.width, 200);
+    // A large face is never searched for above full size.
+    RgbLandmarkOptions big = o;
+    big.searchFacePx = 500;
+    auto det2 = std::make_unique<RegionSquareDetector>();
+    RegionSquareDetector* d2 = det2.get();
+    RgbLandmarker lm2(std::move(det2), big);
+    for (int i = 0; i < 4; ++i) {
+        Frame f = squareFrame(300, 200);
+        ASSERT_TRUE(lm2.annotate(f));
+    }
+    EXPECT_EQ(d2->lastScale, 1.0);
+}
+
+TEST(TrackerLandmarks, RgbLandmarkerWaitsBeforeSearchingAgainWhenThereIsNoFace) {
+    auto det = std::make_unique<SquareDetector>();
+    SquareDetector* d = det.get();
+    RgbLandmarkOptions o;
+    o.searchRetryFrames = 5;
+    RgbLandmarker lm(std::move(det), o);
+    Frame empty = squareFrame(0, 0);
+    empty.rgb.setTo(cv::Scalar(0, 0, 0));
+    for (int i = 0; i < 6; ++i) {
+        Frame f = empty;
+        EXPECT_FALSE(lm.annotate(f));
+        EXPECT_TRUE(f.landmarks.empty());
+        if (i == 1) {
+            EXPECT_NE(lm.lastReason().find("the next one in 4 frames"), std::string::npos) << lm.lastReason();
+        }
+    }
+    EXPECT_EQ(d->calls, 2);  // frames 1 and 6
+    EXPECT_EQ(lm.stats().fullSearches, 2);
+    EXPECT_EQ(lm.stats().waited, 4);
+    EXPECT_NE(lm.stats().report().find("4 waiting for the next search"), std::string::npos) << lm.stats().report();
+    // A face appears while waiting: found at the next due search (4 frames later), then on every frame.
+    for (int i = 0; i < 4; ++i) {
+        Frame f = squareFrame(300, 200);
+        EXPECT_FALSE(lm.annotate(f));
+    }
+    EXPECT_EQ(lm.stats().found, 0);
+    for (int i = 0; i < 3; ++i) {
+        Frame f = squareFrame(300, 200);
+        EXPECT_TRUE(lm.annotate(f)) << i;
+    }
+    EXPECT_EQ(lm.stats().found, 3);
+    // searchRetryFrames 0: every frame searches.
+    o.searchRetryFrames = 0;
+    auto det2 = std::make_unique<SquareDetector>();
+    SquareDetector* d2 = det2.get();
+    RgbLandmarker every(std::move(det2), o);
+    for (int i = 0; i < 3; ++i) {
+        Frame g = empty;
+        every.annotate(g);
+    }
+    EXPECT_EQ(d2->calls, 3);
+}
+
 TEST(TrackerLandmarks, DetectorOffsetIsLearnedOnline) {
     // A detector whose eye and brow points sit 4 px above the rig's landmark vertices
     // (dlib on ICT renders: 3.6 px): raw, the landmark term pulls the lid and brow
@@ -279,5 +379,37 @@ TEST(TrackerLandmarks, DlibShapeStepOnABoxMatchesItsFullDetection) {
     const FaceLandmarks outside = d.detectInBox(img, cv::Rect2f(-500, -500, 100, 100));
     EXPECT_FALSE(outside.found());
     EXPECT_FALSE(outside.reason.empty());
+}
+
+TEST(TrackerLandmarks, DlibSearchNearTheFaceAtAReducedScaleFindsTheSameFace) {
+    WRINKLE_REQUIRE_DATA("photos");
+    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
+        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    DlibLandmarkDetector d;
+    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
+    const FaceLandmarks full = d.detect(img);
+    ASSERT_TRUE(full.found()) << full.report();
+    // The face box grown by 15 % per side, searched at the scale that makes the face 90 px wide
+    // (RgbLandmarker's periodic search); the landmarks come at full resolution.
+    const cv::Rect2f& b = full.faceBox;
+    const cv::Rect region(cv::Rect2f(b.x - 0.15f * b.width, b.y - 0.15f * b.height, 1.3f * b.width, 1.3f * b.height));
+    const double scale = 90.0 / b.width;
+    const FaceLandmarks near = d.detectInRegion(img, region, scale);
+    ASSERT_TRUE(near.found()) << near.report();
+    EXPECT_EQ(near.facesFound, 1);
+    EXPECT_NEAR(near.faceBox.width, b.width, 0.25 * b.width);  // the HOG box, quantized at the lower scale
+    EXPECT_TRUE((near.faceBox & b).area() > 0.6 * b.area());
+    double mean = 0;
+    for (int i = 17; i < kNumFaceLandmarks; ++i) mean += cv::norm(near.points[i] - full.points[i]) / (kNumFaceLandmarks - 17);
+    EXPECT_LT(mean, 0.02 * full.faceWidth()) << mean;
+    // Nothing to find: a region off the face, or too small at that scale; bad scales throw.
+    const FaceLandmarks corner = d.detectInRegion(img, cv::Rect(0, 0, 120, 120), 1.0);
+    EXPECT_FALSE(corner.found());
+    EXPECT_FALSE(corner.reason.empty());
+    const FaceLandmarks tiny = d.detectInRegion(img, region, 0.05);
+    EXPECT_FALSE(tiny.found());
+    EXPECT_NE(tiny.reason.find("too small"), std::string::npos) << tiny.reason;
+    EXPECT_THROW(d.detectInRegion(img, region, 0.0), InvalidInputError);
+    EXPECT_THROW(d.detectInRegion(img, region, 1.5), InvalidInputError);
 }
 #endif

@@ -3,7 +3,8 @@
 // blendshapes, one thread. Not run by ctest.
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
-//               [--identity-scale X] [--person-variation X] [--rgb-landmarks] [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
+//               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
+//               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
 // --diagnose: per-shape conditioning against rigid motion and the other shapes,
 // per-frame weight / rotation errors (fast turn marked T), per-shape errors.
@@ -255,6 +256,7 @@ void diagnose(const Rig& rig, const std::string& label, int frames, const Tracke
 // --sparsity 0), and a still face (true neutral at the true pose) as a floor.
 struct RealScore {
     double weightMae = 0, vertexMm = 0, worstMm = 0, rotationDeg = 0, centreMm = 0, msPerFrame = 0;
+    double cpuMsPerFrame = 0;  // the tracker's CPU time (this thread), ms per frame
     double mouthOpenMm = 0, restMm = 0;
     int frames = 0, flagged = 0, mouthOpenFrames = 0;
     Eigen::VectorXd shapeMae, shapeBias;  // per person shape: mean |error|, mean signed error
@@ -262,6 +264,7 @@ struct RealScore {
 
 bool gConditioning = false, gLandmarkBiasSet = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false;
+RgbLandmarkOptions gLandmarkOpt;  // --rgb-landmarks: the landmarker (--lm-search-px, --lm-redetect, --lm-margin)
 std::string gWriteTum, gRealRig, gSaveRig;
 int gRealModes = 5;
 int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
@@ -289,7 +292,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             Ee = person.neutral.vertices;
             pose = perf.pose(i);
         } else {
+            const double c0 = threadCpuMs();
             r = tracker.track(frames[i]);
+            sc.cpuMsPerFrame += threadCpuMs() - c0;
             sc.flagged += r.tracked ? 0 : 1;
             sc.msPerFrame += r.timings.total;
             for (int k = 0; k < rig.numShapes(); ++k)
@@ -319,7 +324,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         ++sc.frames;
     }
     const double k = 1.0 / std::max(1, sc.frames);
-    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k;
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMsPerFrame *= k;
     sc.shapeMae *= k;
     sc.shapeBias *= k;
     sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
@@ -329,9 +334,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
 
 void printReal(const char* label, const RealScore& s) {
     std::printf("real %-34s weight MAE %.3f, vertex %.2f mm (worst frame %.2f; mouth open %.2f over %d frames, rest "
-                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame\n",
+                "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame (CPU %.2f)\n",
                 label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
-                s.centreMm, s.flagged, s.msPerFrame);
+                s.centreMm, s.flagged, s.msPerFrame, s.cpuMsPerFrame);
 }
 
 void printShapes(const Rig& person, const RealScore& s) {
@@ -390,6 +395,65 @@ void rigGeometry(const Rig& person, const Rig& built, const std::vector<std::str
                 dc / std::max(1, nc), tc / std::max(1, nc), nu, du / std::max(1, nu));
 }
 
+// The 20 expressions the pipeline captures (--real-pipeline 20), in capture order.
+std::vector<std::string> pipelineExpressions() {
+    return {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthLowerDown_L", "mouthLowerDown_R", "eyeBlink_L", "eyeBlink_R",
+            "eyeWide_L", "eyeWide_R", "browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R", "browDown_L",
+            "browDown_R", "mouthFunnel", "mouthPucker", "cheekSquint_L", "cheekSquint_R", "mouthClose"};
+}
+
+// `rig` with only the shapes named in `names` it has, in that order.
+Rig cutRig(const Rig& rig, const std::vector<std::string>& names) {
+    Rig cut = rig;
+    cut.names.clear();
+    cut.deltas.clear();
+    for (const auto& nm : names)
+        if (rig.find(nm) >= 0) cut.names.push_back(nm), cut.deltas.push_back(rig.deltas[rig.find(nm)]);
+    return cut;
+}
+
+// dlib landmarks on every rendered RGB frame through an RgbLandmarker, with their error against the
+// projected true landmark vertices (17-67; the jaw contour is not used).
+struct LandmarkRun {
+    std::vector<Frame> frames;
+    RgbLandmarkStats stats;
+    double cpuMsPerFrame() const { return 1000.0 * stats.cpuSeconds / std::max<long long>(1, stats.frames); }
+};
+
+LandmarkRun annotateAll(const bench::RealPerformance& perf, const std::vector<Frame>& fs, const RgbLandmarkOptions& opt,
+                        const char* label) {
+    RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>(), opt);
+    LandmarkRun run;
+    run.frames = fs;
+    double errPx = 0, worstPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
+    Eigen::Vector2d groupBias[5];
+    for (auto& g : groupBias) g.setZero();
+    int errN = 0, groupN[5] = {0, 0, 0, 0, 0};
+    auto groupOf = [](int l) { return l < 27 ? 0 : l < 36 ? 1 : l < 48 ? 2 : l < 60 ? 3 : 4; };
+    const Intrinsics& K = fs[0].intrinsics;
+    for (int i = 0; i < perf.size(); ++i) {
+        if (!lm.annotate(run.frames[i])) continue;
+        const Eigen::MatrixX3d P = perf.cameraVertices(i);
+        double frameErr = 0;
+        for (int l = 17; l < 68; ++l) {
+            const Eigen::Vector2d e = run.frames[i].landmarks[l] - K.project(P.row(perf.person().landmarkVertices[l]).transpose());
+            errPx += e.norm(), ++errN, frameErr += e.norm() / 51;
+            groupErr[groupOf(l)] += e.norm(), groupBias[groupOf(l)] += e, ++groupN[groupOf(l)];
+        }
+        worstPx = std::max(worstPx, frameErr);
+    }
+    run.stats = lm.stats();
+    std::printf("  dlib, %s: %s; error vs the true landmark vertices (17-67) mean %.2f px, worst frame %.2f px\n", label,
+                run.stats.report().c_str(), errPx / std::max(1, errN), worstPx);
+    const char* gname[5] = {"brows", "nose", "eyes", "outer lips", "inner lips"};
+    std::printf("     by group (mean |e| px, mean e):");
+    for (int g = 0; g < 5; ++g)
+        std::printf(" %s %.2f (%+.1f %+.1f)", gname[g], groupErr[g] / std::max(1, groupN[g]),
+                    groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
+    std::printf("\n");
+    return run;
+}
+
 void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const TrackerOptions& opt) {
     bench::RealPerformanceOptions ro;
     ro.frames = frames;
@@ -443,50 +507,31 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     std::vector<Frame> fl;  // frames with dlib landmarks (--rgb-landmarks)
     TrackerOptions ol = o;
     if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
-        RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>());
-        fl = fs;
-        double errPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
-        Eigen::Vector2d groupBias[5];
-        for (auto& g : groupBias) g.setZero();
-        int errN = 0, groupN[5] = {0, 0, 0, 0, 0};
-        auto groupOf = [](int l) { return l < 27 ? 0 : l < 36 ? 1 : l < 48 ? 2 : l < 60 ? 3 : 4; };
-        const Intrinsics& K = fl[0].intrinsics;
-        for (int i = 0; i < perf.size(); ++i) {
-            if (!lm.annotate(fl[i])) continue;
-            const Eigen::MatrixX3d P = perf.cameraVertices(i);
-            for (int l = 17; l < 68; ++l)
-            {
-                const Eigen::Vector2d e = fl[i].landmarks[l] - K.project(P.row(perf.person().landmarkVertices[l]).transpose());
-                errPx += e.norm(), ++errN;
-                groupErr[groupOf(l)] += e.norm(), groupBias[groupOf(l)] += e, ++groupN[groupOf(l)];
-            }
-        }
-        std::printf("  dlib: %s; mean error vs the true landmark vertices (17-67) %.2f px\n", lm.stats().report().c_str(),
-                    errPx / std::max(1, errN));
-        const char* gname[5] = {"brows", "nose", "eyes", "outer lips", "inner lips"};
-        std::printf("     by group (mean |e| px, mean e):");
-        for (int g = 0; g < 5; ++g)
-            std::printf(" %s %.2f (%+.1f %+.1f)", gname[g], groupErr[g] / std::max(1, groupN[g]),
-                        groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
-        std::printf("\n");
         // As face-track run --landmarks dlib: weight 0.02, learned offset over 30 frames, Huber 3 px.
         if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.02;
         if (!gLandmarkBiasSet) ol.landmarkBiasFrames = 30;
         if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = 3.0;
-        const double lmMs = 1000.0 * lm.stats().seconds / std::max<long long>(1, lm.stats().frames);
+        const LandmarkRun lr = annotateAll(perf, fs, gLandmarkOpt, "tracked box (default)");
+        fl = lr.frames;
+        const double lmMs = lr.cpuMsPerFrame();
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
         printReal("exact rig + dlib landmarks", exl);
         printShapes(perf.person(), exl);
-        std::printf("  with landmarks: %.2f ms/frame = tracker %.2f + dlib %.2f (57 shapes)\n", exl.msPerFrame + lmMs,
-                    exl.msPerFrame, lmMs);
+        // The per-frame total with the 20 expressions of the pipeline (the exact rig cut to them) and all 57.
+        const Rig cut20 = cutRig(perf.person(), pipelineExpressions());
+        const RealScore c20 = trackReal(perf, cut20, o, false, fs), c20l = trackReal(perf, cut20, ol, false, fl);
+        printReal("exact rig cut to 20 expressions", c20);
+        printReal("  ... + dlib landmarks", c20l);
+        std::printf("  per frame, landmarks included (CPU of this thread): %.2f ms for 20 shapes = tracker %.2f + "
+                    "landmarks %.2f (tracker alone %.2f); %.2f ms for 57 = tracker %.2f + landmarks %.2f (tracker alone "
+                    "%.2f)\n",
+                    c20l.cpuMsPerFrame + lmMs, c20l.cpuMsPerFrame, lmMs, c20.cpuMsPerFrame, exl.cpuMsPerFrame + lmMs,
+                    exl.cpuMsPerFrame, lmMs, ex.cpuMsPerFrame);
         {  // the baseline: dlib's face search on every frame (RgbLandmarkOptions::trackBox off)
-            RgbLandmarkOptions so;
+            RgbLandmarkOptions so = gLandmarkOpt;
             so.trackBox = false;
-            RgbLandmarker search(std::make_unique<DlibLandmarkDetector>(), so);
-            std::vector<Frame> fsr = fs;
-            for (auto& f : fsr) search.annotate(f);
-            const RealScore exs = trackReal(perf, perf.person(), ol, false, fsr);
-            std::printf("  dlib, face search on every frame: %s\n", search.stats().report().c_str());
+            const LandmarkRun sr = annotateAll(perf, fs, so, "face search on every frame");
+            const RealScore exs = trackReal(perf, perf.person(), ol, false, sr.frames);
             printReal("exact rig + dlib (search each frame)", exs);
         }
         if (!gRealOnlyExact) {
@@ -495,10 +540,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         }
     }
     if (gRealPipeline > 0) {  // scan sets of the person -> buildRig (template ICT) -> tracking
-        std::vector<std::string> ex = {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthLowerDown_L", "mouthLowerDown_R",
-                                       "eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeWide_R", "browInnerUp_L",
-                                       "browInnerUp_R", "browOuterUp_L", "browOuterUp_R", "browDown_L", "browDown_R",
-                                       "mouthFunnel", "mouthPucker", "cheekSquint_L", "cheekSquint_R", "mouthClose"};
+        std::vector<std::string> ex = pipelineExpressions();
         if (gRealPipeline > static_cast<int>(ex.size())) {
             ex.clear();
             for (const auto& nm : perf.person().names)
@@ -552,12 +594,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         for (const auto& src : builtInfo.sources) captured.push_back(std::filesystem::path(src).filename().string());
         rigGeometry(perf.person(), built, captured, ictRig, {}, Eigen::VectorXd());
         {  // the floor for a rig with these shapes: the person's exact rig cut to the same names
-            Rig cut = perf.person();
-            cut.names.clear();
-            cut.deltas.clear();
-            for (const auto& nm : built.names)
-                if (perf.person().find(nm) >= 0)
-                    cut.names.push_back(nm), cut.deltas.push_back(perf.person().deltas[perf.person().find(nm)]);
+            const Rig cut = cutRig(perf.person(), built.names);
             const RealScore c = trackReal(perf, cut, o, false, fs);
             printReal("exact rig cut to the built rig's shapes", c);
             if (!fl.empty()) printReal("  ... + dlib landmarks", trackReal(perf, cut, ol, false, fl));
@@ -625,6 +662,9 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
         else if (!std::strcmp(argv[i], "--real")) gReal = true;
         else if (!std::strcmp(argv[i], "--rgb-landmarks")) gRgbLandmarks = true;
+        else if (!std::strcmp(argv[i], "--lm-search-px") && i + 1 < argc) gLandmarkOpt.searchFacePx = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lm-redetect") && i + 1 < argc) gLandmarkOpt.redetectEvery = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lm-margin") && i + 1 < argc) gLandmarkOpt.boxMargin = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];

@@ -5,6 +5,7 @@
 // headers stay in this file.
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/opencv/cv_image.h>
 #include <dlib/revision.h>
 
 #include <algorithm>
@@ -26,14 +27,6 @@ namespace wrinkle {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-void toDlibImage(const cv::Mat& grey, dlib::array2d<unsigned char>& out) {
-    out.set_size(grey.rows, grey.cols);
-    for (int y = 0; y < grey.rows; ++y) {
-        const uchar* src = grey.ptr<uchar>(y);
-        for (int x = 0; x < grey.cols; ++x) out[y][x] = src[x];
-    }
-}
 
 cv::Mat toGrey8(const cv::Mat& image) {
     if (image.empty()) throw InvalidInputError("DlibLandmarkDetector: empty image");
@@ -71,19 +64,35 @@ public:
     }
     unsigned long numParts() const { return view_.shapeSize / 2; }
 
-    dlib::full_object_detection operator()(const dlib::array2d<unsigned char>& img, const dlib::rectangle& rect) const {
+    template <typename Image>
+    dlib::full_object_detection operator()(const Image& img, const dlib::rectangle& rect) const {
         dlib::matrix<float, 0, 1> current = initial_;
         float* shape = &current(0);
         const uint32_t L = view_.shapeSize;
         std::vector<float> pixels;
+        std::vector<const float*> leaves;
         for (size_t c = 0; c < view_.cascades.size(); ++c) {
             dlib::impl::extract_feature_pixel_values(img, rect, current, initial_, anchors_[c], deltas_[c], pixels);
-            for (const auto& t : view_.cascades[c].trees) {
+            // The trees of a level read only its feature pixels: find every tree's leaf first, with
+            // the next trees' splits and the found leaves prefetched (the model is ~95 MB: each tree
+            // is a cache and TLB miss when walked one after the other), then add the leaves in
+            // dlib's order (the same sums).
+            const auto& trees = view_.cascades[c].trees;
+            leaves.resize(trees.size());
+            constexpr size_t kAhead = 16;
+            for (size_t j = 0; j < trees.size() && j < kAhead; ++j) prefetchSplits(trees[j]);
+            for (size_t j = 0; j < trees.size(); ++j) {
+                if (j + kAhead < trees.size()) prefetchSplits(trees[j + kAhead]);
+                const auto& t = trees[j];
                 uint32_t i = 0;
                 while (i < t.splits) i = pixels[t.idx1[i]] - pixels[t.idx2[i]] > t.thresh[i] ? 2 * i + 1 : 2 * i + 2;
                 const float* leaf = t.leaves + size_t(i - t.splits) * L;
-                for (uint32_t k = 0; k < L; ++k) shape[k] += leaf[k];
+                for (uint32_t k = 0; k < L; k += 16) __builtin_prefetch(leaf + k);
+                __builtin_prefetch(leaf + L - 1);
+                leaves[j] = leaf;
             }
+            for (const float* leaf : leaves)
+                for (uint32_t k = 0; k < L; ++k) shape[k] += leaf[k];
         }
         const dlib::point_transform_affine toImage = dlib::impl::unnormalizing_tform(rect);
         std::vector<dlib::point> parts(L / 2);
@@ -92,6 +101,12 @@ public:
     }
 
 private:
+    static void prefetchSplits(const detail::PredictorTreeView& t) {
+        __builtin_prefetch(t.idx1);
+        __builtin_prefetch(t.idx2);
+        __builtin_prefetch(t.thresh);
+        __builtin_prefetch(t.thresh + t.splits - 1);
+    }
     detail::CacheBytes bytes_;
     detail::PredictorView view_;
     dlib::matrix<float, 0, 1> initial_;
@@ -237,7 +252,8 @@ struct DlibLandmarkDetector::Impl {
     double loadSeconds = 0;
     std::string loadReport;
     /// The 68 points in `box` through whichever predictor was loaded.
-    dlib::full_object_detection predict(const dlib::array2d<unsigned char>& img, const dlib::rectangle& box) const {
+    template <typename Image>
+    dlib::full_object_detection predict(const Image& img, const dlib::rectangle& box) const {
         return cached ? (*cached)(img, box) : predictor(img, box);
     }
 };
@@ -331,9 +347,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
             cv::Mat scaled;
             if (s == 1.0) scaled = grey;
             else cv::resize(grey, scaled, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
-            dlib::array2d<unsigned char> img;
-            toDlibImage(scaled, img);
-            faces = impl_->detector(img);
+            faces = impl_->detector(dlib::cv_image<unsigned char>(scaled));
             used = s;
             if (!faces.empty()) break;
         }
@@ -359,8 +373,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
                                   std::lround(best.right() / used), std::lround(best.bottom() / used));
         lm.faceBox = cv::Rect2f(static_cast<float>(box.left()), static_cast<float>(box.top()), static_cast<float>(box.width()),
                                 static_cast<float>(box.height()));
-        dlib::array2d<unsigned char> full;
-        toDlibImage(grey, full);
+        const dlib::cv_image<unsigned char> full(grey);
         const dlib::full_object_detection shape = impl_->predict(full, box);
         for (unsigned long i = 0; i < shape.num_parts(); ++i)
             lm.points.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
@@ -392,8 +405,7 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
     }
     try {
         const cv::Mat grey = toGrey8(image(crop));
-        dlib::array2d<unsigned char> img;
-        toDlibImage(grey, img);
+        const dlib::cv_image<unsigned char> img(grey);  // a view of the grey crop, not a copy
         // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
         const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
         const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
@@ -406,6 +418,60 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
     } catch (const std::exception& e) {
         throw Error(std::string("DlibLandmarkDetector: dlib failed: ") + e.what());
     }
+    return finish();
+}
+
+FaceLandmarks DlibLandmarkDetector::detectInRegion(const cv::Mat& image, const cv::Rect& region, double searchScale) {
+    const auto t0 = Clock::now();
+    if (image.empty()) throw InvalidInputError("DlibLandmarkDetector: empty image");
+    if (!(searchScale > 0 && searchScale <= 1))
+        throw InvalidInputError("DlibLandmarkDetector::detectInRegion: search scale " + std::to_string(searchScale) +
+                                " is not in (0, 1]");
+    FaceLandmarks lm;
+    lm.source = "dlib";
+    auto finish = [&]() {
+        lm.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        return lm;
+    };
+    const cv::Rect crop = region & cv::Rect(0, 0, image.cols, image.rows);
+    const int w = static_cast<int>(std::lround(crop.width * searchScale)), h = static_cast<int>(std::lround(crop.height * searchScale));
+    if (std::min(w, h) < 40) {
+        lm.reason = "no face found (search region " + std::to_string(w) + "x" + std::to_string(h) +
+                    " px at scale " + std::to_string(searchScale) + " is too small for the face detector)";
+        return finish();
+    }
+    std::vector<dlib::rectangle> faces;
+    try {
+        cv::Mat grey = toGrey8(image(crop));
+        if (w != crop.width || h != crop.height) {
+            cv::Mat scaled;
+            cv::resize(grey, scaled, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+            grey = scaled;
+        }
+        faces = impl_->detector(dlib::cv_image<unsigned char>(grey));
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(std::string("DlibLandmarkDetector: dlib failed: ") + e.what());
+    }
+    if (faces.empty()) {
+        lm.reason = "no face found by dlib's HOG detector in the search region";
+        return finish();
+    }
+    std::stable_sort(faces.begin(), faces.end(),
+                     [](const dlib::rectangle& a, const dlib::rectangle& b) { return a.area() > b.area(); });
+    // Back to image pixels, rounded like detect() rounds a scaled search's box.
+    const double sx = static_cast<double>(crop.width) / w, sy = static_cast<double>(crop.height) / h;
+    std::vector<cv::Rect2f> boxes;
+    for (const auto& f : faces) {
+        const long l = std::lround(f.left() * sx) + crop.x, t = std::lround(f.top() * sy) + crop.y;
+        const long r = std::lround(f.right() * sx) + crop.x, b = std::lround(f.bottom() * sy) + crop.y;
+        boxes.emplace_back(float(l), float(t), float(r - l + 1), float(b - t + 1));
+    }
+    FaceLandmarks out = detectInBox(image, boxes.front());
+    out.faceBoxes = boxes;
+    out.facesFound = static_cast<int>(boxes.size());
+    lm = out;
     return finish();
 }
 

@@ -171,6 +171,25 @@ FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what
     return lm;
 }
 
+FaceLandmarks LandmarkDetector::detectInRegion(const cv::Mat& image, const cv::Rect& region, double searchScale) {
+    if (image.empty()) throw InvalidInputError("LandmarkDetector: empty image");
+    if (!(searchScale > 0 && searchScale <= 1))
+        throw InvalidInputError("LandmarkDetector::detectInRegion: search scale " + std::to_string(searchScale) +
+                                " is not in (0, 1]");
+    const cv::Rect crop = region & cv::Rect(0, 0, image.cols, image.rows);
+    if (crop.width < 16 || crop.height < 16) {
+        FaceLandmarks lm;
+        lm.reason = "search region outside the image or too small";
+        return lm;
+    }
+    FaceLandmarks lm = detect(image(crop));
+    const cv::Point2f at(static_cast<float>(crop.x), static_cast<float>(crop.y));
+    for (auto& p : lm.points) p += at;
+    lm.faceBox.x += at.x, lm.faceBox.y += at.y;
+    for (auto& b : lm.faceBoxes) b.x += at.x, b.y += at.y;
+    return lm;
+}
+
 #if !WRINKLE_HAVE_DLIB
 // Built without dlib (dlib_landmarks.cpp is excluded by CMake): a clear error.
 struct DlibLandmarkDetector::Impl {};
@@ -181,6 +200,9 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions&) {
 DlibLandmarkDetector::~DlibLandmarkDetector() = default;
 FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat&) { throw Error("DlibLandmarkDetector: built without dlib"); }
 FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat&, const cv::Rect2f&) {
+    throw Error("DlibLandmarkDetector: built without dlib");
+}
+FaceLandmarks DlibLandmarkDetector::detectInRegion(const cv::Mat&, const cv::Rect&, double) {
     throw Error("DlibLandmarkDetector: built without dlib");
 }
 double DlibLandmarkDetector::loadSeconds() const { return 0.0; }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <ctime>
 
 #include "wrinkle/error.hpp"
 
@@ -16,7 +17,9 @@ std::string RgbLandmarkStats::report() const {
     os.precision(1);
     os << "landmarks on " << found << " of " << frames << " frames (" << noRgb << " without rgb, " << fullSearches
        << " full-image searches, " << boxSearches << " crop searches, " << tracked << " tracked boxes, " << lost
-       << " lost), " << (frames ? 1000.0 * seconds / frames : 0.0) << " ms/frame";
+       << " lost" << (waited ? ", " + std::to_string(waited) + " waiting for the next search" : std::string()) << "), " << (frames ? 1000.0 * cpuSeconds / frames : 0.0) << " ms/frame CPU (searches "
+       << (frames ? 1000.0 * searchCpuSeconds / frames : 0.0) << "), " << (frames ? 1000.0 * seconds / frames : 0.0)
+       << " ms/frame wall";
     return os.str();
 }
 
@@ -43,6 +46,14 @@ bool stableFrame(const std::vector<cv::Point2f>& p, cv::Point2f& centre, float& 
 
 }  // namespace
 
+namespace {
+double threadCpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+
 bool RgbLandmarker::annotate(Frame& frame) {
     ++stats_.frames;
     frame.landmarks.clear();
@@ -54,9 +65,10 @@ bool RgbLandmarker::annotate(Frame& frame) {
         return false;
     }
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = threadCpuSeconds();
+    double searchCpu = 0;
     const cv::Rect full(0, 0, frame.rgb.cols, frame.rgb.rows);
     FaceLandmarks lm;
-    cv::Point2f offset(0, 0);
     const bool periodic = opt_.redetectEvery > 0 && stats_.frames % opt_.redetectEvery == 0;
     bool searched = true;  // the detector searched for the face (its faceBox is in its own convention)
     if (haveBox_ && !periodic && opt_.trackBox && haveRelation_) {
@@ -80,23 +92,36 @@ bool RgbLandmarker::annotate(Frame& frame) {
             ++stats_.lost;
         }
     }
-    if (!lm.found() && haveBox_ && !periodic) {
+    if (!lm.found() && haveBox_) {  // a search near the last face (periodic, or the tracked box was lost)
+        const double s0 = threadCpuSeconds();
         ++stats_.boxSearches;
         const float mx = static_cast<float>(opt_.boxMargin) * box_.width, my = static_cast<float>(opt_.boxMargin) * box_.height;
         const cv::Rect crop = cv::Rect(cv::Rect2f(box_.x - mx, box_.y - my, box_.width + 2 * mx, box_.height + 2 * my)) & full;
         if (crop.width > 32 && crop.height > 32) {
-            lm = detector_->detect(frame.rgb(crop));
-            offset = cv::Point2f(static_cast<float>(crop.x), static_cast<float>(crop.y));
+            const double scale = opt_.searchFacePx > 0 ? std::min(1.0, opt_.searchFacePx / std::max(1.0f, box_.width)) : 1.0;
+            lm = detector_->detectInRegion(frame.rgb, crop, scale);
         }
+        searchCpu += threadCpuSeconds() - s0;
     }
-    if (!lm.found()) {
+    bool waited = false;
+    if (!lm.found() && !haveBox_ && waitFrames_ > 0) {  // no face lately: the next whole-image search is not due yet
+        --waitFrames_;
+        ++stats_.waited;
+        waited = true;
+    } else if (!lm.found()) {
+        const double s0 = threadCpuSeconds();
         ++stats_.fullSearches;
         lm = detector_->detect(frame.rgb);
-        offset = cv::Point2f(0, 0);
+        searchCpu += threadCpuSeconds() - s0;
+        waitFrames_ = lm.found() ? 0 : std::max(0, opt_.searchRetryFrames - 1);
     }
+    stats_.cpuSeconds += threadCpuSeconds() - c0;
+    stats_.searchCpuSeconds += searchCpu;
     stats_.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!lm.found()) {
-        reason_ = lm.reason.empty() ? "no face found" : lm.reason;
+        reason_ = waited ? "no face in the last whole-image search (the next one in " + std::to_string(waitFrames_ + 1) +
+                               " frames)"
+                 : lm.reason.empty() ? "no face found" : lm.reason;
         haveBox_ = false;
         return false;
     }
@@ -104,18 +129,16 @@ bool RgbLandmarker::annotate(Frame& frame) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     frame.landmarks.resize(lm.points.size());
     for (size_t i = 0; i < lm.points.size(); ++i) {
-        const cv::Point2f p = lm.points[i] + offset;
+        const cv::Point2f p = lm.points[i];
         x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
         frame.landmarks[i] = (i < 17 && !opt_.useJawContour) ? Eigen::Vector2d(nan, nan) : Eigen::Vector2d(p.x, p.y);
     }
     box_ = cv::Rect2f(x0, y0, x1 - x0, y1 - y0);
     haveBox_ = box_.width > 1 && box_.height > 1;
-    std::vector<cv::Point2f> pts(lm.points.size());
-    for (size_t i = 0; i < lm.points.size(); ++i) pts[i] = lm.points[i] + offset;
-    const bool stable = stableFrame(pts, stableCentre_, stableSize_);
+    const bool stable = stableFrame(lm.points, stableCentre_, stableSize_);
     if (!stable) haveRelation_ = false;
     if (searched && stable && lm.faceBox.width > 0) {
-        const cv::Rect2f fb(lm.faceBox.x + offset.x, lm.faceBox.y + offset.y, lm.faceBox.width, lm.faceBox.height);
+        const cv::Rect2f& fb = lm.faceBox;
         faceFromLandmarks_ = cv::Vec4f((fb.x - stableCentre_.x) / stableSize_, (fb.y - stableCentre_.y) / stableSize_,
                                        fb.width / stableSize_, fb.height / stableSize_);
         haveRelation_ = true;

@@ -57,6 +57,13 @@ public:
         (void)faceBox;
         return detect(image);
     }
+    /// A face search limited to `region` (pixels, clipped to the image) on a copy of it scaled
+    /// by `searchScale` (0 < s <= 1: a face known to be large is found at a lower resolution),
+    /// then the landmarks of the largest face at full resolution, in image pixels: finds a
+    /// tracked face again near where it was, at a fraction of a whole-image search's cost.
+    /// The default runs detect() on the crop at full size and shifts its result. Throws as
+    /// detect(), and InvalidInputError for a scale outside (0, 1].
+    virtual FaceLandmarks detectInRegion(const cv::Mat& image, const cv::Rect& region, double searchScale);
 };
 
 /// Default model path (Debian libdlib-data).
@@ -95,6 +102,10 @@ public:
     /// frame takes about 9 ms); only the box's surroundings are converted. A box
     /// outside the image or smaller than 16 px gives found() == false with a reason.
     FaceLandmarks detectInBox(const cv::Mat& image, const cv::Rect2f& faceBox) override;
+    /// The HOG search on the region scaled by `searchScale` (no upsampling), then
+    /// detectInBox() on the largest face's box mapped back to full resolution. With a face
+    /// about 100 px wide in the scaled region, a few ms less than a 640x480 search.
+    FaceLandmarks detectInRegion(const cv::Mat& image, const cv::Rect& region, double searchScale) override;
     /// Seconds the model took to load.
     double loadSeconds() const;
     /// How the model was loaded, one line: "cache FILE", or "dlib FILE" with why the cache

@@ -2,8 +2,9 @@
 /// 2D landmarks for the tracker from each frame's colour image (paper 4.1: "2D
 /// sparse features detected from RGB images"): a 68-point detector (dlib by
 /// default, detect/landmarks.hpp) run on a face box tracked from the last
-/// frame's landmarks (the whole image when there is none or the box lost the
-/// face), written into Frame::landmarks for the tracker's landmark term
+/// frame's landmarks, with a face search near the last face every few frames and
+/// after a loss (the whole image when there is no last face or that search fails),
+/// written into Frame::landmarks for the tracker's landmark term
 /// (TrackerOptions::landmarkWeight). The jaw contour (landmarks 0-16) follows the
 /// silhouette rather than fixed skin points and is left out by default (NaN).
 #pragma once
@@ -18,24 +19,42 @@ namespace wrinkle {
 
 /// Options of RgbLandmarker.
 struct RgbLandmarkOptions {
-    double boxMargin = 0.6;   ///< the search crop = the last landmarks' box grown by this fraction per side
+    /// The search crop near the last face = the last landmarks' box grown by this fraction per
+    /// side (a wider crop, 0.6, found worse boxes for the shape step on track_bench --real: 16-18 px
+    /// worst frames against 5-7 px; a face outside the crop is found by the whole-image search).
+    double boxMargin = 0.15;
     bool useJawContour = false;///< true: keep landmarks 0-16 (contour), else they are NaN
     int redetectEvery = 10;   ///< > 0: search for the face every n-th frame anyway (bounds a tracked box's drift)
     /// true: after a found face, the next frame's landmarks come from the detector's
     /// shape predictor alone (LandmarkDetector::detectInBox) on a box placed from the last
     /// landmarks' eye corners and nose (in the relation of the last searched box to them); the face
     /// search runs only on the first frame, after a loss (no face, or the landmarks' box
-    /// changed size by more than maxBoxScaleChange) and every redetectEvery frames.
-    /// dlib at 640x480: about 1 ms per frame instead of about 9 ms.
+    /// changed size by more than maxBoxScaleChange) and every redetectEvery frames (near the
+    /// last face: see searchFacePx). dlib at 640x480: about 0.5 ms per frame instead of about 10 ms.
     bool trackBox = true;
     double maxBoxScaleChange = 1.3;  ///< eye-corner distance ratio to the last frame's beyond which a tracked box counts as lost
+    /// > 0: the searches near the last face (every redetectEvery frames, after a lost box) run on
+    /// the crop scaled so that the last landmarks' box is about this many pixels wide (never
+    /// enlarged; LandmarkDetector::detectInRegion), the landmarks at full resolution on the box
+    /// found. dlib at 640x480 with a 150 px face: about 2 ms instead of about 20 ms for a
+    /// whole-image search. 0: the crop at full size.
+    double searchFacePx = 90;
+    /// > 0: after a whole-image search that found no face, the next one runs this many frames
+    /// later (the frames between get no landmarks, reason "no face ..."): a stream without a
+    /// face dlib can see costs about a tenth of a search per frame, not a search. 0 or 1: every frame.
+    int searchRetryFrames = 10;
 };
 
 /// Counters of an RgbLandmarker.
 struct RgbLandmarkStats {
     long long frames = 0, found = 0, noRgb = 0, fullSearches = 0, boxSearches = 0, tracked = 0, lost = 0;
-    double seconds = 0.0;  ///< detector wall time
-    /// "landmarks on 330 of 335 frames (0 without rgb, 2 full-image searches, 328 tracked boxes, 0 lost), 1.1 ms/frame"
+    long long waited = 0;        ///< frames without a search after a failed one (searchRetryFrames)
+    double seconds = 0.0;        ///< detector wall time
+    double cpuSeconds = 0.0;     ///< detector CPU time of the calling thread
+    double searchCpuSeconds = 0.0;///< the part of cpuSeconds spent in face searches (crop and whole image)
+    /// "landmarks on 335 of 335 frames (0 without rgb, 1 full-image searches, 33 crop searches, 301
+    /// tracked boxes, 0 lost), 0.6 ms/frame CPU (searches 0.1), 0.7 ms/frame wall"; with frames
+    /// that waited for a search: "..., 0 lost, 90 waiting for the next search), ..."
     std::string report() const;
 };
 
@@ -52,8 +71,8 @@ public:
     /// Why the last annotate() returned false ("" after a success).
     const std::string& lastReason() const { return reason_; }
     const RgbLandmarkStats& stats() const { return stats_; }
-    /// Forgets the tracked box.
-    void reset() { haveBox_ = false; }
+    /// Forgets the tracked box (the next frame searches the whole image).
+    void reset() { haveBox_ = false, waitFrames_ = 0; }
 
 private:
     std::unique_ptr<LandmarkDetector> detector_;
@@ -62,6 +81,7 @@ private:
     std::string reason_;
     cv::Rect2f box_;         // the last landmarks' bounding box (all 68 points)
     bool haveBox_ = false;
+    int waitFrames_ = 0;     // frames to go before the next whole-image search (searchRetryFrames)
     // The last landmarks' expression-stable frame (eye corners + nose: centre, outer eye-corner
     // distance), and the last searched face box in it (x, y offsets from the centre, width,
     // height, in units of that distance): a mouth opening does not stretch the tracked box.
