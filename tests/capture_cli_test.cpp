@@ -1,7 +1,9 @@
 // face-track run on TUM folders whose images do not match intrinsics.json
 // (issues 19 and 20): a smaller depth image of the same camera is tracked with
 // the intrinsics scaled and a note; depth and colour of different sizes are
-// refused with a message naming the files and both sizes.
+// refused with a message naming the files and both sizes. And the --landmarks
+// choice (issue 19): dlib's 2D landmarks by default when the frames have RGB, off
+// with a message when they have none, --landmarks none, bad values refused.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -10,6 +12,9 @@
 
 #include "cli_support.hpp"
 #include "test_support.hpp"
+#include "wrinkle/blendshape/rig_io.hpp"
+#include "wrinkle/config.hpp"
+#include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/capture_sequence.hpp"
 
@@ -18,17 +23,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A rendered 6-frame TUM sequence (640x480, intrinsics.json 640x480), then its
-// depth (and with `rgbToo` its colour) images halved to 320x240 in place.
-fs::path halvedTum(const std::string& name, bool rgbToo) {
-    const fs::path root = test::tempDir(name);
+Rig smallFace() {
     FaceLabOptions fo;
     fo.columns = 61;
     fo.rows = 51;
-    const Rig rig = builtinFace(fo);
+    return builtinFace(fo);
+}
+
+// A rendered 6-frame TUM sequence of smallFace() (640x480, intrinsics.json 640x480) in root/tum.
+void writeTum(const fs::path& root, const Rig& rig) {
     TrajectoryOptions to;
     to.frames = 6;
     writeTumSequence((root / "tum").string(), rig, makeTrajectory(rig, to));
+}
+
+// writeTum(), then its depth (and with `rgbToo` its colour) images halved to 320x240 in place.
+fs::path halvedTum(const std::string& name, bool rgbToo) {
+    const fs::path root = test::tempDir(name);
+    writeTum(root, smallFace());
     for (const char* sub : {"depth", "rgb"}) {
         if (std::string(sub) == "rgb" && !rgbToo) continue;
         for (const auto& e : fs::directory_iterator(root / "tum" / sub)) {
@@ -71,4 +83,60 @@ TEST(CaptureCli, DepthAndColourOfDifferentSizesAreRefusedNamingTheFiles) {
     while (!err.empty() && err.back() == '\n') err.pop_back();
     EXPECT_EQ(err.find('\n'), std::string::npos) << "one error line:\n" << r.err;
     EXPECT_FALSE(fs::exists(root / "out"));  // nothing written
+}
+
+TEST(CaptureCli, LandmarksFromRgbByDefaultOffWithAMessageWithoutRgbOrWithNone) {
+#if !WRINKLE_HAVE_DLIB
+    GTEST_SKIP() << "built without dlib";
+#else
+    if (!fs::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    const fs::path root = test::tempDir("track_landmarks_cli");
+    const Rig rig = smallFace();
+    writeTum(root, rig);
+    writeRigFolder((root / "rig").string(), rig);  // the face as a rig folder: not the procedural "builtin" spec
+    const std::string tool = test::toolPath("face-track"), tum = "tum:" + (root / "tum").string();
+    auto run = [&](const std::string& out, std::vector<std::string> extra, const std::string& source) {
+        std::vector<std::string> argv = {tool, "run", "--source", source, "--out", (root / out).string(), "--no-gltf"};
+        argv.insert(argv.end(), extra.begin(), extra.end());
+        return test::runChild(argv, root, out);
+    };
+    // Default (auto) with RGB frames: dlib, said once, counted in the summary.
+    test::ChildResult r = run("auto", {"--rig", (root / "rig").string()}, tum);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("2D landmarks from each RGB frame: dlib"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--landmarks none"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("landmarks on "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(" of 6 frames"), std::string::npos) << r.out;
+    // --landmarks none: depth alone, no detector.
+    r = run("none", {"--rig", (root / "rig").string(), "--landmarks", "none"}, tum);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_EQ(r.out.find("2D landmarks"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("landmarks on "), std::string::npos) << r.out;
+    // The built-in procedural face (the default rig): off by default, with the reason.
+    r = run("builtin", {}, tum);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("2D landmarks off: the built-in face is procedural"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("landmarks on "), std::string::npos) << r.out;
+    // ... and on when asked for.
+    r = run("builtin_dlib", {"--landmarks", "dlib"}, tum);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("landmarks on "), std::string::npos) << r.out;
+    // Depth only (no rgb.txt): off with a message, tracked on depth, exit 0.
+    fs::copy(root / "tum", root / "depth_only", fs::copy_options::recursive);
+    fs::remove(root / "depth_only" / "rgb.txt");
+    r = run("depth_only_out", {"--rig", (root / "rig").string()}, "tum:" + (root / "depth_only").string());
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("has no RGB image: 2D landmarks off"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("landmarks on "), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::is_regular_file(root / "depth_only_out" / "tracking.csv"));
+    // Bad values: refused before anything is written.
+    r = run("bad", {"--landmarks", "sift"}, tum);
+    EXPECT_EQ(r.code, 2) << r.out << r.err;
+    EXPECT_NE(r.err.find("'sift'"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(root / "bad"));
+    r = run("no_model", {"--landmarks", "dlib:" + (root / "no_such_model.dat").string()}, tum);
+    EXPECT_EQ(r.code, 3) << r.out << r.err;
+    EXPECT_NE(r.err.find("no_such_model.dat"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(root / "no_model"));
+#endif
 }

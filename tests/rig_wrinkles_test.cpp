@@ -155,6 +155,31 @@ TEST(RigWrinkles, RigFolderListsBothVersionsAndReadsBack) {
     fs::remove_all(w.dir);
 }
 
+// Issue 19: template shapes (build-rig adds them by default) have no capture: the stage
+// leaves them smooth without trying, and does not count them as failures.
+TEST(RigWrinkles, TemplateShapesWithoutACaptureAreKeptSmoothNotFailed) {
+    const WrinkledCase& w = wrinkledCase();
+    const Rig& rig = w.built.rig;
+    std::vector<FrontalView> views = w.built.views;
+    for (auto& v : views) v.captured = false;  // as buildRig marks the shapes it added from the template
+    const RigWrinkleResult r = synthesizeRigWrinkles(rig, views, test::skinPatchExemplars());
+    EXPECT_TRUE(r.shapes.empty());
+    EXPECT_TRUE(r.expressions.empty());
+    EXPECT_EQ(r.failed(), 0);
+    EXPECT_EQ(r.notCaptured, rig.names);
+    EXPECT_NE(r.report().find(std::to_string(rig.numShapes()) + " template shapes without a capture kept smooth"),
+              std::string::npos)
+        << r.report();
+    // Named explicitly, one is tried and fails with the reason (its smooth shape kept).
+    RigWrinkleOptions o;
+    o.expressions = {rig.names[0]};
+    const RigWrinkleResult named = synthesizeRigWrinkles(rig, views, test::skinPatchExemplars(), o);
+    ASSERT_EQ(named.expressions.size(), 1u);
+    EXPECT_FALSE(named.expressions[0].ok);
+    EXPECT_NE(named.expressions[0].failure.find("template shape"), std::string::npos) << named.expressions[0].failure;
+    EXPECT_TRUE(named.notCaptured.empty());
+}
+
 // Issue 22: the wrinkle maps in the rig's UV space, scored against the true wrinkle
 // height there (the face lab's field for that expression alone).
 TEST(RigWrinkles, WrinkleMapsFollowTheTrueHeightInUvSpace) {

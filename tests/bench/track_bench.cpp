@@ -507,10 +507,15 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     std::vector<Frame> fl;  // frames with dlib landmarks (--rgb-landmarks)
     TrackerOptions ol = o;
     if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
-        // As face-track run --landmarks dlib: weight 0.02, learned offset over 30 frames, Huber 3 px.
-        if (!(ol.landmarkWeight > 0)) ol.landmarkWeight = 0.02;
-        if (!gLandmarkBiasSet) ol.landmarkBiasFrames = 30;
-        if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = 3.0;
+        // As face-track run with dlib's landmarks (useDlibLandmarkTerm: weight 0.01, learned offset over
+        // 30 frames, Huber 3 px), unless --landmark-weight / --landmark-bias / --landmark-huber say otherwise.
+        {
+            TrackerOptions d = ol;
+            useDlibLandmarkTerm(d, ol.landmarkWeight);
+            ol.landmarkWeight = d.landmarkWeight;
+            if (!gLandmarkBiasSet) ol.landmarkBiasFrames = d.landmarkBiasFrames;
+            if (!(ol.landmarkHuberPx > 0)) ol.landmarkHuberPx = d.landmarkHuberPx;
+        }
         const LandmarkRun lr = annotateAll(perf, fs, gLandmarkOpt, "tracked box (default)");
         fl = lr.frames;
         const double lmMs = lr.cpuMsPerFrame();

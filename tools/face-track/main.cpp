@@ -14,6 +14,7 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "run_landmarks.hpp"
 #include "run_wrinkles.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/blendshape/rig_template.hpp"
@@ -33,13 +34,8 @@ namespace {
 
 using namespace wrinkle;
 
-// Landmark term weight with --landmarks dlib and no --landmark-weight (track_bench --real --rgb-landmarks).
-constexpr double kRgbLandmarkWeight = 0.02;
-constexpr double kRgbLandmarkHuberPx = 3.0;  // TrackerOptions::landmarkHuberPx with --landmarks dlib
-constexpr int kRgbLandmarkBiasFrames = 30;  // TrackerOptions::landmarkBiasFrames with --landmarks dlib
-
 struct RunArgs {
-    std::string rig = "builtin", source, out, landmarks = "off";
+    std::string rig = "builtin", source, out, landmarks = "auto";
     bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
@@ -48,16 +44,6 @@ struct RunArgs {
     double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
            sparsityCap = TrackerOptions{}.sparsityCap, landmarkWeight = 0.0;
 };
-
-// --landmarks dlib[:MODEL]: the RGB landmark detector (track/rgb_landmarks.hpp), or null for "off".
-std::unique_ptr<RgbLandmarker> makeLandmarker(const std::string& spec) {
-    if (spec == "off") return nullptr;
-    if (spec != "dlib" && spec.rfind("dlib:", 0) != 0)
-        throw InvalidInputError("--landmarks: '" + spec + "' is not off, dlib or dlib:MODEL");
-    DlibLandmarkOptions o;
-    if (spec.size() > 5) o.modelPath = spec.substr(5);
-    return std::make_unique<RgbLandmarker>(std::make_unique<DlibLandmarkDetector>(o));
-}
 
 std::string csvHeader(const Rig& rig) {
     std::string h = "frame,timestamp,tx,ty,tz,qw,qx,qy,qz";
@@ -101,10 +87,9 @@ int runCommand(const RunArgs& a) {
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
-    auto landmarker = makeLandmarker(a.landmarks);
-    opt.landmarkWeight = a.landmarkWeight > 0 ? a.landmarkWeight : landmarker ? kRgbLandmarkWeight : 0.0;
-    // dlib's points and a rig's landmark vertices are not the same skin points: learn the offset.
-    if (landmarker) opt.landmarkBiasFrames = kRgbLandmarkBiasFrames, opt.landmarkHuberPx = kRgbLandmarkHuberPx;
+    cli::RunLandmarks landmarks(a.landmarks, rig, a.rig == "builtin");
+    opt.landmarkWeight = a.landmarkWeight;
+    if (landmarks.mayHaveLandmarks()) useDlibLandmarkTerm(opt, a.landmarkWeight);  // weight 0.01 unless given
     opt.poseFilter.enabled = !a.noFilter;
     const bool obj = a.obj || a.wrinkledObj;
     opt.reconstruct = obj || a.preview;
@@ -139,13 +124,12 @@ int runCommand(const RunArgs& a) {
     Frame f;
     SourceReporter reporter(*source);
     std::map<std::string, long long> flaggedBy;  // status -> frames
-    bool toldNoRgb = false;
+    auto say = [&](const std::string& text) {
+        if (tty) std::fprintf(stderr, "\r\033[K");  // clear the progress line
+        std::cout << "face-track: " << text << std::endl;
+    };
     while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
-        if (landmarker && !landmarker->annotate(f) && f.ok() && f.rgb.empty() && !toldNoRgb) {
-            std::cout << "face-track: frame " << f.index << " has no RGB image: 2D landmarks off while there is none"
-                      << std::endl;
-            toldNoRgb = true;
-        }
+        landmarks.annotate(f, say);
         const TrackResult r = tracker.track(f);
         ++frames;
         if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
@@ -222,7 +206,7 @@ int runCommand(const RunArgs& a) {
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged"
               << (why.empty() ? "" : " (" + why + ")") << ", tracker " << (frames ? sum.total / frames : 0.0)
               << " ms/frame, " << frames / std::max(1e-9, wall) << " fps overall; source: " << source->stats().report()
-              << gltfNote << (landmarker ? "; " + landmarker->stats().report() : std::string()) << "\nwrote " << a.out
+              << gltfNote << (landmarks.landmarker() ? "; " + landmarks.landmarker()->stats().report() : std::string()) << "\nwrote " << a.out
               << "/tracking.csv" << std::endl;
     if (cli::interrupted()) return kExitInterrupted;
     // A stream that ended early (a device gone, a recording cut short) fails the run; what was tracked is kept.
@@ -272,10 +256,13 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
                         "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks; "
-                        "0 with --landmarks dlib = 0.02)");
+                        "0 with dlib's landmarks = 0.01)");
         run->add_option("--landmarks", a.landmarks,
-                        "2D landmarks from each RGB frame in the weight and pose fit: off, dlib or dlib:MODEL "
-                        "(68-point shape predictor on a tracked face box; off for frames without RGB)")
+                        "2D landmarks from each RGB frame in the weight and pose fit (paper 4.1): auto = dlib when "
+                        "the frames have RGB, the rig has 68 landmark vertices, is not the procedural builtin face "
+                        "and dlib's model is installed, else off with a message; dlib or dlib:MODEL = required; "
+                        "none (or off) = depth alone. dlib's 68-point shape step on a tracked face box, about 1 ms "
+                        "per frame")
             ->capture_default_str();
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });

@@ -58,6 +58,7 @@ std::string RigWrinkleResult::report() const {
     s << "wrinkles: " << shapes.size() << " of " << expressions.size() << " expressions wrinkled, " << failed()
       << " failed, " << seconds << " s";
     if (!expressions.empty()) s << " (" << seconds / double(expressions.size()) << " s per expression)";
+    if (!notCaptured.empty()) s << "; " << notCaptured.size() << " template shapes without a capture kept smooth";
     return s.str();
 }
 
@@ -83,11 +84,13 @@ RigWrinkleResult synthesizeRigWrinkles(const Rig& rig, const std::vector<Frontal
     for (const auto& n : o.expressions)
         if (rig.find(n) < 0) throw InvalidInputError("synthesizeRigWrinkles: '" + n + "' is not an expression of the rig");
     std::vector<int> todo;
-    for (int i = 0; i < rig.numShapes(); ++i)
-        if (o.expressions.empty() || std::find(o.expressions.begin(), o.expressions.end(), rig.names[i]) != o.expressions.end())
-            todo.push_back(i);
-
     RigWrinkleResult res;
+    for (int i = 0; i < rig.numShapes(); ++i) {
+        if (o.expressions.empty() && !views[i].captured) res.notCaptured.push_back(rig.names[i]);  // no frame to wrinkle
+        else if (o.expressions.empty() || std::find(o.expressions.begin(), o.expressions.end(), rig.names[i]) != o.expressions.end())
+            todo.push_back(i);
+    }
+
     const int nv = rig.numVertices();
     const int mapSide = o.maps && rig.neutral.hasUvs() ? wrinkleMapSide(rig.neutral, o.mapOptions) : 0;
     for (size_t t = 0; t < todo.size(); ++t) {

@@ -23,6 +23,12 @@ std::string RgbLandmarkStats::report() const {
     return os.str();
 }
 
+void useDlibLandmarkTerm(TrackerOptions& options, double weight) {
+    options.landmarkWeight = weight > 0 ? weight : 0.01;
+    options.landmarkBiasFrames = 30;
+    options.landmarkHuberPx = 3.0;
+}
+
 RgbLandmarker::RgbLandmarker(std::unique_ptr<LandmarkDetector> detector, const RgbLandmarkOptions& options)
     : detector_(std::move(detector)), opt_(options) {
     if (!detector_) throw InvalidInputError("RgbLandmarker: no landmark detector");

@@ -70,6 +70,9 @@ struct RigWrinkleResult {
     /// Per successful expression (shapes order): the rig-topology shape's per-vertex
     /// flag "inside the wrinkle neighbourhood" (visible and displaced), for scoring.
     std::vector<std::vector<bool>> rigNeighbourhood;
+    /// Template shapes (FrontalView::captured false: no capture saw them) left smooth and not
+    /// tried, when RigWrinkleOptions::expressions does not name them.
+    std::vector<std::string> notCaptured;
     double seconds = 0;
     int failed() const;
     std::string report() const;         ///< one line
@@ -81,7 +84,9 @@ struct RigWrinkleResult {
 /// frontal frame and camera of its capture) and `exemplars` (paper 3.1). An
 /// expression whose stage fails (no colour frame, a camera that does not fit the
 /// image, any library error) is reported and keeps its smooth shape only; the
-/// others go on. Progress: one stage per expression ("wrinkles <name>").
+/// others go on. Template shapes (FrontalView::captured false) have no frame: they are
+/// skipped (RigWrinkleResult::notCaptured) unless options.expressions names them, then they
+/// fail with that reason. Progress: one stage per expression ("wrinkles <name>").
 /// Throws InvalidInputError when views and rig shapes differ in number or the
 /// exemplar set is empty.
 RigWrinkleResult synthesizeRigWrinkles(const Rig& rig, const std::vector<FrontalView>& views,

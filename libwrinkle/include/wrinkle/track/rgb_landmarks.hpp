@@ -14,6 +14,7 @@
 
 #include "wrinkle/capture/frame.hpp"
 #include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/track/tracker.hpp"
 
 namespace wrinkle {
 
@@ -44,6 +45,14 @@ struct RgbLandmarkOptions {
     /// face dlib can see costs about a tenth of a search per frame, not a search. 0 or 1: every frame.
     int searchRetryFrames = 10;
 };
+
+/// The tracker's landmark term set for dlib's points (face-track run's landmarks, track_bench
+/// --real --rgb-landmarks): weight 0.01 (unless `weight` > 0), a per-landmark detector-vs-rig
+/// offset learned over 30 frames (dlib's points are not the rig's landmark vertices), Huber 3 px.
+/// Weight 0.01 measured on track_bench --real-exact-only --sparsity 0, seeds 7 / 11 / 3: mean
+/// vertex error 1.00 / 0.91 / 0.86 mm without landmarks, 0.73 / 0.89 / 0.83 with (0.02: 0.72 /
+/// 1.00 / 0.89; 0.005: 0.77 / 0.88 / 0.82).
+void useDlibLandmarkTerm(TrackerOptions& options, double weight = 0.0);
 
 /// Counters of an RgbLandmarker.
 struct RgbLandmarkStats {
