@@ -3,7 +3,8 @@
 // the intrinsics scaled and a note; depth and colour of different sizes are
 // refused with a message naming the files and both sizes. And the --landmarks
 // choice (issue 19): dlib's 2D landmarks by default when the frames have RGB, off
-// with a message when they have none, --landmarks none, bad values refused.
+// with a message when they have none, --landmarks none, bad values refused; and
+// face-track build-rig's template shapes (on by default, --no-template-shapes).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -139,4 +140,30 @@ TEST(CaptureCli, LandmarksFromRgbByDefaultOffWithAMessageWithoutRgbOrWithNone) {
     EXPECT_NE(r.err.find("no_such_model.dat"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(root / "no_model"));
 #endif
+}
+
+TEST(CaptureCli, BuildRigAddsTheTemplateShapesNoCaptureGaveUnlessAskedNotTo) {
+    const fs::path root = test::tempDir("build_rig_template_shapes");
+    ScanSetOptions scan;  // three views, one frame each: a quick capture
+    scan.yawsDeg = {0.0, -20.0, 20.0};
+    scan.pitchesDeg = {0.0, 0.0, 0.0};
+    scan.framesPerView = 1;
+    const Rig face = builtinFace();
+    writeScanSet((root / "captures").string(), face, {"neutral", "smile"}, scan);
+    const std::string tool = test::toolPath("face-track");
+    auto build = [&](const std::string& out, std::vector<std::string> extra) {
+        std::vector<std::string> argv = {tool, "build-rig", "--captures", (root / "captures").string(), "--template",
+                                         "builtin", "--out", (root / out).string(), "--no-gltf"};
+        argv.insert(argv.end(), extra.begin(), extra.end());
+        const test::ChildResult r = test::runChild(argv, root, out);
+        EXPECT_EQ(r.code, 0) << r.out << r.err;
+        return readRigFolder((root / out).string());
+    };
+    const Rig filled = build("filled", {});
+    ASSERT_EQ(filled.numShapes(), face.numShapes());  // smile captured, the template's other shapes added
+    EXPECT_EQ(filled.names.front(), "smile");
+    for (const auto& n : face.names) EXPECT_GE(filled.find(n), 0) << n;
+    const Rig captured = build("captured", {"--no-template-shapes"});
+    EXPECT_EQ(captured.names, std::vector<std::string>{"smile"});
+    EXPECT_TRUE(captured.deltas[0].isApprox(filled.deltas[0]));  // the same fit of the captured shape
 }

@@ -4,7 +4,7 @@
 // every expression (wrinkled/<name>.obj, wrinkled/<name>.refined.obj, the wrinkle
 // map wrinkled/<name>.exr + <name>_normal.png and rig_wrinkled.gltf, blendshape/rig_wrinkles.hpp).
 //   face-track build-rig --captures DIR --out RIG [--template builtin|ict|DIR] [--exemplars DIR]
-//                        [--template-shapes] [--expression-prior X] [--no-expression-refine]
+//                        [--no-template-shapes] [--expression-prior X] [--no-expression-refine]
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -23,7 +23,7 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
     auto* cmd = app.add_subcommand("build-rig", "build a personalized blendshape rig from capture folders (one per expression)");
     struct Args {
         std::string captures, out, templ = "builtin", exemplars, init = "template", expressions;
-        bool nonrigid = false, gltf = true, refined = true, templateShapes = false, expressionRefine = true;
+        bool nonrigid = false, gltf = true, refined = true, templateShapes = true, expressionRefine = true;
         double expressionPrior = ExpressionFitOptions{}.weights.regularization;
         int maxFrames = 0, threads = 2;
     };
@@ -43,9 +43,12 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
         ->check(CLI::IsMember({"template", "neutral"}))
         ->capture_default_str();
     cmd->add_flag("--nonrigid", a->nonrigid, "also run cluster-rigid non-rigid registration (always on with --init neutral)");
-    cmd->add_flag("--template-shapes", a->templateShapes,
-                  "also add every template shape no capture gives, as the template's delta on the fitted neutral "
-                  "(a real performance moves most shapes; ICT template, 20 captures: 57 shapes)");
+    cmd->add_flag("--template-shapes,!--no-template-shapes", a->templateShapes,
+                  "add every template shape no capture gives, as the template's delta on the fitted neutral (the "
+                  "default: a real performance moves most shapes; ICT template, 20 captures: 57 shapes, track_bench "
+                  "--real-pipeline 20 tracking error 2.14 -> 1.65 mm, 1.77 -> 1.26 mm with --expression-prior 3 "
+                  "--no-expression-refine); "
+                  "--no-template-shapes: the captured expressions only (the paper's rig)");
     cmd->add_option("--expression-prior", a->expressionPrior,
                     "Tikhonov weight keeping an expression's template-delta weights at their start (mm^2; larger = "
                     "closer to the template)")
