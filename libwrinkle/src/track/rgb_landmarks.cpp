@@ -50,9 +50,6 @@ bool stableFrame(const std::vector<cv::Point2f>& p, cv::Point2f& centre, float& 
     return size > 2.0f;
 }
 
-}  // namespace
-
-namespace {
 double threadCpuSeconds() {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
