@@ -31,7 +31,9 @@ struct RgbLandmarkOptions {
     /// landmarks' eye corners and nose (in the relation of the last searched box to them); the face
     /// search runs only on the first frame, after a loss (no face, or the landmarks' box
     /// changed size by more than maxBoxScaleChange) and every redetectEvery frames (near the
-    /// last face: see searchFacePx). dlib at 640x480: about 0.5 ms per frame instead of about 10 ms.
+    /// last face: see searchFacePx). dlib at 640x480 with a 150 px face, thread CPU on a busy
+    /// 2-core machine: the shape step about 0.6 ms, a search near the last face about 2 ms, a
+    /// whole-image search about 20 ms; 0.8-0.9 ms per frame in all on track_bench --real.
     bool trackBox = true;
     double maxBoxScaleChange = 1.3;  ///< eye-corner distance ratio to the last frame's beyond which a tracked box counts as lost
     /// > 0: the searches near the last face (every redetectEvery frames, after a lost box) run on
