@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -14,6 +15,7 @@
 #include "model/detail_shading.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/facelab/photo_look.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/model/face_fit.hpp"
 
@@ -212,36 +214,73 @@ TEST(FaceFitShading, HiddenVerticesAreNotVisible) {
     EXPECT_TRUE(vis[4]);
 }
 
-TEST(FaceFitShading, ThePhotosShadingImprovesALandmarkFitOfATurnedHead) {
-    // the outline test's person and landmarks; the render's shading adds the face's relief
-    // (the default weight: the one the pipeline uses on a photo)
-    const FaceModel model = loadDefaultFaceModel();
-    const double mm = millimetresPerUnit(model.rig.neutral.units);
+namespace {
+/// The outline test's person turned by -25 deg, its render and landmarks (the true
+/// projections of the detector's vertices plus 2 px noise).
+struct TurnedHead {
+    Rig person;
+    CaptureFrame frame;
+    FaceLandmarks lm;
+};
+TurnedHead turnedHead(const FaceModel& model) {
     std::mt19937 rng(11);
     std::normal_distribution<double> n01;
     Eigen::VectorXd id(model.numIdentityModes());
     for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
-    const Rig person = model.person(id);
+    TurnedHead c{model.person(id), {}, {}};
     const CaptureOptions co = photoCamera();
-    const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
-                                         frontalHeadPose(person, 0.6, -25.0, 3.0), co, 5);
+    c.frame = renderCapture(c.person, Eigen::VectorXd::Zero(c.person.numShapes()), frontalHeadPose(c.person, 0.6, -25.0, 3.0),
+                            co, 5);
     const std::vector<int>& lmv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
                                                                               : model.rig.landmarkVertices;
-    FaceLandmarks lm;
     for (int i = 0; i < 68; ++i) {
-        const Eigen::Vector2d p = co.intrinsics.project(f.cameraVertices.row(lmv[size_t(i)]).transpose());
-        lm.points.emplace_back(float(p.x() + 2 * n01(rng)), float(p.y() + 2 * n01(rng)));
+        const Eigen::Vector2d p = co.intrinsics.project(c.frame.cameraVertices.row(lmv[size_t(i)]).transpose());
+        c.lm.points.emplace_back(float(p.x() + 2 * n01(rng)), float(p.y() + 2 * n01(rng)));
     }
-    lm.faceBox = cv::boundingRect(lm.points);
+    c.lm.faceBox = cv::boundingRect(c.lm.points);
+    return c;
+}
+}  // namespace
+
+TEST(FaceFitShading, ThePhotosShadingImprovesALandmarkFitOfATurnedHead) {
+    // the render's shading adds the face's relief (the default weight: the one the pipeline uses on a photo)
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const TurnedHead c = turnedHead(model);
+    const cv::Mat& rgb = c.frame.rgb;
     FaceFitOptions o;
     o.fitExpressions = false;
-    const FaceFit plain = fitFaceModel(model, lm, f.rgb.size(), o);
-    o.image = f.rgb;  // the default shading weight
-    const FaceFit shaded = fitFaceModel(model, lm, f.rgb.size(), o);
-    const double ePlain = mm * alignedMeanVertexError(plain.mesh.vertices, person.neutral.vertices);
-    const double eShaded = mm * alignedMeanVertexError(shaded.mesh.vertices, person.neutral.vertices);
+    const FaceFit plain = fitFaceModel(model, c.lm, rgb.size(), o);
+    o.image = rgb;  // the default shading weight
+    const FaceFit shaded = fitFaceModel(model, c.lm, rgb.size(), o);
+    const double ePlain = mm * alignedMeanVertexError(plain.mesh.vertices, c.person.neutral.vertices);
+    const double eShaded = mm * alignedMeanVertexError(shaded.mesh.vertices, c.person.neutral.vertices);
     EXPECT_LT(eShaded, 0.8 * ePlain) << "shading " << eShaded << " mm, landmarks only " << ePlain << " mm";
     EXPECT_LT(shaded.rmsPx, 4.0) << shaded.report();
     o.shadingSamples = 0;
-    EXPECT_THROW(fitFaceModel(model, lm, f.rgb.size(), o), InvalidInputError);
+    EXPECT_THROW(fitFaceModel(model, c.lm, rgb.size(), o), InvalidInputError);
+    o.shadingSamples = 400;
+    o.shadingAlbedoSmooth = -1;
+    EXPECT_THROW(fitFaceModel(model, c.lm, rgb.size(), o), InvalidInputError);
+}
+
+TEST(FaceFitShading, ALocalAlbedoAndHighlightTrimKeepTheShadingUsefulOnAHarderRender) {
+    // the same head re-shaded with blotches, a beard, red lips, highlights, a fill light, a
+    // grey background and noise (facelab/photo_look.hpp): the term's one-albedo Lambertian
+    // assumptions broken; with a local albedo and highlights trimmed it still helps
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const TurnedHead c = turnedHead(model);
+    const cv::Mat rgb = renderPhotoLook(c.frame, {}, 5);
+    FaceFitOptions o;
+    o.fitExpressions = false;
+    const FaceFit plain = fitFaceModel(model, c.lm, rgb.size(), o);
+    o.image = rgb;
+    o.shadingAlbedoSmooth = 0.1;
+    o.shadingHighlightTrim = 2.5;
+    const FaceFit robust = fitFaceModel(model, c.lm, rgb.size(), o);
+    const double ePlain = mm * alignedMeanVertexError(plain.mesh.vertices, c.person.neutral.vertices);
+    const double eRobust = mm * alignedMeanVertexError(robust.mesh.vertices, c.person.neutral.vertices);
+    std::printf("harder render: landmarks only %.2f mm, shading (local albedo, highlight trim) %.2f mm\n", ePlain, eRobust);
+    EXPECT_LT(eRobust, 0.9 * ePlain) << "robust shading " << eRobust << " mm, landmarks only " << ePlain << " mm";
 }

@@ -10,12 +10,14 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <opencv2/imgproc.hpp>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/facelab/photo_look.hpp"
 #include "wrinkle/facelab/skin_patch.hpp"
 #include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/io/image_io.hpp"
@@ -256,6 +258,55 @@ TEST(Capture, WrinklesShadeWithTheExpression) {
     cv::Mat gp;
     cv::extractChannel(raisedPlain.rgb(band), gp, 2);
     EXPECT_GT(cv::norm(gb, gp, cv::NORM_L1), 2.0 * dRest);
+}
+
+// The harder render breaks a one-albedo Lambertian model in the ways it claims: a grey
+// background, redder lips and darker brows than the cheeks, highlights, noise; deterministic.
+TEST(PhotoLook, VariesAlbedoAddsHighlightsBackgroundAndNoise) {
+    const Rig& rig = face();
+    CaptureOptions co;
+    co.depthNoise = co.rgbNoise = false;
+    const CaptureFrame fr = renderCapture(rig, Eigen::VectorXd::Zero(rig.numShapes()), frontalHeadPose(rig, 0.5), co, 1);
+    ASSERT_EQ(fr.landmarks.size(), 68u);
+    const cv::Mat a = renderPhotoLook(fr, {}, 3), b = renderPhotoLook(fr, {}, 3), c = renderPhotoLook(fr, {}, 4);
+    ASSERT_EQ(a.type(), CV_8UC3);
+    ASSERT_EQ(a.size(), fr.clean.depth.size());
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::norm(a, c, cv::NORM_L1) / double(a.total()), 1.0);  // other noise, blotches, background
+    const cv::Mat face = fr.clean.depth > 0, background = fr.clean.depth <= 0;
+    EXPECT_GT(cv::mean(a, background)[1], 60.0);  // grey, not black
+    // mean BGR in a small disc around a point
+    auto at = [&](const cv::Mat& img, const Eigen::Vector2d& p) {
+        cv::Mat disc = cv::Mat::zeros(img.size(), CV_8U);
+        cv::circle(disc, cv::Point(int(p.x()), int(p.y())), 3, cv::Scalar(255), -1);
+        return cv::mean(img, disc & face);
+    };
+    const auto& lm = fr.landmarks;
+    const Eigen::Vector2d lips = 0.5 * (lm[51] + lm[57]), cheek = 0.5 * (lm[3] + lm[31]), brow = lm[19] - 0.08 * (lm[27] - lm[33]),
+                          forehead = lm[19] + 0.6 * (lm[27] - lm[33]);
+    const cv::Scalar lipColour = at(a, lips), cheekColour = at(a, cheek);
+    EXPECT_GT(lipColour[2] / lipColour[1], 1.1 * cheekColour[2] / cheekColour[1]);  // red over green
+    PhotoLookOptions flat;  // no highlights, no blotches: the brows alone darken the skin
+    flat.specular = flat.specularOily = flat.blotches = 0;
+    flat.readNoise = flat.shotNoise = 0;
+    const cv::Mat f = renderPhotoLook(fr, flat, 3);
+    EXPECT_LT(at(f, brow)[1], 0.8 * at(f, forehead)[1]);
+    // highlights brighten the face's brightest pixels (forehead, nose)
+    double maxFlat = 0, maxShiny = 0;
+    PhotoLookOptions shiny = flat;
+    shiny.specular = 0.1;
+    shiny.specularOily = 0.45;
+    cv::Mat gf, gs;
+    cv::cvtColor(f, gf, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(renderPhotoLook(fr, shiny, 3), gs, cv::COLOR_BGR2GRAY);
+    cv::minMaxLoc(gf, nullptr, &maxFlat, nullptr, nullptr, face);
+    cv::minMaxLoc(gs, nullptr, &maxShiny, nullptr, nullptr, face);
+    EXPECT_GT(maxShiny, maxFlat + 15);
+    // sensor noise: neighbouring background pixels differ in the noisy image, hardly in the clean one
+    cv::Mat dx;
+    cv::absdiff(a.colRange(1, 40).rowRange(0, 40), a.colRange(0, 39).rowRange(0, 40), dx);
+    EXPECT_GT(cv::mean(dx)[1], 1.0);
+    EXPECT_THROW(renderPhotoLook(CaptureFrame{}), InvalidInputError);
 }
 
 TEST(Capture, TumSequenceRoundTrip) {

@@ -5,7 +5,10 @@
 // (the mean face, same alignment) measured on the same cases. Issue 21 target: <= 2 mm.
 // The fit gets the render itself (FaceFitOptions::image: its shading, and its outline when
 // FIT_OUTLINE_W > 0); --no-photo gives it the landmarks only (the earlier fit).
-// Usage: face_fit_bench [CASES] [--no-contour] [--no-photo] [--depth] [--seed N] [--save]
+// Usage: face_fit_bench [CASES] [--no-contour] [--no-photo] [--depth] [--seed N] [--save] [--photo-look]
+// --photo-look: the renders re-shaded by facelab/photo_look.hpp (varying albedo, beard and
+// brows, red lips, Blinn-Phong highlights, a coloured fill light, a soft shadow, gamma, a
+// textured grey background, sensor noise), not the Lambertian one-albedo face-lab shading.
 // Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
 // FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
 // FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
@@ -14,7 +17,7 @@
 // FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
 // the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
-// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N.
+// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM.
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -28,6 +31,7 @@
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/landmark_calibration.hpp"
+#include "wrinkle/facelab/photo_look.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/model/face_fit.hpp"
@@ -56,13 +60,14 @@ void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model,
 
 int main(int argc, char** argv) {
     int cases = 12;
-    bool contour = true, depth = false, save = false, photoTerms = true;
+    bool contour = true, depth = false, save = false, photoTerms = true, photoLook = false;
     unsigned seed = 21;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--no-contour")) contour = false;
         else if (!std::strcmp(argv[i], "--no-photo")) photoTerms = false;
         else if (!std::strcmp(argv[i], "--depth")) depth = true;
         else if (!std::strcmp(argv[i], "--save")) save = true;
+        else if (!std::strcmp(argv[i], "--photo-look")) photoLook = true;
         else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = unsigned(std::atoi(argv[++i]));
         else cases = std::atoi(argv[i]);
     }
@@ -91,6 +96,8 @@ int main(int argc, char** argv) {
                 if (mode == 2) fo.image = im;
                 if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
                 if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+                if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
+                if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
                 return fitFaceModel(model, l, im.size(), fo);
             };
             const FaceFit a = run(img, lm), b = run(half, lmHalf), c = run(mirrored, lmMirrored);
@@ -119,6 +126,8 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
+        if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
             const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
             const char* names[] = {"no contour", "jaw contour", "jaw contour + photo"};
@@ -191,8 +200,9 @@ int main(int argc, char** argv) {
         const CaptureFrame f =
             renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), frontalHeadPose(person, 0.6, yaw, pitch), co,
                           seed * 100 + unsigned(c));
-        if (save) writeImage("face_fit_case" + std::to_string(c) + ".png", f.rgb);
-        FaceLandmarks lm = dlib.detect(f.rgb);
+        const cv::Mat rgb = photoLook ? renderPhotoLook(f, {}, seed * 100 + unsigned(c)) : f.rgb;
+        if (save) writeImage("face_fit_case" + std::to_string(c) + ".png", rgb);
+        FaceLandmarks lm = dlib.detect(rgb);
         // oracle (FIT_TRUE_LM=sigma px): the true projections of the model's own landmark
         // vertices plus Gaussian noise, no contour matching: what the model allows
         const char* trueLm = std::getenv("FIT_TRUE_LM");
@@ -208,7 +218,7 @@ int main(int argc, char** argv) {
             continue;
         }
         if (save) {
-            cv::Mat img = f.rgb.clone();
+            cv::Mat img = rgb.clone();
             for (int i = 0; i < 68; ++i) {
                 cv::circle(img, lm.points[size_t(i)], 2, cv::Scalar(0, 255, 0), -1);
                 cv::circle(img, cv::Point2f(float(f.landmarks[size_t(i)].x()), float(f.landmarks[size_t(i)].y())), 2,
@@ -226,11 +236,13 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
         if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
         fo.landmarkWeights = spreadWeights;
-        if (photoTerms) fo.image = f.rgb;
+        if (photoTerms) fo.image = rgb;
         if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
         if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
+        if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
+        if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
         if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
@@ -256,9 +268,9 @@ int main(int argc, char** argv) {
             m2.detectorLandmarkVertices.clear();
             fo.contour = false;
         }
-        const FaceFit fit = fitFaceModel(m2, lm, f.rgb.size(), fo);
+        const FaceFit fit = fitFaceModel(m2, lm, rgb.size(), fo);
         if (save) {
-            cv::Mat img = f.rgb.clone();
+            cv::Mat img = rgb.clone();
             const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
             for (int i = 0; i < 68; ++i) {
                 Eigen::Vector2d p;
@@ -300,8 +312,9 @@ int main(int argc, char** argv) {
         std::printf("no case had dlib landmarks\n");
         return 1;
     }
-    std::printf("\n%d cases (%d without dlib landmarks), contour %s, depth %s, photo terms %s\n", used, missed,
-                contour ? "on" : "off", depth ? "on" : "off", photoTerms ? "on" : "off");
+    std::printf("\n%d cases (%d without dlib landmarks), contour %s, depth %s, photo terms %s, renders %s\n", used, missed,
+                contour ? "on" : "off", depth ? "on" : "off", photoTerms ? "on" : "off",
+                photoLook ? "photo look (varying albedo, specular, fill light, shadow, gamma, background, noise)" : "face lab");
     std::printf("mean vertex error after similarity alignment: fitted %.2f mm (front %.2f), generic neutral %.2f mm "
                 "(front %.2f); ratio %.2f; target <= 2 mm\n",
                 sumFit / used, sumFitFront / used, sumMean / used, sumMeanFront / used, sumFit / sumMean);

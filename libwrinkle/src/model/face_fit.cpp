@@ -67,6 +67,7 @@ struct LineTarget {
 struct ShadeTarget {
     int vertex;
     double weight;
+    double albedo = 1.0;  ///< the skin's local albedo there relative to the light's (shadingAlbedoSmooth)
 };
 struct Targets {
     std::vector<Target> points;
@@ -315,14 +316,14 @@ private:
         const Eigen::Vector3d nm = m / mn, nc = s.R * nm;
         Eigen::Matrix<double, 9, 3> dY;
         const Eigen::Matrix<double, 9, 1> Y = detail::shBasis(nc, &dY);
-        r[row] = sh.weight * (I - tg.light.dot(Y));
+        r[row] = sh.weight * (I - sh.albedo * tg.light.dot(Y));
         if (!J) return;
         const double w = sh.weight;
         // through the projection
         const Eigen::RowVector3d dn(g.x() * f / z, g.y() * f / z, -f * (g.x() * pc.x() + g.y() * pc.y()) / (z * z));
         const Eigen::Vector3d gp = (w * dn * s.R * mpu_).transpose();
         Eigen::VectorXd dShape = basis_.middleCols<3>(3 * Eigen::Index(v)) * gp;
-        const Eigen::Vector3d gn = dY.transpose() * tg.light;  // d(prediction)/d(n_camera)
+        const Eigen::Vector3d gn = sh.albedo * (dY.transpose() * tg.light);  // d(prediction)/d(n_camera)
         J->block(row, K_ + E_, 1, 3) = w * dn * (-skew(q)) + w * gn.transpose() * skew(nc);
         J->block(row, K_ + E_ + 3, 1, 3) = w * dn;
         (*J)(row, P - 1) = w * f * (g.x() * pc.x() + g.y() * pc.y()) / z;
@@ -404,7 +405,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     if (!o.image.empty() && ((o.image.type() != CV_8UC3 && o.image.type() != CV_8UC1) || o.image.size() != size))
         throw InvalidInputError("fitFaceModel: image must be 8-bit BGR or grey of the image's size");
     if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0) || !(o.outlineTrim >= 0) ||
-        !(o.shadingWeight >= 0) || !(o.shadingSmooth >= 0) || o.shadingSamples < 1)
+        !(o.shadingWeight >= 0) || !(o.shadingSmooth >= 0) || o.shadingSamples < 1 ||
+        !(o.shadingAlbedoSmooth >= 0) || !(o.shadingHighlightTrim >= 0))
         throw InvalidInputError("fitFaceModel: outline and shading weights, smoothing and trim must be >= 0, "
                                 "outlineSearch > 0, shadingSamples >= 1");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
@@ -572,12 +574,44 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             for (int v : chosen) normals.push_back(problem.cameraNormal(s, v));
             double scale = 1;
             light = detail::fitLight(I, normals, scale);
+            std::vector<double> albedo(I.size(), 1.0);
+            if (o.shadingAlbedoSmooth > 0 && I.size() >= 9) {
+                // a smooth albedo map (moles, a beard, make-up): the local ratio of the photo to the
+                // light's prediction, a Gaussian in the image over the samples; the light refitted to
+                // the photo divided by it; only the shading's finer detail is left to the shape
+                std::vector<Eigen::Vector2d> at;
+                for (int v : chosen) {
+                    const Eigen::Vector3d pc = camV.row(v).transpose();
+                    at.emplace_back(f * pc.x() / pc.z(), f * pc.y() / pc.z());
+                }
+                const double inv = 1.0 / (2.0 * std::pow(o.shadingAlbedoSmooth * facePx, 2));
+                for (int round = 0; round < 2; ++round) {
+                    std::vector<double> S(I.size());
+                    for (size_t i = 0; i < I.size(); ++i) S[i] = light.dot(detail::shBasis(normals[i]));
+                    for (size_t i = 0; i < I.size(); ++i) {
+                        double num = 0, den = 0;
+                        for (size_t j = 0; j < I.size(); ++j) {
+                            const double g = std::exp(-(at[i] - at[j]).squaredNorm() * inv);
+                            num += g * I[j] * S[j];
+                            den += g * S[j] * S[j];
+                        }
+                        albedo[i] = den > 1e-12 ? std::clamp(num / den, 0.2, 5.0) : 1.0;
+                    }
+                    std::vector<double> J(I.size());
+                    for (size_t i = 0; i < I.size(); ++i) J[i] = I[i] / albedo[i];
+                    light = detail::fitLight(J, normals, scale);
+                }
+            }
             const double w = shadeTargets.size() < 9 ? 0.0
                                                      : std::sqrt(o.shadingWeight * 2.0 * kNumFaceLandmarks /
                                                                  double(shadeTargets.size())) / scale;
             for (size_t i = 0; i < shadeTargets.size(); ++i) {  // Huber beyond 1.5 robust sigmas (albedo, highlights)
-                const double res = std::abs(I[i] - light.dot(detail::shBasis(normals[i])));
+                shadeTargets[i].albedo = albedo[i];
+                const double signedRes = I[i] / albedo[i] - light.dot(detail::shBasis(normals[i]));
+                const double res = std::abs(signedRes);
                 shadeTargets[i].weight = w * (res > 1.5 * scale ? std::sqrt(1.5 * scale / res) : 1.0);
+                // a specular highlight: far brighter than any diffuse prediction, left out
+                if (o.shadingHighlightTrim > 0 && signedRes > o.shadingHighlightTrim * scale) shadeTargets[i].weight = 0;
             }
             if (w == 0) shadeTargets.clear();
         }

@@ -79,11 +79,22 @@ struct FaceFitOptions {
     /// Weight of the photo's shading (with image) relative to the landmarks (0 = off): visible
     /// skin vertices inside the landmarks (eyes, brows, nostrils, lips left out), Lambertian skin
     /// of one albedo under a light of 9 spherical harmonics fitted after each solve; each
-    /// vertex's photo intensity against the light's prediction from its normal.
+    /// vertex's photo intensity against the light's prediction from its normal (times a smooth
+    /// local albedo, highlights left out: shadingAlbedoSmooth, shadingHighlightTrim).
     /// 1: measured on face-lab renders of seeds apart from face_fit_bench's (0.5-4 within 0.1 mm there).
     double shadingWeight = 1.0;
     double shadingSmooth = 0.005;    ///< Gaussian sigma of the shading image, as a share of the face width
     int shadingSamples = 400;        ///< at most this many skin vertices (more: slower, no better on renders)
+    /// Gaussian sigma (share of the face width) of a smooth albedo map fitted with the light each
+    /// round (the photo's ratio to the light's prediction around each sample; 0 = one albedo):
+    /// blotches, a beard or make-up then no longer read as shape. 0.1 with shadingHighlightTrim
+    /// 2.5: on face_fit_bench --photo-look (renders that break the one-albedo Lambertian model)
+    /// landmarks only -> one albedo -> this: seed 21 3.28 -> 2.92 -> 2.79 mm, seed 5 3.02 -> 3.11
+    /// -> 2.85 mm; on the plain face-lab renders (the one-albedo model exactly) 0.98 -> 1.23 mm.
+    double shadingAlbedoSmooth = 0.1;
+    /// Samples brighter than the light's prediction by more than this many robust sigmas (a
+    /// specular highlight) are left out of the shading term each round (0 = keep all, Huber only).
+    double shadingHighlightTrim = 2.5;
 };
 
 /// What fitFaceModel() found.
