@@ -479,3 +479,45 @@ TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     EXPECT_GT(corr(kept, wrong), 0.8);
     EXPECT_THROW(fitHeightToShading(image, wrong, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
 }
+
+TEST(HeightFromShading, RidgeWeightKeepsTheFitFromInventingRidges) {
+    // furrows only (h <= 0) in the photo; the synthesized start has narrow furrows on the upper
+    // walls of the true ones: the shading fit makes ridges of the lower walls, fewer when ridges
+    // cost (ridgeWeight), while from the furrow-only truth the penalty changes little
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    cv::Mat truth(H, W, CV_32F), wrong(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+            wrong.at<float>(y, x) = float(-0.3 * std::exp(-std::pow(std::sin((y - 5) * pitch / 2.5), 2) * 30));
+        }
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
+    light.ambient = 0.3;
+    const cv::Mat image = v.shade(truth, light);
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const cv::Rect inner(30, 30, W - 60, H - 60);
+    auto ridge = [&](const cv::Mat& a) { return cv::norm(cv::max(a(inner), 0.0f)) / std::sqrt(double(inner.area())); };
+    auto rmsError = [&](const cv::Mat& a) { return cv::norm(a(inner) - truth(inner)) / std::sqrt(double(inner.area())); };
+    ShadingFitOptions o;
+    o.clampRange = 0;
+    o.ridgeWeight = 0;
+    const cv::Mat free = fitHeightToShading(image, wrong, mask, v.depth, v.normals, v.k, light, pitch, o);
+    o.ridgeWeight = ShadingFitOptions{}.ridgeWeight;
+    ASSERT_GT(o.ridgeWeight, 0.0);
+    const cv::Mat penalized = fitHeightToShading(image, wrong, mask, v.depth, v.normals, v.k, light, pitch, o);
+    // (this plane's fit is near the truth already: the penalty trims ridges at about the same error;
+    // on the face lab it lifts the correlation, depth_scale_bench)
+    EXPECT_LT(ridge(penalized), 0.8 * ridge(free)) << ridge(penalized) << " vs " << ridge(free);
+    EXPECT_LT(rmsError(penalized), 1.1 * rmsError(free)) << rmsError(penalized) << " vs " << rmsError(free);
+    // furrows are free: from the true (furrow-only) height the penalty changes little
+    const cv::Mat fromTruth = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    o.ridgeWeight = 0;
+    const cv::Mat fromTruthFree = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    EXPECT_LT(cv::norm(fromTruth(inner) - fromTruthFree(inner)) / std::sqrt(double(inner.area())), 0.05);  // of 0.5 mm furrows
+    o.ridgeWeight = -1;
+    EXPECT_THROW(fitHeightToShading(image, wrong, mask, v.depth, v.normals, v.k, light, pitch, o), InvalidInputError);
+}

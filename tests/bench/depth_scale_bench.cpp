@@ -14,7 +14,7 @@
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
 // DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
-// DS_SFIT_GN, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
+// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_SFIT_PRIOR")) o.shadingFitOptions.priorWeight = std::atof(e);
             if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
             if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
+            if (const char* e = std::getenv("DS_SFIT_RIDGE")) o.shadingFitOptions.ridgeWeight = std::atof(e);
             if (k == 2) o.shadingFit = false;
             if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
                 o.knownLight = true;

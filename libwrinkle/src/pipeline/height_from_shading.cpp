@@ -230,7 +230,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         throw InvalidInputError("fitHeightToShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
                                 "the image must have one size");
     if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.detailMm > 0) ||
-        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0) || !(o.clampRange >= 0))
+        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0) || !(o.clampRange >= 0) || !(o.ridgeWeight >= 0))
         throw InvalidInputError("fitHeightToShading: pitch, sigmas and the prior weight must be > 0, other weights >= 0");
     const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
     const double a = std::clamp(light.ambient, 0.0, 0.95);
@@ -302,6 +302,8 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
                 if (index.at<int>(y, x) < 0) continue;
                 const cv::Point c(x, y);
                 addRow(o.priorWeight, {{c, 1.0}}, coarse.at<float>(y, x));
+                if (o.ridgeWeight > 0 && cur.at<float>(y, x) + fine.at<float>(y, x) > 0)
+                    addRow(o.ridgeWeight, {{c, 1.0}}, -fine.at<float>(y, x));
                 addRow(ws, {{cv::Point(x + 1, y), 1.0}, {c, -1.0}}, 0.0);
                 addRow(ws, {{cv::Point(x, y + 1), 1.0}, {c, -1.0}}, 0.0);
                 if (index.at<int>(y, x - 1) < 0) addRow(ws, {{c, 1.0}, {cv::Point(x - 1, y), -1.0}}, 0.0);

@@ -107,6 +107,13 @@ struct ShadingFitOptions {
     /// the Lambertian model explains poorly (albedo, stubble, an ambient-heavy light estimate) the
     /// fit otherwise invents ridges (the Biden portrait: +2.15 mm against +0.40 mm before the fit)
     double clampRange = 1.5;
+    /// weight of (h_c + fine band)^2 where the height is above 0 at the linearization point, per
+    /// mm^2 (0 = off): furrows are free, ridges cost. Without it the fit, started from the
+    /// synthesized height, keeps a narrow synthesized furrow on the dark upper wall of a wide true
+    /// furrow and makes a ridge of the bright lower wall (depth_scale_bench 4, RMS ratio / corr:
+    /// 0.84 / 0.617 at 0, 0.92 / 0.733 at 1, 0.97 / 0.757 at 3, 1.01 / 0.764 at 10; solving at 1/4
+    /// of the resolution first and starting from that: 0.85 / 0.617)
+    double ridgeWeight = 3.0;
 };
 
 /// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
