@@ -3,8 +3,11 @@
 // re-acquired, bad rigs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
+#include "track/tracker_impl.hpp"
 #include "track_sequence.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
@@ -268,4 +271,58 @@ TEST(Tracker, FitSamplesFaceTheCamera) {
     std::printf("fit correspondences of 600 samples: camera-facing %d, all vertices %d\n", front, all);
     EXPECT_GT(front, 1.6 * all);
     EXPECT_LE(front, 600);
+}
+
+TEST(Tracker, HoleEdgeTargetIsTheFarEdgeOfAnOpening) {
+    // A 60-row column of valid depth (0.7 m) with a 10-row hole (rows 20-29), as a mouth
+    // opening: from a lower-lip vertex on the upper lip (row 17, skin side down) the
+    // target is the edge below the hole; from an upper lid inside it (row 24, skin side
+    // up) the edge above it.
+    cv::Mat depth(60, 8, CV_32FC1, cv::Scalar(0.7f));
+    depth.rowRange(20, 30).setTo(0.0f);
+    int len = 0;
+    EXPECT_DOUBLE_EQ(track_detail::holeEdgeTarget(depth, 3, 17, +1, 0.7, 6, 40, 0.03, &len), 29.5);
+    EXPECT_EQ(len, 10);
+    EXPECT_DOUBLE_EQ(track_detail::holeEdgeTarget(depth, 3, 24, -1, 0.7, 6, 40, 0.03, &len), 19.5);
+    EXPECT_EQ(len, 5);
+    // Too far from the hole, a hole longer than maxPx, a far side at another depth (the
+    // background past the chin), outside the image: no target.
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 10, +1, 0.7, 6, 40, 0.03)));
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 17, +1, 0.7, 6, 8, 0.03)));
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 17, +1, 0.8, 6, 40, 0.03)));
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 17, -1, 0.7, 6, 40, 0.03)));  // skin side has no hole
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 9, 17, +1, 0.7, 6, 40, 0.03)));
+    depth.rowRange(30, 60).setTo(0.0f);  // the hole runs off the image
+    EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 17, +1, 0.7, 6, 100, 0.03)));
+}
+
+TEST(Tracker, HoleRimLandmarksFacePartnersAcrossTheOpening) {
+    const auto& rims = track_detail::holeRimLandmarks();
+    EXPECT_EQ(rims.size(), 14u);
+    for (const auto& a : rims) {
+        const auto b = std::find_if(rims.begin(), rims.end(), [&](const auto& x) { return x.landmark == a.partner; });
+        ASSERT_NE(b, rims.end()) << a.landmark;
+        EXPECT_EQ(b->partner, a.landmark);
+        EXPECT_EQ(b->skin, -a.skin);
+    }
+}
+
+TEST(Tracker, HoleEdgeTermIsInertWithoutOpenings) {
+    // The built-in face's rendered depth has no mouth or eye holes: the term finds no
+    // edge and the weights are those of a tracker without it.
+    const Rig rig = smallFace();
+    ASSERT_EQ(rig.landmarkVertices.size(), 68u);
+    test::PerformanceOptions po;
+    po.frames = 12;
+    po.noise = false;
+    test::Performance perf(rig, po);
+    TrackerOptions on, off;
+    off.holeEdgeWeight = 0;
+    ASSERT_GT(on.holeEdgeWeight, 0);
+    Tracker a(rig, on), b(rig, off);
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult ra = a.track(perf.frame(i)), rb = b.track(perf.frame(i));
+        EXPECT_EQ(ra.holeEdges, 0) << i;
+        EXPECT_LT((ra.weights - rb.weights).cwiseAbs().maxCoeff(), 1e-9) << i;
+    }
 }

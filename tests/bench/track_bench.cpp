@@ -327,6 +327,12 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--outlier") t.outlierSigmas = x;
     else if (f == "--max-corr") t.maxCorrespondenceDistance = x;
     else if (f == "--upper") t.upperBound = x;
+    else if (f == "--hole-edge") t.holeEdgeWeight = x;
+    else if (f == "--hole-edge-ratio") t.holeEdgeOpenRatio = x;
+    else if (f == "--hole-edge-gap") t.holeEdgeGapPx = k;
+    else if (f == "--hole-edge-max") t.holeEdgeMaxPx = k;
+    else if (f == "--hole-edge-min") t.holeEdgeMinPx = k;
+    else if (f == "--hole-edge-turn") t.holeEdgeMaxTurnDeg = x;
     else return false;
     ++i;
     return true;

@@ -1,4 +1,4 @@
-// Private to the tracker (tracker.cpp, weight_fit.cpp, sample_set.cpp): the
+// Private to the tracker (tracker.cpp, weight_fit.cpp, sample_set.cpp, hole_edge.cpp): the
 // sampled rig vertices and the per-stream state behind Tracker's pimpl.
 #pragma once
 
@@ -32,6 +32,23 @@ struct SampleSet {
 
 /// `count` of `all` at random (sorted), or all of them when there are no more.
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed);
+
+/// A rig landmark on the rim of the mouth or an eye (hole_edge.cpp): iBUG index and
+/// its skin side in the image (+1 = down: lower lip and lids, -1 = up).
+struct HoleRimVertex {
+    int landmark;
+    int skin;
+    int partner;  ///< the landmark across the opening (upper <-> lower)
+};
+/// The inner-lip and eyelid landmarks of the iBUG 68 layout.
+const std::vector<HoleRimVertex>& holeRimLandmarks();
+/// The image row (pixel edge, row units) of the far edge of a depth hole met by
+/// scanning column round(u) of `depth` from row round(v) in direction `skin`: at
+/// most gapPx valid pixels before the hole, at most maxPx hole pixels (their count in
+/// *holeLength), and the
+/// first valid pixel after it within maxDepthStep (m) of z. NaN when there is none.
+double holeEdgeTarget(const cv::Mat& depth, double u, double v, int skin, double z, int gapPx, int maxPx,
+                      double maxDepthStep, int* holeLength = nullptr);
 
 }  // namespace track_detail
 
@@ -67,6 +84,10 @@ struct Tracker::Impl {
     /// 2D landmark rows added to the normal equations, weight_fit.cpp.
     void addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect& roi, int P, Eigen::MatrixXd& G,
                       Eigen::VectorXd& h);
+    /// Hole-edge rows (holeEdgeWeight) added to the normal equations, hole_edge.cpp.
+    /// `depth` is the work region and `k` its intrinsics.
+    void addHoleEdges(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, int P, Eigen::MatrixXd& G,
+                      Eigen::VectorXd& h, TrackResult& r);
     /// After a tracked frame: the running per-landmark offset, weight_fit.cpp.
     void updateLandmarkBias(const Frame& frame, const Pose& pose);
     /// Face crop + ICP from the initial orientation.

@@ -95,6 +95,8 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
             frame.landmarks.size() == rig.landmarkVertices.size())
             addLandmarks(frame, pose, roi, P, G, h);
+        r.holeEdges = 0;
+        if (opt.holeEdgeWeight > 0) addHoleEdges(depth, k, pose, P, G, h, r);
         r.timings.correspondences += msSince(t0);
         t0 = Clock::now();
         G.bottomRightCorner(n, n).diagonal().array() += opt.smoothness + opt.regularization;

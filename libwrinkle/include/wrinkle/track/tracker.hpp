@@ -121,6 +121,29 @@ struct TrackerOptions {
     /// measured there with weight 0.02 and a learned offset: 3 px takes the mean
     /// vertex error 1.22 -> 1.00 mm. face-track run --landmarks dlib uses 3.
     double landmarkHuberPx = 0.0;
+    /// > 0: the mouth and eye openings' depth holes pull the rig's inner-lip and
+    /// eyelid landmark vertices (needs 68 landmarkVertices) to the hole's far edge
+    /// in their image column when they sit on the wrong side of it and the model's
+    /// opening there is narrower than holeEdgeOpenRatio times the hole: a lip closed
+    /// over an open mouth, a lid lowered over an open eye, which point-to-plane cannot
+    /// see (samples in a hole have no correspondence and the closed lip slides along
+    /// the skin). Per vertex, px^2 against the mean point term (mm^2); frames without
+    /// holes are unchanged. Measured on track_bench --real (exact rig, --sparsity 0,
+    /// seeds 3 / 7 / 11), 0 -> 0.1: mean vertex error 0.80 / 0.79 / 0.84 -> 0.78 /
+    /// 0.72 / 0.79 mm, worst frame 2.66 / 3.33 / 2.28 -> 2.37 / 1.81 / 1.91 mm (seed 7
+    /// frames 13-44: lips closed over a wide-open mouth). Without the ratio test
+    /// (every opening matched to its hole) slightly open mouths over-open (seed 11
+    /// worst frame 3.5 mm): the hole edge is not quite the rim vertex.
+    double holeEdgeWeight = 0.1;
+    double holeEdgeOpenRatio = 1.0;    ///< fire only where the model's opening < this * the hole's (0 = always)
+    int holeEdgeGapPx = 6;             ///< at most this many valid pixels between a rim vertex and the hole
+    /// Off while the face turns more than this from the camera (its +z against the
+    /// view ray): occlusion holes beside the nose and past the cheek then lie next to
+    /// the lids and lips (track_bench --accuracy-only's 30 deg fast turn, built-in face:
+    /// pose max 0.93 -> 1.63 mm without this test).
+    double holeEdgeMaxTurnDeg = 20.0;
+    int holeEdgeMinPx = 1;             ///< a shorter hole (sensor dropout) is no opening
+    int holeEdgeMaxPx = 40;            ///< a longer hole (the background past the chin) is no opening
     double maxCorrespondenceDistance = 0.01;  ///< m, point-to-point gate for the weight fit
     double outlierSigmas = 3.0;        ///< weight-fit residual gate in robust sigmas (floor 1.5 mm)
     bool predictMotion = true;         ///< constant-velocity prediction of the ICP start
@@ -155,6 +178,7 @@ struct TrackResult {
     int fitCorrespondences = 0;
     int nnlsSolves = 0;
     int fitRounds = 0;            ///< correspondence + solve rounds of the weight fit this frame
+    int holeEdges = 0;            ///< rim vertices pulled to a hole edge in the last round (holeEdgeWeight)
     Eigen::MatrixX3d vertices;    ///< E = N + sum alpha_i B_i (rig units, rig frame) when options.reconstruct
     std::string report() const;   ///< one line
 };
