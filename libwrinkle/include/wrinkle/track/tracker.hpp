@@ -3,7 +3,8 @@
 /// temporal depth smoothing (k = 5), rigid head pose by projective point-to-plane
 /// ICP warm-started from the last pose, then a few joint Gauss-Newton steps of the
 /// pose and the blendshape weights 0 <= alpha <= 1 (NNLS on projective
-/// point-to-plane correspondences + optional 2D landmarks, temporal smoothness,
+/// point-to-plane correspondences + optional 2D landmarks + the mouth and eye
+/// depth holes' edges (holeEdgeWeight), temporal smoothness,
 /// ridge and L1 priors), a pose filter (double exponential by default, one-euro
 /// optional); E = N + sum alpha_i B_i.
 #pragma once
