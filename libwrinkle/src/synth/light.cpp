@@ -101,6 +101,19 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
         else if (f.channels() == 1) lum = f;
         else throw InvalidInputError("estimateLightFromNormals: image must have 1 or 3 channels");
     }
+    // The usable pixels (inside the mask, finite, a normal of about unit length), read once for
+    // the linear passes and the clamped search below.
+    std::vector<Eigen::Vector3d> raw;  // the normal as stored
+    std::vector<double> is;            // the pixel's luminance
+    for (int y = 0; y < lum.rows; ++y)
+        for (int x = 0; x < lum.cols; ++x) {
+            if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
+            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
+            const float I = lum.at<float>(y, x);
+            if (!std::isfinite(I) || !std::isfinite(nv[0]) || cv::norm(nv) < 0.5) continue;
+            raw.emplace_back(nv[0], nv[1], nv[2]);
+            is.push_back(I);
+        }
     Eigen::Vector4d c = Eigen::Vector4d::Zero();
     LightEstimate est;
     est.method = "normals";
@@ -109,18 +122,13 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
         Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
         Eigen::Vector4d b = Eigen::Vector4d::Zero();
         long long n = 0;
-        for (int y = 0; y < lum.rows; ++y)
-            for (int x = 0; x < lum.cols; ++x) {
-                if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
-                const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
-                const float I = lum.at<float>(y, x);
-                if (!std::isfinite(I) || !std::isfinite(nv[0]) || cv::norm(nv) < 0.5) continue;
-                const Eigen::Vector4d a(1.0, nv[0], nv[1], nv[2]);
-                if (pass > 0 && c.tail<3>().dot(a.tail<3>()) < 0.05 * c.tail<3>().norm()) continue;  // attached shadow
-                A += a * a.transpose();
-                b += a * double(I);
-                ++n;
-            }
+        for (size_t k = 0; k < raw.size(); ++k) {
+            const Eigen::Vector4d a(1.0, raw[k].x(), raw[k].y(), raw[k].z());
+            if (pass > 0 && c.tail<3>().dot(a.tail<3>()) < 0.05 * c.tail<3>().norm()) continue;  // attached shadow
+            A += a * a.transpose();
+            b += a * is[k];
+            ++n;
+        }
         if (n < 16 && pass == 0) throw InvalidInputError("estimateLightFromNormals: fewer than 16 usable pixels");
         if (n < 16) {  // the light of the last pass lit almost nothing: it faces away (see below)
             linearLit = false;
@@ -136,18 +144,12 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
     // c0, c1 >= 0, is searched over directions within 60 deg of the mean normal (a portrait's key light;
     // a wider cone lets a grazing light explain a bright rim with ambient ~0.9).
     std::vector<Eigen::Vector3d> ns;
-    std::vector<double> is;
+    ns.reserve(raw.size());
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int y = 0; y < lum.rows; ++y)
-        for (int x = 0; x < lum.cols; ++x) {
-            if (!mask.empty() && !mask.at<uchar>(y, x)) continue;
-            const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
-            const float I = lum.at<float>(y, x);
-            if (!std::isfinite(I) || !std::isfinite(nv[0]) || cv::norm(nv) < 0.5) continue;
-            ns.emplace_back(Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized());
-            is.push_back(I);
-            mean += ns.back();
-        }
+    for (const auto& r : raw) {
+        ns.push_back(r.normalized());
+        mean += ns.back();
+    }
     const double g = c.tail<3>().norm();
     const Eigen::Vector3d lin = g > 1e-9 ? Eigen::Vector3d(c.tail<3>() / g) : Eigen::Vector3d::Zero();
     long long lit = 0;
