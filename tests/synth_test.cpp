@@ -342,6 +342,26 @@ TEST(Light, NormalsGiveTheLightInTheirOwnFrameAndNeverBehindTheSurface) {
     EXPECT_LE(r.light.ambient, 0.95);
 }
 
+TEST(Light, AGrazingLinearLightIsReplacedByTheClampedSearchInsideTheCone) {
+    // a hemisphere facing the camera (-z) whose photo brightens toward one side of the rim
+    // (albedo, hair, a loose fit, or a true side light): the linear fit gives a light about 80 deg
+    // from the view; a portrait's key light is taken within 60 deg of the mean normal instead
+    const double deg = CV_PI / 180;
+    const Eigen::Vector3d grazing(-std::sin(80 * deg), 0.0, -std::cos(80 * deg));  // 80 deg from the view
+    cv::Mat normals(64, 64, CV_32FC3), side(64, 64, CV_32F);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const double u = (x - 31.5) / 32, v = (y - 31.5) / 32, z2 = 1 - u * u - v * v;
+            const Eigen::Vector3d n = z2 > 0.05 ? Eigen::Vector3d(u, v, -std::sqrt(z2)) : Eigen::Vector3d(0, 0, 0);
+            normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(n.x()), float(n.y()), float(n.z()));
+            side.at<float>(y, x) = float(0.2 + 0.8 * std::max(0.0, n.dot(grazing)));
+        }
+    const LightEstimate e = estimateLightFromNormals(normals, side);
+    EXPECT_NE(e.method.find("clamped"), std::string::npos) << e.report();
+    EXPECT_GT(-e.light.direction.z(), std::cos(61 * CV_PI / 180)) << e.report();  // within the 60 deg cone
+    EXPECT_LT(e.light.direction.x(), -0.5) << e.report();                          // on the bright side
+}
+
 TEST(Light, GradientSearchFindsTheAzimuth) {
     skin::Light tex;
     const ExemplarSet set = skin::makeExemplarSet(64, 0.25, 11, tex, 3);

@@ -154,7 +154,11 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
     const Eigen::Vector3d lin = g > 1e-9 ? Eigen::Vector3d(c.tail<3>() / g) : Eigen::Vector3d::Zero();
     long long lit = 0;
     for (const auto& nn : ns) lit += nn.dot(lin) > 0.0;
-    if (linearLit && g > 1e-9 && mean.norm() > 1e-9 && lin.dot(mean) > 0 && 2 * lit >= (long long)ns.size()) {
+    // Accepted only inside the same 60 deg cone around the mean normal that the search below
+    // covers: a grazing linear light (Biden with the shading-fitted face: (-0.99, -0.11, -0.02),
+    // ambient 0) explains the rim and scales nothing.
+    const bool inCone = mean.norm() > 1e-9 && lin.dot(mean.normalized()) >= std::cos(60.0 * 3.14159265358979323846 / 180.0);
+    if (linearLit && g > 1e-9 && inCone && 2 * lit >= (long long)ns.size()) {
         est.light.direction = lin;
         est.light.ambient = std::clamp(c[0] / (c[0] + g), 0.0, 0.95);
     } else {
@@ -181,7 +185,7 @@ LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& im
         if (!(b1 > 1e-9)) throw InvalidInputError("estimateLightFromNormals: image shading does not depend on the normals");
         est.light.direction = dir(bt, bp);
         est.light.ambient = std::clamp(b0 / (b0 + b1), 0.0, 0.95);
-        est.method = "normals (clamped search: the linear fit's light faced away from the surface)";
+        est.method = "normals (clamped search: the linear fit's light lay more than 60 deg from the mean normal or lit under half the pixels)";
         c << b0, b1 * est.light.direction;
         long long used = 0;
         for (const auto& nn : ns) used += nn.dot(est.light.direction) > 0.0;

@@ -51,9 +51,9 @@ ExemplarSet relightExemplarSet(const ExemplarSet& set, const Light& light);
 /// with the photo; the light comes out in the normals' frame, so camera-frame normals
 /// facing the camera (-z) give a camera-frame light with z < 0) and the photo (8-bit BGR
 /// or CV_32F luminance): I = c0 + c . n over `mask` (CV_8U, may be empty), refit on pixels
-/// facing the light. When that light falls behind the surface (its dot product with the
-/// mean normal <= 0, or fewer than half the pixels facing it; shading that barely follows
-/// the normals), the clamped model c0 + c1 max(0, n . l), c0, c1 >= 0, is searched instead
+/// facing the light. When that light lies more than 60 deg from the mean normal (behind
+/// the surface or grazing it: shading that barely follows the normals), or fewer than half
+/// the pixels face it, the clamped model c0 + c1 max(0, n . l), c0, c1 >= 0, is searched instead
 /// over directions within 60 deg of the mean normal (method says so). Throws
 /// InvalidInputError on size mismatch or fewer than 16 usable pixels.
 LightEstimate estimateLightFromNormals(const cv::Mat& normals, const cv::Mat& image, const cv::Mat& mask = {});
