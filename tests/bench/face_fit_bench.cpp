@@ -40,6 +40,21 @@ using namespace wrinkle;
 
 namespace {
 
+// The photo terms' knobs from the environment (FIT_SHADING_*, FIT_OUTLINE_*), one list for the
+// render cases and the real-photo mode.
+void applyPhotoTermEnv(FaceFitOptions& fo) {
+    if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
+    if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
+    if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
+    if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
+    if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
+    if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
+}
+
 /// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).
 void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model, const FaceFit& fit, const FaceLandmarks& lm) {
     const double mm = millimetresPerUnit(model.rig.neutral.units);
@@ -122,13 +137,7 @@ int main(int argc, char** argv) {
             FaceFitOptions fo;
             fo.contour = mode > 0;
             if (mode == 2) fo.image = img;
-            if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
-        if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
-        if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
+            applyPhotoTermEnv(fo);
             const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
             const char* names[] = {"no contour", "jaw contour", "jaw contour + photo"};
             std::printf("%s (%s): %s\n", photo, names[mode], fit.report().c_str());
@@ -237,16 +246,7 @@ int main(int argc, char** argv) {
         if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
         fo.landmarkWeights = spreadWeights;
         if (photoTerms) fo.image = rgb;
-        if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_SMOOTH")) fo.shadingSmooth = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
-        if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
-        if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
-        if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
-        if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
-        if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
-        if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
+        applyPhotoTermEnv(fo);
         if (const char* e = std::getenv("FIT_DROP")) {  // FIT_DROP=A-B: landmarks A..B get weight 0
             int a = 0, b = -1;
             std::sscanf(e, "%d-%d", &a, &b);
