@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
+#include "capture/detail_depth_normal.hpp"
 #include "track/tracker_impl.hpp"
 #include "track_sequence.hpp"
 #include "wrinkle/error.hpp"
@@ -294,6 +296,57 @@ TEST(Tracker, HoleEdgeTargetIsTheFarEdgeOfAnOpening) {
     EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 9, 17, +1, 0.7, 6, 40, 0.03)));
     depth.rowRange(30, 60).setTo(0.0f);  // the hole runs off the image
     EXPECT_TRUE(std::isnan(track_detail::holeEdgeTarget(depth, 3, 17, +1, 0.7, 6, 100, 0.03)));
+}
+
+TEST(Tracker, WindowNormalIsSteadierOnNoisyDepth) {
+    // A plane tilted 30 deg about the y axis at 0.7 m (Kinect-v1 intrinsics) with white
+    // depth noise of 1.4 mm: the 1-pixel central-difference normal (the ICP's) is off by
+    // tens of degrees (35), the 5x5 window's by well under half (13). Exact depth: both exact.
+    const Intrinsics k;
+    const Eigen::Vector3f nTrue = Eigen::Vector3f(std::sin(0.5236f), 0.f, -std::cos(0.5236f)).normalized();
+    const Eigen::Vector3f c(0.f, 0.f, 0.7f);
+    auto plane = [&](double noise) {
+        cv::Mat d(k.height, k.width, CV_32FC1);
+        std::mt19937 rng(5);
+        std::normal_distribution<float> N(0.f, 1.f);
+        const detail::FastIntrinsics fk(k);
+        for (int v = 0; v < k.height; ++v)
+            for (int u = 0; u < k.width; ++u) {
+                const Eigen::Vector3f ray = fk.unproject(u, v, 1.f);  // depth where the ray meets the plane
+                d.at<float>(v, u) = nTrue.dot(c) / nTrue.dot(ray) + static_cast<float>(noise) * N(rng);
+            }
+        return d;
+    };
+    auto meanErrDeg = [&](const cv::Mat& d, int radius) {
+        const detail::FastIntrinsics fk(k);
+        double sum = 0;
+        int cnt = 0;
+        for (int v = 200; v < 280; v += 4)
+            for (int u = 280; u < 360; u += 4) {
+                Eigen::Vector3f n;
+                const bool ok = radius < 2 ? detail::fastNormal(d, fk, u, v, d.at<float>(v, u), 0.02f, n)
+                                           : track_detail::windowNormal(d, k, u, v, radius, 0.02f, n);
+                EXPECT_TRUE(ok);
+                if (!ok) continue;
+                sum += std::acos(std::clamp(static_cast<double>(n.dot(nTrue)), -1.0, 1.0)) * 180 / M_PI;
+                ++cnt;
+            }
+        return sum / std::max(1, cnt);
+    };
+    const cv::Mat exact = plane(0), noisy = plane(0.0014);
+    EXPECT_LT(meanErrDeg(exact, 1), 0.5);
+    EXPECT_LT(meanErrDeg(exact, 2), 0.5);
+    const double e1 = meanErrDeg(noisy, 1), e2 = meanErrDeg(noisy, 2);
+    std::printf("normal error on a noisy plane: 1-pixel %.1f deg, 5x5 window %.1f deg\n", e1, e2);
+    EXPECT_GT(e1, 15.0);
+    EXPECT_LT(e2, 0.5 * e1);
+    // A hole among the 12 neighbours, or the window past the border: undefined.
+    cv::Mat holed = exact.clone();
+    holed.at<float>(240, 322) = 0.f;
+    Eigen::Vector3f n;
+    EXPECT_FALSE(track_detail::windowNormal(holed, k, 320, 240, 2, 0.02f, n));
+    EXPECT_TRUE(track_detail::windowNormal(holed, k, 320, 240, 3, 0.02f, n));  // (322, 240) is not among radius 3's
+    EXPECT_FALSE(track_detail::windowNormal(exact, k, 1, 240, 2, 0.02f, n));
 }
 
 TEST(Tracker, HoleRimLandmarksFacePartnersAcrossTheOpening) {

@@ -6,7 +6,7 @@
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
 //               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
-//               [tracker options: --k --joint --refine --reg --smoothness --sparsity --landmark-weight ...]
+//               [tracker options: --k --joint --refine --reg --normal-radius --smoothness --sparsity --landmark-weight ...]
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
 // of it no rigid motion or other shape explains); the MAE split into unobservable and
@@ -310,6 +310,7 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--decay") t.smoothing.decay = x;
     else if (f == "--gate") t.smoothing.maxDeviation = x;
     else if (f == "--reg") t.regularization = x;
+    else if (f == "--normal-radius") t.fitNormalRadiusPx = k;
     else if (f == "--fit-iterations") t.fitIterations = k;
     else if (f == "--joint") t.jointIterations = k;
     else if (f == "--sparsity") t.sparsity = x;

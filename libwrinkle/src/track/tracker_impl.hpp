@@ -1,4 +1,4 @@
-// Private to the tracker (tracker.cpp, weight_fit.cpp, sample_set.cpp, hole_edge.cpp): the
+// Private to the tracker (tracker.cpp, weight_fit.cpp, sample_set.cpp, hole_edge.cpp, window_normal.cpp): the
 // sampled rig vertices and the per-stream state behind Tracker's pimpl.
 #pragma once
 
@@ -49,6 +49,13 @@ const std::vector<HoleRimVertex>& holeRimLandmarks();
 /// first valid pixel after it within maxDepthStep (m) of z. NaN when there is none.
 double holeEdgeTarget(const cv::Mat& depth, double u, double v, int skin, double z, int gapPx, int maxPx,
                       double maxDepthStep, int* holeLength = nullptr);
+
+/// The depth normal at pixel (u, v) from the 12 pixels at distance `radius` on the
+/// rows v - radius, v, v + radius and the columns u - radius, u, u + radius (a Sobel-like
+/// estimate over the (2 radius + 1)^2 window, window_normal.cpp), toward the camera. False
+/// when (u, v) or any of them is invalid, outside the image, or farther than
+/// radius * jump (m) in depth from (u, v): the caller keeps its 1-pixel normal there.
+bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float jump, Eigen::Vector3f& n);
 
 }  // namespace track_detail
 

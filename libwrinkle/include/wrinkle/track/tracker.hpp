@@ -83,7 +83,28 @@ struct TrackerOptions {
     int jointIterations = 4;
     double upperBound = 1.0;           ///< alpha <= this (infinity = no upper bound)
     double smoothness = 0.1;           ///< lambda_t, mm^2 per unit weight^2: ||alpha - alpha_prev||^2
-    double regularization = 0.02;      ///< lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0)
+    /// lambda_r, mm^2: ||alpha||^2 (resolves near-duplicate shapes toward 0). It also
+    /// shrinks every weakly seen shape: ICT eyeSquint moves the visible depth by 0.076 mm
+    /// rms per unit weight that no rigid motion or other shape explains (0.0058 mm^2 of
+    /// information, track_bench --real --shape-report), so 0.02 kept it at about a quarter
+    /// of its truth. 0.02 -> 0.005 (with fitNormalRadiusPx 2) on track_bench --real
+    /// (exact rig, --sparsity 0, seeds 3 / 7 / 11 / 19): weight MAE 0.072 / 0.075 / 0.072 /
+    /// 0.077 -> 0.067 / 0.071 / 0.069 / 0.072; lower (0.0005) lets the depth noise through
+    /// (0.101 at seed 7 before the wider normals). The face-lab rows (track_bench
+    /// --accuracy-only) gain too.
+    double regularization = 0.005;
+    /// > 1: the point-to-plane rows of the weight fit use the depth normal over a
+    /// (2r+1)^2 window (track_detail::windowNormal: 12 pixels at distance r) instead of
+    /// the 1-pixel central difference (1 = that; the rigid ICP keeps it). Kinect-v1 depth
+    /// noise (about 1.4 mm at 0.7 m) over a 2.6 mm baseline tilts the 1-pixel normal by
+    /// tens of degrees, and a noisy normal in the Jacobian biases the weights of shapes
+    /// that slide along the skin (lids, lips) toward 0 (errors in the regressors).
+    /// Measured 1 -> 2 on track_bench --real (exact rig, --sparsity 0, seeds 3 / 7 / 11 /
+    /// 19, regularization 0.02): mean vertex error 0.78 / 0.72 / 0.79 / 0.80 -> 0.65 / 0.61
+    /// / 0.69 / 0.66 mm, worst frame 2.37 / 1.81 / 1.91 / 3.38 -> 1.46 / 1.02 / 1.24 / 1.15
+    /// mm, weight MAE 0.078 / 0.080 / 0.077 / 0.082 -> 0.072 / 0.075 / 0.072 / 0.077; radius
+    /// 3 or the 4-neighbour cross at 3 px measured about the same, 4 and more worse.
+    int fitNormalRadiusPx = 2;
     /// lambda_1, mm^2: an L1 prior on alpha (linear since alpha >= 0), reweighted
     /// per shape by the last frame's weight (sparsityReweight). The paper has none;
     /// depth alone cannot tell near-collinear shapes apart (built-in smile / grin:
