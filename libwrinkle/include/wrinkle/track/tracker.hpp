@@ -89,7 +89,7 @@ struct TrackerOptions {
     /// information, track_bench --real --shape-report), so 0.02 kept it at about a quarter
     /// of its truth. 0.02 -> 0.005 (with fitNormalRadiusPx 2) on track_bench --real
     /// (exact rig, --sparsity 0, seeds 3 / 7 / 11 / 19): weight MAE 0.072 / 0.075 / 0.072 /
-    /// 0.077 -> 0.067 / 0.071 / 0.069 / 0.072; lower (0.0005) lets the depth noise through
+    /// 0.077 -> 0.067 / 0.071 / 0.069 / 0.073; lower (0.0005) lets the depth noise through
     /// (0.101 at seed 7 before the wider normals). The face-lab rows (track_bench
     /// --accuracy-only) gain too.
     double regularization = 0.005;
