@@ -6,7 +6,13 @@
 // exemplars' depth) and with the scale only (no shading fit), same run. A face-lab
 // self-check: the render's shading is the Lambertian model that the fit inverts. Issue 21
 // target: RMS within 0.8-1.25x of the truth, correlation >= 0.7.
-// Usage: depth_scale_bench [CASES]
+// --photo-look: each case is also re-shaded by facelab/photo_look.hpp (a model the scale step
+// and the shading fit do not assume: blotchy albedo, beard and brows, Blinn-Phong key light
+// with oily forehead and nose highlights, a coloured fill light, a soft shadow band, exposure,
+// gamma 2.2, sensor noise) from the furrowed surface's shading normals
+// (render/shading_normals.hpp), and the same columns are reported for it beside the
+// Lambertian rows: the independent depth check.
+// Usage: depth_scale_bench [CASES] [--photo-look]
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
 // DS_LIGHT=exemplar|global|per-region, DS_TEXTURE=1 (the texture route with the synth module's
 // recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
@@ -19,14 +25,18 @@
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <string>
 #include <vector>
 
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
+#include "wrinkle/facelab/photo_look.hpp"
 #include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/model/default_data.hpp"
 #include "wrinkle/pipeline/wrinkle_synth_pipeline.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/render/shading_normals.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include <opencv2/imgproc.hpp>
 #include "wrinkle/synth/synthesize.hpp"
@@ -34,14 +44,24 @@
 using namespace wrinkle;
 
 int main(int argc, char** argv) {
-    const int cases = argc > 1 ? std::atoi(argv[1]) : 3;
+    int cases = 3;
+    bool photoLook = false;
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--photo-look") == 0) photoLook = true;
+        else cases = std::atoi(argv[i]);
+    }
+    if (cases < 1) {
+        std::fprintf(stderr, "usage: depth_scale_bench [CASES] [--photo-look]\n");
+        return 2;
+    }
+    const int photos = photoLook ? 2 : 1;  // 0: the Lambertian render, 1: its photo-look re-shading
     const FaceModel model = loadDefaultFaceModel();
     Rig rig = model.rig;
     rig.names.clear();
     rig.deltas.clear();
     const ExemplarSet lps = ExemplarSet::load(findDefaultData(kDefaultExemplarsDir));
-    double sums[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    std::printf("case | scale from shading + shading fit (default): RMS synth/true, corr | exemplar depth: RMS ratio, corr | "
+    double sums[2][3][3] = {};
+    std::printf("case photo | scale from shading + shading fit (default): RMS synth/true, corr | exemplar depth: RMS ratio, corr | "
                 "scale only (no shading fit): RMS ratio, corr | true RMS mm\n");
     for (int c = 0; c < cases; ++c) {
         WrinkleFieldOptions wo;
@@ -69,167 +89,185 @@ int main(int argc, char** argv) {
         plain.specular = 0;
         const RenderResult clean = render(rig.neutral, cam, plain);
         const cv::Mat truth = heightInImage(rig.neutral, clean, field.heightMm);
-        double figures[3][3];
-        for (int k = 0; k < 3; ++k) {
-            if (k == 1 && std::getenv("DS_ONLY_SCALE")) {
-                for (int j = 0; j < 3; ++j) figures[1][j] = 0;
-                continue;
-            }
-            WrinkleSynthOptions o;
-            o.synth.threads = 2;
-            o.heightFromShading = k != 1;
-            if (const char* e = std::getenv("DS_LIGHT")) o.light = parseLightMode(e);
-            if (const char* e = std::getenv("DS_TEXTURE")) {  // the texture route with the synth module's measured options
-                if (std::atoi(e)) {
-                    const double pitch = o.synth.inputMmPerPixel;
-                    o.synth = recommendedSynthOptions(GradientKind::Luminance, lps, false, ExemplarGradients::Texture);
-                    o.synth.inputMmPerPixel = pitch;
-                    o.synth.threads = 2;
-                    o.light = LightMode::Exemplar;
+        std::vector<cv::Mat> images{in.image};
+        if (photoLook) {  // the furrowed surface re-shaded by an independent model (facelab/photo_look.hpp)
+            CaptureOptions co;
+            co.intrinsics = cam.intrinsics;
+            co.render.heightMap = field.heightMm;
+            co.depthNoise = false;
+            co.rgbNoise = false;
+            CaptureFrame fr = renderCapture(rig, Eigen::VectorXd(), cam.worldToCamera, co, 1 + std::uint64_t(c));
+            fr.clean.normals = heightShadingNormals(rig.neutral, cam, fr.clean, field.heightMm);
+            images.push_back(renderPhotoLook(fr, PhotoLookOptions{}, 1 + std::uint64_t(c)));
+            if (std::getenv("DS_DEBUG")) writeImage("ds_photolook" + std::to_string(c) + ".png", images.back());
+        }
+        for (int ph = 0; ph < photos; ++ph) {
+            in.image = images[size_t(ph)];
+            double figures[3][3];
+            for (int k = 0; k < 3; ++k) {
+                if (k == 1 && std::getenv("DS_ONLY_SCALE")) {
+                    for (int j = 0; j < 3; ++j) figures[1][j] = 0;
+                    continue;
                 }
-            }
-            if (const char* e = std::getenv("DS_PITCH")) o.synth.inputMmPerPixel = std::atof(e);  // the synthesizer's belief
-            if (const char* e = std::getenv("DS_PATCH")) o.synth.patchSize = std::atoi(e);
-            if (const char* e = std::getenv("DS_LAMBDA")) o.synth.lambda = std::atof(e);
-            if (const char* e = std::getenv("DS_PRIOR")) o.synth.gradientFit.priorWeight = std::atof(e);
-            if (const char* e = std::getenv("DS_CG")) o.synth.gradientFit.cgIterations = std::atoi(e);
-            if (const char* e = std::getenv("DS_GN")) o.synth.gradientFit.gaussNewtonSteps = std::atoi(e);
-            if (const char* e = std::getenv("DS_GFIT")) o.synth.fitGradients = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_OPFIT")) o.synth.fitOperator = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_LEVELS")) o.synth.pyramidLevels = std::atoi(e);
-            if (const char* e = std::getenv("DS_EM")) o.synth.emIterations = std::atoi(e);
-            if (const char* e = std::getenv("DS_FLAT")) o.flattenRegions = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
-            if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
-            if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
-            if (const char* e = std::getenv("DS_SS_HP")) o.shadingScale.highPassMm = std::atof(e);
-            if (const char* e = std::getenv("DS_SS_LP")) o.shadingScale.lowPassMm = std::atof(e);
-            if (const char* e = std::getenv("DS_SS_NL")) o.shadingScale.nonlinear = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SS_FIT"))
-                o.shadingScale.contrast = std::atoi(e) ? ShadingContrast::Fit : ShadingContrast::Std;
-            if (const char* e = std::getenv("DS_SS_MESH")) o.shadingScale.meshShading = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SS_MINCORR")) o.shadingScale.minCorrelation = std::atof(e);
-            if (const char* e = std::getenv("DS_SS_SHARE")) o.shadingScale.shareScale = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SFIT_MESH")) o.shadingFitOptions.meshShading = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SFIT_SHADE_DETAIL")) o.shadingFitOptions.shadeDetail = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SFIT_CLAMP")) o.shadingFitOptions.clampRange = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
-            if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_DETAIL")) o.shadingFitOptions.detailMm = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_W")) o.shadingFitOptions.shadingWeight = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_PRIOR")) o.shadingFitOptions.priorWeight = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
-            if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
-            if (const char* e = std::getenv("DS_SFIT_RIDGE")) o.shadingFitOptions.ridgeWeight = std::atof(e);
-            if (k == 2) o.shadingFit = false;
-            if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
-                o.knownLight = true;
-                const RenderOptions ro0;
-                const DirectionalLight& dl = ro0.lights.front();
-                o.cameraLight.direction = dl.towardLight.normalized();
-                o.cameraLight.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
-            }
-            const WrinkleSynthResult r = runWrinkleSynth(in, o);
-            const HeightComparison hc = compareHeights(r.heightMm, truth, r.detect.wrinkleMask);
-            if (k == 0 && std::getenv("DS_DEBUG")) {  // what limits the correlation
-                for (double sg : {1.0, 2.0, 3.0}) {
-                    cv::Mat b;
-                    cv::GaussianBlur(r.heightMm, b, cv::Size(), sg);
-                    std::printf("    synth blurred %.0f px: corr %.3f\n", sg, compareHeights(b, truth, r.detect.wrinkleMask).correlation);
-                }
-                cv::Mat neg = cv::min(r.heightMm, 0.0f);
-                const HeightComparison hn = compareHeights(neg, truth, r.detect.wrinkleMask);
-                std::printf("    synth clipped at 0 (furrows only): corr %.3f, RMS ratio %.2f\n", hn.correlation,
-                            hn.synthRmsMm / hn.trueRmsMm);
-                {
-                    double lo, hi;
-                    cv::minMaxLoc(truth, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
-                    std::printf("    truth range in mask %.3f..%.3f mm\n", lo, hi);
-                    cv::minMaxLoc(r.heightMm, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
-                    std::printf("    synth range in mask %.3f..%.3f mm\n", lo, hi);
-                }
-                {  // registration: the best correlation over shifts of the synthesized height
-                    double best = -2;
-                    int bx = 0, by = 0;
-                    for (int dy = -3; dy <= 3; ++dy)
-                        for (int dx = -3; dx <= 3; ++dx) {
-                            cv::Mat sh;
-                            const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
-                            cv::warpAffine(r.heightMm, sh, M, r.heightMm.size());
-                            const double cc = compareHeights(sh, truth, r.detect.wrinkleMask).correlation;
-                            if (cc > best) {
-                                best = cc;
-                                bx = dx;
-                                by = dy;
-                            }
-                        }
-                    std::printf("    best shift (%d, %d) px: corr %.3f\n", bx, by, best);
-                }
-                {  // shape from the shading alone, on the true mesh view and light: the ceiling of shadingFit
-                    const RenderOptions ro0;
-                    const DirectionalLight& dl = ro0.lights.front();
-                    Light tl;
-                    tl.direction = dl.towardLight.normalized();
-                    tl.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
-                    const cv::Mat m = r.detect.wrinkleMask;
-                    const ShadingScale ts = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
-                                                                   cam.intrinsics, tl, r.mmPerPixel, o.shadingScale);
-                    std::printf("    true height's predicted vs photo contrast (true light): %s\n", ts.report().c_str());
-                    if (std::getenv("DS_DEBUG_BANDS"))
-                        for (int nl : {0, 1})
-                        for (int fit : {0, 1})
-                        for (double hp : {2.5, 5.0})
-                            for (double lp : {0.0, 0.6, 1.2, 2.5}) {
-                                ShadingScaleOptions so = o.shadingScale;
-                                so.highPassMm = hp;
-                                so.lowPassMm = lp;
-                                so.nonlinear = nl != 0;
-                                so.contrast = fit ? ShadingContrast::Fit : ShadingContrast::Std;
-                                std::printf("      %s %s", nl ? "nonlinear" : "linear", fit ? "fit" : "std");
-                                const ShadingScale b = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
-                                                                              cam.intrinsics, tl, r.mmPerPixel, so);
-                                std::printf("      high-pass %.1f low-pass %.1f mm: %s\n", hp, lp, b.report().c_str());
-                            }
-                    for (double w : {1.0, 10.0, 100.0}) {
-                        ShadingFitOptions fo = o.shadingFitOptions;
-                        fo.shadingWeight = w;
-                        fo.detailMm = 0.05;
-                        const cv::Mat hs = fitHeightToShading(in.image, cv::Mat::zeros(truth.size(), CV_32F), m, clean.depth,
-                                                              clean.normals, cam.intrinsics, tl, r.mmPerPixel, fo);
-                        const HeightComparison hh = compareHeights(hs, truth, m);
-                        std::printf("    shading alone (true light, weight %.0f): corr %.3f, RMS ratio %.2f\n", w,
-                                    hh.correlation, hh.synthRmsMm / hh.trueRmsMm);
-                        if (w == 10.0 && !r.heightScales.empty())
-                            writeImage("ds_shading" + std::to_string(c) + ".png",
-                                       heightComparisonPicture(in.image, truth, hs, cv::Mat(), r.heightScales[0].box, 300));
+                WrinkleSynthOptions o;
+                o.synth.threads = 2;
+                o.heightFromShading = k != 1;
+                if (const char* e = std::getenv("DS_LIGHT")) o.light = parseLightMode(e);
+                if (const char* e = std::getenv("DS_TEXTURE")) {  // the texture route with the synth module's measured options
+                    if (std::atoi(e)) {
+                        const double pitch = o.synth.inputMmPerPixel;
+                        o.synth = recommendedSynthOptions(GradientKind::Luminance, lps, false, ExemplarGradients::Texture);
+                        o.synth.inputMmPerPixel = pitch;
+                        o.synth.threads = 2;
+                        o.light = LightMode::Exemplar;
                     }
                 }
-                cv::Mat tb;
-                cv::GaussianBlur(truth, tb, cv::Size(), 2.0);
-                std::printf("    truth vs truth blurred 2 px: corr %.3f; mm/px %.3f; mask px %d, furrow coverage %.2f\n",
-                            compareHeights(tb, truth, r.detect.wrinkleMask).correlation, r.mmPerPixel, hc.pixels, hc.furrowCoverage);
-                if (!r.heightScales.empty())
-                    writeImage("ds_region" + std::to_string(c) + ".png",
-                               heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), r.heightScales[0].box, 300));
-                writeImage("ds_case" + std::to_string(c) + ".png",
-                           heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), cv::Rect(), 480));
+                if (const char* e = std::getenv("DS_PITCH")) o.synth.inputMmPerPixel = std::atof(e);  // the synthesizer's belief
+                if (const char* e = std::getenv("DS_PATCH")) o.synth.patchSize = std::atoi(e);
+                if (const char* e = std::getenv("DS_LAMBDA")) o.synth.lambda = std::atof(e);
+                if (const char* e = std::getenv("DS_PRIOR")) o.synth.gradientFit.priorWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_CG")) o.synth.gradientFit.cgIterations = std::atoi(e);
+                if (const char* e = std::getenv("DS_GN")) o.synth.gradientFit.gaussNewtonSteps = std::atoi(e);
+                if (const char* e = std::getenv("DS_GFIT")) o.synth.fitGradients = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_OPFIT")) o.synth.fitOperator = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_LEVELS")) o.synth.pyramidLevels = std::atoi(e);
+                if (const char* e = std::getenv("DS_EM")) o.synth.emIterations = std::atoi(e);
+                if (const char* e = std::getenv("DS_FLAT")) o.flattenRegions = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
+                if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
+                if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
+                if (const char* e = std::getenv("DS_SS_HP")) o.shadingScale.highPassMm = std::atof(e);
+                if (const char* e = std::getenv("DS_SS_LP")) o.shadingScale.lowPassMm = std::atof(e);
+                if (const char* e = std::getenv("DS_SS_NL")) o.shadingScale.nonlinear = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SS_FIT"))
+                    o.shadingScale.contrast = std::atoi(e) ? ShadingContrast::Fit : ShadingContrast::Std;
+                if (const char* e = std::getenv("DS_SS_MESH")) o.shadingScale.meshShading = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SS_MINCORR")) o.shadingScale.minCorrelation = std::atof(e);
+                if (const char* e = std::getenv("DS_SS_SHARE")) o.shadingScale.shareScale = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SFIT_MESH")) o.shadingFitOptions.meshShading = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SFIT_SHADE_DETAIL")) o.shadingFitOptions.shadeDetail = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SFIT_CLAMP")) o.shadingFitOptions.clampRange = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_DETAIL")) o.shadingFitOptions.detailMm = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_W")) o.shadingFitOptions.shadingWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_PRIOR")) o.shadingFitOptions.priorWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
+                if (const char* e = std::getenv("DS_SFIT_RIDGE")) o.shadingFitOptions.ridgeWeight = std::atof(e);
+                if (k == 2) o.shadingFit = false;
+                if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
+                    o.knownLight = true;
+                    const RenderOptions ro0;
+                    const DirectionalLight& dl = ro0.lights.front();
+                    o.cameraLight.direction = dl.towardLight.normalized();
+                    o.cameraLight.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
+                }
+                const WrinkleSynthResult r = runWrinkleSynth(in, o);
+                const HeightComparison hc = compareHeights(r.heightMm, truth, r.detect.wrinkleMask);
+                if (k == 0 && std::getenv("DS_DEBUG")) {  // what limits the correlation
+                    for (double sg : {1.0, 2.0, 3.0}) {
+                        cv::Mat b;
+                        cv::GaussianBlur(r.heightMm, b, cv::Size(), sg);
+                        std::printf("    synth blurred %.0f px: corr %.3f\n", sg, compareHeights(b, truth, r.detect.wrinkleMask).correlation);
+                    }
+                    cv::Mat neg = cv::min(r.heightMm, 0.0f);
+                    const HeightComparison hn = compareHeights(neg, truth, r.detect.wrinkleMask);
+                    std::printf("    synth clipped at 0 (furrows only): corr %.3f, RMS ratio %.2f\n", hn.correlation,
+                                hn.synthRmsMm / hn.trueRmsMm);
+                    {
+                        double lo, hi;
+                        cv::minMaxLoc(truth, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
+                        std::printf("    truth range in mask %.3f..%.3f mm\n", lo, hi);
+                        cv::minMaxLoc(r.heightMm, &lo, &hi, nullptr, nullptr, r.detect.wrinkleMask);
+                        std::printf("    synth range in mask %.3f..%.3f mm\n", lo, hi);
+                    }
+                    {  // registration: the best correlation over shifts of the synthesized height
+                        double best = -2;
+                        int bx = 0, by = 0;
+                        for (int dy = -3; dy <= 3; ++dy)
+                            for (int dx = -3; dx <= 3; ++dx) {
+                                cv::Mat sh;
+                                const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+                                cv::warpAffine(r.heightMm, sh, M, r.heightMm.size());
+                                const double cc = compareHeights(sh, truth, r.detect.wrinkleMask).correlation;
+                                if (cc > best) {
+                                    best = cc;
+                                    bx = dx;
+                                    by = dy;
+                                }
+                            }
+                        std::printf("    best shift (%d, %d) px: corr %.3f\n", bx, by, best);
+                    }
+                    {  // shape from the shading alone, on the true mesh view and light: the ceiling of shadingFit
+                        const RenderOptions ro0;
+                        const DirectionalLight& dl = ro0.lights.front();
+                        Light tl;
+                        tl.direction = dl.towardLight.normalized();
+                        tl.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
+                        const cv::Mat m = r.detect.wrinkleMask;
+                        const ShadingScale ts = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
+                                                                       cam.intrinsics, tl, r.mmPerPixel, o.shadingScale);
+                        std::printf("    true height's predicted vs photo contrast (true light): %s\n", ts.report().c_str());
+                        if (std::getenv("DS_DEBUG_BANDS"))
+                            for (int nl : {0, 1})
+                            for (int fit : {0, 1})
+                            for (double hp : {2.5, 5.0})
+                                for (double lp : {0.0, 0.6, 1.2, 2.5}) {
+                                    ShadingScaleOptions so = o.shadingScale;
+                                    so.highPassMm = hp;
+                                    so.lowPassMm = lp;
+                                    so.nonlinear = nl != 0;
+                                    so.contrast = fit ? ShadingContrast::Fit : ShadingContrast::Std;
+                                    std::printf("      %s %s", nl ? "nonlinear" : "linear", fit ? "fit" : "std");
+                                    const ShadingScale b = heightScaleFromShading(in.image, truth, m, clean.depth, clean.normals,
+                                                                                  cam.intrinsics, tl, r.mmPerPixel, so);
+                                    std::printf("      high-pass %.1f low-pass %.1f mm: %s\n", hp, lp, b.report().c_str());
+                                }
+                        for (double w : {1.0, 10.0, 100.0}) {
+                            ShadingFitOptions fo = o.shadingFitOptions;
+                            fo.shadingWeight = w;
+                            fo.detailMm = 0.05;
+                            const cv::Mat hs = fitHeightToShading(in.image, cv::Mat::zeros(truth.size(), CV_32F), m, clean.depth,
+                                                                  clean.normals, cam.intrinsics, tl, r.mmPerPixel, fo);
+                            const HeightComparison hh = compareHeights(hs, truth, m);
+                            std::printf("    shading alone (true light, weight %.0f): corr %.3f, RMS ratio %.2f\n", w,
+                                        hh.correlation, hh.synthRmsMm / hh.trueRmsMm);
+                            if (w == 10.0 && !r.heightScales.empty())
+                                writeImage("ds_shading" + std::to_string(c) + (ph ? "_look" : "") + ".png",
+                                           heightComparisonPicture(in.image, truth, hs, cv::Mat(), r.heightScales[0].box, 300));
+                        }
+                    }
+                    cv::Mat tb;
+                    cv::GaussianBlur(truth, tb, cv::Size(), 2.0);
+                    std::printf("    truth vs truth blurred 2 px: corr %.3f; mm/px %.3f; mask px %d, furrow coverage %.2f\n",
+                                compareHeights(tb, truth, r.detect.wrinkleMask).correlation, r.mmPerPixel, hc.pixels, hc.furrowCoverage);
+                    if (!r.heightScales.empty())
+                        writeImage("ds_region" + std::to_string(c) + (ph ? "_look" : "") + ".png",
+                                   heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), r.heightScales[0].box, 300));
+                    writeImage("ds_case" + std::to_string(c) + (ph ? "_look" : "") + ".png",
+                               heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), cv::Rect(), 480));
+                }
+                figures[k][0] = hc.synthRmsMm / std::max(1e-9, hc.trueRmsMm);
+                figures[k][1] = hc.correlation;
+                figures[k][2] = hc.trueRmsMm;
+                for (int j = 0; j < 3; ++j) sums[ph][k][j] += figures[k][j];
+                if (k == 0) std::printf("    %s light: %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str());
+                if (k == 0)
+                    for (const auto& h : r.heightScales)
+                        std::printf("    region %d,%d %dx%d: %s\n", h.box.x, h.box.y, h.box.width, h.box.height,
+                                    h.scale.report().c_str());
             }
-            figures[k][0] = hc.synthRmsMm / std::max(1e-9, hc.trueRmsMm);
-            figures[k][1] = hc.correlation;
-            figures[k][2] = hc.trueRmsMm;
-            for (int j = 0; j < 3; ++j) sums[k][j] += figures[k][j];
-            if (k == 0)
-                for (const auto& h : r.heightScales)
-                    std::printf("    region %d,%d %dx%d: %s\n", h.box.x, h.box.y, h.box.width, h.box.height,
-                                h.scale.report().c_str());
+            std::printf("%4d %s | %.2f, %.3f | %.2f, %.3f | %.2f, %.3f | %.3f\n", c, ph ? "photo-look" : "Lambertian",
+                        figures[0][0], figures[0][1], figures[1][0], figures[1][1], figures[2][0], figures[2][1], figures[0][2]);
         }
-        std::printf("%4d | %.2f, %.3f | %.2f, %.3f | %.2f, %.3f | %.3f\n", c, figures[0][0], figures[0][1], figures[1][0],
-                    figures[1][1], figures[2][0], figures[2][1], figures[0][2]);
     }
-    std::printf("\nmean of %d cases: scale from shading RMS ratio %.2f (target 0.8-1.25), corr %.3f (target >= 0.7); "
-                "exemplar depth RMS ratio %.2f, corr %.3f; scale only (no shading fit) RMS ratio %.2f, corr %.3f\n",
-                cases, sums[0][0] / cases, sums[0][1] / cases, sums[1][0] / cases, sums[1][1] / cases,
-                sums[2][0] / cases, sums[2][1] / cases);
+    for (int ph = 0; ph < photos; ++ph)
+        std::printf("\n%s, mean of %d cases: scale from shading RMS ratio %.2f (target 0.8-1.25), corr %.3f (target >= 0.7); "
+                    "exemplar depth RMS ratio %.2f, corr %.3f; scale only (no shading fit) RMS ratio %.2f, corr %.3f\n",
+                    ph ? "photo-look (independent shading)" : "Lambertian (self-check)", cases, sums[ph][0][0] / cases,
+                    sums[ph][0][1] / cases, sums[ph][1][0] / cases, sums[ph][1][1] / cases, sums[ph][2][0] / cases,
+                    sums[ph][2][1] / cases);
     return 0;
 }

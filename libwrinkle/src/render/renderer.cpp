@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "render/detail_sampling.hpp"
+#include "render/detail_tilt.hpp"
 #include "wrinkle/error.hpp"
 
 namespace wrinkle {
@@ -222,23 +223,10 @@ RenderResult render(const FaceMesh& mesh, const Eigen::MatrixX3d& V, const Camer
             Eigen::Vector3d ns = n;  // shading normal
             if (!o.heightMap.empty()) {
                 const int ta = mesh.uvTriangles(f, 0), tb = mesh.uvTriangles(f, 1), tc = mesh.uvTriangles(f, 2);
-                const Eigen::Vector2d d1 = mesh.uvs.row(tb) - mesh.uvs.row(ta), d2 = mesh.uvs.row(tc) - mesh.uvs.row(ta);
-                const double det = d1.x() * d2.y() - d2.x() * d1.y();
                 double h = 0, hu = 0, hv = 0;
                 hg.sample(uv.x(), uv.y(), h, hu, hv);
-                if (std::abs(det) > 1e-14) {
-                    const Eigen::Vector3d e1 = P[ib] - P[ia], e2 = P[ic] - P[ia];
-                    // [e1 e2] = [Pu Pv] [d1 d2]  =>  [Pu Pv] = [e1 e2] [d1 d2]^-1
-                    const Eigen::Vector3d Pu = (e1 * d2.y() - e2 * d1.y()) / det;
-                    const Eigen::Vector3d Pv = (-e1 * d2.x() + e2 * d1.x()) / det;
-                    const Eigen::Vector3d Nuv = Pu.cross(Pv);
-                    const double J = Nuv.norm();
-                    const double sgn = Nuv.dot(n) >= 0 ? 1.0 : -1.0;
-                    // S = P + h n: S_u x S_v = Pu x Pv + h_v (Pu x n) + h_u (n x Pv)  (h in metres).
-                    const Eigen::Vector3d np =
-                        sgn * (J * sgn * n + 1e-3 * hv * Pu.cross(n) + 1e-3 * hu * n.cross(Pv));
-                    if (np.squaredNorm() > 0 && std::isfinite(np.squaredNorm())) ns = np.normalized();
-                }
+                ns = detail::tiltedNormal(P[ia], P[ib], P[ic], mesh.uvs.row(ta).transpose(), mesh.uvs.row(tb).transpose(),
+                                          mesh.uvs.row(tc).transpose(), n, hu, hv);
                 if (o.heightDisplacesDepth) z += 1e-3 * h * (back ? -n.z() : n.z());  // along the outward normal
             }
 
