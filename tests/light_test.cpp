@@ -6,6 +6,9 @@
 #include "bench/synth_skin_cases.hpp"
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/specular.hpp"
+#include "wrinkle/error.hpp"
+#include <cmath>
 #include "wrinkle/synth/synthesize.hpp"
 
 using namespace wrinkle;
@@ -36,4 +39,57 @@ TEST(LightSharing, RelightingAndSobelLeaveTheSourceSetAlone) {
     c.furrows = 2;
     synthesize(gradientFromHeight(skin::makeHeight(c)), {}, set, o);
     EXPECT_EQ(cv::norm(set.exemplars[0].gx, gx0, cv::NORM_INF), 0.0);
+}
+
+TEST(Specular, HighlightsComeOutAndTheDiffuseShadingStays) {
+    // a sphere of skin (linear albedo BGR 0.40 0.50 0.72) under a white key light with Blinn-Phong
+    // highlights, gamma 2.2: the diffuse image's luminance follows the Lambertian shading, the photo's does not
+    const int N = 96;
+    const Eigen::Vector3d l = Eigen::Vector3d(-0.4, -0.4, -0.8).normalized(), view(0, 0, -1);
+    const Eigen::Vector3d half = (l + view).normalized();
+    const double albedo[3] = {0.40, 0.50, 0.72};
+    cv::Mat photo(N, N, CV_8UC3, cv::Scalar(0, 0, 0)), mask = cv::Mat::zeros(N, N, CV_8U), lambert(N, N, CV_32F, cv::Scalar(0));
+    auto encode = [](double v) { return cv::saturate_cast<uchar>(255.0 * std::pow(std::clamp(v, 0.0, 1.0), 1 / 2.2)); };
+    for (int y = 0; y < N; ++y)
+        for (int x = 0; x < N; ++x) {
+            const double u = (x - N / 2.0 + 0.5) / (N / 2.0), v = (y - N / 2.0 + 0.5) / (N / 2.0), z2 = 1 - u * u - v * v;
+            if (z2 < 0.05) continue;
+            const Eigen::Vector3d n(u, v, -std::sqrt(z2));
+            const double d = 0.1 + 0.8 * std::max(0.0, n.dot(l)), s = 0.3 * std::pow(std::max(0.0, n.dot(half)), 40);
+            for (int c = 0; c < 3; ++c) photo.at<cv::Vec3b>(y, x)[c] = encode(albedo[c] * d + s);
+            lambert.at<float>(y, x) = float(d);
+            mask.at<uchar>(y, x) = 255;
+        }
+    const DiffuseImage r = removeSpecular(photo, mask);
+    ASSERT_EQ(r.bgr.type(), CV_8UC3);
+    // the skin colour found is the albedo's direction
+    const double na = std::sqrt(albedo[0] * albedo[0] + albedo[1] * albedo[1] + albedo[2] * albedo[2]);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.skin[c], albedo[c] / na, 0.02) << r.report();
+    // linear luminance against the Lambertian shading: the highlight is gone
+    auto fit = [&](const cv::Mat& bgr) {  // RMS relative error of lum / shading about its mean
+        std::vector<double> q;
+        for (int y = 0; y < N; ++y)
+            for (int x = 0; x < N; ++x) {
+                if (!mask.at<uchar>(y, x)) continue;
+                const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+                double lum = 0;
+                for (int c = 0; c < 3; ++c) lum += std::pow(p[c] / 255.0, 2.2);
+                q.push_back(lum / lambert.at<float>(y, x));
+            }
+        double m = 0, v = 0;
+        for (double a : q) m += a;
+        m /= double(q.size());
+        for (double a : q) v += (a - m) * (a - m);
+        return std::sqrt(v / double(q.size())) / m;
+    };
+    const double before = fit(photo), after = fit(r.bgr);
+    EXPECT_GT(before, 0.1) << before;
+    EXPECT_LT(after, 0.35 * before) << after << " vs " << before << "; " << r.report();
+    // away from the highlight the photo is kept (within a few levels), and off the mask exactly
+    const cv::Point dim(70, 70);  // lower right, facing away from the light's half vector
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.bgr.at<cv::Vec3b>(dim)[c], photo.at<cv::Vec3b>(dim)[c], 3);
+    EXPECT_EQ(r.bgr.at<cv::Vec3b>(0, 0), photo.at<cv::Vec3b>(0, 0));
+    EXPECT_THROW(removeSpecular(cv::Mat(8, 8, CV_32F), cv::Mat()), InvalidInputError);
+    EXPECT_THROW(removeSpecular(photo, cv::Mat(4, 4, CV_8U)), InvalidInputError);
+    EXPECT_THROW(removeSpecular(cv::Mat(N, N, CV_8UC3, cv::Scalar(200, 200, 200)), mask), InvalidInputError);  // grey: no chroma
 }

@@ -311,6 +311,17 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     ASSERT_TRUE(s.estimated) << s.report();
     EXPECT_GT(s.correlation, 0.9) << s.report();
     EXPECT_NEAR(s.scale, 1 / 0.3, 0.15 / 0.3) << s.report();
+    EXPECT_FALSE(s.bounded) << s.report();
+    EXPECT_DOUBLE_EQ(s.unbounded, s.scale);
+    // a bound below the fit: the scale is the bound, flagged as not a measurement, the fit's own value kept
+    ShadingScaleOptions capped;
+    capped.maxScale = 2.0;
+    const ShadingScale c = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, capped);
+    ASSERT_TRUE(c.estimated) << c.report();
+    EXPECT_TRUE(c.bounded) << c.report();
+    EXPECT_DOUBLE_EQ(c.scale, 2.0);
+    EXPECT_NEAR(c.unbounded, s.scale, 0.02 * s.scale) << c.report();
+    EXPECT_NE(c.report().find("bound"), std::string::npos) << c.report();
     // no relation between height and photo: no estimate
     const ShadingScale flat = heightScaleFromShading(cv::Mat(H, W, CV_32F, cv::Scalar(0.5)), shallow, mask, depth,
                                                      normals, k, light, pitch);

@@ -11,6 +11,7 @@
 #include "wrinkle/render/kinect_noise.hpp"
 #include "wrinkle/render/preview.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/render/shading_normals.hpp"
 
 using namespace wrinkle;
 
@@ -205,6 +206,45 @@ TEST(Render, HeightMapShadesLikeTheDisplacedSurface) {
     const RenderResult flat = render(square(0.1, 0.8), Camera{}, plain);
     EXPECT_GT(std::abs(int(a[2]) - int(flat.rgb.at<cv::Vec3b>(240, 330)[2])), 5);  // the bump is visible
     EXPECT_NEAR(bumped.depth.at<float>(240, 330), truth.depth.at<float>(240, 330), 2e-4);
+}
+
+TEST(Render, HeightShadingNormalsAreTheOnesTheRendererShades) {
+    // a wavy height on the plane (furrows along v, 6 mm deep over 200 mm), one light, no ambient or
+    // specular, white albedo: every pixel's grey is 255 max(0, n_s . l) of the buffer's normal
+    RenderOptions o;
+    const Eigen::Vector3d l = Eigen::Vector3d(-0.5, -0.3, -1.0).normalized();
+    o.lights = {DirectionalLight{l, 1.0}};
+    o.ambient = 0;
+    o.specular = 0;
+    o.albedo = cv::Vec3d(1, 1, 1);
+    o.heightMap = cv::Mat(64, 64, CV_32F);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) o.heightMap.at<float>(y, x) = static_cast<float>(-6.0 * std::pow(std::sin(0.3 * x), 2));
+    const FaceMesh plane = square(0.1, 0.8, 4);
+    const RenderResult r = render(plane, Camera{}, o);
+    const cv::Mat ns = heightShadingNormals(plane, Camera{}, r, o.heightMap);
+    ASSERT_EQ(ns.type(), CV_32FC3);
+    int checked = 0, tilted = 0;
+    double worst = 0;
+    for (int y = 0; y < r.rgb.rows; y += 3)
+        for (int x = 0; x < r.rgb.cols; x += 3) {
+            if (r.triangleId.at<int>(y, x) < 0) {
+                EXPECT_EQ(cv::norm(ns.at<cv::Vec3f>(y, x)), 0.0);
+                continue;
+            }
+            const cv::Vec3f n = ns.at<cv::Vec3f>(y, x), v = r.normals.at<cv::Vec3f>(y, x);
+            const double shade = std::max(0.0, n[0] * l.x() + n[1] * l.y() + n[2] * l.z());
+            worst = std::max(worst, std::abs(r.rgb.at<cv::Vec3b>(y, x)[0] - 255.0 * shade));
+            tilted += cv::norm(n - v) > 0.05;  // the buffer's vertex normal is the plane's
+            ++checked;
+        }
+    ASSERT_GT(checked, 1000);
+    EXPECT_LE(worst, 1.0);
+    EXPECT_GT(tilted, checked / 4);
+    FaceMesh noUv = plane;
+    noUv.uvs.resize(0, 2);
+    EXPECT_THROW(heightShadingNormals(noUv, Camera{}, r, o.heightMap), InvalidInputError);
+    EXPECT_THROW(heightShadingNormals(plane, Camera{}, r, cv::Mat(4, 4, CV_8U)), InvalidInputError);
 }
 
 TEST(Render, OptionsAndErrors) {

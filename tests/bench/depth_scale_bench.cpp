@@ -12,11 +12,14 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH (removeSpecular and its options),
+// DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor):
+// PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
 // DS_LIGHT=exemplar|global|per-region, DS_TEXTURE=1 (the texture route with the synth module's
 // recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
-// DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_PITCH (the
+// DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_MAXDEPTH (maxDepthMm), DS_PITCH (the
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
 // DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
@@ -98,7 +101,14 @@ int main(int argc, char** argv) {
             co.rgbNoise = false;
             CaptureFrame fr = renderCapture(rig, Eigen::VectorXd(), cam.worldToCamera, co, 1 + std::uint64_t(c));
             fr.clean.normals = heightShadingNormals(rig.neutral, cam, fr.clean, field.heightMm);
-            images.push_back(renderPhotoLook(fr, PhotoLookOptions{}, 1 + std::uint64_t(c)));
+            PhotoLookOptions lo;  // DS_LOOK_* (what of the photo look breaks the route): its knobs
+            if (const char* e = std::getenv("DS_LOOK_SPEC")) lo.specular = lo.specularOily = std::atof(e);
+            if (const char* e = std::getenv("DS_LOOK_GAMMA")) lo.gamma = std::atof(e);
+            if (const char* e = std::getenv("DS_LOOK_BLOTCHES")) lo.blotches = std::atof(e);
+            if (const char* e = std::getenv("DS_LOOK_SHADOW")) lo.shadow = std::atof(e);
+            if (const char* e = std::getenv("DS_LOOK_NOISE")) lo.readNoise = lo.shotNoise = std::atof(e);
+            if (const char* e = std::getenv("DS_LOOK_FILL")) lo.fillColor *= std::atof(e);
+            images.push_back(renderPhotoLook(fr, lo, 1 + std::uint64_t(c)));
             if (std::getenv("DS_DEBUG")) writeImage("ds_photolook" + std::to_string(c) + ".png", images.back());
         }
         for (int ph = 0; ph < photos; ++ph) {
@@ -136,6 +146,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
                 if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
                 if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
+                if (const char* e = std::getenv("DS_MAXDEPTH")) o.shadingScale.maxDepthMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SS_HP")) o.shadingScale.highPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SS_LP")) o.shadingScale.lowPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SS_NL")) o.shadingScale.nonlinear = std::atoi(e) != 0;
@@ -148,6 +159,9 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SFIT_SHADE_DETAIL")) o.shadingFitOptions.shadeDetail = std::atoi(e) != 0;
                 if (const char* e = std::getenv("DS_SFIT_CLAMP")) o.shadingFitOptions.clampRange = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT")) o.shadingFit = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SPEC")) o.removeSpecular = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SPEC_GAMMA")) o.specular.gamma = std::atof(e);
+                if (const char* e = std::getenv("DS_SPEC_SMOOTH")) o.specular.smoothPx = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_DETAIL")) o.shadingFitOptions.detailMm = std::atof(e);
@@ -253,7 +267,8 @@ int main(int argc, char** argv) {
                 figures[k][1] = hc.correlation;
                 figures[k][2] = hc.trueRmsMm;
                 for (int j = 0; j < 3; ++j) sums[ph][k][j] += figures[k][j];
-                if (k == 0) std::printf("    %s light: %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str());
+                if (k == 0)
+                    std::printf("    %s light: %s; %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str(), r.highlights.c_str());
                 if (k == 0)
                     for (const auto& h : r.heightScales)
                         std::printf("    region %d,%d %dx%d: %s\n", h.box.x, h.box.y, h.box.width, h.box.height,

@@ -34,6 +34,7 @@ struct PipelineContext {
 /// What the light stage hands to synthesis.
 struct PhotoLight {
     SynthOptions synth;   ///< opt.synth with the measured pitch
+    cv::Mat photo;        ///< the photo the light, the synthesis and the depth scale see (removeSpecular: without highlights)
     cv::Mat smoothed;     ///< the photo the gradients come from (photoSmoothMm)
     cv::Mat gradient;     ///< its gradient
     LightMode mode = LightMode::PerRegion;  ///< the mode used (falls back to Exemplar when no light is found)

@@ -74,12 +74,15 @@ cv::Mat photoShadingRatio(const cv::Mat& lum, const cv::Mat& normals, const Ligh
 }  // namespace
 
 std::string ShadingScale::report() const {
-    char b[200];
-    std::snprintf(b, sizeof b, "%s %.2f (photo contrast %.4f, predicted %.4f, corr %.2f, %d px)",
+    char b[300];
+    char bound[80] = "";
+    if (estimated && bounded)
+        std::snprintf(bound, sizeof bound, " at its bound %s(the fit: %.2f; not a measurement)", unbounded > scale ? "(maxScale, maxDepthMm) " : "", unbounded);
+    std::snprintf(b, sizeof b, "%s %.2f%s (photo contrast %.4f, predicted %.4f, corr %.2f, %d px)",
                   estimated ? "scale"
                   : shared  ? "no scale estimate, the other regions' median"
                             : "no scale estimate, kept",
-                  scale, photoContrast, heightContrast, correlation, pixels);
+                  scale, bound, photoContrast, heightContrast, correlation, pixels);
     return b;
 }
 
@@ -91,8 +94,9 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
         mask.size() != size || depthM.size() != size || normals.size() != size || image.size() != size)
         throw InvalidInputError("heightScaleFromShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
                                 "the image must have one size");
-    if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.minScale > 0) || !(o.maxScale >= o.minScale))
-        throw InvalidInputError("heightScaleFromShading: pitch, high-pass sigma and scale bounds must be > 0");
+    if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.minScale > 0) || !(o.maxScale >= o.minScale) ||
+        !(o.maxDepthMm >= 0))
+        throw InvalidInputError("heightScaleFromShading: pitch, high-pass sigma and scale bounds must be > 0, maxDepthMm >= 0");
     ShadingScale out;
     const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
     const double sigma = std::max(0.5, o.highPassMm / mmPerPixel);
@@ -189,12 +193,19 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
         if (o.contrast == ShadingContrast::Std) return std::abs(std::log(std::sqrt(m.vq) / std::sqrt(m.vp)));
         return m.vq - 2.0 * m.cpq;  // mean (p - q)^2 minus the constant var(p)
     };
+    // the upper bound: maxScale, and the scale that makes the region's deepest point maxDepthMm deep
+    double deepest = 0;
+    for (const Px& px : pxs) deepest = std::max(deepest, double(std::abs(heightMm.at<float>(px.y, px.x))));
+    double upper = o.maxScale;
+    if (o.maxDepthMm > 0 && deepest > 0) upper = std::max(o.minScale, std::min(upper, o.maxDepthMm / deepest));
+    out.maxScale = upper;
     double scale;
     if (!o.nonlinear) {
         scale = o.contrast == ShadingContrast::Std ? out.photoContrast / out.heightContrast : m1.cpq / m1.vq;
-    } else {  // golden-section search over log s in the clamp range, after a coarse grid
-        const double lo = std::log(o.minScale), hi = std::log(o.maxScale);
-        const int grid = 16;
+    } else {  // golden-section search over log s, after a coarse grid, in the bounds widened 4x each way
+        // (so that a fit that runs into a bound is told from one that settles at it)
+        const double lo = std::log(o.minScale / 4.0), hi = std::log(upper * 4.0);
+        const int grid = 24;
         int best = 0;
         double bestCost = 1e300;
         for (int i = 0; i <= grid; ++i) {
@@ -216,7 +227,10 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
         }
         scale = std::exp(0.5 * (u + v));
     }
-    out.scale = std::clamp(scale, o.minScale, o.maxScale);
+    out.unbounded = scale;
+    out.scale = std::clamp(scale, o.minScale, upper);
+    // beyond a bound by more than the search's resolution: the bound, not a measurement
+    out.bounded = !(scale >= o.minScale * 0.995 && scale <= upper * 1.005);
     out.estimated = true;
     return out;
 }

@@ -9,6 +9,7 @@
 #include "wrinkle/exemplar/height_bake.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
 #include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/specular.hpp"
 
 namespace wrinkle::detail {
 
@@ -51,12 +52,24 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
     SynthOptions sopt = opt.synth;
     if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
 
+    // the photo without its specular highlights over the face (removeSpecular): every later step assumes
+    // Lambertian skin
+    cv::Mat photo = image;
+    if (camera && opt.removeSpecular) {
+        cv::Mat skin = view.mask.clone();
+        if (!res.detect.features.face.empty()) skin &= res.detect.features.face;
+        if (cv::countNonZero(skin) >= 64) {
+            const DiffuseImage d = removeSpecular(image, skin, opt.specular);
+            photo = d.bgr;
+            res.highlights = d.report();
+        }
+    }
     // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
     // (a fresh buffer: `image` shares the caller's pixels, which must stay as they are)
     cv::Mat smoothed;
     const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
-    if (sigma >= 0.2) cv::GaussianBlur(image, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-    else smoothed = image;
+    if (sigma >= 0.2) cv::GaussianBlur(photo, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+    else smoothed = photo;
     const cv::Mat gradient = gradientFromImage(smoothed);
     LightMode mode = opt.light;
     if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
@@ -74,7 +87,7 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
             if (!res.detect.features.labels.empty()) faceMask &= (res.detect.features.labels == 0);
             if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
             try {
-                res.light = estimateLightFromNormals(view.normals, image, faceMask);
+                res.light = estimateLightFromNormals(view.normals, photo, faceMask);
                 cameraLight = res.light.light;
             } catch (const InvalidInputError& e) {
                 // shading does not follow the mesh (e.g. a poorly fitting mesh): keep the exemplars' light
@@ -87,6 +100,7 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
     }
     res.secondsLight = secondsSince(t);
     out.synth = sopt;
+    out.photo = photo;
     out.smoothed = smoothed;
     out.gradient = gradient;
     out.mode = mode;

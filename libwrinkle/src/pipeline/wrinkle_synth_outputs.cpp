@@ -208,6 +208,8 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                           {"estimated", h.scale.estimated},
                           {"shared", h.scale.shared},
                           {"scale", h.scale.scale},
+                          {"at_bound", h.scale.bounded},
+                          {"unbounded_scale", h.scale.unbounded},
                           {"photo_contrast", h.scale.photoContrast},
                           {"predicted_contrast", h.scale.heightContrast},
                           {"correlation", h.scale.correlation},

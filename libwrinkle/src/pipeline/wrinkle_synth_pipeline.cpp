@@ -39,6 +39,7 @@ std::string WrinkleSynthResult::report() const {
     s.precision(3);
     s << "landmarks: " << detect.landmarks.report() << "\n";
     s << "detect: " << detect.report() << "\n";
+    if (!highlights.empty()) s << "photo: " << highlights << "\n";
     if (!light.method.empty()) s << "light: " << light.report() << "\n";
     s << "synth: " << regions.size() << " region(s) or tile(s), " << relitSets << " relit exemplar set(s), pitch "
       << mmPerPixel << " mm/px, " << secondsSynth << " s\n";

@@ -47,8 +47,12 @@ struct ShadingScaleOptions {
     /// experiment, case 0, true light: correlation with the exact shading ratio of the true height
     /// 0.963 vs 0.820 at 2.5 mm)
     bool meshShading = true;
-    double minScale = 0.25;    ///< the scale is clamped to [minScale, maxScale]
+    double minScale = 0.25;    ///< the scale is clamped to [minScale, min(maxScale, maxDepthMm / deepest)]
     double maxScale = 6.0;
+    /// the upper bound is also the scale that makes the region's deepest synthesized point (max |h|
+    /// over the mask) this deep, mm (0 = off): skin profilometry puts older adults' deep forehead,
+    /// glabellar and nasolabial wrinkles at several tenths of a millimetre up to about a millimetre
+    double maxDepthMm = 0.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
     /// predicted and photo contrast correlating less: no estimate (scale 1, or the shared scale
     /// below). At a correlation of 0.16 the least-squares scale is set by the contrast ratio alone
@@ -67,6 +71,11 @@ struct ShadingScale {
     double scale = 1.0;        ///< multiply the synthesized height by this
     bool estimated = false;    ///< false: too few pixels or no correlation (scale 1, or shared)
     bool shared = false;       ///< not estimated here: the median scale of the regions estimated (ShadingScaleOptions::shareScale)
+    /// estimated, but the best fit lay outside [minScale, maxScale] (searched up to 4x beyond them):
+    /// `scale` is the bound, not a measurement; `unbounded` says where the fit wanted it
+    bool bounded = false;
+    double unbounded = 1.0;    ///< the fit's scale before the bounds (= scale when not bounded)
+    double maxScale = 0;       ///< the upper bound used: min(maxScale, maxDepthMm / deepest) (0: no estimate)
     double photoContrast = 0;  ///< std of the photo's band-passed relative contrast over the pixels
     double heightContrast = 0; ///< std of the contrast the synthesized height predicts (unscaled)
     double correlation = 0;    ///< Pearson correlation of the two (unscaled height)

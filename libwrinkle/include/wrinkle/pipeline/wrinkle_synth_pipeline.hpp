@@ -25,6 +25,7 @@
 #include "wrinkle/progress.hpp"
 #include "wrinkle/synth/exemplar_set.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/specular.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 #include "wrinkle/wrinklemap/wrinkle_map.hpp"
 
@@ -103,6 +104,11 @@ struct WrinkleSynthOptions {
     /// shading it predicts on the mesh under the photo's light has the photo's contrast
     /// (pipeline/height_from_shading.hpp): the depth follows the photo, not only the exemplars.
     bool heightFromShading = true;
+    /// Camera mapping: the photo's specular highlights are taken out over the face (synth/specular.hpp)
+    /// before the light estimate, the synthesis and the height-from-shading steps, which all assume
+    /// Lambertian skin (depth_scale_bench --photo-look).
+    bool removeSpecular = true;
+    SpecularOptions specular;
     ShadingScaleOptions shadingScale;
     /// With heightFromShading, after the scale: the coarse height refitted per region to the
     /// photo's linearized shading, the synthesized height's fine band kept
@@ -138,6 +144,7 @@ struct WrinkleSynthResult {
     double mmPerPixel = 0;           ///< skin pitch of the photo used for synthesis
     int relitSets = 0;               ///< distinct relit lights (one per light bin; each re-forms the relit gradients)
     std::vector<RegionHeightScale> heightScales;  ///< heightFromShading: one per detected region
+    std::string highlights;          ///< removeSpecular: DiffuseImage::report() (empty when off or not a camera mapping)
     double secondsLandmarks = 0, secondsDetect = 0, secondsLight = 0, secondsSynth = 0, secondsDepthScale = 0,
            secondsDisplace = 0, seconds = 0;
     /// Several lines: one per stage, then "total ... s".

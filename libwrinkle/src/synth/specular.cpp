@@ -1,0 +1,82 @@
+// Highlights out of a skin photo: the dichromatic model per pixel (see specular.hpp).
+#include "wrinkle/synth/specular.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "wrinkle/error.hpp"
+
+namespace wrinkle {
+
+std::string DiffuseImage::report() const {
+    char b[160];
+    std::snprintf(b, sizeof b, "highlights removed: skin colour (BGR, linear) %.2f %.2f %.2f, mean specular %.4f", skin[0],
+                  skin[1], skin[2], meanSpecular);
+    return b;
+}
+
+DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const SpecularOptions& o) {
+    if (bgr.empty() || bgr.type() != CV_8UC3) throw InvalidInputError("removeSpecular: the photo must be 8-bit BGR");
+    if (!mask.empty() && (mask.type() != CV_8U || mask.size() != bgr.size()))
+        throw InvalidInputError("removeSpecular: the mask must be CV_8U of the photo's size");
+    if (!(o.gamma > 0) || !(o.smoothPx >= 0)) throw InvalidInputError("removeSpecular: gamma must be > 0, smoothPx >= 0");
+    double lut[256];
+    for (int v = 0; v < 256; ++v) lut[v] = std::pow(v / 255.0, o.gamma);
+    auto inMask = [&](int y, int x) { return mask.empty() || mask.at<uchar>(y, x) != 0; };
+    // A: the per-channel median of the linear colour over the mask
+    std::vector<double> ch[3];
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x)
+            if (inMask(y, x)) {
+                const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+                for (int c = 0; c < 3; ++c) ch[c].push_back(lut[p[c]]);
+            }
+    if (ch[0].size() < 16) throw InvalidInputError("removeSpecular: fewer than 16 mask pixels");
+    double A[3];
+    for (int c = 0; c < 3; ++c) {
+        std::nth_element(ch[c].begin(), ch[c].begin() + ch[c].size() / 2, ch[c].end());
+        A[c] = ch[c][ch[c].size() / 2];
+    }
+    const double na = std::sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2]);
+    if (!(na > 1e-9)) throw InvalidInputError("removeSpecular: the skin is black");
+    DiffuseImage out;
+    for (int c = 0; c < 3; ++c) out.skin[c] = A[c] /= na;
+    const double w = 1.0 / std::sqrt(3.0), aw = w * (A[0] + A[1] + A[2]), det = 1.0 - aw * aw;
+    if (!(det > 1e-6)) throw InvalidInputError("removeSpecular: the skin colour is white (no chroma to tell highlights by)");
+    // s per pixel: least squares of I = d A + s W (unit A, W), d, s >= 0
+    out.specular = cv::Mat(bgr.size(), CV_32F, cv::Scalar(0));
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x) {
+            if (!inMask(y, x)) continue;
+            const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+            const double L[3] = {lut[p[0]], lut[p[1]], lut[p[2]]};
+            const double al = A[0] * L[0] + A[1] * L[1] + A[2] * L[2], wl = w * (L[0] + L[1] + L[2]);
+            const double d = (al - aw * wl) / det, s = (wl - aw * al) / det;
+            out.specular.at<float>(y, x) = float(d >= 0 ? std::max(0.0, s) : 0.0);  // (d < 0: outside the model, kept)
+        }
+    if (o.smoothPx > 0) cv::GaussianBlur(out.specular, out.specular, cv::Size(), o.smoothPx, o.smoothPx, cv::BORDER_REPLICATE);
+    out.bgr = bgr.clone();
+    double sum = 0;
+    long long n = 0;
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x) {
+            if (!inMask(y, x)) {
+                out.specular.at<float>(y, x) = 0;
+                continue;
+            }
+            const double s = out.specular.at<float>(y, x);
+            sum += s;
+            ++n;
+            const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+            cv::Vec3b& q = out.bgr.at<cv::Vec3b>(y, x);
+            for (int c = 0; c < 3; ++c)
+                q[c] = cv::saturate_cast<uchar>(255.0 * std::pow(std::max(0.0, lut[p[c]] - s * w), 1.0 / o.gamma));
+        }
+    out.meanSpecular = n ? sum / double(n) : 0.0;
+    return out;
+}
+
+}  // namespace wrinkle
