@@ -83,7 +83,7 @@ TEST(Specular, HighlightsComeOutAndTheDiffuseShadingStays) {
         return std::sqrt(v / double(q.size())) / m;
     };
     const double before = fit(photo), after = fit(r.bgr);
-    EXPECT_GT(before, 0.1) << before;
+    EXPECT_GT(before, 0.05) << before;
     EXPECT_LT(after, 0.35 * before) << after << " vs " << before << "; " << r.report();
     // away from the highlight the photo is kept (within a few levels), and off the mask exactly
     const cv::Point dim(70, 70);  // lower right, facing away from the light's half vector

@@ -322,6 +322,20 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     EXPECT_DOUBLE_EQ(c.scale, 2.0);
     EXPECT_NEAR(c.unbounded, s.scale, 0.02 * s.scale) << c.report();
     EXPECT_NE(c.report().find("bound"), std::string::npos) << c.report();
+    EXPECT_FALSE(c.depthBound);
+    // a depth bound: the furrows (0.15 mm deep in `shallow`) may be at most 0.3 mm deep -> scale <= 2
+    ShadingScaleOptions deep;
+    deep.maxDepthMm = 0.3;
+    const ShadingScale d = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep);
+    EXPECT_TRUE(d.bounded && d.depthBound) << d.report();
+    EXPECT_NEAR(d.scale, 2.0, 0.02) << d.report();
+    EXPECT_NE(d.report().find("maxDepthMm"), std::string::npos) << d.report();
+    deep.maxDepthMm = 3.0;  // a bound the fit does not reach: a measurement
+    const ShadingScale d3 = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep);
+    EXPECT_FALSE(d3.bounded) << d3.report();
+    EXPECT_NEAR(d3.scale, s.scale, 1e-6);
+    deep.maxDepthMm = -1;
+    EXPECT_THROW(heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep), InvalidInputError);
     // no relation between height and photo: no estimate
     const ShadingScale flat = heightScaleFromShading(cv::Mat(H, W, CV_32F, cv::Scalar(0.5)), shallow, mask, depth,
                                                      normals, k, light, pitch);

@@ -13,7 +13,7 @@
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
 // DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH (removeSpecular and its options),
-// DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor):
+// DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
@@ -23,7 +23,7 @@
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
 // DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
-// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
+// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_LOOK_SHADOW")) lo.shadow = std::atof(e);
             if (const char* e = std::getenv("DS_LOOK_NOISE")) lo.readNoise = lo.shotNoise = std::atof(e);
             if (const char* e = std::getenv("DS_LOOK_FILL")) lo.fillColor *= std::atof(e);
+            if (std::getenv("DS_LOOK_WHITE_KEY")) lo.keyColor = Eigen::Vector3d(1, 1, 1);
             images.push_back(renderPhotoLook(fr, lo, 1 + std::uint64_t(c)));
             if (std::getenv("DS_DEBUG")) writeImage("ds_photolook" + std::to_string(c) + ".png", images.back());
         }
@@ -170,6 +171,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
                 if (const char* e = std::getenv("DS_SFIT_RIDGE")) o.shadingFitOptions.ridgeWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_MEASURED")) o.shadingFitOptions.measuredRegionsOnly = std::atoi(e) != 0;
                 if (k == 2) o.shadingFit = false;
                 if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
                     o.knownLight = true;

@@ -2,12 +2,13 @@
 // 640x480 face-lab photo and a 10k-vertex built-in face mesh: per-stage times, the
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
-// Usage: wrinkle_synth_bench [REPEATS] [--default-only]
+// Usage: wrinkle_synth_bench [REPEATS] [--default-only]; WS_KEEP_SPECULAR=1: removeSpecular off in every variant
 #include <algorithm>
 #include <vector>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 
@@ -179,6 +180,8 @@ int main(int argc, char** argv) {
         vs.push_back({mm == 0.5 ? "photo smoothing 0.5 mm" : "photo smoothing 1.0 mm", ps});
     }
     if (defaultOnly) vs.resize(1);
+    if (std::getenv("WS_KEEP_SPECULAR"))  // every variant without the highlight removal (synth/specular.hpp)
+        for (auto& v : vs) v.o.removeSpecular = false;
     double best0 = 1e9;
     for (const auto& v : vs) {
         double best = 1e9, bestCpu = 1e9;

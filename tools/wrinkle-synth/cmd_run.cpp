@@ -126,6 +126,13 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_flag("!--no-shading-fit", f.options.shadingFit,
                "after the scale, do not refit each region's coarse height (above 1.5 mm) to the photo's Lambertian "
                "shading; keep the synthesized height's shape");
+    a.add_flag("!--keep-highlights", f.options.removeSpecular,
+               "do not take the photo's specular highlights out (dichromatic model over the face) before the light, "
+               "the synthesis and the depth scale");
+    a.add_option("--max-depth", f.options.shadingScale.maxDepthMm,
+                 "bound the height-from-shading scale so that a region's deepest point is at most this deep, mm "
+                 "(0 = off; a scale at a bound is reported as not a measurement)")
+        ->capture_default_str();
     // displacement (paper 3.3, last paragraph)
     a.add_option("--neighbourhood", f.options.displace.neighbourhoodPx, "wrinkle neighbourhood radius (px)")
         ->capture_default_str();
@@ -170,6 +177,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
         throw InvalidInputError("run: give exactly one of --camera JSON and --uv");
     }
     if (f.face < 0) throw InvalidInputError("run: --face must be >= 0");
+    if (!(f.options.shadingScale.maxDepthMm >= 0)) throw InvalidInputError("run: --max-depth must be >= 0 (mm; 0 = off)");
     WrinkleSynthOptions o = f.options;
     if (f.noRefine) o.displace.refine = false;
     o.light = parseLightMode(f.light);

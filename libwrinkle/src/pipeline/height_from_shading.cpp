@@ -77,7 +77,8 @@ std::string ShadingScale::report() const {
     char b[300];
     char bound[80] = "";
     if (estimated && bounded)
-        std::snprintf(bound, sizeof bound, " at its bound %s(the fit: %.2f; not a measurement)", unbounded > scale ? "(maxScale, maxDepthMm) " : "", unbounded);
+        std::snprintf(bound, sizeof bound, " at its bound%s (the fit: %.2f; not a measurement)",
+                      unbounded < scale ? " (minScale)" : depthBound ? " (maxDepthMm)" : " (maxScale)", unbounded);
     std::snprintf(b, sizeof b, "%s %.2f%s (photo contrast %.4f, predicted %.4f, corr %.2f, %d px)",
                   estimated ? "scale"
                   : shared  ? "no scale estimate, the other regions' median"
@@ -199,6 +200,7 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
     double upper = o.maxScale;
     if (o.maxDepthMm > 0 && deepest > 0) upper = std::max(o.minScale, std::min(upper, o.maxDepthMm / deepest));
     out.maxScale = upper;
+    out.depthBound = upper < o.maxScale;
     double scale;
     if (!o.nonlinear) {
         scale = o.contrast == ShadingContrast::Std ? out.photoContrast / out.heightContrast : m1.cpq / m1.vq;

@@ -63,6 +63,8 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
     const cv::Mat& fitPhoto = light.smoothed.empty() ? light.photo : light.smoothed;
     if (c.opt.shadingFit)
         for (size_t i = 0; i < masks.size(); ++i) {
+            const ShadingScale& hs = res.heightScales[i].scale;
+            if (c.opt.shadingFitOptions.measuredRegionsOnly && !(hs.estimated && !hs.bounded)) continue;
             const cv::Rect roi = rois[i];
             Intrinsics k = c.in.mapping.camera.intrinsics;
             k.cx -= roi.x;

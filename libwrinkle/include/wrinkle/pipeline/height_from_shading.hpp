@@ -52,7 +52,10 @@ struct ShadingScaleOptions {
     /// the upper bound is also the scale that makes the region's deepest synthesized point (max |h|
     /// over the mask) this deep, mm (0 = off): skin profilometry puts older adults' deep forehead,
     /// glabellar and nasolabial wrinkles at several tenths of a millimetre up to about a millimetre
-    double maxDepthMm = 0.0;
+    /// (depth_scale_bench 4 --photo-look, furrows 0.3-1 mm: Lambertian 0.97 / 0.780, photo-look
+    /// 1.02 / 0.569 at 1.0; 0.99 / 0.780, 1.02 / 0.568 off; with maxScale 12 and 1.5 mm: photo-look
+    /// 1.32 / 0.571, the forehead's fit runs to 12-15: maxScale stays)
+    double maxDepthMm = 1.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
     /// predicted and photo contrast correlating less: no estimate (scale 1, or the shared scale
     /// below). At a correlation of 0.16 the least-squares scale is set by the contrast ratio alone
@@ -76,6 +79,7 @@ struct ShadingScale {
     bool bounded = false;
     double unbounded = 1.0;    ///< the fit's scale before the bounds (= scale when not bounded)
     double maxScale = 0;       ///< the upper bound used: min(maxScale, maxDepthMm / deepest) (0: no estimate)
+    bool depthBound = false;   ///< that bound is maxDepthMm's (below ShadingScaleOptions::maxScale)
     double photoContrast = 0;  ///< std of the photo's band-passed relative contrast over the pixels
     double heightContrast = 0; ///< std of the contrast the synthesized height predicts (unscaled)
     double correlation = 0;    ///< Pearson correlation of the two (unscaled height)
@@ -123,6 +127,13 @@ struct ShadingFitOptions {
     /// 0.84 / 0.617 at 0, 0.92 / 0.733 at 1, 0.97 / 0.757 at 3, 1.01 / 0.764 at 10; solving at 1/4
     /// of the resolution first and starting from that: 0.85 / 0.617)
     double ridgeWeight = 3.0;
+    /// the pipeline's depth-scale stage: the fit runs only on the regions whose scale was measured
+    /// (ShadingScale::estimated and not bounded): where the shading model did not explain the photo's
+    /// contrast within the bounds, refitting the coarse height to that model invents shape. Off:
+    /// depth_scale_bench 4 --photo-look, Lambertian 0.96 / 0.772 on vs 0.99 / 0.780 off, photo-look
+    /// 0.60 / 0.386 vs 1.02 / 0.568 (the bounded forehead gains most from the fit); on the Biden
+    /// portrait (every region bounded or unestimated) it is --no-shading-fit: cleaner forehead lines
+    bool measuredRegionsOnly = false;
 };
 
 /// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
