@@ -587,6 +587,19 @@ TEST(WrinkleSynthCli, PlainPhotoWithDefaultsFitsTheFaceModel) {
     EXPECT_EQ(readMesh((out / "fitted.obj").string()).numVertices(), model.numVertices());
     EXPECT_GT(rep["height_mm"]["span"].get<double>(), 0.2) << rep["height_mm"].dump();
     EXPECT_GT(rep["displace"]["displaced_vertices"].get<int>(), 100);
+    // each region's depth scale says whether it is a measurement or a bound
+    ASSERT_TRUE(rep.contains("height_from_shading")) << rep.dump();
+    for (const auto& h : rep["height_from_shading"]) {
+        ASSERT_TRUE(h.contains("at_bound") && h.contains("unbounded_scale")) << h.dump();
+        if (h["estimated"].get<bool>() && !h["at_bound"].get<bool>())
+            EXPECT_DOUBLE_EQ(h["scale"].get<double>(), h["unbounded_scale"].get<double>()) << h.dump();
+    }
+    // a negative depth bound: a clear error, nothing written
+    const fs::path outNeg = dir / "out_negdepth";
+    const ToolRun neg = run("--image " + photo + " --max-depth -1 --out " + outNeg.string());
+    EXPECT_EQ(neg.code, 2) << neg.err;
+    EXPECT_NE(neg.err.find("--max-depth"), std::string::npos) << neg.err;
+    EXPECT_TRUE(emptyOrAbsent(outNeg));
 
     // a face the photo does not have: a clear error, nothing written
     const fs::path out2 = dir / "out_face3";

@@ -54,8 +54,10 @@ struct ShadingScaleOptions {
     /// glabellar and nasolabial wrinkles at several tenths of a millimetre up to about a millimetre
     /// (depth_scale_bench 4 --photo-look, furrows 0.3-1 mm: Lambertian 0.97 / 0.780, photo-look
     /// 1.02 / 0.569 at 1.0; 0.99 / 0.780, 1.02 / 0.568 off; with maxScale 12 and 1.5 mm: photo-look
-    /// 1.32 / 0.571, the forehead's fit runs to 12-15: maxScale stays)
-    double maxDepthMm = 1.0;
+    /// 1.32 / 0.571, the forehead's fit runs to 12-15: maxScale stays. Off by default: at 1.0
+    /// wrinkle_synth_bench 5 --default-only gives mesh correlation 0.836 against 0.841 off, and on
+    /// the Biden portrait maxScale binds first; `wrinkle-synth run --max-depth MM`)
+    double maxDepthMm = 0.0;
     int minPixels = 100;       ///< fewer usable pixels: no estimate (scale 1)
     /// predicted and photo contrast correlating less: no estimate (scale 1, or the shared scale
     /// below). At a correlation of 0.16 the least-squares scale is set by the contrast ratio alone
