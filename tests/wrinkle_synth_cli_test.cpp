@@ -591,8 +591,9 @@ TEST(WrinkleSynthCli, PlainPhotoWithDefaultsFitsTheFaceModel) {
     ASSERT_TRUE(rep.contains("height_from_shading")) << rep.dump();
     for (const auto& h : rep["height_from_shading"]) {
         ASSERT_TRUE(h.contains("at_bound") && h.contains("unbounded_scale")) << h.dump();
-        if (h["estimated"].get<bool>() && !h["at_bound"].get<bool>())
+        if (h["estimated"].get<bool>() && !h["at_bound"].get<bool>()) {
             EXPECT_DOUBLE_EQ(h["scale"].get<double>(), h["unbounded_scale"].get<double>()) << h.dump();
+        }
     }
     // a negative depth bound: a clear error, nothing written
     const fs::path outNeg = dir / "out_negdepth";

@@ -13,7 +13,7 @@
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
 // DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH (removeSpecular and its options),
-// DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY:
+// DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
             if (const char* e = std::getenv("DS_LOOK_NOISE")) lo.readNoise = lo.shotNoise = std::atof(e);
             if (const char* e = std::getenv("DS_LOOK_FILL")) lo.fillColor *= std::atof(e);
             if (std::getenv("DS_LOOK_WHITE_KEY")) lo.keyColor = Eigen::Vector3d(1, 1, 1);
+            if (const char* e = std::getenv("DS_LOOK_EXPOSURE")) lo.exposure = std::atof(e);
             images.push_back(renderPhotoLook(fr, lo, 1 + std::uint64_t(c)));
             if (std::getenv("DS_DEBUG")) writeImage("ds_photolook" + std::to_string(c) + ".png", images.back());
         }
