@@ -3,7 +3,8 @@
 /// and the height-from-shading steps assume Lambertian skin, and a photo's specular highlights
 /// (oily forehead and nose, the lit wall of a furrow) break all three (depth_scale_bench
 /// --photo-look: Blinn-Phong highlights alone take the synthesized height's correlation with
-/// the truth from 0.68 to 0.41, 2 cases). Dichromatic model per pixel, in linear RGB:
+/// the truth from 0.68 to 0.41, 2 cases; this removal: 0.373 -> 0.568 over 4 cases, the
+/// Lambertian renders 0.757 -> 0.780, wrinkle_synth_bench 0.838 -> 0.841). Dichromatic model per pixel, in linear RGB:
 /// I = d A + s W, A the skin's colour (the per-channel median over the mask), W white (the
 /// light's colour); d, s >= 0 by least squares, the image without s W returned.
 #pragma once
