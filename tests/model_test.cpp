@@ -311,6 +311,31 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     ASSERT_TRUE(s.estimated) << s.report();
     EXPECT_GT(s.correlation, 0.9) << s.report();
     EXPECT_NEAR(s.scale, 1 / 0.3, 0.15 / 0.3) << s.report();
+    EXPECT_FALSE(s.bounded) << s.report();
+    EXPECT_DOUBLE_EQ(s.unbounded, s.scale);
+    // a bound below the fit: the scale is the bound, flagged as not a measurement, the fit's own value kept
+    ShadingScaleOptions capped;
+    capped.maxScale = 2.0;
+    const ShadingScale c = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, capped);
+    ASSERT_TRUE(c.estimated) << c.report();
+    EXPECT_TRUE(c.bounded) << c.report();
+    EXPECT_DOUBLE_EQ(c.scale, 2.0);
+    EXPECT_NEAR(c.unbounded, s.scale, 0.02 * s.scale) << c.report();
+    EXPECT_NE(c.report().find("bound"), std::string::npos) << c.report();
+    EXPECT_FALSE(c.depthBound);
+    // a depth bound: the furrows (0.15 mm deep in `shallow`) may be at most 0.3 mm deep -> scale <= 2
+    ShadingScaleOptions deep;
+    deep.maxDepthMm = 0.3;
+    const ShadingScale d = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep);
+    EXPECT_TRUE(d.bounded && d.depthBound) << d.report();
+    EXPECT_NEAR(d.scale, 2.0, 0.02) << d.report();
+    EXPECT_NE(d.report().find("maxDepthMm"), std::string::npos) << d.report();
+    deep.maxDepthMm = 3.0;  // a bound the fit does not reach: a measurement
+    const ShadingScale d3 = heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep);
+    EXPECT_FALSE(d3.bounded) << d3.report();
+    EXPECT_NEAR(d3.scale, s.scale, 1e-6);
+    deep.maxDepthMm = -1;
+    EXPECT_THROW(heightScaleFromShading(image, shallow, mask, depth, normals, k, light, pitch, deep), InvalidInputError);
     // no relation between height and photo: no estimate
     const ShadingScale flat = heightScaleFromShading(cv::Mat(H, W, CV_32F, cv::Scalar(0.5)), shallow, mask, depth,
                                                      normals, k, light, pitch);
