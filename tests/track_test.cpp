@@ -9,6 +9,7 @@
 #include <random>
 
 #include "capture/detail_depth_normal.hpp"
+#include "track/depth_noise_weight.hpp"
 #include "track/tracker_impl.hpp"
 #include "track_sequence.hpp"
 #include "wrinkle/error.hpp"
@@ -347,6 +348,21 @@ TEST(Tracker, WindowNormalIsSteadierOnNoisyDepth) {
     EXPECT_FALSE(track_detail::windowNormal(holed, k, 320, 240, 2, 0.02f, n));
     EXPECT_TRUE(track_detail::windowNormal(holed, k, 320, 240, 3, 0.02f, n));  // (322, 240) is not among radius 3's
     EXPECT_FALSE(track_detail::windowNormal(exact, k, 1, 240, 2, 0.02f, n));
+}
+
+TEST(Tracker, DepthRowSigmaFollowsTheKinectModel) {
+    // TrackerOptions::fitNoiseWeighting's model: Nguyen 2012 axial sigma (1.2 + 1.9 (z - 0.4)^2
+    // mm facing the camera) with the quantization step 2.9 mm z^2 added in quadrature.
+    using track_detail::depthRowSigmaMm;
+    const float q07 = 2.9f * 0.49f;
+    EXPECT_NEAR(depthRowSigmaMm(0.7f, 1.f, 1), std::sqrt(1.371f * 1.371f + q07 * q07 / 12.f), 1e-3f);
+    EXPECT_GT(depthRowSigmaMm(1.0f, 1.f, 1), depthRowSigmaMm(0.7f, 1.f, 1) + 0.4f);
+    // Grazing: theta 70 deg adds 0.1 / sqrt(0.7) * theta^2 / (pi/2 - theta)^2 = 1.46 mm.
+    const float c70 = std::cos(70.f * static_cast<float>(M_PI) / 180.f);
+    EXPECT_NEAR(depthRowSigmaMm(0.7f, c70, 1), std::sqrt(2.83f * 2.83f + q07 * q07 / 12.f), 0.02f);
+    // Mode 2: what a point-to-plane residual sees (x cos theta); past 80 deg clamped.
+    EXPECT_NEAR(depthRowSigmaMm(0.7f, c70, 2), c70 * depthRowSigmaMm(0.7f, c70, 1), 1e-4f);
+    EXPECT_FLOAT_EQ(depthRowSigmaMm(0.7f, 0.01f, 1), depthRowSigmaMm(0.7f, std::cos(80.f * static_cast<float>(M_PI) / 180.f), 1));
 }
 
 TEST(Tracker, HoleRimLandmarksFacePartnersAcrossTheOpening) {

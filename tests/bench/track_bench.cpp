@@ -6,11 +6,14 @@
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
 //               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
-//               [tracker options: --k --joint --refine --reg --normal-radius --smoothness --sparsity --landmark-weight ...]
+//               [tracker options: --k --joint --refine --reg --normal-radius --noise-weight 0|1|2 --fit-huber MM
+//                --smoothness --sparsity --landmark-weight ...]
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
 // of it no rigid motion or other shape explains); the MAE split into unobservable and
-// observable shapes; the depth effect of the weight error; the worst frames and their shapes.
+// observable shapes; the depth effect of the weight error; the worst frames and their shapes;
+// the bias the ridge alone would give (noise free) beside the measured one, with each shape's most
+// correlated partners once the rigid motion is eliminated.
 // --trace: per-frame truth -> tracked of the named shapes. --try "FLAGS": one more exact-rig
 // row (and exact rig + dlib with --rgb-landmarks) with these tracker flags on top, on the same
 // frames, with its CPU-time ratio. FRAME_DEBUG=i (environment) writes /tmp/track_debug_i.png.
@@ -311,6 +314,8 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--gate") t.smoothing.maxDeviation = x;
     else if (f == "--reg") t.regularization = x;
     else if (f == "--normal-radius") t.fitNormalRadiusPx = k;
+    else if (f == "--noise-weight") t.fitNoiseWeighting = k;
+    else if (f == "--fit-huber") t.fitHuberMm = x;
     else if (f == "--fit-iterations") t.fitIterations = k;
     else if (f == "--joint") t.jointIterations = k;
     else if (f == "--sparsity") t.sparsity = x;
@@ -629,6 +634,45 @@ void printShapeReport(const bench::RealPerformance& perf, const Observability& o
         std::printf("      frame %3d: %.2f mm; %.3f; %.3f;", f, sc.frameMm[f], wmae[f], eff[f]);
         for (int q = 0; q < 4; ++q)
             std::printf(" %s %.2f -> %.2f", person.names[so[q]].c_str(), perf.weights(f)[so[q]], sc.estimate[f][so[q]]);
+        std::printf("\n");
+    }
+    // What the ridge alone does: per frame, the noise-free unbounded estimate
+    // (S + lambda_r I)^-1 S alpha with S the shapes' Gram after eliminating the rigid
+    // motion (true pose, true visible depth); its mean bias per shape beside the
+    // measured one, and each shape's most correlated partners in S (mean over frames).
+    const double lam = gOpt.regularization;
+    Eigen::VectorXd ridgeBias = Eigen::VectorXd::Zero(n);
+    Eigen::MatrixXd corr = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd schurDiag = Eigen::VectorXd::Zero(n);
+    for (int f = 0; f < F; ++f) {
+        const Eigen::MatrixXd& M = ob.gram[f];
+        Eigen::Matrix<double, 6, 6> Mpp = M.topLeftCorner<6, 6>();
+        Mpp.diagonal().array() += 1e-9;
+        const Eigen::MatrixXd Sg = M.bottomRightCorner(n, n) - M.bottomLeftCorner(n, 6) * Mpp.ldlt().solve(M.topRightCorner(6, n));
+        Eigen::MatrixXd A = Sg;
+        A.diagonal().array() += lam;
+        const Eigen::VectorXd a = perf.weights(f);
+        ridgeBias += (A.ldlt().solve(Sg * a) - a) / F;
+        const Eigen::VectorXd d = Sg.diagonal().cwiseMax(1e-12).cwiseSqrt();
+        corr += (d.cwiseInverse().asDiagonal() * Sg * d.cwiseInverse().asDiagonal()) / F;
+        schurDiag += Sg.diagonal() / F;
+    }
+    std::vector<int> bo(n);
+    for (int k = 0; k < n; ++k) bo[k] = k;
+    std::sort(bo.begin(), bo.end(), [&](int a, int b) { return std::abs(sc.shapeBias[a]) > std::abs(sc.shapeBias[b]); });
+    std::printf("    ridge %.4g mm^2 alone (noise free, unbounded, true pose): predicted bias vs measured; S_ii = the shape's "
+                "depth information after the rigid motion (mm^2 per unit^2 per vertex), indep^2 = after the other shapes too; "
+                "most correlated shapes in S:\n", lam);
+    for (int j = 0; j < std::min(8, n); ++j) {
+        const int k = bo[j];
+        std::vector<int> po;
+        for (int q = 0; q < n; ++q)
+            if (q != k) po.push_back(q);
+        std::partial_sort(po.begin(), po.begin() + 3, po.end(),
+                          [&](int a, int b) { return std::abs(corr(k, a)) > std::abs(corr(k, b)); });
+        std::printf("      %-18s measured %+.3f, ridge %+.3f; S_ii %.4f, indep^2 %.4f;", person.names[k].c_str(),
+                    sc.shapeBias[k], ridgeBias[k], schurDiag[k], ob.independentMm[k] * ob.independentMm[k]);
+        for (int q = 0; q < 3; ++q) std::printf(" %s %+.2f", person.names[po[q]].c_str(), corr(k, po[q]));
         std::printf("\n");
     }
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "depth_noise_weight.hpp"
 #include "detail/projective_match.hpp"
 #include "tracker_impl.hpp"
 #include "wrinkle/track/nnls.hpp"
@@ -38,6 +39,7 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
     RowMatrixXf J(S, D);  // [pose | weights], mm per (rad, m | unit weight)
     Eigen::VectorXf r0(S);
     std::vector<float> absr;
+    std::vector<float> sigma(opt.fitNoiseWeighting > 0 ? S : 0);  // per row, mm
     NnlsOptions no;
     no.upperBound = opt.upperBound;
     for (int it = 0; it < iterations; ++it) {
@@ -66,6 +68,8 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
             J.row(C).tail(n) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
                                mr.z() * fit.deltas.row(3 * j + 2);
             r0[C] = 1000.0f * m.dot(p - q);
+            if (opt.fitNoiseWeighting > 0)
+                sigma[C] = track_detail::depthRowSigmaMm(q.z(), -m.dot(q) / q.norm(), opt.fitNoiseWeighting);
             ++C;
         }
         // Robust gate on the residuals (MAD), floor 1.5 mm.
@@ -80,9 +84,30 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         double sse = 0;
         for (int c = 0; c < C; ++c) {
             if (std::abs(r0[c]) > thr) continue;
-            if (kept != c) J.row(kept) = J.row(c), r0[kept] = r0[c];
+            if (kept != c) {
+                J.row(kept) = J.row(c), r0[kept] = r0[c];
+                if (!sigma.empty()) sigma[kept] = sigma[c];
+            }
             sse += static_cast<double>(r0[kept]) * r0[kept];
             ++kept;
+        }
+        // Row weights (noise model, Huber), mean 1: J and r0 rows scaled by sqrt(w).
+        if (kept > 0 && (!sigma.empty() || opt.fitHuberMm > 0)) {
+            absr.resize(std::max<std::size_t>(absr.size(), kept));
+            double sum = 0;
+            for (int c = 0; c < kept; ++c) {
+                float w = sigma.empty() ? 1.f : 1.f / (sigma[c] * sigma[c]);
+                const float ar = std::abs(r0[c]);
+                if (opt.fitHuberMm > 0 && ar > opt.fitHuberMm) w *= static_cast<float>(opt.fitHuberMm) / ar;
+                absr[c] = w;
+                sum += w;
+            }
+            const float norm = sum > 0 ? static_cast<float>(kept / sum) : 1.f;
+            for (int c = 0; c < kept; ++c) {
+                const float sw = std::sqrt(absr[c] * norm);
+                J.row(c) *= sw;
+                r0[c] *= sw;
+            }
         }
         r.fitCorrespondences = kept;
         r.fitRmse = kept > 0 ? std::sqrt(sse / kept) / 1000.0 : 0.0;

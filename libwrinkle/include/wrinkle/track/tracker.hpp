@@ -105,6 +105,25 @@ struct TrackerOptions {
     /// mm, weight MAE 0.078 / 0.080 / 0.077 / 0.082 -> 0.072 / 0.075 / 0.072 / 0.077; radius
     /// 3 or the 4-neighbour cross at 3 px measured about the same, 4 and more worse.
     int fitNormalRadiusPx = 2;
+    /// > 0: each point-to-plane row of the weight fit is weighted by the inverse variance
+    /// of a Kinect-v1 noise model (Nguyen 2012: axial sigma growing with (z - 0.4)^2 and
+    /// sharply at grazing incidence, plus disparity quantization; theta from the row's
+    /// normal against the view ray, clamped to 80 deg), normalized to a mean of 1 so the
+    /// priors keep their balance. 1 = the axial sigma, 2 = the axial sigma times
+    /// cos(theta) (what a point-to-plane residual sees). 0 (default) = every row the same
+    /// weight: neither mode helps. track_bench --real-exact-only --sparsity 0, seeds 7 / 11 /
+    /// 3 / 19, exact rig, weight MAE 0.0713 / 0.0693 / 0.0669 / 0.0726 (vertex 0.60 / 0.66 /
+    /// 0.62 / 0.64 mm); mode 1 0.0744 / 0.0732 / 0.0701 / 0.0743 (0.67 / 0.73 / 0.68 / 0.69 mm:
+    /// it down-weights the grazing lid, lip and nose-side rows, whose residual noise is not
+    /// larger, since the axial noise reaches the residual times cos theta); mode 2 0.0711 /
+    /// 0.0693 / 0.0671 / 0.0727 (same vertex error; with dlib landmarks 0.0709 / 0.0732 /
+    /// 0.0691 / 0.0733 against 0.0709 / 0.0744 / 0.0696 / 0.0733). The weight error left is
+    /// mostly the ridge's shrinkage of poorly separated shapes (--shape-report), not noise.
+    int fitNoiseWeighting = 0;
+    /// > 0: point-to-plane residuals beyond this many mm count linearly (Huber, IRLS over
+    /// the joint rounds), on top of the outlierSigmas gate. 0 = plain least squares (default):
+    /// 1.5 mm measured 0.0713 / 0.0693 -> 0.0707 / 0.0689 weight MAE (seeds 7 / 11, as above).
+    double fitHuberMm = 0.0;
     /// lambda_1, mm^2: an L1 prior on alpha (linear since alpha >= 0), reweighted
     /// per shape by the last frame's weight (sparsityReweight). The paper has none;
     /// depth alone cannot tell near-collinear shapes apart (built-in smile / grin:
