@@ -119,6 +119,9 @@ struct TrackerOptions {
     /// 0.0693 / 0.0671 / 0.0727 (same vertex error; with dlib landmarks 0.0709 / 0.0732 /
     /// 0.0691 / 0.0733 against 0.0709 / 0.0744 / 0.0696 / 0.0733). The weight error left is
     /// mostly the ridge's shrinkage of poorly separated shapes (--shape-report), not noise.
+    /// Face-lab rows (--accuracy-only), mode 2: built-in 0.0127 / 0.494 -> 0.0128 / 0.490,
+    /// ICT 0.0145 / 0.453 -> 0.0135 / 0.441 (weight MAE / vertex mm); +4-8 % thread CPU
+    /// (--speed-only).
     int fitNoiseWeighting = 0;
     /// > 0: point-to-plane residuals beyond this many mm count linearly (Huber, IRLS over
     /// the joint rounds), on top of the outlierSigmas gate. 0 = plain least squares (default):
