@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cmath>
+#include <cstring>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -258,6 +262,72 @@ TEST(DepthPoints, PlaneNormalsAndInvalidPixels) {
     const cv::Mat half = downsampleDepth(d);
     EXPECT_EQ(half.size(), cv::Size(320, 240));
     EXPECT_EQ(half.at<float>(55, 55), 0.0f);  // fully inside the hole
+}
+
+namespace {
+// The filter's rule pixel by pixel (without fillHoles): the decay-weighted mean of the samples
+// within the gate of the newest one; 0 where the newest is invalid (0, NaN, Inf).
+float referenceSmoothed(const std::vector<cv::Mat>& newestFirst, int y, int x, double decay, double gate) {
+    const float z0 = newestFirst[0].at<float>(y, x);
+    float sw = 0, sz = 0;
+    for (size_t a = 0; a < newestFirst.size(); ++a) {
+        const float z = newestFirst[a].at<float>(y, x), w = static_cast<float>(std::pow(decay, static_cast<double>(a)));
+        if (z > 0 && std::abs(z - z0) <= static_cast<float>(gate)) sw += w, sz += w * z;
+    }
+    return z0 > 0 && sw > 0 ? sz / sw : 0.f;
+}
+}  // namespace
+
+// The row-wise (SSE2) smoothing gives the per-pixel rule's result bit for bit, at every width
+// (vector body and scalar tail) and with holes, NaN, Inf and motion; pushCropped's region as well.
+TEST(TemporalFilter, RowWiseSmoothingEqualsThePerPixelRule) {
+    TemporalFilterOptions o;  // decay 0.3, gate 4 mm, k = 5
+    TemporalDepthFilter full(o), cropped(o);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<cv::Mat> history;  // newest first
+    const cv::Rect roi(3, 2, 23, 9);   // odd width: a scalar tail after the 4-wide body
+    for (int f = 0; f < 7; ++f) {
+        cv::Mat d(15, 31, CV_32F);
+        for (int y = 0; y < d.rows; ++y)
+            for (int x = 0; x < d.cols; ++x) {
+                const float r = u(rng);
+                d.at<float>(y, x) = r < 0.08f ? 0.0f : r < 0.1f ? std::numeric_limits<float>::quiet_NaN()
+                                  : r < 0.12f ? std::numeric_limits<float>::infinity()
+                                              : 0.7f + 0.006f * u(rng);  // some samples beyond the 4 mm gate
+            }
+        history.insert(history.begin(), d.clone());
+        if (history.size() > 5) history.pop_back();
+        const cv::Mat a = full.push(d), b = cropped.pushCropped(d, roi);
+        ASSERT_EQ(b.size(), roi.size());
+        if (f == 0) continue;  // one frame: returned as it came
+        for (int y = 0; y < d.rows; ++y)
+            for (int x = 0; x < d.cols; ++x) {
+                const float want = referenceSmoothed(history, y, x, o.decay, o.maxDeviation);
+                ASSERT_EQ(std::memcmp(&want, &a.at<float>(y, x), sizeof(float)), 0) << "frame " << f << " at " << x << "," << y;
+                if (roi.contains(cv::Point(x, y))) {
+                    ASSERT_EQ(std::memcmp(&want, &b.at<float>(y - roi.y, x - roi.x), sizeof(float)), 0);
+                }
+            }
+    }
+}
+
+// pushCropped keeps each frame only near its region: a region that moves within the margin is
+// smoothed as with whole frames; past it, the older frames have no samples there.
+TEST(TemporalFilter, CroppedHistoryCoversTheRegionAndItsMargin) {
+    TemporalFilterOptions o;
+    o.decay = 1.0;
+    const int m = TemporalDepthFilter::kCroppedKeepMarginPx;
+    TemporalDepthFilter filt(o);
+    const int W = 4 * m + 40;
+    filt.pushCropped(cv::Mat(8, W, CV_32F, cv::Scalar(1.000f)), cv::Rect(0, 0, 10, 8));
+    // The next region lies just inside the first one's margin, then one past it.
+    const cv::Mat in = filt.pushCropped(cv::Mat(8, W, CV_32F, cv::Scalar(1.002f)), cv::Rect(10 + m - 4, 0, 4, 8));
+    EXPECT_FLOAT_EQ(in.at<float>(0, 0), 1.001f);  // both frames
+    TemporalDepthFilter filt2(o);
+    filt2.pushCropped(cv::Mat(8, W, CV_32F, cv::Scalar(1.000f)), cv::Rect(0, 0, 10, 8));
+    const cv::Mat out = filt2.pushCropped(cv::Mat(8, W, CV_32F, cv::Scalar(1.002f)), cv::Rect(10 + m + 2, 0, 4, 8));
+    EXPECT_FLOAT_EQ(out.at<float>(0, 0), 1.002f);  // the first frame was not kept there
 }
 
 TEST(TemporalFilter, AveragesValidSamplesAndGatesMotion) {

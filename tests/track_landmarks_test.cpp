@@ -222,6 +222,40 @@ TEST(TrackerLandmarks, RgbLandmarkerRunsOnlyTheShapeStepOnATrackedBox) {
     EXPECT_NEAR(b.landmarks[20].x(), 304.0, 1e-9);
 }
 
+// shapeEvery 2: on a tracked box the shape step runs every other frame; the frames between get no
+// landmarks (a reason, no detector call) and the next step starts from the last box.
+TEST(TrackerLandmarks, RgbLandmarkerRunsTheShapeStepOnEveryNthFrame) {
+    RgbLandmarkOptions o;
+    o.shapeEvery = 2;
+    o.redetectEvery = 0;
+    auto det = std::make_unique<BoxSquareDetector>();
+    BoxSquareDetector* d = det.get();
+    RgbLandmarker lm(std::move(det), o);
+    Frame f0 = squareFrame(300, 200);
+    ASSERT_TRUE(lm.annotate(f0));  // the first frame: a face search
+    int found = 1;
+    for (int i = 1; i <= 6; ++i) {
+        Frame f = squareFrame(300 + i, 200);
+        const int before = d->calls;
+        const bool got = lm.annotate(f);
+        if (i % 2 == 1) {
+            EXPECT_FALSE(got) << i;
+            EXPECT_TRUE(f.landmarks.empty());
+            EXPECT_EQ(d->calls, before) << "no detector call between shape steps";
+            EXPECT_NE(lm.lastReason().find("every 2"), std::string::npos) << lm.lastReason();
+        } else {
+            ASSERT_TRUE(got) << i << ": " << lm.lastReason();
+            EXPECT_NEAR(f.landmarks[20].x(), 300.0 + i, 1e-9);
+            ++found;
+        }
+    }
+    EXPECT_EQ(lm.stats().found, found);
+    EXPECT_EQ(lm.stats().skipped, 3);
+    EXPECT_EQ(lm.stats().tracked, 3);
+    EXPECT_EQ(lm.stats().fullSearches, 1);
+    EXPECT_NE(lm.stats().report().find("3 between shape steps"), std::string::npos) << lm.stats().report();
+}
+
 namespace {
 
 // BoxSquareDetector that records its region searches (LandmarkDetector::detectInRegion: the
@@ -379,6 +413,43 @@ TEST(TrackerLandmarks, DlibShapeStepOnABoxMatchesItsFullDetection) {
     const FaceLandmarks outside = d.detectInBox(img, cv::Rect2f(-500, -500, 100, 100));
     EXPECT_FALSE(outside.found());
     EXPECT_FALSE(outside.reason.empty());
+}
+
+// cascadeLevels: the first 10 of the predictor's 15 levels give nearly the same points (the late
+// levels refine by fractions of a pixel), through the model cache and through dlib's own
+// deserialization alike; 1 level is visibly coarser.
+TEST(TrackerLandmarks, DlibFewerCascadeLevelsGiveNearlyTheSamePoints) {
+    WRINKLE_REQUIRE_DATA("photos");
+    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
+        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
+    DlibLandmarkDetector all;
+    const FaceLandmarks ref = all.detect(img);
+    ASSERT_TRUE(ref.found()) << ref.report();
+    auto meanGap = [&](const FaceLandmarks& f) {
+        double m = 0;
+        for (int i = 0; i < kNumFaceLandmarks; ++i) m += cv::norm(f.points[i] - ref.points[i]) / kNumFaceLandmarks;
+        return m;
+    };
+    DlibLandmarkOptions o;
+    useDlibTrackingOptions(o);
+    EXPECT_EQ(o.cascadeLevels, 12);
+    o.cascadeLevels = 10;
+    DlibLandmarkDetector ten(o);
+    const FaceLandmarks t = ten.detectInBox(img, ref.faceBox);
+    ASSERT_TRUE(t.found());
+    const double gap10 = meanGap(t);
+    EXPECT_GT(gap10, 0.0);                      // not the whole cascade
+    EXPECT_LT(gap10, 0.01 * ref.faceWidth());  // but nearly its points
+    o.useCache = false;                         // dlib's deserialization, cut to 10 levels
+    DlibLandmarkDetector tenDlib(o);
+    const FaceLandmarks td = tenDlib.detectInBox(img, ref.faceBox);
+    ASSERT_TRUE(td.found());
+    for (int i = 0; i < kNumFaceLandmarks; ++i) EXPECT_LT(cv::norm(td.points[i] - t.points[i]), 1.01) << i;  // integer pixels
+    o.useCache = true;
+    o.cascadeLevels = 1;
+    DlibLandmarkDetector one(o);
+    EXPECT_GT(meanGap(one.detectInBox(img, ref.faceBox)), 2 * gap10);
 }
 
 TEST(TrackerLandmarks, DlibSearchNearTheFaceAtAReducedScaleFindsTheSameFace) {

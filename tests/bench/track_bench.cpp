@@ -275,6 +275,7 @@ struct RealScore {
     std::vector<Eigen::VectorXd> estimate; // per frame: tracked weights mapped to the person's shapes
     double cpuMs = 0;                      // tracker thread CPU time per frame
     double rounds = 0;                     // weight-fit rounds per frame
+    TrackTimings stage;                    // per frame, wall ms per stage (TrackResult::timings)
 };
 
 bool gConditioning = false, gLandmarkBiasSet = false;
@@ -312,6 +313,7 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--reg") t.regularization = x;
     else if (f == "--fit-iterations") t.fitIterations = k;
     else if (f == "--joint") t.jointIterations = k;
+    else if (f == "--rigid-samples") t.rigidSamples = k;
     else if (f == "--sparsity") t.sparsity = x;
     else if (f == "--reweight") t.sparsityReweight = x;
     else if (f == "--landmark-weight") t.landmarkWeight = x;
@@ -420,6 +422,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             sc.rounds += r.fitRounds;
             sc.flagged += r.tracked ? 0 : 1;
             sc.msPerFrame += r.timings.total;
+            sc.stage.smoothing += r.timings.smoothing, sc.stage.icp += r.timings.icp;
+            sc.stage.correspondences += r.timings.correspondences, sc.stage.nnls += r.timings.nnls;
+            sc.stage.reconstruction += r.timings.reconstruction, sc.stage.total += r.timings.total;
             for (int k = 0; k < rig.numShapes(); ++k)
                 if (map[k] >= 0) w[map[k]] = r.weights[k];
             Ee = r.vertices;
@@ -453,6 +458,9 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
     sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k, sc.rounds *= k;
     sc.shapeMae *= k;
     sc.shapeBias *= k;
+    for (double* t : {&sc.stage.smoothing, &sc.stage.icp, &sc.stage.correspondences, &sc.stage.nnls,
+                      &sc.stage.reconstruction, &sc.stage.total})
+        *t *= k;
     sc.mouthOpenMm /= std::max(1, sc.mouthOpenFrames);
     sc.restMm /= std::max(1, sc.frames - sc.mouthOpenFrames);
     return sc;
@@ -463,6 +471,10 @@ void printReal(const char* label, const RealScore& s) {
                 "%.2f), rotation %.2f deg, face centre %.2f mm, flagged %d, %.2f ms/frame (thread CPU %.2f)\n",
                 label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
                 s.centreMm, s.flagged, s.msPerFrame, s.cpuMs);
+    if (s.cpuMs > 0)
+        std::printf("     stages (wall ms/frame): smoothing %.2f, icp %.2f, correspondences %.2f, nnls %.2f, reconstruction "
+                    "%.2f\n",
+                    s.stage.smoothing, s.stage.icp, s.stage.correspondences, s.stage.nnls, s.stage.reconstruction);
 }
 
 void printShapes(const Rig& person, const RealScore& s) {
@@ -696,9 +708,15 @@ struct LandmarkRun {
     double cpuMsPerFrame() const { return 1000.0 * stats.cpuSeconds / std::max<long long>(1, stats.frames); }
 };
 
+bool gLandmarkTiming = false;  // --lm-timing: pairedLandmarkTiming
+int gCascadeLevels = 0;  // --lm-levels: the shape predictor's cascade levels (0: useDlibTrackingOptions's)
+
 LandmarkRun annotateAll(const bench::RealPerformance& perf, const std::vector<Frame>& fs, const RgbLandmarkOptions& opt,
-                        const char* label) {
-    RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>(), opt);
+                        const char* label, int cascadeLevels = gCascadeLevels) {
+    DlibLandmarkOptions dopt;
+    dopt.cascadeLevels = cascadeLevels;
+    useDlibTrackingOptions(dopt);  // 12 of 15 levels unless --lm-levels says otherwise
+    RgbLandmarker lm(std::make_unique<DlibLandmarkDetector>(dopt), opt);
     LandmarkRun run;
     run.frames = fs;
     double errPx = 0, worstPx = 0, groupErr[5] = {0, 0, 0, 0, 0};
@@ -728,6 +746,33 @@ LandmarkRun annotateAll(const bench::RealPerformance& perf, const std::vector<Fr
                     groupBias[g].x() / std::max(1, groupN[g]), groupBias[g].y() / std::max(1, groupN[g]));
     std::printf("\n");
     return run;
+}
+
+// The landmark stage's cost at several cascade-level counts, the landmarkers run in lockstep (each
+// frame through every one before the next frame), so that a load change on this shared machine
+// hits all of them alike: thread CPU per frame of each, and its ratio to the first.
+void pairedLandmarkTiming(const std::vector<Frame>& fs, const RgbLandmarkOptions& opt, const std::vector<int>& levels) {
+    std::vector<std::unique_ptr<RgbLandmarker>> lms;
+    for (int l : levels) {
+        DlibLandmarkOptions d;
+        d.cascadeLevels = l;
+        lms.push_back(std::make_unique<RgbLandmarker>(std::make_unique<DlibLandmarkDetector>(d), opt));
+    }
+    for (int rep = 0; rep < 2; ++rep)
+        for (const Frame& f0 : fs)
+            for (auto& lm : lms) {
+                Frame f = f0;
+                lm->annotate(f);
+            }
+    std::printf("  landmark stage in lockstep (2 passes over the frames, thread CPU per frame):");
+    const double first = lms[0]->stats().cpuSeconds / std::max<long long>(1, lms[0]->stats().frames);
+    for (size_t k = 0; k < lms.size(); ++k) {
+        const RgbLandmarkStats& st = lms[k]->stats();
+        const double ms = 1000.0 * st.cpuSeconds / std::max<long long>(1, st.frames);
+        std::printf(" %d levels %.3f ms (shape steps and searches; searches %.3f) x%.2f;", levels[k], ms,
+                    1000.0 * st.searchCpuSeconds / std::max<long long>(1, st.frames), ms / std::max(1e-12, 1000.0 * first));
+    }
+    std::printf("\n");
 }
 
 void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const TrackerOptions& opt) {
@@ -827,6 +872,14 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
                     "%.2f)\n",
                     c20l.cpuMs + lmMs, c20l.cpuMs, lmMs, c20.cpuMs, exl.cpuMs + lmMs,
                     exl.cpuMs, lmMs, ex.cpuMs);
+        if (gLandmarkTiming) pairedLandmarkTiming(fs, gLandmarkOpt, {15, 12, 10});
+        if (gCascadeLevels == 0) {  // the baseline: the shape predictor's 15 cascade levels (before issue 19's speed work)
+            const LandmarkRun fr = annotateAll(perf, fs, gLandmarkOpt, "all 15 cascade levels", 15);
+            const RealScore exf = trackReal(perf, perf.person(), ol, false, fr.frames);
+            printReal("exact rig + dlib (15 levels)", exf);
+            std::printf("     landmark CPU per frame: %.2f ms with 15 levels, %.2f with the default: x%.2f\n", fr.cpuMsPerFrame(),
+                        lmMs, lmMs / std::max(1e-9, fr.cpuMsPerFrame()));
+        }
         {  // the baseline: dlib's face search on every frame (RgbLandmarkOptions::trackBox off)
             RgbLandmarkOptions so = gLandmarkOpt;
             so.trackBox = false;
@@ -947,6 +1000,9 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--lm-search-px") && i + 1 < argc) gLandmarkOpt.searchFacePx = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--lm-redetect") && i + 1 < argc) gLandmarkOpt.redetectEvery = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--lm-margin") && i + 1 < argc) gLandmarkOpt.boxMargin = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lm-every") && i + 1 < argc) gLandmarkOpt.shapeEvery = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lm-levels") && i + 1 < argc) gCascadeLevels = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lm-timing")) gLandmarkTiming = true;
         else if (!std::strcmp(argv[i], "--real-exact-only")) gReal = gRealOnlyExact = true;
         else if (!std::strcmp(argv[i], "--write-tum") && i + 1 < argc) gWriteTum = argv[++i];
         else if (!std::strcmp(argv[i], "--real-rig") && i + 1 < argc) gRealRig = argv[++i];

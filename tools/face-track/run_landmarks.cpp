@@ -34,6 +34,7 @@ RunLandmarks::~RunLandmarks() = default;
 void RunLandmarks::load() {
     DlibLandmarkOptions o;
     if (spec_.rfind("dlib:", 0) == 0) o.modelPath = spec_.substr(5);
+    useDlibTrackingOptions(o);  // 12 of the shape predictor's 15 cascade levels
     auto d = std::make_unique<DlibLandmarkDetector>(o);
     char note[64];
     std::snprintf(note, sizeof note, "model loaded in %.2f s", d->loadSeconds());

@@ -64,14 +64,16 @@ public:
     }
     unsigned long numParts() const { return view_.shapeSize / 2; }
 
+    /// The landmarks after the first `levels` cascade levels (0 = all of them).
     template <typename Image>
-    dlib::full_object_detection operator()(const Image& img, const dlib::rectangle& rect) const {
+    dlib::full_object_detection operator()(const Image& img, const dlib::rectangle& rect, int levels = 0) const {
         dlib::matrix<float, 0, 1> current = initial_;
         float* shape = &current(0);
         const uint32_t L = view_.shapeSize;
         std::vector<float> pixels;
         std::vector<const float*> leaves;
-        for (size_t c = 0; c < view_.cascades.size(); ++c) {
+        const size_t used = levels > 0 ? std::min<size_t>(static_cast<size_t>(levels), view_.cascades.size()) : view_.cascades.size();
+        for (size_t c = 0; c < used; ++c) {
             dlib::impl::extract_feature_pixel_values(img, rect, current, initial_, anchors_[c], deltas_[c], pixels);
             // The trees of a level read only its feature pixels: find every tree's leaf first, with
             // the next trees' splits and the found leaves prefetched (the model is ~95 MB: each tree
@@ -114,13 +116,37 @@ private:
     std::vector<std::vector<dlib::vector<float, 2>>> deltas_;
 };
 
-/// dlib's own deserialization of the whole predictor (the reference path).
-dlib::shape_predictor readDlibPredictor(const std::string& path) {
+/// dlib's own deserialization of the whole predictor (the reference path); with `levels` > 0
+/// and fewer than the model's cascade levels, the model re-serialized with its first `levels`
+/// levels only (DlibLandmarkOptions::cascadeLevels).
+dlib::shape_predictor readDlibPredictor(const std::string& path, int levels = 0) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(fileMessage(path, "cannot open the landmark model"));
     dlib::shape_predictor p;
     try {
-        dlib::deserialize(p, in);
+        if (levels <= 0) {
+            dlib::deserialize(p, in);
+            return p;
+        }
+        int version = 0;
+        dlib::matrix<float, 0, 1> initial;
+        std::vector<std::vector<dlib::impl::regression_tree>> forests;
+        std::vector<std::vector<unsigned long>> anchors;
+        std::vector<std::vector<dlib::vector<float, 2>>> deltas;
+        dlib::deserialize(version, in);
+        dlib::deserialize(initial, in);
+        dlib::deserialize(forests, in);
+        dlib::deserialize(anchors, in);
+        dlib::deserialize(deltas, in);
+        const size_t keep = std::min(forests.size(), static_cast<size_t>(levels));
+        forests.resize(keep), anchors.resize(std::min(anchors.size(), keep)), deltas.resize(std::min(deltas.size(), keep));
+        std::stringstream cut;
+        dlib::serialize(version, cut);
+        dlib::serialize(initial, cut);
+        dlib::serialize(forests, cut);
+        dlib::serialize(anchors, cut);
+        dlib::serialize(deltas, cut);
+        dlib::deserialize(p, cut);
     } catch (const std::exception& e) {
         throw IoError(fileMessage(path, std::string("not a dlib shape predictor: ") + e.what()));
     }
@@ -254,7 +280,7 @@ struct DlibLandmarkDetector::Impl {
     /// The 68 points in `box` through whichever predictor was loaded.
     template <typename Image>
     dlib::full_object_detection predict(const Image& img, const dlib::rectangle& box) const {
-        return cached ? (*cached)(img, box) : predictor(img, box);
+        return cached ? (*cached)(img, box, options.cascadeLevels) : predictor(img, box);
     }
 };
 
@@ -270,7 +296,7 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
     const std::string cacheDir = !options.useCache ? "" : options.cacheDir.empty() ? defaultCacheDir() : options.cacheDir;
     if (cacheDir.empty()) {
         impl_->detector = dlib::get_frontal_face_detector();
-        impl_->predictor = readDlibPredictor(path);
+        impl_->predictor = readDlibPredictor(path, options.cascadeLevels);
         impl_->loadReport = "dlib " + path + (options.useCache ? " (no cache folder: neither XDG_CACHE_HOME nor HOME is set)" : " (cache off)");
     } else {
         std::string faceReport;
@@ -296,7 +322,7 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
                 why += std::string("; not cacheable: ") + e.what();
             }
             if (bytes.empty()) {
-                impl_->predictor = readDlibPredictor(path);
+                impl_->predictor = readDlibPredictor(path, options.cascadeLevels);
                 impl_->loadReport = "dlib " + path + " (" + why + ")";
             } else {
                 const std::string failed = writeCacheFile(cacheDir, cache, bytes);

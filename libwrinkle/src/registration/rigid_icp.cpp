@@ -101,7 +101,8 @@ ProjectiveIcpResult runIcp(const Eigen::Vector3f* src, const Eigen::Vector3f* sr
                 Eigen::Matrix<float, 6, 1> J;
                 J.head<3>() = c.p.cross(c.m);
                 J.tail<3>() = c.m;
-                Af.selfadjointView<Eigen::Upper>().rankUpdate(J);
+                for (int c2 = 0; c2 < 6; ++c2)  // Af += J J^T, upper triangle (inline: Eigen's rankUpdate is a call per point)
+                    for (int c1 = 0; c1 <= c2; ++c1) Af(c1, c2) += J[c2] * J[c1];
                 bf -= J * c.r;
                 sse += static_cast<double>(c.r) * c.r;
                 ++used;

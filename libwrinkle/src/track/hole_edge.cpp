@@ -73,14 +73,8 @@ void Tracker::Impl::addHoleEdges(const cv::Mat& depth, const Intrinsics& k, cons
     if (facing < std::cos(opt.holeEdgeMaxTurnDeg * M_PI / 180.0)) return;
     Eigen::RowVectorXd a(P + n);
     for (const auto& rim : track_detail::holeRimLandmarks()) {
-        const int v = rig.landmarkVertices[rim.landmark];
-        auto camera = [&](int vi) {
-            Eigen::Vector3d x = rig.neutral.vertices.row(vi).transpose();
-            for (int i = 0; i < n; ++i)
-                if (alpha[i] != 0) x += alpha[i] * rig.deltas[i].row(vi).transpose();
-            return Eigen::Vector3d(pose * (s * x));
-        };
-        const Eigen::Vector3d p = camera(v), pp = camera(rig.landmarkVertices[rim.partner]);
+        auto camera = [&](int l) { return Eigen::Vector3d(pose * (s * landmarks.position(l, alpha))); };
+        const Eigen::Vector3d p = camera(rim.landmark), pp = camera(rim.partner);
         if (!(p.z() > 0) || !(pp.z() > 0)) continue;
         const Eigen::Vector2d uv = k.project(p);
         int len = 0;
@@ -95,7 +89,10 @@ void Tracker::Impl::addHoleEdges(const cv::Mat& depth, const Intrinsics& k, cons
         if (opt.holeEdgeOpenRatio > 0 && gapModel >= opt.holeEdgeOpenRatio * len) continue;
         // d v / d p (image row), then through the weights and the pose increments.
         const Eigen::RowVector3d Jv(0.0, k.fy / p.z(), -k.fy * p.y() / (p.z() * p.z()));
-        for (int i = 0; i < n; ++i) a[P + i] = s * Jv.dot(R * rig.deltas[i].row(v).transpose());
+        a.tail(n).setZero();
+        const std::vector<int>& sh = landmarks.shapes[rim.landmark];
+        for (size_t c = 0; c < sh.size(); ++c)
+            a[P + sh[c]] = s * Jv.dot(R * landmarks.deltas[rim.landmark].col(static_cast<Eigen::Index>(c)));
         if (P) {  // p + w x p + v: d p / d w = -[p]x, d p / d v = I
             Eigen::Matrix3d px;
             px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;

@@ -17,7 +17,8 @@ std::string RgbLandmarkStats::report() const {
     os.precision(1);
     os << "landmarks on " << found << " of " << frames << " frames (" << noRgb << " without rgb, " << fullSearches
        << " full-image searches, " << boxSearches << " crop searches, " << tracked << " tracked boxes, " << lost
-       << " lost" << (waited ? ", " + std::to_string(waited) + " waiting for the next search" : std::string()) << "), " << (frames ? 1000.0 * cpuSeconds / frames : 0.0) << " ms/frame CPU (searches "
+       << " lost" << (waited ? ", " + std::to_string(waited) + " waiting for the next search" : std::string())
+       << (skipped ? ", " + std::to_string(skipped) + " between shape steps" : std::string()) << "), " << (frames ? 1000.0 * cpuSeconds / frames : 0.0) << " ms/frame CPU (searches "
        << (frames ? 1000.0 * searchCpuSeconds / frames : 0.0) << "), " << (frames ? 1000.0 * seconds / frames : 0.0)
        << " ms/frame wall";
     return os.str();
@@ -27,6 +28,10 @@ void useDlibLandmarkTerm(TrackerOptions& options, double weight) {
     options.landmarkWeight = weight > 0 ? weight : 0.01;
     options.landmarkBiasFrames = 30;
     options.landmarkHuberPx = 3.0;
+}
+
+void useDlibTrackingOptions(DlibLandmarkOptions& options) {
+    if (options.cascadeLevels <= 0) options.cascadeLevels = 12;
 }
 
 RgbLandmarker::RgbLandmarker(std::unique_ptr<LandmarkDetector> detector, const RgbLandmarkOptions& options)
@@ -73,6 +78,12 @@ bool RgbLandmarker::annotate(Frame& frame) {
     const cv::Rect full(0, 0, frame.rgb.cols, frame.rgb.rows);
     FaceLandmarks lm;
     const bool periodic = opt_.redetectEvery > 0 && stats_.frames % opt_.redetectEvery == 0;
+    if (opt_.shapeEvery > 1 && haveBox_ && opt_.trackBox && haveRelation_ && !periodic && ++sinceShape_ < opt_.shapeEvery) {
+        ++stats_.skipped;
+        reason_ = "landmarks on every " + std::to_string(opt_.shapeEvery) + "th frame";
+        return false;
+    }
+    sinceShape_ = 0;
     bool searched = true;  // the detector searched for the face (its faceBox is in its own convention)
     if (haveBox_ && !periodic && opt_.trackBox && haveRelation_) {
         const cv::Vec4f& r = faceFromLandmarks_;

@@ -29,6 +29,22 @@ void SampleSet::update(const Eigen::VectorXd& alpha) {
     for (size_t j = 0; j < positions.size(); ++j) positions[j] = p.segment<3>(3 * j);
 }
 
+void LandmarkSet::build(const Rig& rig) {
+    const int L = static_cast<int>(rig.landmarkVertices.size()), n = rig.numShapes();
+    neutral.resize(3, L);
+    shapes.assign(L, {});
+    deltas.assign(L, Eigen::Matrix3Xd());
+    for (int l = 0; l < L; ++l) {
+        const int v = rig.landmarkVertices[l];
+        neutral.col(l) = rig.neutral.vertices.row(v).transpose();
+        for (int i = 0; i < n; ++i)
+            if (rig.deltas[i].row(v).squaredNorm() > 0) shapes[l].push_back(i);
+        deltas[l].resize(3, static_cast<Eigen::Index>(shapes[l].size()));
+        for (size_t k = 0; k < shapes[l].size(); ++k)
+            deltas[l].col(static_cast<Eigen::Index>(k)) = rig.deltas[shapes[l][k]].row(v).transpose();
+    }
+}
+
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed) {
     if (count <= 0 || static_cast<int>(all.size()) <= count) return all;
     std::mt19937 rng(seed);

@@ -30,6 +30,27 @@ struct SampleSet {
     void update(const Eigen::VectorXd& alpha);
 };
 
+/// The rig's landmark vertices (Rig::landmarkVertices) packed for the per-round landmark and
+/// hole-edge terms: each landmark's neutral position and the deltas of the shapes that move it
+/// (rig units), side by side, so that evaluating them does not walk n separate V x 3 delta
+/// matrices (57 ICT shapes: about 170 cache misses per landmark, every round).
+struct LandmarkSet {
+    Eigen::Matrix3Xd neutral;                  // 3 x L
+    std::vector<std::vector<int>> shapes;      // per landmark: the shapes with a nonzero delta there, ascending
+    std::vector<Eigen::Matrix3Xd> deltas;      // per landmark: 3 x shapes[l].size()
+
+    void build(const Rig& rig);
+    int size() const { return static_cast<int>(shapes.size()); }
+    /// Landmark l in the expression alpha (rig units): N + sum alpha_i B_i, in ascending i.
+    Eigen::Vector3d position(int l, const Eigen::VectorXd& alpha) const {
+        Eigen::Vector3d x = neutral.col(l);
+        const std::vector<int>& sh = shapes[l];
+        for (size_t k = 0; k < sh.size(); ++k)
+            if (alpha[sh[k]] != 0) x += alpha[sh[k]] * deltas[l].col(static_cast<Eigen::Index>(k));
+        return x;
+    }
+};
+
 /// `count` of `all` at random (sorted), or all of them when there are no more.
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed);
 
@@ -59,6 +80,7 @@ struct Tracker::Impl {
     double s = 0.001;  // metres per rig unit
     int n = 0;
     SampleSet fit, rigid;
+    track_detail::LandmarkSet landmarks;  // the rig's landmark vertices (landmark and hole-edge terms)
     Eigen::VectorXf fullNeutral;  // 3V, rig units
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
     // State.

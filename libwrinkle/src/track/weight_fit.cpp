@@ -148,12 +148,14 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
 
 // 2D landmark term, linearized at the current weights: pixels, full-image coordinates.
 // With P = 6 the first 6 columns are the pose increments (rotation vector,
-// translation) of the joint solve.
+// translation) of the joint solve. The landmarks' rows are packed (landmarks, a
+// LandmarkSet) and their Gram is one symmetric rank update: the dense product
+// with 57 shapes cost about 0.1 ms per round.
 void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv::Rect&, int P, Eigen::MatrixXd& G,
                   Eigen::VectorXd& h) {
     const Intrinsics& k = frame.intrinsics;
     const Eigen::Matrix3d R = pose.linear();
-    const int L = static_cast<int>(rig.landmarkVertices.size());
+    const int L = landmarks.size();
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * L, P + n);
     Eigen::VectorXd b(2 * L);
     int rows = 0;
@@ -161,25 +163,26 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
         Eigen::Vector2d obs = frame.landmarks[l];
         if (static_cast<int>(landmarkBias.size()) == L && landmarkBiasCount > 0) obs -= landmarkBias[l];
         if (!obs.allFinite()) continue;
-        const int v = rig.landmarkVertices[l];
-        Eigen::Vector3d x = rig.neutral.vertices.row(v).transpose();
-        for (int i = 0; i < n; ++i) x += alpha[i] * rig.deltas[i].row(v).transpose();
-        const Eigen::Vector3d p = pose * (s * x);
+        const Eigen::Vector3d p = pose * (s * landmarks.position(l, alpha));
         if (!(p.z() > 0)) continue;
         Eigen::Matrix<double, 2, 3> Jp;
         Jp << k.fx / p.z(), 0, -k.fx * p.x() / (p.z() * p.z()), 0, k.fy / p.z(), -k.fy * p.y() / (p.z() * p.z());
-        Eigen::Matrix<double, 3, Eigen::Dynamic> Bv(3, n);
-        for (int i = 0; i < n; ++i) Bv.col(i) = s * (R * rig.deltas[i].row(v).transpose());
-        const Eigen::Matrix<double, 2, Eigen::Dynamic> Jl = Jp * Bv;
+        const Eigen::Matrix<double, 2, 3> JpR = s * (Jp * R);
+        const std::vector<int>& sh = landmarks.shapes[l];
+        Eigen::Vector2d jla = Eigen::Vector2d::Zero();  // J_l alpha
+        for (size_t c = 0; c < sh.size(); ++c) {
+            const Eigen::Vector2d col = JpR * landmarks.deltas[l].col(static_cast<Eigen::Index>(c));
+            A.block<2, 1>(rows, P + sh[c]) = col;
+            jla += alpha[sh[c]] * col;
+        }
         const Eigen::Vector2d res = k.project(p) - obs;
-        A.block(rows, P, 2, n) = Jl;
         if (P) {  // p + w x p + v: d p / d w = -[p]x, d p / d v = I
             Eigen::Matrix3d px;
             px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
             A.block<2, 3>(rows, 0) = -Jp * px;
             A.block<2, 3>(rows, 3) = Jp;
         }
-        b.segment(rows, 2) = Jl * alpha - res;
+        b.segment(rows, 2) = jla - res;
         // Huber: a landmark farther than landmarkHuberPx counts linearly (a detector's
         // stray point, e.g. dlib's lip contour on a wide-open mouth).
         const double rn = res.norm();
@@ -192,12 +195,14 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
     }
     if (rows == 0) return;
     const double w = opt.landmarkWeight / (rows / 2);
-    G += w * A.topRows(rows).transpose() * A.topRows(rows);
-    h += w * A.topRows(rows).transpose() * b.head(rows);
+    Eigen::MatrixXd Gl = Eigen::MatrixXd::Zero(P + n, P + n);
+    Gl.selfadjointView<Eigen::Lower>().rankUpdate(A.topRows(rows).transpose(), w);
+    G += Gl.selfadjointView<Eigen::Lower>();
+    h.noalias() += w * (A.topRows(rows).transpose() * b.head(rows));
 }
 
 void Tracker::Impl::updateLandmarkBias(const Frame& frame, const Pose& pose) {
-    const int L = static_cast<int>(rig.landmarkVertices.size());
+    const int L = landmarks.size();
     if (opt.landmarkBiasFrames <= 0 || L == 0 || static_cast<int>(frame.landmarks.size()) != L) return;
     if (static_cast<int>(landmarkBias.size()) != L) landmarkBias.assign(L, Eigen::Vector2d::Zero()), landmarkBiasCount = 0;
     // Running mean over the first landmarkBiasFrames frames, then an exponential
@@ -206,11 +211,7 @@ void Tracker::Impl::updateLandmarkBias(const Frame& frame, const Pose& pose) {
     const Intrinsics& k = frame.intrinsics;
     for (int l = 0; l < L; ++l) {
         if (!frame.landmarks[l].allFinite()) continue;
-        const int v = rig.landmarkVertices[l];
-        Eigen::Vector3d x = rig.neutral.vertices.row(v).transpose();
-        for (int i = 0; i < n; ++i)
-            if (alpha[i] != 0) x += alpha[i] * rig.deltas[i].row(v).transpose();
-        const Eigen::Vector3d p = pose * (s * x);
+        const Eigen::Vector3d p = pose * (s * landmarks.position(l, alpha));
         if (!(p.z() > 0)) continue;
         landmarkBias[l] += rate * ((frame.landmarks[l] - k.project(p)) - landmarkBias[l]);
     }

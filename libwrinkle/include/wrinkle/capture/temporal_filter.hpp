@@ -34,8 +34,12 @@ public:
     cv::Mat push(const cv::Mat& depth, const cv::Rect& roi = cv::Rect());
 
     /// Same, but returns only the smoothed `roi` (roi.size(); empty roi = whole
-    /// image): the tracker's form, which touches no pixel outside the face region.
+    /// image): the tracker's form, which touches no pixel outside the face region. The
+    /// frame is kept only within kCroppedKeepMarginPx of `roi` (the tracker's region moves a
+    /// few pixels per frame; copying the whole 640x480 frame was about a tenth of its time): a
+    /// later region reaching past that margin sees no older samples there.
     cv::Mat pushCropped(const cv::Mat& depth, const cv::Rect& roi);
+    static constexpr int kCroppedKeepMarginPx = 64;
 
     /// Forgets the history (e.g. after a dropped stream or a re-initialization).
     void reset() { count_ = 0; }
@@ -44,11 +48,13 @@ public:
 
 private:
     TemporalFilterOptions opt_;
-    void add(const cv::Mat& depth);
+    void add(const cv::Mat& depth, const cv::Rect& keep = cv::Rect());  // keep: the region copied (empty = all)
     cv::Mat bilateral(const cv::Mat& out) const;
     const cv::Mat& age(int a) const { return ring_[(head_ + static_cast<int>(ring_.size()) - a) % ring_.size()]; }
     void smooth(const cv::Rect& roi, cv::Mat& out, int ox, int oy) const;
+    const cv::Rect& keptAt(int a) const { return kept_[(head_ + static_cast<int>(kept_.size()) - a) % kept_.size()]; }
     std::vector<cv::Mat> ring_;  // k preallocated frames
+    std::vector<cv::Rect> kept_; // per frame: the region copied into it (the rest is stale)
     int head_ = 0, count_ = 0;
 };
 

@@ -84,6 +84,11 @@ struct DlibLandmarkOptions {
     /// The model itself is never copied anywhere else. false: always dlib's deserialization.
     bool useCache = true;
     std::string cacheDir;      ///< "" = defaultCacheDir() (no cache when that is "" too)
+    /// > 0: the shape predictor runs only its first this-many cascade levels (dlib's 68-point
+    /// model has 15 of 500 trees each; the cost is about proportional). 0 = all. The late levels
+    /// move the points by fractions of a pixel; face-track run uses 12 (useDlibTrackingOptions,
+    /// track/rgb_landmarks.hpp, with the measurements), the photo pipeline all of them.
+    int cascadeLevels = 0;
 };
 
 /// dlib's HOG frontal face detector + 68-point shape predictor. The model (about

@@ -46,6 +46,10 @@ struct RgbLandmarkOptions {
     /// later (the frames between get no landmarks, reason "no face ..."): a stream without a
     /// face dlib can see costs about a tenth of a search per frame, not a search. 0 or 1: every frame.
     int searchRetryFrames = 10;
+    /// > 1: while a box is tracked, the shape step runs on every this-many-th frame only; the
+    /// frames between get no landmarks (reason "landmarks on every n-th frame"; the tracker's
+    /// landmark term is off there) and the next shape step starts from the last landmarks' box.
+    int shapeEvery = 1;
 };
 
 /// The tracker's landmark term set for dlib's points (face-track run's landmarks, track_bench
@@ -56,10 +60,21 @@ struct RgbLandmarkOptions {
 /// 1.00 / 0.89; 0.005: 0.77 / 0.88 / 0.82).
 void useDlibLandmarkTerm(TrackerOptions& options, double weight = 0.0);
 
+/// dlib's detector set for tracking (face-track run, track_bench --real --rgb-landmarks): the
+/// shape predictor's first 12 of its 15 cascade levels (DlibLandmarkOptions::cascadeLevels,
+/// unless already set). track_bench --real-exact-only --sparsity 0 --rgb-landmarks --lm-timing,
+/// seed 3, the landmarkers in lockstep: 15 levels 0.85 ms per frame (thread CPU, searches 0.23 of
+/// it), 12 levels 0.68 (x0.80), 10 levels 0.64 (x0.74); landmark error against the true landmark
+/// vertices 4.05 / 4.15 / 4.32 px, and 10 levels lost the face on one frame (28.8 px worst frame,
+/// 15 and 12 levels 9.1 / 9.3 px). Mean vertex error with landmarks, seeds 7 / 11 / 3, 12 levels:
+/// see README "Tracking".
+void useDlibTrackingOptions(DlibLandmarkOptions& options);
+
 /// Counters of an RgbLandmarker.
 struct RgbLandmarkStats {
     long long frames = 0, found = 0, noRgb = 0, fullSearches = 0, boxSearches = 0, tracked = 0, lost = 0;
     long long waited = 0;        ///< frames without a search after a failed one (searchRetryFrames)
+    long long skipped = 0;       ///< frames left without landmarks between shape steps (shapeEvery)
     double seconds = 0.0;        ///< detector wall time
     double cpuSeconds = 0.0;     ///< detector CPU time of the calling thread
     double searchCpuSeconds = 0.0;///< the part of cpuSeconds spent in face searches (crop and whole image)
@@ -93,6 +108,7 @@ private:
     cv::Rect2f box_;         // the last landmarks' bounding box (all 68 points)
     bool haveBox_ = false;
     int waitFrames_ = 0;     // frames to go before the next whole-image search (searchRetryFrames)
+    int sinceShape_ = 0;     // frames since the last shape step (shapeEvery)
     // The last landmarks' expression-stable frame (eye corners + nose: centre, outer eye-corner
     // distance), and the last searched face box in it (x, y offsets from the centre, width,
     // height, in units of that distance): a mouth opening does not stretch the tracked box.
