@@ -11,6 +11,7 @@
 //             [--nonrigid] [--captures DIR (reuse / keep)] [--grid C R]
 //             [--only NAME,...] [--dump DIR (per-vertex error CSVs + fitted weights)]
 //             [--weights-reg X] (the expression weight fit's Tikhonov weight, for A/B runs)
+//             [--no-refine] (no normal refinement of the expressions: build-rig --no-expression-refine)
 //             [--truth-scale S] (the person's expression deltas = S x the template's; use its own --captures)
 //             [--wrinkles | --no-wrinkles] [--exemplars DIR]
 #include <algorithm>
@@ -194,6 +195,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> only;
     bool builtin = false, nonrigid = false, wrinkles = false, noWrinkles = false;
     double weightsReg = -1, truthScale = 1.0;
+    bool noRefine = false;  // --no-refine: no normal refinement of the expressions (build-rig --no-expression-refine)
     int expressions = 20, columns = 121, rows = 101;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -207,6 +209,7 @@ int main(int argc, char** argv) {
         else if (a == "--no-wrinkles") noWrinkles = true;
         else if (a == "--truth-scale" && i + 1 < argc) truthScale = std::atof(argv[++i]);
         else if (a == "--weights-reg" && i + 1 < argc) weightsReg = std::atof(argv[++i]);
+        else if (a == "--no-refine") noRefine = true;
         else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
         else if (a == "--only" && i + 1 < argc) {
             std::stringstream ss(argv[++i]);
@@ -275,6 +278,7 @@ int main(int argc, char** argv) {
         if (weightsReg >= 0) cfg.expr.weights.regularization = weightsReg;
         if (weightsReg >= 0) cfg.label += " (weights regularization " + std::to_string(weightsReg) + ")";
         if (nonrigid) cfg.label += " + cluster-rigid";
+        if (noRefine) cfg.expr.refine = false, cfg.label += ", no normal refinement";
         run(c, captures, cfg);
     }
     if (init == "neutral" || init == "both") {
