@@ -284,3 +284,25 @@ TEST(FaceFitShading, ALocalAlbedoAndHighlightTrimKeepTheShadingUsefulOnAHarderRe
     std::printf("harder render: landmarks only %.2f mm, shading (local albedo, highlight trim) %.2f mm\n", ePlain, eRobust);
     EXPECT_LT(eRobust, 0.9 * ePlain) << "robust shading " << eRobust << " mm, landmarks only " << ePlain << " mm";
 }
+
+TEST(FaceFit, BrowLandmarksWeighLessThanTheEyesNoseAndMouth) {
+    // a detector that reads the brows' hair a few mm above where the calibration put them
+    // (brows differ between people more than the skull under them): the brows shifted up by
+    // 5 % of the face width; the default brow weight keeps that from bending the face
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    TurnedHead c = turnedHead(model);
+    const float up = float(0.05 * c.lm.faceWidth());
+    for (int i = 17; i < 27; ++i) c.lm.points[size_t(i)].y -= up;
+    FaceFitOptions o;
+    const FaceFit byDefault = fitFaceModel(model, c.lm, c.frame.rgb.size(), o);
+    o.browWeight = 1.0;
+    const FaceFit even = fitFaceModel(model, c.lm, c.frame.rgb.size(), o);
+    const double eDefault = mm * alignedMeanVertexError(byDefault.mesh.vertices, c.person.neutral.vertices);
+    const double eEven = mm * alignedMeanVertexError(even.mesh.vertices, c.person.neutral.vertices);
+    std::printf("brows 5 %% high: default brow weight %.2f mm, brows weighed as the other inner landmarks %.2f mm\n",
+                eDefault, eEven);
+    EXPECT_LT(eDefault, 0.9 * eEven);
+    o.browWeight = -1;
+    EXPECT_THROW(fitFaceModel(model, c.lm, c.frame.rgb.size(), o), InvalidInputError);
+}

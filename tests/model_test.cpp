@@ -176,7 +176,50 @@ private:
     size_t calls_ = 0;
 };
 
+/// Answers one landmark set and keeps the images it was shown (what the calibration rendered).
+class RecordingDetector : public LandmarkDetector {
+public:
+    explicit RecordingDetector(FaceLandmarks answer) : answer_(std::move(answer)) {}
+    FaceLandmarks detect(const cv::Mat& image) override {
+        images.push_back(image.clone());
+        return answer_;
+    }
+    std::vector<cv::Mat> images;
+
+private:
+    FaceLandmarks answer_;
+};
+
 }  // namespace
+
+TEST(FaceFit, LandmarkCalibrationCanShowTheDetectorPhotoLookRenders) {
+    // photoLook: the detector sees the re-shaded render (painted brows and lips, a textured
+    // grey background), not the plain one (a flat dark background, no brows to see)
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const FaceLandmarks base =
+        projectMeshLandmarks(model.rig.neutral.vertices * (mm / 1000), model.rig.landmarkVertices, calibrationCamera(model.rig));
+    ASSERT_TRUE(base.found());
+    RecordingDetector plain(base), photo(base);
+    LandmarkCalibrationOptions o;
+    o.renders = 1;
+    o.maxYawDeg = 0;
+    calibrateDetectorLandmarks(model, plain, o);
+    o.photoLook = true;
+    const LandmarkCalibration cal = calibrateDetectorLandmarks(model, photo, o);
+    ASSERT_EQ(plain.images.size(), 1u);
+    ASSERT_EQ(photo.images.size(), 1u);
+    EXPECT_EQ(cal.rendersUsed, 1);
+    const cv::Rect corner(0, 0, 60, 60);  // background in both
+    cv::Scalar plainMean, plainStd, photoMean, photoStd;
+    cv::meanStdDev(plain.images[0](corner), plainMean, plainStd);
+    cv::meanStdDev(photo.images[0](corner), photoMean, photoStd);
+    EXPECT_GT(photoMean[1], plainMean[1] + 40) << "the photo look's background is grey";
+    // the face itself differs too (albedo, lights, gamma)
+    const cv::Point2f nose = base.points[30];
+    const cv::Rect face(int(nose.x) - 40, int(nose.y) - 40, 80, 80);
+    EXPECT_GT(cv::norm(plain.images[0](face), photo.images[0](face), cv::NORM_L1) / (80.0 * 80 * 3), 5.0);
+}
 
 TEST(FaceFit, LandmarkCalibrationKeepsDetectorVerticesOnTheSeenSkin) {
     const FaceModel model = loadDefaultFaceModel();

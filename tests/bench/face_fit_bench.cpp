@@ -9,11 +9,17 @@
 // --photo-look: the renders re-shaded by facelab/photo_look.hpp (varying albedo, beard and
 // brows, red lips, Blinn-Phong highlights, a coloured fill light, a soft shadow, gamma, a
 // textured grey background, sensor noise), not the Lambertian one-albedo face-lab shading.
+// Each case line gives dlib's inner-landmark error: the RMS distance (% of the face width) of
+// its points 17-67 from the true face's detector vertices projected by the true camera.
 // Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
-// FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
+// FIT_BROW, FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
 // FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
-// FIT_SPREAD_WEIGHTS=floor_mm), FIT_DROP=A-B (landmarks A..B weight 0), FIT_TRUE_LM=sigma_px
+// FIT_CALIBRATE_PHOTO (photo-look renders), FIT_SPREAD_WEIGHTS=floor_mm; also used by
+// FIT_PHOTO), FIT_DROP=A-B (landmarks A..B weight 0), FIT_TRUE_LM=sigma_px
 // (oracle: the true projections of the model's landmark vertices plus noise instead of dlib),
+// FIT_ORACLE_INNER (oracle: the inner landmarks 17-67 exact, the true face's detector vertices
+// projected; the jaw dlib's), FIT_STATS (the error per face region, its along-view part, beside
+// the mean face's; dlib's mean offset and RMS per landmark from the true detector vertices),
 // FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
 // the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
@@ -55,6 +61,19 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
     if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
 }
 
+// The fit's other knobs from the environment (priors, landmark noise, iterations), one list for
+// the render cases and the real-photo mode.
+void applyFitEnv(FaceFitOptions& fo) {
+    if (const char* e = std::getenv("FIT_ID_SIGMA")) fo.identitySigma = std::atof(e);
+    if (const char* e = std::getenv("FIT_EXPR_SIGMA")) fo.expressionSigma = std::atof(e);
+    if (const char* e = std::getenv("FIT_NO_EXPR")) fo.fitExpressions = std::atoi(e) == 0;
+    if (const char* e = std::getenv("FIT_LM_SIGMA")) fo.landmarkSigma = std::atof(e);
+    if (const char* e = std::getenv("FIT_JAW")) fo.jawWeight = std::atof(e);
+    if (const char* e = std::getenv("FIT_BROW")) fo.browWeight = std::atof(e);
+    if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
+    if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+}
+
 /// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).
 void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model, const FaceFit& fit, const FaceLandmarks& lm) {
     const double mm = millimetresPerUnit(model.rig.neutral.units);
@@ -89,9 +108,30 @@ int main(int argc, char** argv) {
     const FaceModel model = loadDefaultFaceModel();
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     DlibLandmarkDetector dlib;
+    std::vector<int> calibrated;
+    std::vector<double> spreadWeights;
+    if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)
+        LandmarkCalibrationOptions lo;
+        lo.renders = std::atoi(e);
+        lo.seed = seed + 1000;
+        if (const char* y = std::getenv("FIT_CALIBRATE_YAW")) lo.maxYawDeg = std::atof(y);
+        if (std::getenv("FIT_CALIBRATE_PHOTO")) lo.photoLook = true;
+        const LandmarkCalibration cal = calibrateDetectorLandmarks(model, dlib, lo);
+        calibrated = cal.vertices;
+        if (const char* w = std::getenv("FIT_SPREAD_WEIGHTS")) {  // weight = (floor / max(spread, floor))^power
+            const double floorMm = std::atof(w);
+            spreadWeights.assign(68, 1.0);
+            for (int i = 17; i < 68; ++i) spreadWeights[size_t(i)] = floorMm / std::max(floorMm, cal.spreadMm[size_t(i)]);
+            for (int i = 17; i < 68; ++i) std::printf("%d:%.1f ", i, cal.spreadMm[size_t(i)]);
+            std::printf("\n");
+        }
+        std::printf("calibrated landmark vertices: %s\n", cal.report().c_str());
+    }
     // a real photo (e.g. ../shared/data/photos/biden.jpg): the fit's landmark RMS and an
     // overlay (green dlib, blue the fitted vertices) in face_fit_photo.png
     if (const char* photo = std::getenv("FIT_PHOTO")) {
+        FaceModel pm = model;
+        if (!calibrated.empty()) pm.detectorLandmarkVertices = calibrated;
         const cv::Mat img = readColorImage(photo);
         const FaceLandmarks lm = dlib.detect(img);
         if (!lm.found()) {
@@ -109,11 +149,9 @@ int main(int argc, char** argv) {
             auto run = [&](const cv::Mat& im, const FaceLandmarks& l) {
                 FaceFitOptions fo;
                 if (mode == 2) fo.image = im;
-                if (const char* e = std::getenv("FIT_SHADING_W")) fo.shadingWeight = std::atof(e);
-                if (const char* e = std::getenv("FIT_OUTLINE_W")) fo.outlineWeight = std::atof(e);
-                if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
-                if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
-                return fitFaceModel(model, l, im.size(), fo);
+                applyFitEnv(fo);
+                applyPhotoTermEnv(fo);
+                return fitFaceModel(pm, l, im.size(), fo);
             };
             const FaceFit a = run(img, lm), b = run(half, lmHalf), c = run(mirrored, lmMirrored);
             // the model is near mirror-symmetric: compare shapes through the nearest mirrored vertex
@@ -137,13 +175,14 @@ int main(int argc, char** argv) {
             FaceFitOptions fo;
             fo.contour = mode > 0;
             if (mode == 2) fo.image = img;
+            applyFitEnv(fo);
             applyPhotoTermEnv(fo);
-            const FaceFit fit = fitFaceModel(model, lm, img.size(), fo);
+            const FaceFit fit = fitFaceModel(pm, lm, img.size(), fo);
             const char* names[] = {"no contour", "jaw contour", "jaw contour + photo"};
             std::printf("%s (%s): %s\n", photo, names[mode], fit.report().c_str());
             cv::Mat out = img.clone();
             const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
-            if (mode == 2) drawOutline(out, fo, model, fit, lm);
+            if (mode == 2) drawOutline(out, fo, pm, fit, lm);
             for (int i = 0; i < 68; ++i) {
                 Eigen::Vector2d p;
                 fit.camera.projectWorld(V.row(fit.landmarkVertices[size_t(i)]).transpose(), p);
@@ -173,27 +212,31 @@ int main(int argc, char** argv) {
     std::vector<int> front;
     for (int v = 0; v < model.numVertices(); ++v)
         if (model.rig.neutral.normals(v, 2) > 0.3) front.push_back(v);
-    std::vector<int> calibrated;
-    std::vector<double> spreadWeights;
-    if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)
-        LandmarkCalibrationOptions lo;
-        lo.renders = std::atoi(e);
-        lo.seed = seed + 1000;
-        if (const char* y = std::getenv("FIT_CALIBRATE_YAW")) lo.maxYawDeg = std::atof(y);
-        const LandmarkCalibration cal = calibrateDetectorLandmarks(model, dlib, lo);
-        calibrated = cal.vertices;
-        if (const char* w = std::getenv("FIT_SPREAD_WEIGHTS")) {  // weight = (floor / max(spread, floor))^power
-            const double floorMm = std::atof(w);
-            spreadWeights.assign(68, 1.0);
-            for (int i = 17; i < 68; ++i) spreadWeights[size_t(i)] = floorMm / std::max(floorMm, cal.spreadMm[size_t(i)]);
-            for (int i = 17; i < 68; ++i) std::printf("%d:%.1f ", i, cal.spreadMm[size_t(i)]);
-            std::printf("\n");
+    std::vector<Eigen::Vector2d> lmSum(68, Eigen::Vector2d::Zero());
+    std::vector<double> lmSq(68, 0.0);
+    int lmCount = 0;
+    // FIT_STATS regions: each vertex to the landmark group nearest on the mean face (jaw,
+    // brows, nose, eyes, mouth), vertices facing away from the front as "side/back"
+    const char* regionNames[] = {"jaw", "brows", "nose", "eyes", "mouth", "side/back"};
+    std::vector<int> region(size_t(model.numVertices()));
+    {
+        const std::vector<int>& dv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
+                                                                               : model.rig.landmarkVertices;
+        for (int v = 0; v < model.numVertices(); ++v) {
+            double best = 1e30;
+            int bi = 0;
+            for (int i = 0; i < 68; ++i) {
+                const double d = (model.rig.neutral.vertices.row(v) - model.rig.neutral.vertices.row(dv[size_t(i)])).squaredNorm();
+                if (d < best) best = d, bi = i;
+            }
+            region[size_t(v)] = model.rig.neutral.normals(v, 2) <= 0.3 ? 5 : bi < 17 ? 0 : bi < 27 ? 1 : bi < 36 ? 2 : bi < 48 ? 3 : 4;
         }
-        std::printf("calibrated landmark vertices: %s\n", cal.report().c_str());
     }
+    std::vector<double> regSum(6, 0.0), regDepth(6, 0.0), regMeanSum(6, 0.0);
+    std::vector<int> regCount(6, 0);
     double sumFit = 0, sumMean = 0, sumFitFront = 0, sumMeanFront = 0, sumRms = 0, sumSec = 0;
     int used = 0, missed = 0;
-    std::printf("case  yaw   pitch  dlib | fitted mm (front)  | mean face mm (front) | RMS px  focal px (true)  s\n");
+    std::printf("case  yaw   pitch  dlib | fitted mm (front)  | mean face mm (front) | RMS px  focal px (true)  s  dlib inner error (RMS, %% of face width)\n");
     for (int c = 0; c < cases; ++c) {
         Eigen::VectorXd id(model.numIdentityModes());
         for (int k = 0; k < id.size(); ++k) id[k] = normal(rng);
@@ -221,6 +264,32 @@ int main(int argc, char** argv) {
                 lm.points[size_t(i)] = cv::Point2f(float(f.landmarks[size_t(i)].x() + noise(noiseRng)),
                                                    float(f.landmarks[size_t(i)].y() + noise(noiseRng)));
         }
+        // the detector vertices of the true face, projected by the true camera: where a perfect
+        // detector (of the calibrated convention) would put the 68 points
+        std::vector<Eigen::Vector2d> truePx;
+        {
+            const std::vector<int>& dv = !calibrated.empty()                          ? calibrated
+                                         : model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
+                                                                                       : model.rig.landmarkVertices;
+            for (int i = 0; i < 68; ++i) truePx.push_back(f.intrinsics.project(f.cameraVertices.row(dv[size_t(i)]).transpose()));
+        }
+        double dlibInnerPct = 0;
+        if (lm.found()) {
+            for (int i = 17; i < 68; ++i)
+                dlibInnerPct += (Eigen::Vector2d(lm.points[size_t(i)].x, lm.points[size_t(i)].y) - truePx[size_t(i)]).squaredNorm();
+            dlibInnerPct = 100 * std::sqrt(dlibInnerPct / 51) / lm.faceWidth();
+        }
+        if (lm.found() && std::getenv("FIT_STATS")) {
+            const double w = lm.faceWidth();
+            for (int i = 0; i < 68; ++i) {
+                const Eigen::Vector2d d = (Eigen::Vector2d(lm.points[size_t(i)].x, lm.points[size_t(i)].y) - truePx[size_t(i)]) / w;
+                lmSum[size_t(i)] += d;
+                lmSq[size_t(i)] += d.squaredNorm();
+            }
+            ++lmCount;
+        }
+        if (lm.found() && std::getenv("FIT_ORACLE_INNER"))  // inner landmarks exact, the jaw dlib's
+            for (int i = 17; i < 68; ++i) lm.points[size_t(i)] = cv::Point2f(float(truePx[size_t(i)].x()), float(truePx[size_t(i)].y()));
         if (!lm.found()) {
             std::printf("%4d %5.1f %5.1f  miss (%s)\n", c, yaw, pitch, lm.reason.c_str());
             ++missed;
@@ -237,13 +306,7 @@ int main(int argc, char** argv) {
         }
         FaceFitOptions fo;
         fo.contour = contour;
-        if (const char* e = std::getenv("FIT_ID_SIGMA")) fo.identitySigma = std::atof(e);
-        if (const char* e = std::getenv("FIT_EXPR_SIGMA")) fo.expressionSigma = std::atof(e);
-        if (const char* e = std::getenv("FIT_NO_EXPR")) fo.fitExpressions = std::atoi(e) == 0;
-        if (const char* e = std::getenv("FIT_LM_SIGMA")) fo.landmarkSigma = std::atof(e);
-        if (const char* e = std::getenv("FIT_JAW")) fo.jawWeight = std::atof(e);
-        if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
-        if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+        applyFitEnv(fo);
         fo.landmarkWeights = spreadWeights;
         if (photoTerms) fo.image = rgb;
         applyPhotoTermEnv(fo);
@@ -298,8 +361,26 @@ int main(int argc, char** argv) {
         const double eFit = mm * alignedMeanVertexError(fitted, truth), eMean = mm * alignedMeanVertexError(model.rig.neutral.vertices, truth);
         const double eFitF = mm * alignedMeanVertexError(fitted, truth, front),
                      eMeanF = mm * alignedMeanVertexError(model.rig.neutral.vertices, truth, front);
-        std::printf("%4d %5.1f %5.1f  ok   | %6.2f (%5.2f)     | %6.2f (%5.2f)       | %5.2f  %6.0f (1300)  %.3f\n", c, yaw,
-                    pitch, eFit, eFitF, eMean, eMeanF, fit.rmsPx, fit.camera.intrinsics.fx, fit.seconds);
+        std::printf("%4d %5.1f %5.1f  ok   | %6.2f (%5.2f)     | %6.2f (%5.2f)       | %5.2f  %6.0f (1300)  %.3f  dlib %.1f%%\n", c, yaw,
+                    pitch, eFit, eFitF, eMean, eMeanF, fit.rmsPx, fit.camera.intrinsics.fx, fit.seconds, dlibInnerPct);
+        if (std::getenv("FIT_STATS")) {  // per-region error after the similarity alignment; its along-view (head z) part
+            for (int which = 0; which < 2; ++which) {
+                const Eigen::MatrixX3d& A = which == 0 ? fitted : model.rig.neutral.vertices;
+                const Eigen::Matrix4d T = Eigen::umeyama(Eigen::Matrix3Xd(A.transpose()), Eigen::Matrix3Xd(truth.transpose()), true);
+                for (Eigen::Index v = 0; v < A.rows(); ++v) {
+                    const Eigen::Vector3d d = T.topLeftCorner<3, 3>() * A.row(v).transpose() + T.topRightCorner<3, 1>() -
+                                              truth.row(v).transpose();
+                    const int r = region[size_t(v)];
+                    if (which == 0) {
+                        regSum[size_t(r)] += mm * d.norm();
+                        regDepth[size_t(r)] += mm * std::abs(d.z());
+                        ++regCount[size_t(r)];
+                    } else {
+                        regMeanSum[size_t(r)] += mm * d.norm();
+                    }
+                }
+            }
+        }
         sumFit += eFit;
         sumMean += eMean;
         sumFitFront += eFitF;
@@ -319,5 +400,17 @@ int main(int argc, char** argv) {
                 "(front %.2f); ratio %.2f; target <= 2 mm\n",
                 sumFit / used, sumFitFront / used, sumMean / used, sumMeanFront / used, sumFit / sumMean);
     std::printf("landmark RMS %.2f px, fit %.3f s per case\n", sumRms / used, sumSec / used);
+    if (std::getenv("FIT_STATS")) {
+        std::printf("per region (vertices): fitted mm (|z| part) / mean face mm\n");
+        for (int r = 0; r < 6; ++r)
+            if (regCount[size_t(r)])
+                std::printf("  %-9s %6d: %5.2f (%5.2f) / %5.2f\n", regionNames[r], regCount[size_t(r)] / used,
+                            regSum[size_t(r)] / regCount[size_t(r)], regDepth[size_t(r)] / regCount[size_t(r)],
+                            regMeanSum[size_t(r)] / regCount[size_t(r)]);
+        std::printf("dlib - true detector-vertex projection, %% of face width: mean (x, y) | RMS\n");
+        for (int i = 0; i < 68; ++i)
+            std::printf("  %2d: %5.1f %5.1f | %4.1f%s", i, 100 * lmSum[size_t(i)].x() / lmCount, 100 * lmSum[size_t(i)].y() / lmCount,
+                        100 * std::sqrt(lmSq[size_t(i)] / lmCount), i % 4 == 3 ? "\n" : "");
+    }
     return 0;
 }

@@ -9,6 +9,7 @@
 
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/facelab/photo_look.hpp"
 
 namespace wrinkle {
 
@@ -49,7 +50,7 @@ LandmarkCalibration calibrateDetectorLandmarks(const FaceModel& model, LandmarkD
         const double yaw = o.maxYawDeg * turn(rng), pitch = o.maxYawDeg / 3 * turn(rng);
         const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()),
                                              frontalHeadPose(person, 0.6, yaw, pitch), co, o.seed + std::uint64_t(r));
-        const FaceLandmarks lm = detector.detect(f.rgb);
+        const FaceLandmarks lm = detector.detect(o.photoLook ? renderPhotoLook(f, {}, o.seed + std::uint64_t(r)) : f.rgb);
         if (!lm.found()) continue;
         ++out.rendersUsed;
         for (int i = 17; i < 68; ++i) {

@@ -394,8 +394,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         throw InvalidInputError("fitFaceModel: " + model.name + " has no 68 landmark vertices");
     if (size.width <= 0 || size.height <= 0) throw InvalidInputError("fitFaceModel: empty image size");
     if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
-        o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0))
-        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight >= 0");
+        o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0) || !(o.browWeight >= 0))
+        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight and browWeight >= 0");
     if (!o.landmarkWeights.empty() &&
         (o.landmarkWeights.size() != size_t(kNumFaceLandmarks) ||
          !std::all_of(o.landmarkWeights.begin(), o.landmarkWeights.end(), [](double w) { return w >= 0 && std::isfinite(w); })))
@@ -463,7 +463,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         std::vector<Target> t;
         for (int i = 0; i < kNumFaceLandmarks; ++i)
             t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y),
-                         (i < 17 ? o.jawWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) /
+                         (i < 17 ? o.jawWeight : i < 27 ? o.browWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) /
                              sigmaPx});
         return t;
     };

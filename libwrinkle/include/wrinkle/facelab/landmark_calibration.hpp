@@ -25,6 +25,10 @@ struct LandmarkCalibrationOptions {
     int renders = 20;              ///< random identities rendered
     double maxYawDeg = 15;         ///< each turned by up to this (uniform), pitch up to a third of it
     std::uint64_t seed = 1234;     ///< identities and poses (keep it apart from evaluation seeds)
+    /// Give the detector photo-look renders (facelab/photo_look.hpp: painted brows, lips,
+    /// eyes, a beard, specular skin, a textured background) instead of the plain one-albedo
+    /// shading, on which the detector cannot see brows or lips and guesses them from the shape.
+    bool photoLook = false;
 };
 
 /// What calibrateDetectorLandmarks() found.

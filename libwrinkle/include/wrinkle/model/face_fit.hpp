@@ -45,9 +45,18 @@ struct FaceFitOptions {
     double identitySigma = 0.5;
     double expressionSigma = 0.1;    ///< prior std of an expression weight (small: the fit cannot tell a smile from a wide mouth)
     /// Optional per-landmark weights (68, relative to 1; empty = all 1), e.g. the inverse of
-    /// how far the detector wanders at each landmark; multiplied with jawWeight on the jaw.
+    /// how far the detector wanders at each landmark; multiplied with jawWeight on the jaw and
+    /// browWeight on the brows.
     std::vector<double> landmarkWeights;
     double jawWeight = 0.3;          ///< weight of the 17 jaw landmarks (outline, less certain) vs the inner ones
+    /// Weight of the 10 brow landmarks (17-26) vs the other inner ones (multiplies
+    /// landmarkWeights): a detector follows the brows' hair, which sits differently on the
+    /// skull from person to person (and from the plain renders the detector vertices were
+    /// calibrated on). 0.3: face_fit_bench --photo-look seeds 21 / 5 / 33 / 44 / 77 from
+    /// 2.79 / 2.85 / 2.49 / 2.34 / 3.06 mm (weight 1) to 2.72 / 2.56 / 2.37 / 2.24 / 3.09 mm,
+    /// the plain face-lab renders 1.23 -> 1.19 mm; on the Biden portrait the landmark RMS
+    /// (over all 68, brows included) grows from 6.27 to 6.90 px.
+    double browWeight = 0.3;
     bool contour = true;             ///< match jaw landmarks to the model's silhouette
     bool fitFocal = true;            ///< fit the focal length (else keep focalPx)
     double focalPx = 0;              ///< start (and prior centre) of the focal length; 0 = 1.2 x the longer image side
