@@ -10,6 +10,7 @@
 
 #include "capture/detail_depth_normal.hpp"
 #include "track/depth_noise_weight.hpp"
+#include "track/gram.hpp"
 #include "track/tracker_impl.hpp"
 #include "track_sequence.hpp"
 #include "wrinkle/error.hpp"
@@ -394,4 +395,64 @@ TEST(Tracker, HoleEdgeTermIsInertWithoutOpenings) {
         EXPECT_EQ(ra.holeEdges, 0) << i;
         EXPECT_LT((ra.weights - rb.weights).cwiseAbs().maxCoeff(), 1e-9) << i;
     }
+}
+
+TEST(Tracker, GramKernelEqualsEigensRankUpdate) {
+    // The weight fit's J^T J (track/gram.hpp): the AVX2 kernel (where the CPU has it) against
+    // Eigen's symmetric rank update, the old path, on random rows. Sizes cover the chunk
+    // (64 rows) and tile (16 x 4) edges and the tracker's 6 + 20 and 6 + 57 columns; the row
+    // padding is NaN, so that a read past a row's last column would show.
+    std::mt19937 rng(19);
+    std::normal_distribution<float> nd;
+    std::printf("gram kernel: %s\n", track_detail::gramUsesAvx2() ? "AVX2 + FMA" : "Eigen (no AVX2 on this CPU)");
+    for (int rows : {0, 1, 7, 64, 65, 1400})
+        for (int cols : {1, 5, 16, 26, 63, 70}) {
+            const int stride = cols + 3;
+            std::vector<float> a(static_cast<size_t>(rows) * stride + 8, std::numeric_limits<float>::quiet_NaN());
+            for (int r = 0; r < rows; ++r)
+                for (int c = 0; c < cols; ++c) a[static_cast<size_t>(r) * stride + c] = nd(rng) * (1 + c % 7);
+            Eigen::MatrixXf g = Eigen::MatrixXf::Constant(cols, cols, 7.f), ref = g;
+            track_detail::addGramLower(a.data(), rows, cols, stride, g);
+            track_detail::addGramLowerEigen(a.data(), rows, cols, stride, ref);
+            for (int b = 0; b < cols; ++b)
+                for (int i = 0; i < cols; ++i) {
+                    if (i < b) {  // upper triangle untouched
+                        EXPECT_EQ(g(i, b), 7.f);
+                        continue;
+                    }
+                    // Float sums of `rows` products: within a few ulps of |a_i| |a_b| per row.
+                    const double scale = std::sqrt(std::max(0.0, double(ref(i, i)) - 7) * std::max(0.0, double(ref(b, b)) - 7));
+                    ASSERT_TRUE(std::isfinite(g(i, b))) << rows << " x " << cols << " at " << i << ", " << b;
+                    EXPECT_NEAR(g(i, b), ref(i, b), 1e-5 * scale + 1e-5) << rows << " x " << cols << " at " << i << ", " << b;
+                }
+        }
+}
+
+TEST(Tracker, DeltaRunsReconstructBitForBit) {
+    // The reconstruction over the deltas' nonzero stretches (ColumnRuns) gives the dense sums
+    // exactly: columns with long zero stretches, short gaps (merged) and an all-zero column.
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1, 1);
+    const int rows = 3000, cols = 5;
+    Eigen::MatrixXf m = Eigen::MatrixXf::Zero(rows, cols);
+    for (int r = 100; r < 900; ++r) m(r, 0) = u(rng);
+    for (int r = 0; r < rows; r += 37) m(r, 1) = u(rng);
+    for (int r = 2000; r < rows; ++r) m(r, 2) = (r % 20 < 3) ? 0.f : u(rng);
+    for (int r = 0; r < rows; ++r) m(r, 4) = u(rng);
+    track_detail::ColumnRuns runs;
+    runs.build(m);
+    ASSERT_EQ(runs.runs.size(), static_cast<size_t>(cols));
+    EXPECT_EQ(runs.runs[0].size(), 1u);
+    EXPECT_EQ(runs.runs[0][0], std::make_pair(100, 900));
+    EXPECT_TRUE(runs.runs[3].empty());
+    EXPECT_EQ(runs.runs[4][0], std::make_pair(0, rows));
+    Eigen::VectorXf base(rows);
+    for (int r = 0; r < rows; ++r) base[r] = u(rng);
+    Eigen::VectorXf dense = base, sparse = base;
+    const float w[cols] = {0.3f, -1.7f, 0.01f, 2.f, 0.55f};
+    for (int i = 0; i < cols; ++i) {
+        dense.noalias() += w[i] * m.col(i);
+        runs.axpy(i, w[i], m, sparse);
+    }
+    for (int r = 0; r < rows; ++r) ASSERT_EQ(dense[r], sparse[r]) << r;
 }

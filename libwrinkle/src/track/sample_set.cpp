@@ -45,6 +45,19 @@ void LandmarkSet::build(const Rig& rig) {
     }
 }
 
+void ColumnRuns::build(const Eigen::MatrixXf& m, int gap) {
+    const int rows = static_cast<int>(m.rows());
+    runs.assign(static_cast<size_t>(m.cols()), {});
+    for (Eigen::Index i = 0; i < m.cols(); ++i) {
+        auto& out = runs[static_cast<size_t>(i)];
+        for (int r = 0; r < rows; ++r) {
+            if (m(r, i) == 0.f) continue;
+            if (!out.empty() && r - out.back().second < gap) out.back().second = r + 1;
+            else out.emplace_back(r, r + 1);
+        }
+    }
+}
+
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed) {
     if (count <= 0 || static_cast<int>(all.size()) <= count) return all;
     std::mt19937 rng(seed);

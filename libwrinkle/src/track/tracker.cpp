@@ -140,6 +140,7 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
             m.fullNeutral[3 * v + c] = static_cast<float>(rig.neutral.vertices(v, c));
             for (int i = 0; i < m.n; ++i) m.fullDeltas(3 * v + c, i) = static_cast<float>(rig.deltas[i](v, c));
         }
+    m.fullDeltaRuns.build(m.fullDeltas);
     m.alpha = Eigen::VectorXd::Zero(m.n);
 }
 
@@ -176,7 +177,7 @@ TrackResult Tracker::track(const Frame& frame) {
             const auto t0 = Clock::now();
             Eigen::VectorXf e = m.fullNeutral;
             for (int i = 0; i < m.n; ++i)
-                if (m.alpha[i] != 0.0) e.noalias() += static_cast<float>(m.alpha[i]) * m.fullDeltas.col(i);
+                if (m.alpha[i] != 0.0) m.fullDeltaRuns.axpy(i, static_cast<float>(m.alpha[i]), m.fullDeltas, e);
             r.vertices = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(e.data(), e.size() / 3, 3)
                              .cast<double>();
             r.timings.reconstruction = msSince(t0);

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <opencv2/core.hpp>
+#include <utility>
 #include <vector>
 
 #include "wrinkle/track/tracker.hpp"
@@ -51,6 +52,21 @@ struct LandmarkSet {
     }
 };
 
+/// The nonzero stretches of each column of a dense matrix (the rig's 3V x n deltas: a
+/// blendshape moves one region, 57 ICT shapes leave most of the face at exact zero), for
+/// E = N + sum alpha_i B_i over the stretches only. The skipped entries would add exact zeros,
+/// so the sums are the dense ones, bit for bit.
+struct ColumnRuns {
+    /// Per column: [begin, end) pairs, ascending; runs closer than `gap` zeros are merged.
+    std::vector<std::vector<std::pair<int, int>>> runs;
+
+    void build(const Eigen::MatrixXf& m, int gap = 16);
+    /// e += a * m.col(i) on column i's runs.
+    void axpy(int i, float a, const Eigen::MatrixXf& m, Eigen::VectorXf& e) const {
+        for (const auto& r : runs[i]) e.segment(r.first, r.second - r.first).noalias() += a * m.col(i).segment(r.first, r.second - r.first);
+    }
+};
+
 /// `count` of `all` at random (sorted), or all of them when there are no more.
 std::vector<int> subsample(std::vector<int> all, int count, unsigned seed);
 
@@ -90,6 +106,7 @@ struct Tracker::Impl {
     track_detail::LandmarkSet landmarks;  // the rig's landmark vertices (landmark and hole-edge terms)
     Eigen::VectorXf fullNeutral;  // 3V, rig units
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
+    track_detail::ColumnRuns fullDeltaRuns;  // fullDeltas' nonzero stretches (the reconstruction)
     // State.
     TemporalDepthFilter smoother;
     PoseFilter poseFilter;

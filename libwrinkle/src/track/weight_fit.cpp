@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "depth_noise_weight.hpp"
+#include "gram.hpp"
 #include "detail/projective_match.hpp"
 #include "tracker_impl.hpp"
 #include "wrinkle/track/nnls.hpp"
@@ -120,7 +121,7 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         Eigen::VectorXf x0 = Eigen::VectorXf::Zero(D);
         x0.tail(n) = alpha.cast<float>();
         Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(D, D);
-        Gf.selfadjointView<Eigen::Lower>().rankUpdate(Jk.transpose());
+        track_detail::addGramLower(J.data(), kept, D, D, Gf);  // = selfadjointView<Lower>().rankUpdate(Jk^T)
         Eigen::MatrixXd G = Gf.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>() / kept;
         Eigen::VectorXd h = (Jk.transpose() * (Jk * x0 - r0.head(kept))).cast<double>() / kept;
         if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
