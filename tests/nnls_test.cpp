@@ -144,3 +144,48 @@ TEST(Nnls, RejectsBadInput) {
     EXPECT_NEAR((D * r.x - Eigen::Vector3d(1, 2, 3)).norm(), 0.0, 1e-9);
     EXPECT_GE(r.x.minCoeff(), 0.0);
 }
+
+TEST(Nnls, KktHoldsAtTheTrackersSize) {
+    // 57 shapes, as the tracker's ICT rigs: too many for brute force, so the optimality
+    // conditions: w = h - G x is ~0 on free weights, <= 0 at 0 and >= 0 at the upper bound.
+    std::mt19937 rng(57);
+    for (int trial = 0; trial < 10; ++trial) {
+        const int n = 57, m = 200;
+        const Problem p = randomProblem(rng, m, n);
+        NnlsOptions o;
+        o.upperBound = 1.0;
+        const auto r = solveNnls(p.A, p.b, o);
+        ASSERT_TRUE(r.converged) << r.report();
+        const Eigen::MatrixXd G = p.A.transpose() * p.A;
+        const Eigen::VectorXd w = p.A.transpose() * p.b - G * r.x;
+        const double tol = 1e-8 * G.diagonal().maxCoeff();
+        int free = 0;
+        for (int i = 0; i < n; ++i) {
+            ASSERT_GE(r.x[i], 0.0);
+            ASSERT_LE(r.x[i], 1.0);
+            if (r.x[i] == 0.0) EXPECT_LE(w[i], tol) << i;
+            else if (r.x[i] == 1.0) EXPECT_GE(w[i], -tol) << i;
+            else {
+                EXPECT_NEAR(w[i], 0.0, tol) << i;
+                ++free;
+            }
+        }
+        EXPECT_GT(free, 10);
+    }
+}
+
+TEST(Nnls, SingularFreeSetIsStillSolved) {
+    // A duplicated column: a free set holding both is singular in exact arithmetic (the
+    // Cholesky meets a zero or rounding-sized pivot; a non-positive one sends it to the
+    // pivoting LDLT). The objective is brute force's (the split between the twins is not unique).
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 50; ++trial) {
+        const int n = 4, m = 9;
+        Problem p = randomProblem(rng, m, n);
+        p.A.col(3) = p.A.col(1);
+        const auto r = solveNnls(p.A, p.b);
+        const Eigen::VectorXd x = bruteForce(p.A, p.b, std::numeric_limits<double>::infinity());
+        ASSERT_TRUE(r.x.allFinite());
+        EXPECT_NEAR((p.A * r.x - p.b).squaredNorm(), (p.A * x - p.b).squaredNorm(), 1e-8) << "trial " << trial;
+    }
+}

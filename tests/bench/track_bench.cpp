@@ -278,6 +278,7 @@ struct RealScore {
     std::vector<Eigen::VectorXd> estimate; // per frame: tracked weights mapped to the person's shapes
     double cpuMs = 0;                      // tracker thread CPU time per frame
     double rounds = 0;                     // weight-fit rounds per frame
+    double solves = 0;                     // NNLS free-set solves per frame
     TrackTimings stage;                    // per frame, wall ms per stage (TrackResult::timings)
 };
 
@@ -426,6 +427,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             r = tracker.track(frames[i]);
             sc.cpuMs += threadCpuMs() - c0;
             sc.rounds += r.fitRounds;
+            sc.solves += r.nnlsSolves;
             sc.flagged += r.tracked ? 0 : 1;
             sc.msPerFrame += r.timings.total;
             sc.stage.smoothing += r.timings.smoothing, sc.stage.icp += r.timings.icp;
@@ -461,7 +463,7 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
         ++sc.frames;
     }
     const double k = 1.0 / std::max(1, sc.frames);
-    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k, sc.rounds *= k;
+    sc.weightMae *= k, sc.vertexMm *= k, sc.centreMm *= k, sc.rotationDeg *= k, sc.msPerFrame *= k, sc.cpuMs *= k, sc.rounds *= k, sc.solves *= k;
     sc.shapeMae *= k;
     sc.shapeBias *= k;
     for (double* t : {&sc.stage.smoothing, &sc.stage.icp, &sc.stage.correspondences, &sc.stage.nnls,
@@ -478,9 +480,10 @@ void printReal(const char* label, const RealScore& s) {
                 label, s.weightMae, s.vertexMm, s.worstMm, s.mouthOpenMm, s.mouthOpenFrames, s.restMm, s.rotationDeg,
                 s.centreMm, s.flagged, s.msPerFrame, s.cpuMs);
     if (s.cpuMs > 0)
-        std::printf("     stages (wall ms/frame): smoothing %.2f, icp %.2f, correspondences %.2f, nnls %.2f, reconstruction "
-                    "%.2f\n",
-                    s.stage.smoothing, s.stage.icp, s.stage.correspondences, s.stage.nnls, s.stage.reconstruction);
+        std::printf("     stages (wall ms/frame): smoothing %.2f, icp %.2f, correspondences %.2f, nnls %.2f (%.1f solves in %.1f "
+                    "rounds), reconstruction %.2f\n",
+                    s.stage.smoothing, s.stage.icp, s.stage.correspondences, s.stage.nnls, s.solves, s.rounds,
+                    s.stage.reconstruction);
 }
 
 void printShapes(const Rig& person, const RealScore& s) {

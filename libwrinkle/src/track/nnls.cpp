@@ -42,9 +42,21 @@ bool solveFree(const Eigen::MatrixXd& G, const Eigen::VectorXd& h, const Eigen::
         rhs[a] = s;
         for (int c = 0; c < f; ++c) Gff(a, c) = G(F[a], F[c]);
     }
-    Eigen::LDLT<Eigen::MatrixXd> ldlt(Gff);
-    Eigen::VectorXd zf = ldlt.solve(rhs);
-    if (ldlt.info() != Eigen::Success || !zf.allFinite()) return false;
+    // Cholesky without pivoting, unblocked: 6.4 us for 57 free weights against 10 us for the
+    // pivoting LDLT and 16 us for Eigen::LLT's blocked path (microbenchmark, -O3 SSE2), at
+    // about 20 solves per tracked frame. Gff is a Gram plus the ridge, so positive definite;
+    // where rounding says otherwise (a pivot <= 0), the LDLT as before.
+    Eigen::VectorXd zf;
+    Eigen::MatrixXd L = Gff;
+    if (Eigen::internal::llt_inplace<double, Eigen::Lower>::unblocked(L) < 0) {
+        zf = L.triangularView<Eigen::Lower>().solve(rhs);
+        L.triangularView<Eigen::Lower>().transpose().solveInPlace(zf);
+    }
+    if (zf.size() != f || !zf.allFinite()) {
+        const Eigen::LDLT<Eigen::MatrixXd> ldlt(Gff);
+        zf = ldlt.solve(rhs);
+        if (ldlt.info() != Eigen::Success || !zf.allFinite()) return false;
+    }
     for (int a = 0; a < f; ++a) z[F[a]] = zf[a];
     return true;
 }
