@@ -227,9 +227,12 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
     }
     if (rows == 0) return;
     const double w = opt.landmarkWeight / (rows / 2);
-    Eigen::MatrixXd Gl = Eigen::MatrixXd::Zero(P + n, P + n);
-    Gl.selfadjointView<Eigen::Lower>().rankUpdate(A.topRows(rows).transpose(), w);
-    G += Gl.selfadjointView<Eigen::Lower>();
+    // The Gram in float by the depth rows' kernel (gram.hpp; the double rank update with
+    // SSE2 was about 0.03 ms per round with 57 shapes), the right side in double.
+    const track_detail::RowMatrixXf Af = (std::sqrt(w) * A.topRows(rows)).cast<float>();
+    Eigen::MatrixXf Gl = Eigen::MatrixXf::Zero(P + n, P + n);
+    track_detail::addGramLower(Af.data(), rows, P + n, P + n, Gl);
+    G += Gl.cast<double>().selfadjointView<Eigen::Lower>();
     h.noalias() += w * (A.topRows(rows).transpose() * b.head(rows));
 }
 
