@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "depth_noise_weight.hpp"
+#include "gram.hpp"
 #include "detail/projective_match.hpp"
 #include "tracker_impl.hpp"
 #include "wrinkle/track/nnls.hpp"
@@ -120,7 +121,7 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         Eigen::VectorXf x0 = Eigen::VectorXf::Zero(D);
         x0.tail(n) = alpha.cast<float>();
         Eigen::MatrixXf Gf = Eigen::MatrixXf::Zero(D, D);
-        Gf.selfadjointView<Eigen::Lower>().rankUpdate(Jk.transpose());
+        track_detail::addGramLower(J.data(), kept, D, D, Gf);  // = selfadjointView<Lower>().rankUpdate(Jk^T)
         Eigen::MatrixXd G = Gf.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>() / kept;
         Eigen::VectorXd h = (Jk.transpose() * (Jk * x0 - r0.head(kept))).cast<double>() / kept;
         if (opt.landmarkWeight > 0 && !frame.landmarks.empty() &&
@@ -226,9 +227,12 @@ void Tracker::Impl::addLandmarks(const Frame& frame, const Pose& pose, const cv:
     }
     if (rows == 0) return;
     const double w = opt.landmarkWeight / (rows / 2);
-    Eigen::MatrixXd Gl = Eigen::MatrixXd::Zero(P + n, P + n);
-    Gl.selfadjointView<Eigen::Lower>().rankUpdate(A.topRows(rows).transpose(), w);
-    G += Gl.selfadjointView<Eigen::Lower>();
+    // The Gram in float by the depth rows' kernel (gram.hpp; the double rank update with
+    // SSE2 was about 0.03 ms per round with 57 shapes), the right side in double.
+    const track_detail::RowMatrixXf Af = (std::sqrt(w) * A.topRows(rows)).cast<float>();
+    Eigen::MatrixXf Gl = Eigen::MatrixXf::Zero(P + n, P + n);
+    track_detail::addGramLower(Af.data(), rows, P + n, P + n, Gl);
+    G += Gl.cast<double>().selfadjointView<Eigen::Lower>();
     h.noalias() += w * (A.topRows(rows).transpose() * b.head(rows));
 }
 
