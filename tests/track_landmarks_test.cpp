@@ -389,14 +389,24 @@ TEST(TrackerLandmarks, DetectorOffsetIsLearnedOnline) {
 }
 
 #if WRINKLE_HAVE_DLIB
-TEST(TrackerLandmarks, DlibShapeStepOnABoxMatchesItsFullDetection) {
-    WRINKLE_REQUIRE_DATA("photos");
-    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
-        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+// The dlib tests below share one start: the Biden portrait and its full detection with the
+// default detector (skipped without ../shared/data or dlib's model).
+class DlibOnPhoto : public ::testing::Test {
+protected:
+    void SetUp() override {
+        WRINKLE_REQUIRE_DATA("photos");
+        if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
+            GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+        img = readColorImage(data + "/photos/biden.jpg");
+        full = d.detect(img);
+        ASSERT_TRUE(full.found()) << full.report();
+    }
     DlibLandmarkDetector d;
-    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
-    const FaceLandmarks full = d.detect(img);
-    ASSERT_TRUE(full.found()) << full.report();
+    cv::Mat img;
+    FaceLandmarks full;
+};
+
+TEST_F(DlibOnPhoto, ShapeStepOnABoxMatchesItsFullDetection) {
     const FaceLandmarks boxed = d.detectInBox(img, full.faceBox);  // the same box, without the search
     ASSERT_TRUE(boxed.found()) << boxed.report();
     double worst = 0;
@@ -418,14 +428,8 @@ TEST(TrackerLandmarks, DlibShapeStepOnABoxMatchesItsFullDetection) {
 // cascadeLevels: the first 10 of the predictor's 15 levels give nearly the same points (the late
 // levels refine by fractions of a pixel), through the model cache and through dlib's own
 // deserialization alike; 1 level is visibly coarser.
-TEST(TrackerLandmarks, DlibFewerCascadeLevelsGiveNearlyTheSamePoints) {
-    WRINKLE_REQUIRE_DATA("photos");
-    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
-        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
-    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
-    DlibLandmarkDetector all;
-    const FaceLandmarks ref = all.detect(img);
-    ASSERT_TRUE(ref.found()) << ref.report();
+TEST_F(DlibOnPhoto, FewerCascadeLevelsGiveNearlyTheSamePoints) {
+    const FaceLandmarks& ref = full;
     auto meanGap = [&](const FaceLandmarks& f) {
         double m = 0;
         for (int i = 0; i < kNumFaceLandmarks; ++i) m += cv::norm(f.points[i] - ref.points[i]) / kNumFaceLandmarks;
@@ -452,14 +456,7 @@ TEST(TrackerLandmarks, DlibFewerCascadeLevelsGiveNearlyTheSamePoints) {
     EXPECT_GT(meanGap(one.detectInBox(img, ref.faceBox)), 2 * gap10);
 }
 
-TEST(TrackerLandmarks, DlibSearchNearTheFaceAtAReducedScaleFindsTheSameFace) {
-    WRINKLE_REQUIRE_DATA("photos");
-    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath()))
-        GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
-    DlibLandmarkDetector d;
-    const cv::Mat img = readColorImage(data + "/photos/biden.jpg");
-    const FaceLandmarks full = d.detect(img);
-    ASSERT_TRUE(full.found()) << full.report();
+TEST_F(DlibOnPhoto, SearchNearTheFaceAtAReducedScaleFindsTheSameFace) {
     // The face box grown by 15 % per side, searched at the scale that makes the face 90 px wide
     // (RgbLandmarker's periodic search); the landmarks come at full resolution.
     const cv::Rect2f& b = full.faceBox;
