@@ -1,6 +1,7 @@
 // Blendshape module (issue 8, rig construction): rig folder and glTF I/O, scan
 // fusion against rendered ground truth, and small end-to-end rig builds on the
-// built-in face (with bad-input captures). Kept small: few expressions, coarse grids.
+// built-in face (with bad-input captures), the normal refinement's view gate on plane scans.
+// Kept small: few expressions, coarse grids.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -9,9 +10,12 @@
 
 #include "rig_fixtures.hpp"
 #include "test_support.hpp"
+#include "wrinkle/blendshape/expression_fit.hpp"
 #include "wrinkle/blendshape/rig_io.hpp"
 #include "wrinkle/blendshape/scan_fusion.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/geometry/closest_point.hpp"
+#include "wrinkle/geometry/mesh_adjacency.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
@@ -336,4 +340,60 @@ TEST(RigBuild, TemplateShapesFillWhatNoCaptureGave) {
     EXPECT_EQ(built.info.sources[1], "template:tiny");
     EXPECT_NO_THROW(built.rig.validate("filled rig"));
     EXPECT_EQ(addTemplateShapes(t, built), 0);  // nothing left to add
+}
+
+namespace {
+
+// A square grid of (n x n) vertices, `pitch` metres apart, centred at c and spanned by the
+// unit axes a and b, wound so that its normals are a x b.
+FaceMesh planeGrid(int n, double pitch, const Eigen::Vector3d& c, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    FaceMesh m;
+    m.units = "m";
+    m.vertices.resize(n * n, 3);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+            m.vertices.row(j * n + i) = (c + pitch * ((i - 0.5 * (n - 1)) * a + (j - 0.5 * (n - 1)) * b)).transpose();
+    m.triangles.resize(2 * (n - 1) * (n - 1), 3);
+    int t = 0;
+    for (int j = 0; j + 1 < n; ++j)
+        for (int i = 0; i + 1 < n; ++i) {
+            const int v = j * n + i;
+            m.triangles.row(t++) << v, v + 1, v + n + 1;
+            m.triangles.row(t++) << v, v + n + 1, v + n;
+        }
+    return m;
+}
+
+// The mean distance the refinement moves a patch lying 2 mm in front of a plane scan whose
+// normal is tilted `tiltDeg` from the camera's view ray, with the given view gate.
+double refinedOffsetMm(double tiltDeg, double minViewCos) {
+    const double th = tiltDeg * M_PI / 180.0;
+    const Eigen::Vector3d c(0, 0, 0.5), n(std::sin(th), 0, -std::cos(th));  // n faces the camera at the origin
+    const Eigen::Vector3d a(std::cos(th), 0, std::sin(th)), b(0, -1, 0);     // a x b = n
+    ScanTarget scan;
+    scan.mesh = planeGrid(41, 0.002, c, a, b);
+    scan.normals = computeVertexNormals(scan.mesh.vertices, scan.mesh.triangles);
+    scan.boundary = boundaryVertices(scan.mesh.triangles, scan.mesh.numVertices());
+    scan.closest = std::make_shared<MeshClosestPoint>(scan.mesh.vertices, scan.mesh.triangles);
+    const FaceMesh patch = planeGrid(15, 0.002, c + 0.002 * n, a, b);
+    EXPECT_GT(computeVertexNormals(patch.vertices, patch.triangles).row(0).dot(n), 0.99);  // the patch faces the camera
+    NormalRefineOptions o;
+    o.minViewCos = minViewCos;
+    const Eigen::MatrixX3d moved = refineAlongNormals(patch.vertices, patch.triangles, scan, o);
+    return 1000.0 * (moved - patch.vertices).rowwise().norm().mean();
+}
+
+}  // namespace
+
+// The expression refinement's view gate (NormalRefineOptions::minViewCos; fitExpression's default
+// 0.5): a scan seen at 70 deg from its normal (a fused scan's silhouette) gives no offsets
+// under the gate, and the same patch goes onto it without the gate or with a looser one; a
+// frontal scan is refined either way.
+TEST(NormalRefine, ViewGateKeepsGrazingVerticesOffTheScan) {
+    EXPECT_NEAR(refinedOffsetMm(70, -1), 2.0, 0.1);   // no gate: onto the scan
+    EXPECT_NEAR(refinedOffsetMm(70, 0.3), 2.0, 0.1);  // cos 70 deg = 0.34 passes a 0.3 gate
+    EXPECT_LT(refinedOffsetMm(70, 0.5), 1e-9);        // but not 0.5: unmoved
+    EXPECT_NEAR(refinedOffsetMm(0, 0.5), 2.0, 0.1);   // frontal: refined under the gate
+    EXPECT_DOUBLE_EQ(ExpressionFitOptions{}.refinement.minViewCos, 0.5);
+    EXPECT_DOUBLE_EQ(NeutralFitOptions{}.refinement.minViewCos, -1.0);
 }

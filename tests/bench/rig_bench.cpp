@@ -12,6 +12,7 @@
 //             [--only NAME,...] [--dump DIR (per-vertex error CSVs + fitted weights)]
 //             [--weights-reg X] (the expression weight fit's Tikhonov weight, for A/B runs)
 //             [--no-refine] (no normal refinement of the expressions: build-rig --no-expression-refine)
+//             [--refine-view-cos C] (the expression refinement's view gate, NormalRefineOptions::minViewCos; -1: none)
 //             [--truth-scale S] (the person's expression deltas = S x the template's; use its own --captures)
 //             [--wrinkles | --no-wrinkles] [--exemplars DIR]
 #include <algorithm>
@@ -196,6 +197,7 @@ int main(int argc, char** argv) {
     bool builtin = false, nonrigid = false, wrinkles = false, noWrinkles = false;
     double weightsReg = -1, truthScale = 1.0;
     bool noRefine = false;  // --no-refine: no normal refinement of the expressions (build-rig --no-expression-refine)
+    double viewCos = -2;    // --refine-view-cos C: the expression refinement's view gate (NormalRefineOptions::minViewCos; -1 off)
     int expressions = 20, columns = 121, rows = 101;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -210,6 +212,7 @@ int main(int argc, char** argv) {
         else if (a == "--truth-scale" && i + 1 < argc) truthScale = std::atof(argv[++i]);
         else if (a == "--weights-reg" && i + 1 < argc) weightsReg = std::atof(argv[++i]);
         else if (a == "--no-refine") noRefine = true;
+        else if (a == "--refine-view-cos" && i + 1 < argc) viewCos = std::atof(argv[++i]);
         else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
         else if (a == "--only" && i + 1 < argc) {
             std::stringstream ss(argv[++i]);
@@ -279,6 +282,7 @@ int main(int argc, char** argv) {
         if (weightsReg >= 0) cfg.label += " (weights regularization " + std::to_string(weightsReg) + ")";
         if (nonrigid) cfg.label += " + cluster-rigid";
         if (noRefine) cfg.expr.refine = false, cfg.label += ", no normal refinement";
+        if (viewCos > -2) cfg.expr.refinement.minViewCos = viewCos, cfg.label += ", view gate " + std::to_string(viewCos);
         run(c, captures, cfg);
     }
     if (init == "neutral" || init == "both") {

@@ -4,7 +4,7 @@
 //   track_bench [--frames N] [--accuracy-only] [--speed-only] [--diagnose] [--pipeline] [--seed S] [--landmarks PX] [--ict DIR]
 //   track_bench --real [--seed S] [--frames N] [--write-tum DIR] [--real-rig RIGDIR] [--real-exact-only] [--identity-modes M]
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
-//               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
+//               [--real-pipeline 20|99 [--save-rig DIR] [--rig-geometry-shapes]] [--conditioning]
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
 //               [tracker options: --k --joint --refine --reg --normal-radius --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
@@ -23,7 +23,7 @@
 // ICT identity, tracked with the generic ICT rig and the person's exact rig.
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 // --real-pipeline N: the person's scan sets -> buildRig (template shapes added, expression
-// prior 3, no expression refinement; --rig-expr-reg X, --rig-expr-refine 0|1,
+// prior 3, no expression refinement; --rig-expr-reg X, --rig-expr-refine 0|1, --rig-expr-view-cos C (-1: no gate), --rig-expr-fade W,
 // --rig-expr-weights 0|1, --rig-neutral-refine 0|1, --rig-identity-reg X for A/B runs),
 // tracked as built and cut to its captured shapes. --person-variation X: the person's
 // deltas differ from the template's (real_performance.hpp expressionVariation).
@@ -53,6 +53,7 @@
 #include "wrinkle/facelab/capture_sequence.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/ict_rig.hpp"
+#include "wrinkle/geometry/laplacian_smoothing.hpp"
 #include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/track/rgb_landmarks.hpp"
@@ -293,6 +294,7 @@ int gRealModes = 5;
 int gRealPipeline = 0;  // > 0: build the person's rig from this many expression scan sets (0 = off; 99 = every driven shape)
 double gIdentityScale = 3.0;
 double gExpressionVariation = 0.0;
+bool gRigGeometryShapes = false;  // --rig-geometry-shapes: the built rig's delta error per captured shape
 RigBuildOptions gBuild;  // --rig-* flags: the pipeline's build options (A/B runs)  // --person-variation X: the person's deltas differ from the template's
 
 // Tracker options from the command line (also the rows of --try "FLAGS"): true when
@@ -729,6 +731,66 @@ void rigGeometry(const Rig& person, const Rig& built, const std::vector<std::str
     }
     std::printf("; deltas of %d captured shapes %.2f mm (the template's own %.2f), of %d others %.2f mm\n", nc,
                 dc / std::max(1, nc), tc / std::max(1, nc), nu, du / std::max(1, nu));
+    // Where the captured deltas' error lies (camera-facing vertices of the person's neutral): where
+    // the true shape moves (|delta| > 0.3 mm), where it does not (< 0.05 mm: error there bleeds
+    // into a region the shape should leave alone), and its rough part (the error minus its
+    // 10-step Laplacian smoothing: sensor noise copied into the shape).
+    const Eigen::MatrixX3d pn = person.neutral.hasNormals() ? person.neutral.normals
+                                                             : computeVertexNormals(person.neutral.vertices, person.neutral.triangles);
+    LaplacianSmoothOptions lo;
+    lo.iterations = 10;
+    lo.fixBoundary = false;
+    // The neutral's own error (aligned built neutral -> the person's), along the person's normals:
+    // a delta whose normal error follows it (coefficient beta) carries a correction of the
+    // neutral, which co-activated shapes then apply several times over.
+    Eigen::VectorXd eN(person.numVertices());
+    for (int v = 0; v < person.numVertices(); ++v) eN[v] = mm * pn.row(v).dot(person.neutral.vertices.row(v) - aligned.row(v));
+    double sm = 0, ss = 0, sr = 0, cm = 0, cs = 0, cr = 0, sb = 0;
+    double byZ[4] = {0, 0, 0, 0};  // error by the neutral normal's z: < 0, 0-0.3, 0.3-0.6, >= 0.6
+    long nZ[4] = {0, 0, 0, 0};
+    std::string worst;
+    double worstStatic = -1;
+    for (int k = 0; k < built.numShapes(); ++k) {
+        const int j = person.find(built.names[k]);
+        if (j < 0 || std::find(captured.begin(), captured.end(), built.names[k]) == captured.end()) continue;
+        const Eigen::MatrixX3d err = built.deltas[k] - person.deltas[j];
+        const Eigen::MatrixXd rough = Eigen::MatrixXd(err) - laplacianSmooth(person.neutral.vertices, person.neutral.triangles,
+                                                                            Eigen::MatrixXd(err), lo).values;
+        double m = 0, st = 0, r = 0, num = 0, den = 0;
+        int nm = 0, ns = 0, nr = 0;
+        double back = 0;
+        int nb = 0;
+        for (int v = 0; v < err.rows(); ++v) {
+            const int bin = pn(v, 2) < 0 ? 0 : pn(v, 2) < 0.3 ? 1 : pn(v, 2) < 0.6 ? 2 : 3;
+            byZ[bin] += mm * err.row(v).norm(), ++nZ[bin];
+            if (pn(v, 2) < 0) {
+                back += mm * err.row(v).norm(), ++nb;
+                continue;
+            }
+            const double en = mm * pn.row(v).dot((A.linear() * err.row(v).transpose()).transpose());
+            num += en * eN[v], den += eN[v] * eN[v];
+            const double d = mm * person.deltas[j].row(v).norm(), e = mm * err.row(v).norm();
+            if (d > 0.3) m += e, ++nm;
+            if (d < 0.05) st += e, ++ns;
+            r += mm * rough.row(v).norm(), ++nr;
+        }
+        m /= std::max(1, nm), st /= std::max(1, ns), r /= std::max(1, nr);
+        const double beta = num / std::max(1e-12, den);
+        sm += m, ss += st, sr += r, sb += beta, ++cm, ++cs, ++cr;
+        if (st > worstStatic) worstStatic = st, worst = built.names[k];
+        if (gRigGeometryShapes)
+            std::printf("    %-18s moving %.2f mm (%d v), static %.2f mm (%d v), rough %.3f mm, beta %+.3f, facing away %.2f mm (%d v)\n",
+                        built.names[k].c_str(), m, nm, st, ns, r, beta, back / std::max(1, nb), nb);
+    }
+    if (cm > 0)
+        std::printf("  captured deltas' error: where the true shape moves %.2f mm, where it does not %.2f mm (worst %s %.2f), "
+                    "rough part %.3f mm, normal error along the neutral's error: beta %+.3f (camera-facing vertices, mean over shapes)\n",
+                    sm / cm, ss / cs, worst.c_str(), worstStatic, sr / cr, sb / cm);
+    if (cm > 0)
+        std::printf("  captured deltas' error by the neutral normal's z (rig frame; z < 0 faces away from a frontal camera): "
+                    "< 0 %.2f mm, 0-0.3 %.2f, 0.3-0.6 %.2f, >= 0.6 %.2f\n",
+                    byZ[0] / std::max(1L, nZ[0]), byZ[1] / std::max(1L, nZ[1]), byZ[2] / std::max(1L, nZ[2]),
+                    byZ[3] / std::max(1L, nZ[3]));
 }
 
 // The 20 expressions the pipeline captures (--real-pipeline 20), in capture order.
@@ -961,8 +1023,9 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         std::filesystem::remove_all(dir);
         const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
         std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT, template shapes added, expression "
-                    "prior %g, expression refinement %s) in %.0f s: %s\n",
-                    ex.size(), bo.expression.weights.regularization, bo.expression.refine ? "on" : "off", bs,
+                    "prior %g, expression refinement %s, its view gate cos %g) in %.0f s: %s\n",
+                    ex.size(), bo.expression.weights.regularization, bo.expression.refine ? "on" : "off",
+                    bo.expression.refinement.minViewCos, bs,
                     built.report().c_str());
         if (!gSaveRig.empty()) writeRigFolder(gSaveRig, built.rig, built.info), std::printf("  wrote %s\n", gSaveRig.c_str());
         rigGeometry(perf.person(), built.rig, ex, ictRig, loadIctIdentityModes(ictDir, 10), built.neutralFit.identity);
@@ -1059,6 +1122,9 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--identity-modes") && i + 1 < argc) gRealModes = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--identity-scale") && i + 1 < argc) gIdentityScale = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--person-variation") && i + 1 < argc) gExpressionVariation = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rig-geometry-shapes")) gRigGeometryShapes = true;
+        else if (!std::strcmp(argv[i], "--rig-expr-view-cos") && i + 1 < argc) gBuild.expression.refinement.minViewCos = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rig-expr-fade") && i + 1 < argc) gBuild.expression.refinement.fadeWeight = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--rig-expr-refine") && i + 1 < argc) gBuild.expression.refine = std::atoi(argv[++i]) != 0;
         else if (!std::strcmp(argv[i], "--rig-neutral-refine") && i + 1 < argc) gBuild.neutral.refine = std::atoi(argv[++i]) != 0;
         else if (!std::strcmp(argv[i], "--rig-identity-reg") && i + 1 < argc) gBuild.neutral.identity.regularization = std::atof(argv[++i]);

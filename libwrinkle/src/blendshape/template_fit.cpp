@@ -207,6 +207,7 @@ Eigen::MatrixX3d refineAlongNormals(const Eigen::MatrixX3d& X, const Eigen::Matr
         Eigen::MatrixXd field = Eigen::MatrixXd::Zero(nv, 2);
         for (int i = 0; i < nv; ++i) {
             const Eigen::Vector3d p = V.row(i).transpose(), n = N.row(i).transpose();
+            if (o.minViewCos > -1 && -n.dot(p) < o.minViewCos * p.norm()) continue;
             const ScanHit h = hitScan(target, p, 2 * maxD);
             if (!h.ok) continue;
             const double c = n.dot(h.normal);
@@ -221,7 +222,7 @@ Eigen::MatrixX3d refineAlongNormals(const Eigen::MatrixX3d& X, const Eigen::Matr
         double sum = 0;
         for (int i = 0; i < nv; ++i) {
             if (sm(i, 1) < 1e-3) continue;
-            const double d = sm(i, 0) / sm(i, 1) * std::min(1.0, sm(i, 1) / 0.5);  // fade out far from data
+            const double d = sm(i, 0) / sm(i, 1) * std::min(1.0, sm(i, 1) / o.fadeWeight);  // fade out far from data
             V.row(i) += d * N.row(i);
             sum += std::abs(d);
         }

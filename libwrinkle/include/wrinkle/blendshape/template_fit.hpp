@@ -76,6 +76,15 @@ struct NormalRefineOptions {
     double maxTangentialMm = 3.0;     ///< the scan point must lie this close to the vertex normal line
     double maxNormalAngleDeg = 45.0;
     int smoothIterations = 12;        ///< Laplacian diffusion of the offsets (uniform weights, step 0.5)
+    /// > -1: only vertices whose normal faces the scan's camera (at the origin) with
+    /// cos(normal, view ray) >= minViewCos take an offset from the scan; the others only
+    /// get the diffused offsets of their neighbours. Grazing and back-facing vertices
+    /// (jaw sides, under the chin, the lips' and lids' inner rims) otherwise match the
+    /// noisiest part of a depth scan, its silhouette. -1: no gate.
+    double minViewCos = -1.0;
+    /// Offsets reach at most this many diffusion-weight units away from the data: the
+    /// applied offset is scaled by min(1, w / fadeWeight), w the diffused data weight.
+    double fadeWeight = 0.5;
 };
 
 /// Moves template vertices (camera frame, metres) along their normals onto the
