@@ -23,7 +23,7 @@
 // ICT identity, tracked with the generic ICT rig and the person's exact rig.
 // --pipeline: a rig built by buildRig from rendered captures tracks the true person.
 // --real-pipeline N: the person's scan sets -> buildRig (template shapes added, expression
-// prior 3, no expression refinement; --rig-expr-reg X, --rig-expr-refine 0|1, --rig-expr-view-cos C (-1: no gate), --rig-expr-fade W,
+// prior 3, no expression refinement; --rig-expr-reg X, --rig-expr-refine 0|1, --rig-expr-view-cos C (-1: no gate), --rig-expr-fade W, --rig-expr-smooth N,
 // --rig-expr-weights 0|1, --rig-neutral-refine 0|1, --rig-identity-reg X for A/B runs),
 // tracked as built and cut to its captured shapes. --person-variation X: the person's
 // deltas differ from the template's (real_performance.hpp expressionVariation).
@@ -1125,6 +1125,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--rig-geometry-shapes")) gRigGeometryShapes = true;
         else if (!std::strcmp(argv[i], "--rig-expr-view-cos") && i + 1 < argc) gBuild.expression.refinement.minViewCos = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--rig-expr-fade") && i + 1 < argc) gBuild.expression.refinement.fadeWeight = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rig-expr-smooth") && i + 1 < argc) gBuild.expression.refinement.smoothIterations = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--rig-expr-refine") && i + 1 < argc) gBuild.expression.refine = std::atoi(argv[++i]) != 0;
         else if (!std::strcmp(argv[i], "--rig-neutral-refine") && i + 1 < argc) gBuild.neutral.refine = std::atoi(argv[++i]) != 0;
         else if (!std::strcmp(argv[i], "--rig-identity-reg") && i + 1 < argc) gBuild.neutral.identity.regularization = std::atof(argv[++i]);

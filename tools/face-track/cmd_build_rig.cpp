@@ -46,15 +46,16 @@ void addBuildRigCommand(CLI::App& app, int& exitCode) {
     cmd->add_flag("--template-shapes,!--no-template-shapes", a->templateShapes,
                   "add every template shape no capture gives, as the template's delta on the fitted neutral (the "
                   "default: a real performance moves most shapes; ICT template, 20 captures: 57 shapes, track_bench "
-                  "--real-pipeline 20 tracking error 2.14 -> 1.65 mm, 1.77 -> 1.26 mm with --expression-prior 3 "
-                  "--no-expression-refine); "
+                  "--real-pipeline 20 seed 7 tracking error 1.39 mm, 1.10 mm with --expression-prior 3 "
+                  "--no-expression-refine on people who move like the template; README \"face-track build-rig\"); "
                   "--no-template-shapes: the captured expressions only (the paper's rig)");
     cmd->add_option("--expression-prior", a->expressionPrior,
                     "Tikhonov weight keeping an expression's template-delta weights at their start (mm^2; larger = "
                     "closer to the template)")
         ->capture_default_str();
     cmd->add_flag("!--no-expression-refine", a->expressionRefine,
-                  "no normal refinement of the expressions onto their scans (the fitted template mix is kept)");
+                  "no normal refinement of the expressions onto their scans (the fitted template mix is kept; the "
+                  "refinement moves only vertices facing the capture camera within 60 deg)");
     cmd->add_option("--expressions", a->expressions, "comma-separated capture names to use (default: all)");
     cmd->add_option("--max-frames", a->maxFrames, "frames read per capture (0 = all)")->capture_default_str();
     cmd->add_flag("!--no-gltf", a->gltf, "do not write rig.gltf");

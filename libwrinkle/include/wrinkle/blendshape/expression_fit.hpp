@@ -72,9 +72,9 @@ struct ExpressionFitOptions {
     /// (NormalRefineOptions::minViewCos 0.5). Without the gate the grazing and back-facing
     /// vertices (jaw sides, under the chin, inner lip and lid rims) matched the fused scan's
     /// silhouette, its noisiest part: on track_bench --real --real-pipeline 20 (seed 7) the
-    /// captured deltas' error on vertices facing away went 0.40 -> 0.65 mm with the
-    /// refinement and the tracking error 1.25 -> 1.54 mm; with the gate 0.66 -> 0.40 mm... see
-    /// the README's build-rig paragraph for the figures.
+    /// captured deltas' error on vertices facing away from the camera was 0.96 mm against
+    /// 0.66 without refinement (0.66 with the gate), and the tracking error 1.54 mm against
+    /// 1.39 with the gate; rig_bench's shapes all improve with it (README "face-track build-rig").
     NormalRefineOptions refinement{3, 6.0, 3.0, 45.0, 12, 0.5, 0.5};
 };
 /// What fitExpression() returns: the expression mesh, its delta and the fit's residuals (mm).
