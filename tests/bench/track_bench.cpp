@@ -42,6 +42,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <Eigen/Eigenvalues>
 
 #include "real_performance.hpp"
@@ -1012,7 +1014,10 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
             ex.resize(gRealPipeline);
         }
         const auto tb = std::chrono::steady_clock::now();
-        const std::string dir = (std::filesystem::temp_directory_path() / ("track_bench_scans_" + std::to_string(gSeed))).string();
+        // Per process: two runs of the same seed (another worktree's, say) must not share the folder.
+        const std::string dir = (std::filesystem::temp_directory_path() /
+                                 ("track_bench_scans_" + std::to_string(gSeed) + "_" + std::to_string(getpid())))
+                                    .string();
         std::filesystem::remove_all(dir);
         std::vector<std::string> scans = ex;
         scans.insert(scans.begin(), "neutral");

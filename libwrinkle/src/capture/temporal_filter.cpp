@@ -10,6 +10,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#define WRINKLE_TF_AVX2 1
+#include <immintrin.h>
+#endif
 
 namespace wrinkle {
 
@@ -40,10 +44,48 @@ void TemporalDepthFilter::add(const cv::Mat& depth, const cv::Rect& keepIn) {
 
 namespace {
 
+#ifdef WRINKLE_TF_AVX2
+// AVX2 bodies of accumulateAge and finishRow, eight pixels at a time, chosen at run time (the
+// library is built for the baseline x86-64 ISA). The same IEEE single-precision operations as
+// the SSE2 and scalar code, lane by lane (no FMA: a product and a sum, each rounded), so the
+// same bits. They return the pixels done; the callers finish the row.
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+
+__attribute__((target("avx2"))) int accumulateAgeAvx2(const float* za, const float* ref, float w, float gate, int width,
+                                                      float* sw, float* sz) {
+    const __m256 wv = _mm256_set1_ps(w), gv = _mm256_set1_ps(gate), zero = _mm256_setzero_ps();
+    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    int x = 0;
+    for (; x + 8 <= width; x += 8) {
+        const __m256 z = _mm256_loadu_ps(za + x);
+        const __m256 d = _mm256_and_ps(_mm256_sub_ps(z, _mm256_loadu_ps(ref + x)), absMask);
+        const __m256 ok = _mm256_and_ps(_mm256_cmp_ps(z, zero, _CMP_GT_OQ), _mm256_cmp_ps(d, gv, _CMP_LE_OQ));
+        _mm256_storeu_ps(sw + x, _mm256_add_ps(_mm256_loadu_ps(sw + x), _mm256_and_ps(ok, wv)));
+        _mm256_storeu_ps(sz + x, _mm256_add_ps(_mm256_loadu_ps(sz + x), _mm256_and_ps(ok, _mm256_mul_ps(wv, z))));
+    }
+    return x;
+}
+
+__attribute__((target("avx2"))) int finishRowAvx2(const float* z0, const float* sw, const float* sz, int width, float* out) {
+    const __m256 zero = _mm256_setzero_ps();
+    int x = 0;
+    for (; x + 8 <= width; x += 8) {
+        const __m256 w = _mm256_loadu_ps(sw + x);
+        const __m256 ok = _mm256_and_ps(_mm256_cmp_ps(_mm256_loadu_ps(z0 + x), zero, _CMP_GT_OQ), _mm256_cmp_ps(w, zero, _CMP_GT_OQ));
+        _mm256_storeu_ps(out + x, _mm256_and_ps(ok, _mm256_div_ps(_mm256_loadu_ps(sz + x), w)));  // 0 / 0 lanes are masked
+    }
+    return x;
+}
+#endif
+
 // One age of a row: sw += w, sz += w z where z > 0 and |z - ref| <= gate (false for NaN and
-// Inf). SSE2 four pixels at a time (IEEE single precision like the scalar code: the same sums).
+// Inf). AVX2 eight or SSE2 four pixels at a time (IEEE single precision like the scalar code:
+// the same sums).
 void accumulateAge(const float* za, const float* ref, float w, float gate, int width, float* sw, float* sz) {
     int x = 0;
+#ifdef WRINKLE_TF_AVX2
+    if (kHaveAvx2) x = accumulateAgeAvx2(za, ref, w, gate, width, sw, sz);
+#endif
 #if defined(__SSE2__)
     const __m128 wv = _mm_set1_ps(w), gv = _mm_set1_ps(gate), zero = _mm_setzero_ps();
     const __m128 absMask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
@@ -64,6 +106,9 @@ void accumulateAge(const float* za, const float* ref, float w, float gate, int w
 // out = sz / sw where the newest frame is valid and some weight was found, else 0.
 void finishRow(const float* z0, const float* sw, const float* sz, int width, float* out) {
     int x = 0;
+#ifdef WRINKLE_TF_AVX2
+    if (kHaveAvx2) x = finishRowAvx2(z0, sw, sz, width, out);
+#endif
 #if defined(__SSE2__)
     const __m128 zero = _mm_setzero_ps();
     for (; x + 4 <= width; x += 4) {
