@@ -226,6 +226,7 @@ int main(int argc, char** argv) {
         } else {
             std::fprintf(stderr, "usage: rig_bench [--ict DIR | --builtin] [--expressions N] [--init neutral|template|both] "
                                  "[--nonrigid] [--captures DIR] [--grid C R] [--only a,b] [--dump DIR] [--weights-reg X] [--truth-scale S] "
+                                 "[--no-refine] [--refine-view-cos C] "
                                  "[--wrinkles | --no-wrinkles] [--exemplars DIR]\n");
             return 2;
         }
@@ -293,6 +294,7 @@ int main(int argc, char** argv) {
         cfg.expr.init = ExpressionInit::Neutral;
         cfg.expr.fitTemplateWeights = false;
         cfg.expr.nonrigid = true;
+        if (viewCos > -2) cfg.expr.refinement.minViewCos = viewCos, cfg.label += ", view gate " + std::to_string(viewCos);
         run(c, captures, cfg);
     }
     if (!noWrinkles) wrinkleSection();
