@@ -366,7 +366,7 @@ FaceMesh planeGrid(int n, double pitch, const Eigen::Vector3d& c, const Eigen::V
 
 // The mean distance the refinement moves a patch lying 2 mm in front of a plane scan whose
 // normal is tilted `tiltDeg` from the camera's view ray, with the given view gate.
-double refinedOffsetMm(double tiltDeg, double minViewCos) {
+double refinedOffsetMm(double tiltDeg, double minViewCos, double fadeWeight = 0.5) {
     const double th = tiltDeg * M_PI / 180.0;
     const Eigen::Vector3d c(0, 0, 0.5), n(std::sin(th), 0, -std::cos(th));  // n faces the camera at the origin
     const Eigen::Vector3d a(std::cos(th), 0, std::sin(th)), b(0, -1, 0);     // a x b = n
@@ -379,6 +379,7 @@ double refinedOffsetMm(double tiltDeg, double minViewCos) {
     EXPECT_GT(computeVertexNormals(patch.vertices, patch.triangles).row(0).dot(n), 0.99);  // the patch faces the camera
     NormalRefineOptions o;
     o.minViewCos = minViewCos;
+    o.fadeWeight = fadeWeight;
     const Eigen::MatrixX3d moved = refineAlongNormals(patch.vertices, patch.triangles, scan, o);
     return 1000.0 * (moved - patch.vertices).rowwise().norm().mean();
 }
@@ -388,12 +389,15 @@ double refinedOffsetMm(double tiltDeg, double minViewCos) {
 // The expression refinement's view gate (NormalRefineOptions::minViewCos; fitExpression's default
 // 0.5): a scan seen at 70 deg from its normal (a fused scan's silhouette) gives no offsets
 // under the gate, and the same patch goes onto it without the gate or with a looser one; a
-// frontal scan is refined either way.
+// frontal scan is refined either way. NormalRefineOptions::fadeWeight scales the offsets.
 TEST(NormalRefine, ViewGateKeepsGrazingVerticesOffTheScan) {
     EXPECT_NEAR(refinedOffsetMm(70, -1), 2.0, 0.1);   // no gate: onto the scan
     EXPECT_NEAR(refinedOffsetMm(70, 0.3), 2.0, 0.1);  // cos 70 deg = 0.34 passes a 0.3 gate
     EXPECT_LT(refinedOffsetMm(70, 0.5), 1e-9);        // but not 0.5: unmoved
     EXPECT_NEAR(refinedOffsetMm(0, 0.5), 2.0, 0.1);   // frontal: refined under the gate
+    // fadeWeight scales the applied offset by min(1, w / fadeWeight), w the diffused data weight
+    // (<= 1): a huge fadeWeight leaves the patch nearly where it was.
+    EXPECT_LT(refinedOffsetMm(0, 0.5, 1e6), 1e-3);
     EXPECT_DOUBLE_EQ(ExpressionFitOptions{}.refinement.minViewCos, 0.5);
     EXPECT_DOUBLE_EQ(NeutralFitOptions{}.refinement.minViewCos, -1.0);
 }
