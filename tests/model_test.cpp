@@ -589,3 +589,64 @@ TEST(HeightFromShading, RidgeWeightKeepsTheFitFromInventingRidges) {
     o.ridgeWeight = -1;
     EXPECT_THROW(fitHeightToShading(image, wrong, mask, v.depth, v.normals, v.k, light, pitch, o), InvalidInputError);
 }
+
+TEST(HeightFromShading, AlongWeightKeepsAFurrowALineThroughAlbedoSpots) {
+    // straight furrows along x (depth constant along them) seen through albedo spots (+-10 %,
+    // ~3 mm) that the shading fit reads as depth; the synthesized start is the furrows broken
+    // into dashes. Penalizing the height's change along the photo's line direction keeps each
+    // furrow's depth even along its length (and nearer the truth); across the lines it costs nothing.
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    cv::Mat truth(H, W, CV_32F), dashed(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float f = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+            truth.at<float>(y, x) = f;
+            dashed.at<float>(y, x) = f * float(0.5 + 0.5 * std::cos(2 * M_PI * x * pitch / 6.0));
+        }
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
+    light.ambient = 0.3;
+    cv::Mat image = v.shade(truth, light);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            image.at<float>(y, x) *= float(1.0 + 0.1 * std::sin(x * pitch / 1.1 + 0.4 * y * pitch) * std::cos(y * pitch / 1.3));
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    const cv::Rect inner(30, 30, W - 60, H - 60);
+    // the spread along x of each row's height (mean over rows, weighted by the true depth there)
+    auto alongSpread = [&](const cv::Mat& a) {
+        double s = 0, w = 0;
+        for (int y = inner.y; y < inner.y + inner.height; ++y) {
+            cv::Mat m, sd;
+            cv::meanStdDev(a(cv::Rect(inner.x, y, inner.width, 1)), m, sd);
+            const double d = -truth.at<float>(y, inner.x);
+            s += d * sd.at<double>(0);
+            w += d;
+        }
+        return s / w;
+    };
+    auto rmsError = [&](const cv::Mat& a) { return cv::norm(a(inner) - truth(inner)) / std::sqrt(double(inner.area())); };
+    ShadingFitOptions o;
+    o.clampRange = 0;
+    ASSERT_EQ(o.alongWeight, 0.0);
+    const cv::Mat free = fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o);
+    o.alongWeight = 100;
+    const cv::Mat lined = fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o);
+    EXPECT_LT(alongSpread(lined), 0.5 * alongSpread(free)) << alongSpread(lined) << " vs " << alongSpread(free);
+    EXPECT_LT(rmsError(lined), 0.7 * rmsError(free)) << rmsError(lined) << " vs " << rmsError(free);
+    // where the start is already the truth and the photo clean, the term costs nothing (the fit
+    // without it moves off the truth too: shadeDetail is off)
+    const cv::Mat clean = v.shade(truth, light);
+    const cv::Mat fromTruth = fitHeightToShading(clean, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    ShadingFitOptions plain = o;
+    plain.alongWeight = 0;
+    const cv::Mat fromTruthPlain = fitHeightToShading(clean, truth, mask, v.depth, v.normals, v.k, light, pitch, plain);
+    EXPECT_LE(rmsError(fromTruth), rmsError(fromTruthPlain) * 1.02) << rmsError(fromTruth) << " vs " << rmsError(fromTruthPlain);
+    o.alongWeight = -1;
+    EXPECT_THROW(fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o), InvalidInputError);
+    o.alongWeight = 1;
+    o.alongSigmaMm = 0;
+    EXPECT_THROW(fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o), InvalidInputError);
+}

@@ -15,6 +15,7 @@
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/gradient_kind.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "wrinkle/synth/line_directions.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 #include "bench/synth_skin_cases.hpp"
 
@@ -731,4 +732,75 @@ TEST(Synthesize, AutoRouteFollowsTheSetAndTheLight) {
     EXPECT_EQ(synthesize(c.gradient, {}, heights, o).route, "relit");  // a height-only set: relit, estimated light
     o.exemplarGradients = ExemplarGradients::Texture;  // a photo against a height set's own gradients: refused
     EXPECT_THROW(synthesize(c.gradient, {}, heights, o), InvalidInputError);
+}
+
+namespace {
+/// Furrow-like dark lines at `deg` to the x axis (profile exp(-d^2 / 2 1.5^2), every 12 px) on 0.6.
+cv::Mat obliqueLines(int size, double deg) {
+    cv::Mat img(size, size, CV_32F);
+    const double c = std::cos(deg * M_PI / 180), s = std::sin(deg * M_PI / 180);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const double d = std::fmod(std::abs(-s * x + c * y) + 1000 * 12, 12.0) - 6.0;  // distance across the lines
+            img.at<float>(y, x) = float(0.6 - 0.2 * std::exp(-d * d / (2 * 1.5 * 1.5)));
+        }
+    return img;
+}
+}  // namespace
+
+TEST(LineDirections, TangentRunsAlongTheLinesAndNoiseHasNoCoherence) {
+    const cv::Mat img = obliqueLines(96, 30.0);
+    const cv::Mat dir = lineDirections(img, 1.0, 3.0);
+    ASSERT_EQ(dir.type(), CV_32FC3);
+    double meanAbsDot = 0, meanCoherence = 0;
+    int n = 0;
+    for (int y = 16; y < 80; ++y)
+        for (int x = 16; x < 80; ++x) {
+            const cv::Vec3f t = dir.at<cv::Vec3f>(y, x);
+            EXPECT_NEAR(t[0] * t[0] + t[1] * t[1], 1.0, 1e-4);
+            meanAbsDot += std::abs(t[0] * std::cos(M_PI / 6) + t[1] * std::sin(M_PI / 6));
+            meanCoherence += t[2];
+            ++n;
+        }
+    EXPECT_GT(meanAbsDot / n, 0.98);
+    EXPECT_GT(meanCoherence / n, 0.7);
+    // white noise has no direction
+    cv::Mat noise(96, 96, CV_32F);
+    cv::RNG rng(7);
+    rng.fill(noise, cv::RNG::NORMAL, 0.5, 0.05);
+    EXPECT_LT(cv::mean(lineDirections(noise, 1.0, 3.0))[2], 0.2);
+    EXPECT_THROW(lineDirections(cv::Mat(), 1.0, 3.0), InvalidInputError);
+    EXPECT_THROW(lineDirections(img, 1.0, 0.0), InvalidInputError);
+    cv::Mat u8;
+    img.convertTo(u8, CV_8U, 255);
+    EXPECT_THROW(lineDirections(u8, 1.0, 3.0), InvalidInputError);
+}
+
+TEST(LineDirections, SmoothingAlongTheLinesTakesNoiseOutAndKeepsTheProfile) {
+    // noisy lines: smoothing along them leaves the clean image nearer than the noisy one and
+    // than an isotropic Gaussian of the same sigma, which blurs the profile across the lines
+    const cv::Mat clean = obliqueLines(128, -20.0);
+    cv::Mat noisy(clean.size(), CV_32F);
+    cv::RNG rng(3);
+    rng.fill(noisy, cv::RNG::NORMAL, 0.0, 0.04);
+    noisy += clean;
+    const double sigma = 3.0;
+    const cv::Mat before = noisy.clone();
+    const cv::Mat along = smoothAlongLines(noisy, lineDirections(noisy, 1.5, 3.0), sigma);
+    EXPECT_EQ(cv::norm(noisy, before, cv::NORM_INF), 0.0);  // the input is left as it is
+    cv::Mat iso;
+    cv::GaussianBlur(noisy, iso, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+    const cv::Rect inner(16, 16, 96, 96);
+    auto err = [&](const cv::Mat& a) { return cv::norm(a(inner) - clean(inner)) / std::sqrt(double(inner.area())); };
+    EXPECT_LT(err(along), 0.5 * err(noisy)) << err(along) << " vs noisy " << err(noisy);
+    EXPECT_LT(err(along), 0.7 * err(iso)) << err(along) << " vs isotropic " << err(iso);
+    // 8-bit colour in, 8-bit colour out; a flat image and a small sigma change nothing
+    cv::Mat bgr(32, 32, CV_8UC3, cv::Scalar(10, 120, 200));
+    const cv::Mat flatDir = lineDirections(cv::Mat(32, 32, CV_32F, cv::Scalar(0.5)), 1.0, 2.0);
+    const cv::Mat out = smoothAlongLines(bgr, flatDir, 2.0);
+    ASSERT_EQ(out.type(), CV_8UC3);
+    EXPECT_EQ(cv::norm(out, bgr, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(smoothAlongLines(noisy, lineDirections(noisy, 1.5, 3.0), 0.1), noisy, cv::NORM_INF), 0.0);
+    EXPECT_THROW(smoothAlongLines(noisy, flatDir, 2.0), InvalidInputError);  // size mismatch
+    EXPECT_THROW(smoothAlongLines(cv::Mat(8, 8, CV_16U, cv::Scalar(0)), cv::Mat(8, 8, CV_32FC3), 2.0), InvalidInputError);
 }

@@ -19,12 +19,13 @@
 // Environment (what limits the correlation; each changes the default WrinkleSynthOptions):
 // DS_LIGHT=exemplar|global|per-region, DS_TEXTURE=1 (the texture route with the synth module's
 // recommended options), DS_OPFIT, DS_KNOWN_LIGHT (the render's light), DS_LEVELS, DS_EM,
-// DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_MAXSCALE, DS_MAXDEPTH (maxDepthMm), DS_PITCH (the
+// DS_PATCH, DS_LAMBDA, DS_FLAT, DS_TILE, DS_SMOOTH (photoSmoothMm), DS_ALONG (photoAlongMm), DS_MAXSCALE, DS_MAXDEPTH (maxDepthMm), DS_PITCH (the
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
 // DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
-// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
-// DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
+// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_ALONG, DS_SFIT_ALONG_SIGMA, DS_SFIT_DETAIL_GAIN, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
+// DS_KNOWN_AMBIENT (with DS_KNOWN_LIGHT: the photo-look rows' ambient share), DS_LINEARIZE (the photo-look image's gamma
+// undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
 #include <cstdlib>
@@ -46,6 +47,33 @@
 
 using namespace wrinkle;
 
+namespace {
+
+/// `height` with each detected region's part (the depth-scale stage's masks: the region's box
+/// grown by `grow`, the neighbourhood not taken by an earlier region) scaled so that its RMS is
+/// the truth's there: the oracle scale (DS_ORACLE), which tells the per-region scale's error from
+/// the synthesized pattern's.
+cv::Mat oracleScaled(const cv::Mat& height, const cv::Mat& truth, const WrinkleSynthResult& r, int grow) {
+    cv::Mat out = height.clone();
+    const cv::Rect whole(0, 0, height.cols, height.rows);
+    cv::Mat done = cv::Mat::zeros(height.size(), CV_8U);
+    for (const auto& g : r.detect.regions) {
+        const cv::Rect box = cv::Rect(g.box.x - grow, g.box.y - grow, g.box.width + 2 * grow, g.box.height + 2 * grow) & whole;
+        if (box.empty()) continue;
+        cv::Mat mask = cv::Mat::zeros(height.size(), CV_8U);
+        mask(box) = r.detect.wrinkleMask(box) & ~done(box);
+        done |= mask;
+        if (cv::countNonZero(mask) == 0) continue;
+        const HeightComparison hc = compareHeights(height, truth, mask);
+        if (!(hc.synthRmsMm > 0)) continue;
+        const cv::Mat scaled = height * (hc.trueRmsMm / hc.synthRmsMm);
+        scaled.copyTo(out, mask);
+    }
+    return out;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     int cases = 3;
     bool photoLook = false;
@@ -64,6 +92,8 @@ int main(int argc, char** argv) {
     rig.deltas.clear();
     const ExemplarSet lps = ExemplarSet::load(findDefaultData(kDefaultExemplarsDir));
     double sums[2][3][3] = {};
+    double oracleSums[2][3] = {};
+    const bool oracle = std::getenv("DS_ORACLE") != nullptr;
     std::printf("case photo | scale from shading + shading fit (default): RMS synth/true, corr | exemplar depth: RMS ratio, corr | "
                 "scale only (no shading fit): RMS ratio, corr | true RMS mm\n");
     for (int c = 0; c < cases; ++c) {
@@ -113,8 +143,17 @@ int main(int argc, char** argv) {
             images.push_back(renderPhotoLook(fr, lo, 1 + std::uint64_t(c)));
             if (std::getenv("DS_DEBUG")) writeImage("ds_photolook" + std::to_string(c) + ".png", images.back());
         }
+        cv::Mat lambertLines;  // the Lambertian run's kept lines (DS_LAMBERT_LINES)
         for (int ph = 0; ph < photos; ++ph) {
+            if (ph == 0 && photoLook && std::getenv("DS_ONLY_LOOK") && !std::getenv("DS_LAMBERT_LINES")) continue;
+            in.wrinkleMask = ph == 1 && std::getenv("DS_LAMBERT_LINES") ? lambertLines : cv::Mat();
             in.image = images[size_t(ph)];
+            if (ph == 1 && std::getenv("DS_LINEARIZE")) {  // the photo look's gamma undone (a diagnostic)
+                cv::Mat f;
+                in.image.convertTo(f, CV_32F, 1.0 / 255.0);
+                cv::pow(f, PhotoLookOptions{}.gamma, f);
+                f.convertTo(in.image, CV_8U, 255.0);
+            }
             double figures[3][3];
             for (int k = 0; k < 3; ++k) {
                 if (k == 1 && std::getenv("DS_ONLY_SCALE")) {
@@ -147,6 +186,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_FLAT")) o.flattenRegions = std::atoi(e) != 0;
                 if (const char* e = std::getenv("DS_TILE")) o.tilePx = std::atoi(e);
                 if (const char* e = std::getenv("DS_SMOOTH")) o.photoSmoothMm = std::atof(e);
+                if (const char* e = std::getenv("DS_ALONG")) o.photoAlongMm = std::atof(e);
                 if (const char* e = std::getenv("DS_MAXSCALE")) o.shadingScale.maxScale = std::atof(e);
                 if (const char* e = std::getenv("DS_MAXDEPTH")) o.shadingScale.maxDepthMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SS_HP")) o.shadingScale.highPassMm = std::atof(e);
@@ -172,6 +212,9 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SFIT_SMOOTH")) o.shadingFitOptions.smoothWeight = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_GN")) o.shadingFitOptions.gaussNewtonSteps = std::atoi(e);
                 if (const char* e = std::getenv("DS_SFIT_RIDGE")) o.shadingFitOptions.ridgeWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_DETAIL_GAIN")) o.shadingFitOptions.detailGain = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_ALONG")) o.shadingFitOptions.alongWeight = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_ALONG_SIGMA")) o.shadingFitOptions.alongSigmaMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_MEASURED")) o.shadingFitOptions.measuredRegionsOnly = std::atoi(e) != 0;
                 if (k == 2) o.shadingFit = false;
                 if (std::getenv("DS_KNOWN_LIGHT")) {  // the render's light, in the camera frame
@@ -180,8 +223,14 @@ int main(int argc, char** argv) {
                     const DirectionalLight& dl = ro0.lights.front();
                     o.cameraLight.direction = dl.towardLight.normalized();
                     o.cameraLight.ambient = ro0.ambient / (ro0.ambient + dl.intensity);
+                    if (ph == 1) {  // the photo look's key light; DS_KNOWN_AMBIENT its ambient share (default 0.15)
+                        o.cameraLight.direction = PhotoLookOptions{}.keyDirection.normalized();
+                        const char* e = std::getenv("DS_KNOWN_AMBIENT");
+                        o.cameraLight.ambient = e ? std::atof(e) : 0.15;
+                    }
                 }
                 const WrinkleSynthResult r = runWrinkleSynth(in, o);
+                if (ph == 0 && k == 0) lambertLines = r.lineMask.clone();
                 const HeightComparison hc = compareHeights(r.heightMm, truth, r.detect.wrinkleMask);
                 if (k == 0 && std::getenv("DS_DEBUG")) {  // what limits the correlation
                     for (double sg : {1.0, 2.0, 3.0}) {
@@ -246,6 +295,7 @@ int main(int argc, char** argv) {
                             ShadingFitOptions fo = o.shadingFitOptions;
                             fo.shadingWeight = w;
                             fo.detailMm = 0.05;
+                            fo.clampRange = 0;  // (the clamp is relative to the start's range: zero here)
                             const cv::Mat hs = fitHeightToShading(in.image, cv::Mat::zeros(truth.size(), CV_32F), m, clean.depth,
                                                                   clean.normals, cam.intrinsics, tl, r.mmPerPixel, fo);
                             const HeightComparison hh = compareHeights(hs, truth, m);
@@ -266,16 +316,31 @@ int main(int argc, char** argv) {
                     writeImage("ds_case" + std::to_string(c) + (ph ? "_look" : "") + ".png",
                                heightComparisonPicture(in.image, truth, r.heightMm, cv::Mat(), cv::Rect(), 480));
                 }
+                if (oracle) {  // each region's scale set to the truth's RMS there
+                    const double oc =
+                        compareHeights(oracleScaled(r.heightMm, truth, r, o.displace.neighbourhoodPx + 2), truth, r.detect.wrinkleMask)
+                            .correlation;
+                    oracleSums[ph][k] += oc;
+                    std::printf("    column %d oracle per-region scale: corr %.3f (as run %.3f)\n", k, oc, hc.correlation);
+                }
                 figures[k][0] = hc.synthRmsMm / std::max(1e-9, hc.trueRmsMm);
                 figures[k][1] = hc.correlation;
                 figures[k][2] = hc.trueRmsMm;
                 for (int j = 0; j < 3; ++j) sums[ph][k][j] += figures[k][j];
                 if (k == 0)
                     std::printf("    %s light: %s; %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str(), r.highlights.c_str());
-                if (k == 0)
-                    for (const auto& h : r.heightScales)
-                        std::printf("    region %d,%d %dx%d: %s\n", h.box.x, h.box.y, h.box.width, h.box.height,
-                                    h.scale.report().c_str());
+                if (k == 0) {
+                    cv::Mat done = cv::Mat::zeros(truth.size(), CV_8U);
+                    for (const auto& h : r.heightScales) {
+                        cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
+                        m(h.box) = r.detect.wrinkleMask(h.box) & ~done(h.box);
+                        done |= m;
+                        const HeightComparison hr = compareHeights(r.heightMm, truth, m);
+                        std::printf("    region %d,%d %dx%d: %s; here corr %.3f, RMS %.3f / true %.3f mm\n", h.box.x, h.box.y,
+                                    h.box.width, h.box.height, h.scale.report().c_str(), hr.correlation, hr.synthRmsMm,
+                                    hr.trueRmsMm);
+                    }
+                }
             }
             std::printf("%4d %s | %.2f, %.3f | %.2f, %.3f | %.2f, %.3f | %.3f\n", c, ph ? "photo-look" : "Lambertian",
                         figures[0][0], figures[0][1], figures[1][0], figures[1][1], figures[2][0], figures[2][1], figures[0][2]);
@@ -287,5 +352,10 @@ int main(int argc, char** argv) {
                     ph ? "photo-look (independent shading)" : "Lambertian (self-check)", cases, sums[ph][0][0] / cases,
                     sums[ph][0][1] / cases, sums[ph][1][0] / cases, sums[ph][1][1] / cases, sums[ph][2][0] / cases,
                     sums[ph][2][1] / cases);
+    if (oracle)
+        for (int ph = 0; ph < photos; ++ph)
+            std::printf("%s, oracle per-region scale (DS_ORACLE): corr %.3f (default) | %.3f (exemplar depth) | %.3f (scale only)\n",
+                        ph ? "photo-look" : "Lambertian", oracleSums[ph][0] / cases, oracleSums[ph][1] / cases,
+                        oracleSums[ph][2] / cases);
     return 0;
 }

@@ -2,7 +2,8 @@
 // 640x480 face-lab photo and a 10k-vertex built-in face mesh: per-stage times, the
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
-// Usage: wrinkle_synth_bench [REPEATS] [--default-only]; WS_KEEP_SPECULAR=1: removeSpecular off in every variant
+// Usage: wrinkle_synth_bench [REPEATS] [--default-only]; WS_KEEP_SPECULAR=1: removeSpecular off in every variant;
+// WS_PHOTO_SMOOTH=MM, WS_SFIT_ALONG=W: photoSmoothMm / shadingFitOptions.alongWeight of every variant
 #include <algorithm>
 #include <vector>
 #include <chrono>
@@ -182,6 +183,12 @@ int main(int argc, char** argv) {
     if (defaultOnly) vs.resize(1);
     if (std::getenv("WS_KEEP_SPECULAR"))  // every variant without the highlight removal (synth/specular.hpp)
         for (auto& v : vs) v.o.removeSpecular = false;
+    // every variant with this photo smoothing (mm) / shading-fit line weight (ShadingFitOptions::alongWeight):
+    // the defaults before and after a change, same run
+    if (const char* e = std::getenv("WS_PHOTO_SMOOTH"))
+        for (auto& v : vs) v.o.photoSmoothMm = std::atof(e);
+    if (const char* e = std::getenv("WS_SFIT_ALONG"))
+        for (auto& v : vs) v.o.shadingFitOptions.alongWeight = std::atof(e);
     double best0 = 1e9;
     for (const auto& v : vs) {
         double best = 1e9, bestCpu = 1e9;

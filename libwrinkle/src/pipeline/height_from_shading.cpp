@@ -10,6 +10,7 @@
 
 #include "wrinkle/detect/edge_points.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/synth/line_directions.hpp"
 
 namespace wrinkle {
 
@@ -246,7 +247,8 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         throw InvalidInputError("fitHeightToShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
                                 "the image must have one size");
     if (!(mmPerPixel > 0) || !(o.highPassMm > 0) || !(o.lowPassMm >= 0) || !(o.detailMm > 0) ||
-        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0) || !(o.clampRange >= 0) || !(o.ridgeWeight >= 0))
+        !(o.shadingWeight >= 0) || !(o.priorWeight > 0) || !(o.smoothWeight >= 0) || !(o.clampRange >= 0) || !(o.ridgeWeight >= 0) ||
+        !(o.alongWeight >= 0) || !(o.alongSigmaMm > 0) || !(o.detailGain >= 0))
         throw InvalidInputError("fitHeightToShading: pitch, sigmas and the prior weight must be > 0, other weights >= 0");
     const cv::Mat lum = image.type() == CV_32F ? image : luminance(image);
     const double a = std::clamp(light.ambient, 0.0, 0.95);
@@ -294,8 +296,15 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         const Eigen::Vector3d t = px.n - px.M * hd;
         return (a + (1.0 - a) * std::max(0.0, t.dot(l) / t.norm())) / (a + (1.0 - a) * px.n.dot(l));
     };
+    // the photo's local line direction (alongWeight): furrows run along it, their depth changes slowly there
+    cv::Mat along;
+    if (o.alongWeight > 0) {
+        const double li = o.alongSigmaMm / mmPerPixel;
+        along = lineDirections(ratioImage, std::max(0.0, 0.5 * li), std::max(0.5, li));
+    }
+    const double wa = o.alongWeight / (mmPerPixel * mmPerPixel);
     cv::Mat cur = coarse.clone();  // the current coarse height (fixed pixels keep L(H))
-    const cv::Mat fine = heightMm - coarse;  // the synthesized band kept as is
+    const cv::Mat fine = (heightMm - coarse) * o.detailGain;  // the synthesized band kept (times detailGain)
     const double ws = o.smoothWeight / (mmPerPixel * mmPerPixel);
     Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
     for (int step = 0; step < std::max(1, o.gaussNewtonSteps); ++step) {
@@ -324,6 +333,18 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
                 addRow(ws, {{cv::Point(x, y + 1), 1.0}, {c, -1.0}}, 0.0);
                 if (index.at<int>(y, x - 1) < 0) addRow(ws, {{c, 1.0}, {cv::Point(x - 1, y), -1.0}}, 0.0);
                 if (index.at<int>(y - 1, x) < 0) addRow(ws, {{c, 1.0}, {cv::Point(x, y - 1), -1.0}}, 0.0);
+                if (!along.empty()) {  // the whole height's derivative along the line: the kept fine band's too
+                    const cv::Vec3f t = along.at<cv::Vec3f>(y, x);
+                    if (t[2] > 0.01) {
+                        const double tx = 0.5 * t[0], ty = 0.5 * t[1];
+                        const double fineAlong = tx * (fine.at<float>(y, x + 1) - fine.at<float>(y, x - 1)) +
+                                                 ty * (fine.at<float>(y + 1, x) - fine.at<float>(y - 1, x));
+                        addRow(wa * t[2],
+                               {{cv::Point(x + 1, y), tx}, {cv::Point(x - 1, y), -tx}, {cv::Point(x, y + 1), ty},
+                                {cv::Point(x, y - 1), -ty}},
+                               -fineAlong);
+                    }
+                }
                 const int pi = pxIndex.at<int>(y, x);
                 if (pi < 0) continue;
                 const Px& px = pxs[size_t(pi)];
@@ -366,7 +387,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         for (int x = 1; x + 1 < size.width; ++x) {
             const int j = index.at<int>(y, x);
             if (j >= 0)
-                out.at<float>(y, x) = float(std::clamp(h[j] + heightMm.at<float>(y, x) - coarse.at<float>(y, x), lo, hi));
+                out.at<float>(y, x) = float(std::clamp(h[j] + fine.at<float>(y, x), lo, hi));
         }
     return out;
 }

@@ -8,7 +8,9 @@
 #include "wrinkle/error.hpp"
 #include "wrinkle/exemplar/height_bake.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
+#include "wrinkle/detect/edge_points.hpp"
 #include "wrinkle/synth/gradient.hpp"
+#include "wrinkle/synth/line_directions.hpp"
 #include "wrinkle/synth/specular.hpp"
 
 namespace wrinkle::detail {
@@ -70,6 +72,10 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
     const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
     if (sigma >= 0.2) cv::GaussianBlur(photo, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
     else smoothed = photo;
+    // ... and along its lines (photoAlongMm): noise and stubble out, the furrows' profiles kept
+    const double along = opt.photoAlongMm > 0 && res.mmPerPixel > 0 ? opt.photoAlongMm / res.mmPerPixel : 0.0;
+    if (along >= 0.3)
+        smoothed = smoothAlongLines(smoothed, lineDirections(luminance(smoothed), 0.5 * along, along), along);
     const cv::Mat gradient = gradientFromImage(smoothed);
     LightMode mode = opt.light;
     if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;

@@ -107,6 +107,7 @@ struct ShadingFitOptions {
     double lowPassMm = 0.0;    ///< ... the photo Gaussian-blurred at this sigma first (mm; 0 = off)
     bool meshShading = true;   ///< the photo over the mesh's unwrinkled shading first (as ShadingScaleOptions::meshShading)
     double detailMm = 1.5;     ///< the synthesized height's band kept as is: minus its Gaussian blur of this sigma (mm)
+    double detailGain = 1.0;   ///< ... times this (0: the shape is the fit's alone, the synthesized height only its prior)
     /// true: the shading residual is the one of the whole height h_c + (H - L(H)) (the kept
     /// fine band tilts the normal too); false: of the coarse height h_c alone
     bool shadeDetail = false;
@@ -136,16 +137,26 @@ struct ShadingFitOptions {
     /// 0.60 / 0.386 vs 1.02 / 0.568 (the bounded forehead gains most from the fit); on the Biden
     /// portrait (every region bounded or unestimated) it is --no-shading-fit: cleaner forehead lines
     bool measuredRegionsOnly = false;
+    /// weight of the height's derivative along the photo's local line direction, times the
+    /// direction's coherence ((mm per mm of skin)^2; 0 = off): a furrow's depth changes slowly
+    /// along it, so the fit keeps a line a line instead of breaking it into blobs where the
+    /// photo's shading is noisy or has albedo spots. The direction is the structure tensor's of
+    /// the photo's shading ratio (gradients after a Gaussian of alongSigmaMm / 2, integrated over
+    /// a Gaussian of alongSigmaMm).
+    double alongWeight = 0.0;
+    double alongSigmaMm = 1.5;
 };
 
 /// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
 /// Over `mask`, solves (Gauss-Newton, sparse normal equations) for the coarse height h_c
 /// (mm) minimizing
 ///   shadingWeight * sum (R(grad h_c) - q)^2 + priorWeight * sum (h_c - L(H))^2
-///   + smoothWeight * sum |grad h_c|^2 * mmPerPixel^-2,
+///   + smoothWeight * sum |grad h_c|^2 * mmPerPixel^-2
+///   + alongWeight * sum coherence (t . grad (h_c + H - L(H)))^2 * mmPerPixel^-2,
 /// where q is the photo over its low-pass, R the Lambertian shading of the mesh normal
 /// tilted by the surface gradient of h over the untilted shading (ambient and direction of
-/// `light`), L a Gaussian blur of sigma detailMm and H = `heightMm`; pixels next to the
+/// `light`), L a Gaussian blur of sigma detailMm, H = `heightMm`, t the photo's local line
+/// direction (ShadingFitOptions::alongWeight); pixels next to the
 /// mask hold L(H).
 /// Returns h_c + (H - L(H)) inside the mask (clamped to clampRange times H's range there)
 /// and H outside (same size and type as `heightMm`). Arguments as heightScaleFromShading(); throws InvalidInputError likewise.

@@ -99,6 +99,10 @@ struct WrinkleSynthOptions {
     /// exemplar matching follows them and the height comes out as texture; band-limiting
     /// the photo to the scale of a furrow (a few mm wide) lets the lines lead.
     double photoSmoothMm = 0.0;
+    /// ... then smoothed along its local line direction (synth/line_directions.hpp), sigma in mm
+    /// of skin (0 = off): sensor noise, stubble and albedo spots out, the furrows' profiles
+    /// across their lines kept (the shading fit reads the same band-limited photo).
+    double photoAlongMm = 0.0;
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
     /// Camera mapping: scale the synthesized height of each detected region so that the
     /// shading it predicts on the mesh under the photo's light has the photo's contrast
