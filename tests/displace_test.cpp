@@ -348,6 +348,40 @@ TEST(WrinkleSynthPipeline, PhotoSmoothingBandLimitsTheSynthesizedHeight) {
     }
 }
 
+// Smoothing along the photo's lines (photoAlongMm, synth/line_directions.hpp) keeps the
+// furrows' profile across their lines: the synthesized height keeps more of its fine detail
+// than under an isotropic smoothing of the same sigma; the caller's photo is left as it is
+// (the smoothing works on a copy of the neighbourhood's box); out-of-range values are refused.
+TEST(WrinkleSynthPipeline, PhotoSmoothingAlongTheLinesKeepsTheFurrowsProfile) {
+    const test::FaceLabCase fc = test::makeFaceLabCase();
+    WrinkleSynthOptions opt = test::faceLabOptions();
+    opt.photoAlongMm = 1.5;
+    opt.photoSmoothMm = 0;
+    const cv::Mat photoBefore = fc.input.image.clone();
+    const WrinkleSynthResult along = runWrinkleSynth(fc.input, opt);
+    EXPECT_EQ(cv::norm(photoBefore, fc.input.image, cv::NORM_INF), 0.0) << "the caller's photo was changed";
+    opt.photoAlongMm = 0;
+    opt.photoSmoothMm = 1.5;
+    const WrinkleSynthResult iso = runWrinkleSynth(fc.input, opt);
+    ASSERT_EQ(cv::countNonZero(along.heightMm != 0), cv::countNonZero(iso.heightMm != 0)) << "same regions";
+    auto fineRms = [](const cv::Mat& h) {
+        cv::Mat b;
+        cv::GaussianBlur(h, b, cv::Size(), 1.5);
+        const cv::Mat d = h - b;
+        return std::sqrt(cv::mean(d.mul(d), h != 0)[0]);
+    };
+    std::cout << "fine-detail RMS: along the lines " << fineRms(along.heightMm) << " mm, isotropic " << fineRms(iso.heightMm)
+              << " mm\n";
+    EXPECT_GT(fineRms(along.heightMm), 1.25 * fineRms(iso.heightMm));
+    const test::RoundTripScore sa = test::scoreRoundTrip(fc, along), si = test::scoreRoundTrip(fc, iso);
+    std::cout << "along the lines: " << sa.report() << "\nisotropic:       " << si.report() << "\n";
+    EXPECT_GT(sa.correlation, si.correlation);
+    for (const double bad : {-1.0, 25.0, std::nan("")}) {
+        opt.photoAlongMm = bad;
+        EXPECT_THROW(runWrinkleSynth(fc.input, opt), InvalidInputError) << bad;
+    }
+}
+
 // Real data: a Lee Perry-Smith exemplar set (exemplar module, displacement-map route)
 // and the Biden portrait on the built-in face with a camera fitted to dlib's landmarks.
 // Writes the outputs (with preview.png) to $TMPDIR/wrinkle_test_biden_<pid>/.

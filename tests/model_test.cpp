@@ -630,7 +630,7 @@ TEST(HeightFromShading, AlongWeightKeepsAFurrowALineThroughAlbedoSpots) {
     auto rmsError = [&](const cv::Mat& a) { return cv::norm(a(inner) - truth(inner)) / std::sqrt(double(inner.area())); };
     ShadingFitOptions o;
     o.clampRange = 0;
-    ASSERT_EQ(o.alongWeight, 0.0);
+    o.alongWeight = 0;
     const cv::Mat free = fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o);
     o.alongWeight = 100;
     const cv::Mat lined = fitHeightToShading(image, dashed, mask, v.depth, v.normals, v.k, light, pitch, o);

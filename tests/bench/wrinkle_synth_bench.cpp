@@ -3,7 +3,8 @@
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
 // Usage: wrinkle_synth_bench [REPEATS] [--default-only]; WS_KEEP_SPECULAR=1: removeSpecular off in every variant;
-// WS_PHOTO_SMOOTH=MM, WS_SFIT_ALONG=W: photoSmoothMm / shadingFitOptions.alongWeight of every variant
+// WS_PHOTO_SMOOTH=MM, WS_PHOTO_ALONG=MM, WS_SFIT_ALONG=W: photoSmoothMm / photoAlongMm / shadingFitOptions.alongWeight
+// of every variant
 #include <algorithm>
 #include <vector>
 #include <chrono>
@@ -183,10 +184,13 @@ int main(int argc, char** argv) {
     if (defaultOnly) vs.resize(1);
     if (std::getenv("WS_KEEP_SPECULAR"))  // every variant without the highlight removal (synth/specular.hpp)
         for (auto& v : vs) v.o.removeSpecular = false;
-    // every variant with this photo smoothing (mm) / shading-fit line weight (ShadingFitOptions::alongWeight):
+    // every variant with this photo smoothing (isotropic, along the lines; mm) / shading-fit line weight
+    // (ShadingFitOptions::alongWeight):
     // the defaults before and after a change, same run
     if (const char* e = std::getenv("WS_PHOTO_SMOOTH"))
         for (auto& v : vs) v.o.photoSmoothMm = std::atof(e);
+    if (const char* e = std::getenv("WS_PHOTO_ALONG"))
+        for (auto& v : vs) v.o.photoAlongMm = std::atof(e);
     if (const char* e = std::getenv("WS_SFIT_ALONG"))
         for (auto& v : vs) v.o.shadingFitOptions.alongWeight = std::atof(e);
     double best0 = 1e9;

@@ -121,6 +121,14 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                  "Gaussian smoothing of the photo before its gradients, sigma in mm of skin (0 = off; real photos: "
                  "pores and JPEG noise otherwise lead the matching)")
         ->capture_default_str();
+    a.add_option("--photo-along", f.options.photoAlongMm,
+                 "then smooth it along its local line direction, sigma in mm of skin (0 = off): noise and stubble out, "
+                 "the furrows' profiles kept")
+        ->capture_default_str();
+    a.add_option("--fit-along", f.options.shadingFitOptions.alongWeight,
+                 "shading fit: weight of the height's change along the photo's lines (0 = off; keeps a fitted furrow a "
+                 "line instead of blobs)")
+        ->capture_default_str();
     a.add_flag("!--no-height-from-shading", f.options.heightFromShading,
                "keep the exemplars' depth: do not scale each region's height to the photo's shading contrast");
     a.add_flag("!--no-shading-fit", f.options.shadingFit,
@@ -178,6 +186,8 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     }
     if (f.face < 0) throw InvalidInputError("run: --face must be >= 0");
     if (!(f.options.shadingScale.maxDepthMm >= 0)) throw InvalidInputError("run: --max-depth must be >= 0 (mm; 0 = off)");
+    if (!(f.options.photoAlongMm >= 0)) throw InvalidInputError("run: --photo-along must be >= 0 (mm; 0 = off)");
+    if (!(f.options.shadingFitOptions.alongWeight >= 0)) throw InvalidInputError("run: --fit-along must be >= 0 (0 = off)");
     WrinkleSynthOptions o = f.options;
     if (f.noRefine) o.displace.refine = false;
     o.light = parseLightMode(f.light);

@@ -73,9 +73,18 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
     if (sigma >= 0.2) cv::GaussianBlur(photo, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
     else smoothed = photo;
     // ... and along its lines (photoAlongMm): noise and stubble out, the furrows' profiles kept
+    // (over the wrinkle neighbourhood's box with room for every reader's filters: the synthesis, the
+    // tangent-plane warps, the shading fit's high-pass; a fresh buffer, `smoothed` may share the caller's pixels)
     const double along = opt.photoAlongMm > 0 && res.mmPerPixel > 0 ? opt.photoAlongMm / res.mmPerPixel : 0.0;
-    if (along >= 0.3)
-        smoothed = smoothAlongLines(smoothed, lineDirections(luminance(smoothed), 0.5 * along, along), along);
+    if (along >= 0.3 && cv::countNonZero(hood) > 0) {
+        const int grow = int(std::ceil(3.0 * along + 3.0 * opt.shadingFitOptions.highPassMm / res.mmPerPixel)) +
+                         opt.tileMarginPx + opt.displace.neighbourhoodPx + 8;
+        const cv::Rect b = cv::boundingRect(hood);
+        const cv::Rect r = cv::Rect(b.x - grow, b.y - grow, b.width + 2 * grow, b.height + 2 * grow) & cv::Rect(0, 0, size.width, size.height);
+        smoothed = smoothed.clone();
+        const cv::Mat part = smoothed(r);
+        smoothAlongLines(part, lineDirections(luminance(part), 0.5 * along, along), along).copyTo(part);
+    }
     const cv::Mat gradient = gradientFromImage(smoothed);
     LightMode mode = opt.light;
     if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;

@@ -66,6 +66,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     opt.synth.validate();
     if (!std::isfinite(opt.photoSmoothMm) || opt.photoSmoothMm < 0 || opt.photoSmoothMm > 20)
         throw InvalidInputError("photo smoothing must be in [0, 20] mm, got " + std::to_string(opt.photoSmoothMm));
+    if (!std::isfinite(opt.photoAlongMm) || opt.photoAlongMm < 0 || opt.photoAlongMm > 20)
+        throw InvalidInputError("photo smoothing along the lines must be in [0, 20] mm, got " + std::to_string(opt.photoAlongMm));
     in.exemplars.validate(what + ": exemplar set");
     cv::Mat image = in.image;
     if (image.type() == CV_8UC1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);

@@ -47,9 +47,11 @@ cv::Mat smoothAlongLines(const cv::Mat& image, const cv::Mat& directions, double
     const int ch = image.channels();
     cv::Mat f;
     image.convertTo(f, CV_MAKETYPE(CV_32F, ch));
-    const int reach = int(std::ceil(2.5 * sigmaPx));
+    // samples every `step` px (at most 8 on each side: a wide sigma costs no more than sigma 3.2 px)
+    const double step = std::max(1.0, 2.5 * sigmaPx / 8.0);
+    const int reach = int(std::ceil(2.5 * sigmaPx / step));
     std::vector<float> w(size_t(reach) + 1);
-    for (int i = 0; i <= reach; ++i) w[size_t(i)] = float(std::exp(-0.5 * i * i / (sigmaPx * sigmaPx)));
+    for (int i = 0; i <= reach; ++i) w[size_t(i)] = float(std::exp(-0.5 * (i * step) * (i * step) / (sigmaPx * sigmaPx)));
     const int W = f.cols, H = f.rows;
     const float* src = f.ptr<float>(0);
     auto sample = [&](double px, double py, float* acc, float wt) {  // bilinear, clamped to the image
@@ -74,8 +76,8 @@ cv::Mat smoothAlongLines(const cv::Mat& image, const cv::Mat& directions, double
             float sum = w[0];
             for (int c = 0; c < ch; ++c) acc[c] = w[0] * p[c];
             for (int i = 1; i <= reach; ++i) {
-                sample(x + i * t[0], y + i * t[1], acc, w[size_t(i)]);
-                sample(x - i * t[0], y - i * t[1], acc, w[size_t(i)]);
+                sample(x + i * step * t[0], y + i * step * t[1], acc, w[size_t(i)]);
+                sample(x - i * step * t[0], y - i * step * t[1], acc, w[size_t(i)]);
                 sum += 2 * w[size_t(i)];
             }
             const float k = std::clamp(t[2], 0.0f, 1.0f);

@@ -142,8 +142,11 @@ struct ShadingFitOptions {
     /// along it, so the fit keeps a line a line instead of breaking it into blobs where the
     /// photo's shading is noisy or has albedo spots. The direction is the structure tensor's of
     /// the photo's shading ratio (gradients after a Gaussian of alongSigmaMm / 2, integrated over
-    /// a Gaussian of alongSigmaMm).
-    double alongWeight = 0.0;
+    /// a Gaussian of alongSigmaMm). depth_scale_bench 4 --photo-look (photoSmoothMm 0.4, before
+    /// photoAlongMm): photo-look correlation 0.613 at 0, 0.618 at 0.3, 0.621 at 1, 0.628 at 3, 0.637
+    /// at 10, 0.648 at 30, 0.652 at 100, 0.645 at 300; Lambertian 0.788, 0.790, 0.792, 0.794, 0.794,
+    /// 0.785, 0.762, 0.723 (the unit test's plane needs 100 for a visible effect)
+    double alongWeight = 30.0;
     double alongSigmaMm = 1.5;
 };
 

@@ -100,9 +100,13 @@ struct WrinkleSynthOptions {
     /// the photo to the scale of a furrow (a few mm wide) lets the lines lead.
     double photoSmoothMm = 0.0;
     /// ... then smoothed along its local line direction (synth/line_directions.hpp), sigma in mm
-    /// of skin (0 = off): sensor noise, stubble and albedo spots out, the furrows' profiles
-    /// across their lines kept (the shading fit reads the same band-limited photo).
-    double photoAlongMm = 0.0;
+    /// of skin (0 = off; [0, 20]): sensor noise, stubble and albedo spots out, the furrows'
+    /// profiles across their lines kept (the shading fit reads the same band-limited photo).
+    /// depth_scale_bench 4 --photo-look with ShadingFitOptions::alongWeight 30: photo-look
+    /// correlation 0.648 at 0 (photoSmoothMm 0.4), 0.664 at 1.5 (with photoSmoothMm 0.4), 0.651 at
+    /// 1.5 alone; Lambertian 0.785 in each; wrinkle_synth_bench 1 --default-only mesh correlation
+    /// 0.841 at 0, 0.854 at 1.5, 0.861 with alongWeight 30 too (photoSmoothMm 0.4 costs it: 0.805)
+    double photoAlongMm = 1.5;
     std::string landmarkModel;       ///< dlib model for photos without landmarks ("" = default path)
     /// Camera mapping: scale the synthesized height of each detected region so that the
     /// shading it predicts on the mesh under the photo's light has the photo's contrast

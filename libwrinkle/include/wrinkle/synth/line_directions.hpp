@@ -22,7 +22,7 @@ cv::Mat lineDirections(const cv::Mat& image, double gradientPx, double integrate
 
 /// `image` (CV_8U or CV_32F, 1 or 3 channels) smoothed along the line directions of
 /// `directions` (lineDirections() of the image's size): per pixel a 1-D Gaussian of sigma
-/// `sigmaPx` along the tangent (bilinear samples out to 2.5 sigma), mixed with the pixel by
+/// `sigmaPx` along the tangent (bilinear samples out to 2.5 sigma, every max(1, 2.5 sigma / 8) px), mixed with the pixel by
 /// the coherence (flat or isotropic pixels stay as they are). Same size and type as `image`.
 /// sigmaPx < 0.3 returns a copy. Throws InvalidInputError on a type or size mismatch.
 cv::Mat smoothAlongLines(const cv::Mat& image, const cv::Mat& directions, double sigmaPx);
