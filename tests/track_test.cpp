@@ -351,6 +351,76 @@ TEST(Tracker, WindowNormalIsSteadierOnNoisyDepth) {
     EXPECT_FALSE(track_detail::windowNormal(exact, k, 1, 240, 2, 0.02f, n));
 }
 
+TEST(Tracker, WindowDepthPointAveragesPixelNoiseOnThePlane) {
+    // TrackerOptions::fitDepthRadiusPx: the 3x3 window's mean depth point. On an exact plane
+    // tilted 30 deg it lies on the plane; with 1.4 mm white noise its distance to the plane is
+    // about a third of the pixel's (9 pixels averaged); pixels across a 2 cm step are left out.
+    const Intrinsics k;
+    const Eigen::Vector3f nTrue = Eigen::Vector3f(std::sin(0.5236f), 0.f, -std::cos(0.5236f)).normalized();
+    const Eigen::Vector3f c(0.f, 0.f, 0.7f);
+    const detail::FastIntrinsics fk(k);
+    auto plane = [&](double noise) {
+        cv::Mat d(k.height, k.width, CV_32FC1);
+        std::mt19937 rng(9);
+        std::normal_distribution<float> N(0.f, 1.f);
+        for (int v = 0; v < k.height; ++v)
+            for (int u = 0; u < k.width; ++u)
+                d.at<float>(v, u) = nTrue.dot(c) / nTrue.dot(fk.unproject(u, v, 1.f)) + static_cast<float>(noise) * N(rng);
+        return d;
+    };
+    auto rmsMm = [&](const cv::Mat& d, int radius) {
+        double sum = 0;
+        int cnt = 0;
+        for (int v = 200; v < 280; v += 4)
+            for (int u = 280; u < 360; u += 4) {
+                Eigen::Vector3f q = fk.unproject(u, v, d.at<float>(v, u));
+                if (radius > 0) {
+                    EXPECT_TRUE(track_detail::windowDepthPoint(d, k, u, v, radius, 0.006f, q));
+                }
+                const double e = 1000.0 * nTrue.dot(q - c);
+                sum += e * e, ++cnt;
+            }
+        return std::sqrt(sum / cnt);
+    };
+    const cv::Mat exact = plane(0), noisy = plane(0.0014);
+    EXPECT_LT(rmsMm(exact, 1), 0.01);
+    const double e0 = rmsMm(noisy, 0), e1 = rmsMm(noisy, 1);
+    std::printf("distance to the plane: pixel %.2f mm, 3x3 window %.2f mm\n", e0, e1);
+    EXPECT_GT(e0, 1.0);
+    EXPECT_LT(e1, 0.5 * e0);
+    // A step 2 cm nearer on the window's right column: left out by the 6 mm gate.
+    cv::Mat step = exact.clone();
+    for (int v = 239; v <= 241; ++v) step.at<float>(v, 321) -= 0.02f;
+    Eigen::Vector3f q;
+    ASSERT_TRUE(track_detail::windowDepthPoint(step, k, 320, 240, 1, 0.006f, q));
+    EXPECT_LT(std::abs(1000.0 * nTrue.dot(q - c)), 0.01);
+    ASSERT_TRUE(track_detail::windowDepthPoint(step, k, 320, 240, 1, 0.05f, q));  // a wide gate takes it in
+    EXPECT_GT(std::abs(1000.0 * nTrue.dot(q - c)), 1.0);
+    // An invalid centre or radius 0: false, q unchanged.
+    cv::Mat holed = exact.clone();
+    holed.at<float>(240, 320) = 0.f;
+    const Eigen::Vector3f before = q;
+    EXPECT_FALSE(track_detail::windowDepthPoint(holed, k, 320, 240, 1, 0.006f, q));
+    EXPECT_FALSE(track_detail::windowDepthPoint(exact, k, 320, 240, 0, 0.006f, q));
+    EXPECT_EQ(q, before);
+}
+
+TEST(Tracker, WindowDepthPointsTrackNoisyDepthCloser) {
+    // The tracker with its depth rows on 3x3 windows (default) against one pixel per row, on a
+    // Kinect-noise performance of the small built-in face: track_bench --accuracy-only
+    // measured 0.494 -> 0.385 mm on the full one.
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 60;
+    TrackerOptions to;
+    ASSERT_EQ(to.fitDepthRadiusPx, 1);
+    const auto win = runPerformance(rig, po, to);
+    to.fitDepthRadiusPx = 0;
+    const auto pix = runPerformance(rig, po, to);
+    EXPECT_LT(win.vertexMm, 0.95 * pix.vertexMm);
+    EXPECT_LT(win.weightMae, pix.weightMae);
+}
+
 TEST(Tracker, DepthRowSigmaFollowsTheKinectModel) {
     // TrackerOptions::fitNoiseWeighting's model: Nguyen 2012 axial sigma (1.2 + 1.9 (z - 0.4)^2
     // mm facing the camera) with the quantization step 2.9 mm z^2 added in quadrature.

@@ -315,6 +315,8 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--decay") t.smoothing.decay = x;
     else if (f == "--gate") t.smoothing.maxDeviation = x;
     else if (f == "--reg") t.regularization = x;
+    else if (f == "--depth-radius") t.fitDepthRadiusPx = k;
+    else if (f == "--depth-gate") t.fitDepthGateMm = x;
     else if (f == "--normal-radius") t.fitNormalRadiusPx = k;
     else if (f == "--noise-weight") t.fitNoiseWeighting = k;
     else if (f == "--fit-huber") t.fitHuberMm = x;
@@ -888,7 +890,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     std::vector<Frame> fl;  // frames with dlib landmarks (--rgb-landmarks)
     TrackerOptions ol = o;
     if (gRgbLandmarks) {  // dlib on each rendered RGB frame (tracked box), then the landmark term
-        // As face-track run with dlib's landmarks (useDlibLandmarkTerm: weight 0.01, learned offset over
+        // As face-track run with dlib's landmarks (useDlibLandmarkTerm: weight 0.005, learned offset over
         // 30 frames, Huber 3 px), unless --landmark-weight / --landmark-bias / --landmark-huber say otherwise.
         {
             TrackerOptions d = ol;

@@ -89,7 +89,7 @@ int runCommand(const RunArgs& a) {
     opt.smoothness = a.smoothness;
     cli::RunLandmarks landmarks(a.landmarks, rig, a.rig == "builtin");
     opt.landmarkWeight = a.landmarkWeight;
-    if (landmarks.mayHaveLandmarks()) useDlibLandmarkTerm(opt, a.landmarkWeight);  // weight 0.01 unless given
+    if (landmarks.mayHaveLandmarks()) useDlibLandmarkTerm(opt, a.landmarkWeight);  // weight 0.005 unless given
     opt.poseFilter.enabled = !a.noFilter;
     const bool obj = a.obj || a.wrinkledObj;
     opt.reconstruct = obj || a.preview;
@@ -256,7 +256,7 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         run->add_option("--landmark-weight", a.landmarkWeight,
                         "2D landmark term weight, px^2 vs mm^2 (needs frame landmarks; 0.1 measured best with 1 px landmarks; "
-                        "0 with dlib's landmarks = 0.01)");
+                        "0 with dlib's landmarks = 0.005)");
         run->add_option("--landmarks", a.landmarks,
                         "2D landmarks from each RGB frame in the weight and pose fit (paper 4.1): auto = dlib when "
                         "the frames have RGB, the rig has 68 landmark vertices, is not the procedural builtin face "

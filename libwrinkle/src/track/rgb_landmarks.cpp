@@ -25,7 +25,7 @@ std::string RgbLandmarkStats::report() const {
 }
 
 void useDlibLandmarkTerm(TrackerOptions& options, double weight) {
-    options.landmarkWeight = weight > 0 ? weight : 0.01;
+    options.landmarkWeight = weight > 0 ? weight : 0.005;
     options.landmarkBiasFrames = 30;
     options.landmarkHuberPx = 3.0;
 }

@@ -94,6 +94,13 @@ double holeEdgeTarget(const cv::Mat& depth, double u, double v, int skin, double
 /// radius * jump (m) in depth from (u, v): the caller keeps its 1-pixel normal there.
 bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float jump, Eigen::Vector3f& n);
 
+/// The centroid of the back-projected valid pixels of the (2 radius + 1)^2 window around
+/// (u, v) whose depth is within `gate` (m) of (u, v)'s (window_normal.cpp): a depth point
+/// with the sensor's pixel noise averaged, on the surface's tangent plane up to the
+/// curvature times the window's spread (a plane's points average onto the plane). False
+/// when radius < 1 or (u, v) is outside the image or invalid; q is then unchanged.
+bool windowDepthPoint(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float gate, Eigen::Vector3f& q);
+
 }  // namespace track_detail
 
 struct Tracker::Impl {

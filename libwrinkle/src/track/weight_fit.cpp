@@ -1,5 +1,6 @@
 // The tracker's weight fit (paper 4.1, Eq. 2): projective point-to-plane
-// correspondences (depth normals over a 5x5 window, fitNormalRadiusPx), optional 2D landmarks, temporal / ridge / L1 priors, NNLS on
+// correspondences (depth normals over a 5x5 window, fitNormalRadiusPx; depth points averaged over 3x3,
+// fitDepthRadiusPx), optional 2D landmarks, temporal / ridge / L1 priors, NNLS on
 // the weights, jointly with a Gauss-Newton pose step (tracker_impl.hpp).
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -55,11 +56,16 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
             Eigen::Vector3f q, m;
             if (!detail::projectiveMatch(depth, fk, p, gate2, 0.02f, q, m)) continue;
             if ((R * fit.normals[j]).dot(m) < 0.5f) continue;
-            if (opt.fitNormalRadiusPx >= 2) {  // the wider window's normal where it is defined
+            if (opt.fitNormalRadiusPx >= 2 || opt.fitDepthRadiusPx > 0) {
                 const float iz = 1.f / p.z();
                 const int u = static_cast<int>(std::floor(fk.fx * p.x() * iz + fk.cx + 0.5f));
                 const int v = static_cast<int>(std::floor(fk.fy * p.y() * iz + fk.cy + 0.5f));
-                track_detail::windowNormal(depth, k, u, v, opt.fitNormalRadiusPx, 0.02f, m);
+                // The wider window's normal where it is defined.
+                if (opt.fitNormalRadiusPx >= 2) track_detail::windowNormal(depth, k, u, v, opt.fitNormalRadiusPx, 0.02f, m);
+                // The window's mean depth point: the pixel noise averaged.
+                if (opt.fitDepthRadiusPx > 0)
+                    track_detail::windowDepthPoint(depth, k, u, v, opt.fitDepthRadiusPx,
+                                                   static_cast<float>(opt.fitDepthGateMm * 1e-3), q);
             }
             const Eigen::Vector3f mr = Rt * m * 1000.0f;  // mm per metre of model displacement
             if (P) {

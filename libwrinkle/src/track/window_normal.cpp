@@ -1,4 +1,5 @@
-// A depth normal over a (2r+1)^2 window for the tracker's point-to-plane rows (tracker_impl.hpp).
+// A depth normal and a mean depth point over a (2r+1)^2 window for the tracker's point-to-plane rows
+// (tracker_impl.hpp).
 #include <cmath>
 
 #include "capture/detail_depth_normal.hpp"
@@ -30,6 +31,35 @@ bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int r
     c *= 1.f / std::sqrt(len2);
     if (c.dot(fk.unproject(u, v, z)) > 0) c = -c;  // toward the camera
     n = c;
+    return true;
+}
+
+bool windowDepthPoint(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float gate, Eigen::Vector3f& q) {
+    if (radius < 1 || u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return false;
+    const float z = depth.ptr<float>(v)[u];
+    if (!(z > 0)) return false;
+    const detail::FastIntrinsics fk(k);
+    // Sum of the back-projected points: unproject is linear in z for a fixed pixel, so
+    // sum z * ray(u, v) = (sum z (u - cx) / fx, sum z (v - cy) / fy, sum z).
+    double sz = 0, szu = 0, szv = 0;
+    int cnt = 0;
+    for (int j = -radius; j <= radius; ++j) {
+        const int y = v + j;
+        if (y < 0 || y >= depth.rows) continue;
+        const float* row = depth.ptr<float>(y);
+        for (int i = -radius; i <= radius; ++i) {
+            const int x = u + i;
+            if (x < 0 || x >= depth.cols) continue;
+            const float zz = row[x];
+            if (!(zz > 0) || std::abs(zz - z) > gate) continue;
+            sz += zz, szu += static_cast<double>(zz) * x, szv += static_cast<double>(zz) * y;
+            ++cnt;
+        }
+    }
+    if (cnt < 1) return false;
+    const double inv = 1.0 / cnt;
+    q = Eigen::Vector3f(static_cast<float>((szu - fk.cx * sz) * inv / fk.fx), static_cast<float>((szv - fk.cy * sz) * inv / fk.fy),
+                        static_cast<float>(sz * inv));
     return true;
 }
 

@@ -53,11 +53,13 @@ struct RgbLandmarkOptions {
 };
 
 /// The tracker's landmark term set for dlib's points (face-track run's landmarks, track_bench
-/// --real --rgb-landmarks): weight 0.01 (unless `weight` > 0), a per-landmark detector-vs-rig
+/// --real --rgb-landmarks): weight 0.005 (unless `weight` > 0), a per-landmark detector-vs-rig
 /// offset learned over 30 frames (dlib's points are not the rig's landmark vertices), Huber 3 px.
 /// Weight 0.01 measured on track_bench --real-exact-only --sparsity 0, seeds 7 / 11 / 3: mean
 /// vertex error 1.00 / 0.91 / 0.86 mm without landmarks, 0.73 / 0.89 / 0.83 with (0.02: 0.72 /
-/// 1.00 / 0.89; 0.005: 0.77 / 0.88 / 0.82).
+/// 1.00 / 0.89; 0.005: 0.77 / 0.88 / 0.82). 0.01 -> 0.005 once the depth rows average 3x3
+/// pixels (TrackerOptions::fitDepthRadiusPx 1: less noise in them, so the landmarks' share
+/// drops): see the README for the figures.
 void useDlibLandmarkTerm(TrackerOptions& options, double weight = 0.0);
 
 /// dlib's detector set for tracking (face-track run, track_bench --real --rgb-landmarks): the

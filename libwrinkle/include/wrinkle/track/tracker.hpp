@@ -105,6 +105,23 @@ struct TrackerOptions {
     /// mm, weight MAE 0.078 / 0.080 / 0.077 / 0.082 -> 0.072 / 0.075 / 0.072 / 0.077; radius
     /// 3 or the 4-neighbour cross at 3 px measured about the same, 4 and more worse.
     int fitNormalRadiusPx = 2;
+    /// > 0: the depth point of each point-to-plane row of the weight fit is the centroid of
+    /// the valid pixels of the (2r+1)^2 window within fitDepthGateMm of the centre pixel's
+    /// depth (track_detail::windowDepthPoint) instead of the one pixel (0 = that; the rigid
+    /// ICP keeps the pixel). Kinect-v1 noise is independent from frame to frame but only
+    /// 1500 samples read the depth, one pixel each: more samples helped (track_bench --real
+    /// seed 7, no landmarks: 3000 / 6000 samples, weight MAE 0.072 -> 0.066 / 0.063 for x1.35
+    /// / x2.05 the thread CPU; noise free no gain), so the pixels beside each sample carry
+    /// information the fit threw away. A 3x3 window averages it in at about 2 % of the CPU;
+    /// wider windows leave the tangent plane on curved skin (radius 2 / 3: 0.070 / 0.075
+    /// against 0.068 for 1). Measured 0 -> 1 on track_bench --real-exact-only --sparsity 0
+    /// (exact rig, seeds 7 / 3 / 11), depth only: weight MAE 0.072 / 0.067 / 0.070 -> 0.068 /
+    /// 0.064 / 0.067, mean vertex error 0.60 / 0.62 / 0.66 -> 0.56 / 0.59 / 0.60 mm; with dlib
+    /// landmarks at weight 0.005 (useDlibLandmarkTerm) see the README; the face-lab rows
+    /// (--accuracy-only) built-in 0.0128 / 0.494 -> 0.0091 / 0.385, ICT 0.0143 / 0.452 ->
+    /// 0.0114 / 0.394 (weight MAE / vertex mm).
+    int fitDepthRadiusPx = 1;
+    double fitDepthGateMm = 6.0;  ///< window pixels farther than this in depth from the centre are left out
     /// > 0: each point-to-plane row of the weight fit is weighted by the inverse variance
     /// of a Kinect-v1 noise model (Nguyen 2012: axial sigma growing with (z - 0.4)^2 and
     /// sharply at grazing incidence, plus disparity quantization; theta from the row's
