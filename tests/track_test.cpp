@@ -421,6 +421,22 @@ TEST(Tracker, WindowDepthPointsTrackNoisyDepthCloser) {
     EXPECT_LT(win.weightMae, pix.weightMae);
 }
 
+TEST(Tracker, NoTemporalDepthAverageByDefault) {
+    // TrackerOptions::smoothing.frames 1 (the paper's k = 5 lags the moving face): on a
+    // Kinect-noise performance of the small built-in face k = 5 tracks the mesh worse
+    // (track_bench --accuracy-only: built-in 0.385 mm with k = 5, 0.213 with k = 1).
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 60;
+    TrackerOptions to;
+    ASSERT_EQ(to.smoothing.frames, 1);
+    const auto k1 = runPerformance(rig, po, to);
+    to.smoothing.frames = 5;
+    const auto k5 = runPerformance(rig, po, to);
+    EXPECT_LT(k1.vertexMm, 0.9 * k5.vertexMm);
+    EXPECT_LT(k1.translationMm, k5.translationMm);
+}
+
 TEST(Tracker, DepthRowSigmaFollowsTheKinectModel) {
     // TrackerOptions::fitNoiseWeighting's model: Nguyen 2012 axial sigma (1.2 + 1.9 (z - 0.4)^2
     // mm facing the camera) with the quantization step 2.9 mm z^2 added in quadrature.
