@@ -6,7 +6,7 @@
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
 //               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
-//               [tracker options: --k --joint --refine --reg --normal-radius --noise-weight 0|1|2 --fit-huber MM
+//               [tracker options: --k --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
