@@ -421,20 +421,48 @@ TEST(Tracker, WindowDepthPointsTrackNoisyDepthCloser) {
     EXPECT_LT(win.weightMae, pix.weightMae);
 }
 
-TEST(Tracker, NoTemporalDepthAverageByDefault) {
-    // TrackerOptions::smoothing.frames 1 (the paper's k = 5 lags the moving face): on a
-    // Kinect-noise performance of the small built-in face k = 5 tracks the mesh worse
-    // (track_bench --accuracy-only: built-in 0.385 mm with k = 5, 0.213 with k = 1).
+TEST(Tracker, TemporalDepthAverageFeedsTheIcpNotTheWeightFit) {
+    // The paper's k = 5 average smooths the rigid pose (paper 4.1); the weight fit reads the
+    // raw frame (TrackerOptions::smoothedDepthForWeights false), where the average lags the
+    // moving face. Seen in the residuals: the ICP's on the averaged depth is below that of
+    // a tracker without the average, the weight fit's is not (it is above the residual of a
+    // fit that reads the average too), and the mesh tracks closer than with the average in
+    // the fit (track_bench --accuracy-only: built-in 0.385 mm with k = 5 in the fit).
     const Rig rig = smallFace();
     test::PerformanceOptions po;
     po.frames = 60;
-    TrackerOptions to;
-    ASSERT_EQ(to.smoothing.frames, 1);
-    const auto k1 = runPerformance(rig, po, to);
-    to.smoothing.frames = 5;
-    const auto k5 = runPerformance(rig, po, to);
-    EXPECT_LT(k1.vertexMm, 0.9 * k5.vertexMm);
-    EXPECT_LT(k1.translationMm, k5.translationMm);
+    const TrackerOptions split;
+    ASSERT_EQ(split.smoothing.frames, 5);
+    ASSERT_FALSE(split.smoothedDepthForWeights);
+    TrackerOptions k1 = split, both = split;
+    k1.smoothing.frames = 1;
+    both.smoothedDepthForWeights = true;
+    test::Performance perf(rig, po);
+    Tracker ts(rig, split), t1(rig, k1), tb(rig, both);
+    test::TrackScore ss, s1, sb;
+    double icpS = 0, icp1 = 0, fitS = 0, fit1 = 0, fitB = 0;
+    int n = 0;
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult rs = ts.track(perf.frame(i)), r1 = t1.track(perf.frame(i)), rb = tb.track(perf.frame(i));
+        ss.add(perf, i, rs, true), s1.add(perf, i, r1, true), sb.add(perf, i, rb, true);
+        if (i < 5 || !rs.tracked || !r1.tracked || !rb.tracked) continue;  // the average's warm-up
+        icpS += rs.icp.rmse, icp1 += r1.icp.rmse;
+        fitS += rs.fitRmse, fit1 += r1.fitRmse, fitB += rb.fitRmse;
+        ++n;
+    }
+    ss.finish(), s1.finish(), sb.finish();
+    ASSERT_GT(n, 40);
+    std::printf("ICP rmse %.3f (k 5) / %.3f (k 1) mm; fit rmse %.3f (raw, k 5) / %.3f (k 1) / %.3f (averaged) mm; "
+                "vertex %.3f / %.3f / %.3f mm\n",
+                1e3 * icpS / n, 1e3 * icp1 / n, 1e3 * fitS / n, 1e3 * fit1 / n, 1e3 * fitB / n, ss.vertexMm, s1.vertexMm,
+                sb.vertexMm);
+    // Measured: ICP rmse 0.813 (k 5) / 0.873 (k 1) mm; fit rmse 0.408 (raw, k 5) / 0.408 (k 1) /
+    // 0.382 (averaged) mm; vertex 0.236 / 0.241 / 0.500 mm.
+    EXPECT_LT(icpS, 0.96 * icp1);
+    EXPECT_NEAR(fitS, fit1, 0.02 * fit1);
+    EXPECT_GT(fitS, 1.04 * fitB);
+    EXPECT_LT(ss.vertexMm, 1.05 * s1.vertexMm);
+    EXPECT_LT(ss.vertexMm, 0.7 * sb.vertexMm);
 }
 
 TEST(Tracker, DepthRowSigmaFollowsTheKinectModel) {

@@ -6,7 +6,7 @@
 //               [--identity-scale X] [--person-variation X] [--rgb-landmarks [--lm-search-px PX] [--lm-redetect N] [--lm-margin F]]
 //               [--real-pipeline 20|99 [--save-rig DIR]] [--conditioning]
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
-//               [tracker options: --k --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
+//               [tracker options: --k --smoothed-weights 0|1 --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
@@ -306,6 +306,7 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     const double x = std::atof(v);
     const int k = std::atoi(v);
     if (f == "--k") t.smoothing.frames = k;
+    else if (f == "--smoothed-weights") t.smoothedDepthForWeights = k != 0;
     else if (f == "--refine") t.poseRefinements = k;
     else if (f == "--oe-min") t.poseFilter.translationMinCutoff = t.poseFilter.rotationMinCutoff = x;
     else if (f == "--oe-beta-r") t.poseFilter.rotationBeta = x;
@@ -952,15 +953,24 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
             ex.resize(gRealPipeline);
         }
         const auto tb = std::chrono::steady_clock::now();
-        const std::string dir = (std::filesystem::temp_directory_path() / ("track_bench_scans_" + std::to_string(gSeed))).string();
-        std::filesystem::remove_all(dir);
+        // A folder of this process's own (two runs at once must not clobber each other's scans),
+        // removed when this block ends, thrown out of or not.
+        std::string tmpl = (std::filesystem::temp_directory_path() / "track_bench_scans_XXXXXX").string();
+        if (!mkdtemp(tmpl.data())) std::perror("track_bench: mkdtemp"), std::exit(1);
+        const std::string dir = tmpl;
+        struct RemoveDir {
+            std::string path;
+            ~RemoveDir() {
+                std::error_code ec;
+                std::filesystem::remove_all(path, ec);
+            }
+        } removeDir{dir};
         std::vector<std::string> scans = ex;
         scans.insert(scans.begin(), "neutral");
         writeScanSet(dir, perf.person(), scans, ScanSetOptions{}, CaptureOptions{}, gSeed);
         RigBuildOptions bo = gBuild;
         bo.addTemplateShapes = true;  // the captured-only rig is its first shapes (tracked below too)
         const RigBuildResult built = buildRig(loadRigTemplate(ictDir), dir, bo);
-        std::filesystem::remove_all(dir);
         const double bs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
         std::printf("  pipeline: %zu expression scan sets -> buildRig (template ICT, template shapes added, expression "
                     "prior %g, expression refinement %s) in %.0f s: %s\n",

@@ -36,7 +36,8 @@ using namespace wrinkle;
 
 struct RunArgs {
     std::string rig = "builtin", source, out, landmarks = "auto";
-    bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false;
+    bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false,
+         smoothedWeights = TrackerOptions{}.smoothedDepthForWeights;
     long long maxFrames = -1;
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
@@ -80,6 +81,7 @@ int runCommand(const RunArgs& a) {
     const Rig rig = loadRigSpec(a.rig);
     TrackerOptions opt;
     opt.smoothing.frames = a.smoothingFrames;
+    opt.smoothedDepthForWeights = a.smoothedWeights;
     opt.fitIterations = a.fitIterations;
     opt.jointIterations = a.jointIterations;
     opt.sparsity = a.sparsity;
@@ -241,7 +243,12 @@ int main(int argc, char** argv) {
                       "and displaced by the frame's wrinkles (implies --obj)");
         run->add_flag("!--no-gltf", a.gltf, "do not write animation.gltf (nor viewer.html)");
         run->add_option("--frames", a.maxFrames, "stop after this many frames (-1 = all)");
-        run->add_option("--smoothing-frames", a.smoothingFrames, "k of the temporal depth average")->capture_default_str();
+        run->add_option("--smoothing-frames", a.smoothingFrames,
+                        "k of the temporal depth average the rigid ICP reads (paper 4.1; 1 = none); the weight fit reads "
+                        "the raw frame unless --smoothed-weights")
+            ->capture_default_str();
+        run->add_flag("--smoothed-weights", a.smoothedWeights,
+                      "the weight fit reads the temporally averaged depth too (lags a moving face)");
         run->add_option("--joint-iterations", a.jointIterations,
                         "joint pose + weight Gauss-Newton rounds per frame (0 = alternate ICP and NNLS)")
             ->capture_default_str();

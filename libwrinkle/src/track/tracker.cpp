@@ -1,4 +1,5 @@
-// The per-frame tracker (paper 4.1): smoothing -> rigid ICP -> pose filter -> NNLS weights -> E.
+// The per-frame tracker (paper 4.1): smoothing -> rigid ICP on the smoothed depth -> NNLS weights
+// (+ joint pose step) on the raw frame -> pose filter -> E.
 #include "wrinkle/track/tracker.hpp"
 
 #include <Eigen/Geometry>
@@ -242,11 +243,14 @@ TrackResult Tracker::track(const Frame& frame) {
     }
     r.timings.icp = msSince(t0);
     const Intrinsics kr = Impl::cropped(m.K, roi);
+    // The weight fit's depth: the current raw frame's work region unless
+    // smoothedDepthForWeights (the temporal average is for the ICP's pose).
+    const cv::Mat fitDepth = m.opt.smoothedDepthForWeights ? depth : frame.depth(roi);
     if (m.opt.jointIterations > 0) {
         // Pose and weights together (see fitWeights), after the ICP's coarse-to-fine pose.
-        m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.jointIterations, true);
+        m.fitWeights(fitDepth, kr, pose, frame, roi, r, m.opt.jointIterations, true);
     } else {
-        m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
+        m.fitWeights(fitDepth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
     }
     if (m.opt.jointIterations <= 0 && !m.opt.rigidIcpOnly && m.opt.poseRefinements > 0) {
         // Alternate: pose with the new expression (full resolution, warm), then weights again.
@@ -263,7 +267,7 @@ TrackResult Tracker::track(const Frame& frame) {
             r.icp.iterations += ri.iterations;
             r.icp.rmse = ri.rmse;
             r.icp.correspondences = ri.correspondences;
-            m.fitWeights(depth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
+            m.fitWeights(fitDepth, kr, pose, frame, roi, r, m.opt.fitIterations, false);
         }
     }
     // Commit the state.

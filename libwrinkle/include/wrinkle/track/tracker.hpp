@@ -1,7 +1,7 @@
 /// \file track/tracker.hpp
 /// Real-time facial performance capture (paper 4.1, Eq. 2 and 3): per RGB-D frame,
-/// optional temporal depth smoothing (the paper's k = 5; off by default), rigid head pose by projective point-to-plane
-/// ICP warm-started from the last pose, then a few joint Gauss-Newton steps of the
+/// temporal depth smoothing (the paper's k = 5) for the rigid head pose by projective
+/// point-to-plane ICP warm-started from the last pose, then a few joint Gauss-Newton steps (on the raw frame) of the
 /// pose and the blendshape weights 0 <= alpha <= 1 (NNLS on projective
 /// point-to-plane correspondences + optional 2D landmarks + the mouth and eye
 /// depth holes' edges (holeEdgeWeight), temporal smoothness,
@@ -37,19 +37,15 @@ std::string trackStatusString(unsigned status);
 
 /// Options of Tracker. Distances in metres unless noted; weights are unitless.
 struct TrackerOptions {
-    /// The temporal depth average (motion-gated). The paper's k = 5 frames lags a moving face,
-    /// and the weight fit's priors and 3x3 depth windows already average the noise: k 5 -> 1
-    /// measured on track_bench --real-exact-only --sparsity 0 --rgb-landmarks (exact rig +
-    /// dlib, seeds 7 / 3 / 11) mean vertex error 0.54 / 0.58 / 0.61 -> 0.50 / 0.52 / 0.54 mm,
-    /// worst frame 0.93 / 1.42 / 1.11 -> 0.85 / 1.29 / 0.93, face centre 0.29 / 0.33 / 0.34 ->
-    /// 0.20 / 0.23 / 0.22 mm, weight MAE 0.067 / 0.064 / 0.068 -> 0.069 / 0.065 / 0.067, thread
-    /// CPU x0.88-0.92; face lab (--accuracy-only) built-in 0.0091 / 0.385 -> 0.0075 / 0.213, ICT
-    /// 0.0114 / 0.394 -> 0.0113 / 0.243 (weight MAE / vertex mm). k 3 sits between.
-    TemporalFilterOptions smoothing = [] {
-        TemporalFilterOptions o;
-        o.frames = 1;
-        return o;
-    }();
+    /// The temporal depth average (motion-gated; paper 4.1, k = 5 frames): it feeds the
+    /// rigid ICP (the paper's purpose: a temporally smooth head pose), and the weight fit
+    /// too only when smoothedDepthForWeights.
+    TemporalFilterOptions smoothing;
+    /// false (default): the weight fit (its point-to-plane rows, the joint pose-and-weights
+    /// step, the hole-edge term) reads the current raw frame, whose noise its 3x3 depth
+    /// windows (fitDepthRadiusPx) and priors average; the k-frame average lags a moving
+    /// face there. true: it reads the smoothed depth like the ICP.
+    bool smoothedDepthForWeights = false;
     ProjectiveIcpOptions icp = [] {
         ProjectiveIcpOptions o;
         o.iterations = {3, 3, 4};
