@@ -16,6 +16,8 @@
 #include "wrinkle/error.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
+#include "wrinkle/model/default_data.hpp"
 
 using namespace wrinkle;
 
@@ -336,6 +338,43 @@ TEST(Landmarks, DlibMissingModelIsAnIoError) {
 #endif
 }
 
+TEST(Landmarks, MirrorCorrespondenceIsAnInvolutionThatFollowsTheFace) {
+    for (int i = 0; i < kNumFaceLandmarks; ++i) {
+        EXPECT_EQ(mirroredLandmark(mirroredLandmark(i)), i) << i;
+        // a left-right pair stays in its group (jaw, brows, nose, eyes, outer and inner lips)
+        const int groups[] = {0, 17, 27, 36, 48, 60, 68};
+        for (int g = 0; g < 6; ++g)
+            if (i >= groups[g] && i < groups[g + 1]) {
+                EXPECT_TRUE(mirroredLandmark(i) >= groups[g] && mirroredLandmark(i) < groups[g + 1]) << i;
+            }
+    }
+    for (int i : {8, 27, 28, 29, 30, 33, 51, 57, 62, 66}) EXPECT_EQ(mirroredLandmark(i), i);
+    EXPECT_EQ(mirroredLandmark(36), 45);
+    EXPECT_EQ(mirroredLandmark(48), 54);
+    EXPECT_THROW(mirroredLandmark(68), InvalidInputError);
+    EXPECT_THROW(mirroredLandmark(-1), InvalidInputError);
+    // on the ICT face (near mirror-symmetric about x = 0), landmark i's vertex mirrors onto landmark m(i)'s
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    const Eigen::MatrixX3d& V = model.rig.neutral.vertices;
+    std::vector<cv::Point2f> front;  // the face seen from the front: x right, y down (pixels = mm, centred at 100)
+    for (int i = 0; i < kNumFaceLandmarks; ++i) {
+        const Eigen::RowVector3d a = V.row(model.rig.landmarkVertices[size_t(i)]), b = V.row(model.rig.landmarkVertices[size_t(mirroredLandmark(i))]);
+        EXPECT_LT(mm * (a - Eigen::RowVector3d(-b.x(), b.y(), b.z())).norm(), 3.0) << i;
+        front.emplace_back(float(100.0 + mm * a.x()), float(100.0 - mm * a.y()));
+    }
+    // the front view in a 201 px wide image (x = 100 on the midline): mirroring maps it onto itself,
+    // and mirroring twice gives any points back exactly
+    const std::vector<cv::Point2f> m = mirrorLandmarks(front, 201);
+    for (int i = 0; i < kNumFaceLandmarks; ++i) EXPECT_LT(cv::norm(m[size_t(i)] - front[size_t(i)]), 3.0) << i;
+    std::vector<cv::Point2f> any;
+    for (int i = 0; i < kNumFaceLandmarks; ++i) any.emplace_back(float(3 * i), float(i * i % 50));
+    const std::vector<cv::Point2f> twice = mirrorLandmarks(mirrorLandmarks(any, 640), 640);
+    for (int i = 0; i < kNumFaceLandmarks; ++i) EXPECT_EQ(twice[size_t(i)], any[size_t(i)]);
+    EXPECT_EQ(mirrorLandmarks(any, 640)[45], cv::Point2f(639.0f - any[36].x, any[36].y));
+    EXPECT_THROW(mirrorLandmarks(std::vector<cv::Point2f>(10), 640), InvalidInputError);
+}
+
 #if WRINKLE_HAVE_DLIB
 class DlibDetect : public ::testing::Test {
 protected:
@@ -360,6 +399,44 @@ TEST_F(DlibDetect, NoFaceInFlatOrTinyImages) {
         EXPECT_TRUE(r.regions.empty());
         EXPECT_FALSE(r.reason.empty());
     }
+}
+
+TEST_F(DlibDetect, MirrorAveragedLandmarksAreMirrorEquivariant) {
+    // with mirrorAverage the points of a face and those of its mirror image (in the mirrored box)
+    // are each other's mirror (the same two predictor runs, averaged), and lie near the plain points
+    if (!std::filesystem::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib model not installed";
+    const FaceModel model = loadDefaultFaceModel();
+    CaptureOptions co;
+    co.depthNoise = co.rgbNoise = false;
+    const CaptureFrame fr = renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()),
+                                          frontalHeadPose(model.rig, 0.5, 15.0), co, 1);
+    const FaceLandmarks plain = detector->detect(fr.rgb);
+    ASSERT_TRUE(plain.found()) << plain.report();
+    DlibLandmarkOptions o;
+    o.mirrorAverage = true;
+    DlibLandmarkDetector tta(o);
+    const cv::Rect2f box(std::round(plain.faceBox.x), std::round(plain.faceBox.y), std::round(plain.faceBox.width),
+                         std::round(plain.faceBox.height));
+    const FaceLandmarks a = tta.detectInBox(fr.rgb, box);
+    cv::Mat flipped;
+    cv::flip(fr.rgb, flipped, 1);
+    const FaceLandmarks b = tta.detectInBox(flipped, cv::Rect2f(float(fr.rgb.cols) - box.x - box.width, box.y, box.width, box.height));
+    ASSERT_TRUE(a.found() && b.found());
+    const std::vector<cv::Point2f> back = mirrorLandmarks(b.points, fr.rgb.cols);
+    double moved = 0;
+    for (int i = 0; i < kNumFaceLandmarks; ++i) {
+        EXPECT_LT(cv::norm(back[size_t(i)] - a.points[size_t(i)]), 1e-3) << i;
+        moved = std::max(moved, cv::norm(a.points[size_t(i)] - plain.points[size_t(i)]));
+    }
+    EXPECT_GT(moved, 0.0);                          // the mirrored run counts
+    EXPECT_LT(moved, 0.1 * plain.faceWidth());      // and agrees with the plain one
+    // box jitter: more runs averaged, still near the plain points
+    o.mirrorAverage = false;
+    o.boxJitter = 4;
+    DlibLandmarkDetector jitter(o);
+    const FaceLandmarks j = jitter.detectInBox(fr.rgb, box);
+    ASSERT_TRUE(j.found());
+    for (int i = 0; i < kNumFaceLandmarks; ++i) EXPECT_LT(cv::norm(j.points[size_t(i)] - plain.points[size_t(i)]), 0.1 * plain.faceWidth()) << i;
 }
 
 TEST_F(DlibDetect, BidenPhotoForeheadRegions) {

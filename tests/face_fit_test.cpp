@@ -306,3 +306,57 @@ TEST(FaceFit, BrowLandmarksWeighLessThanTheEyesNoseAndMouth) {
     o.browWeight = -1;
     EXPECT_THROW(fitFaceModel(model, c.lm, c.frame.rgb.size(), o), InvalidInputError);
 }
+
+TEST(FaceFit, RobustLandmarkWeightsIgnoreOneGrossOutlier) {
+    // 68 detections about 1.5 px from their projections, one 40 px off: only that one loses its weight
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n01;
+    std::vector<Eigen::Vector2d> projected;
+    std::vector<cv::Point2f> points;
+    for (int i = 0; i < 68; ++i) {
+        projected.emplace_back(100.0 + 3 * i, 200.0 + (i % 7) * 5);
+        points.emplace_back(float(projected.back().x() + 1.5 * n01(rng)), float(projected.back().y() + 1.5 * n01(rng)));
+    }
+    points[57].y += 40.0f;
+    points[3].x += 40.0f;  // the jaw keeps its weight (its points are matched to the silhouette)
+    const std::vector<double> w = robustLandmarkWeights(projected, points, 1.0, 2.385);
+    ASSERT_EQ(w.size(), 68u);
+    EXPECT_LT(w[57], 0.03);
+    std::vector<double> others;
+    for (int i = 17; i < 68; ++i)
+        if (i != 57) {
+            EXPECT_GT(w[size_t(i)], 0.3) << i;  // a Cauchy weight: soft, no point of the noise is cut
+            others.push_back(w[size_t(i)]);
+        }
+    EXPECT_GT(median(others), 0.8);
+    for (int i = 0; i < 17; ++i) EXPECT_EQ(w[size_t(i)], 1.0) << i;
+    // a noise floor: with every detection on its projection no weight drops
+    const std::vector<cv::Point2f> exact(68, cv::Point2f(0, 0));
+    const std::vector<Eigen::Vector2d> zero(68, Eigen::Vector2d::Zero());
+    for (double x : robustLandmarkWeights(zero, exact, 2.0, 2.385)) EXPECT_EQ(x, 1.0);
+    EXPECT_THROW(robustLandmarkWeights(projected, std::vector<cv::Point2f>(67), 1.0, 2.385), InvalidInputError);
+    EXPECT_THROW(robustLandmarkWeights(projected, points, 1.0, 0.0), InvalidInputError);
+}
+
+TEST(FaceFit, RobustLandmarkWeightsKeepAMisreadMouthFromBendingTheFace) {
+    // the lower lip's three middle points read 8 % of the face width too low (a detector's gross
+    // miss); the robust weights (IRLS) bring the fit back near the one without the miss
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    TurnedHead c = turnedHead(model);
+    const cv::Size size = c.frame.rgb.size();
+    FaceFitOptions o;
+    const double clean = mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
+    const float down = float(0.08 * c.lm.faceWidth());
+    for (int i : {56, 57, 58}) c.lm.points[size_t(i)].y += down;
+    const double missed = mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
+    o.landmarkRobust = 2.385;
+    o.robustRounds = 2;
+    const FaceFit robust = fitFaceModel(model, c.lm, size, o);
+    const double eRobust = mm * alignedMeanVertexError(robust.mesh.vertices, c.person.neutral.vertices);
+    std::printf("lower lip 8 %% low: clean %.2f mm, with the miss %.2f mm, robust weights %.2f mm\n", clean, missed, eRobust);
+    EXPECT_GT(missed, clean + 0.1);  // the miss matters
+    EXPECT_LT(eRobust - clean, 0.5 * (missed - clean));
+    o.landmarkRobust = -1;
+    EXPECT_THROW(fitFaceModel(model, c.lm, size, o), InvalidInputError);
+}

@@ -21,6 +21,7 @@
 #include "wrinkle/facelab/skin_patch.hpp"
 #include "wrinkle/facelab/wrinkle_field.hpp"
 #include "wrinkle/io/image_io.hpp"
+#include "wrinkle/model/default_data.hpp"
 
 using namespace wrinkle;
 
@@ -403,4 +404,49 @@ TEST(FacelabCli, WritesCasesAndRejectsBadInput) {
     EXPECT_EQ(WEXITSTATUS(rc), 2);
     EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "rgb.png"));
     std::filesystem::remove_all(dir);
+}
+
+// The ICT mesh has openings where the eyeballs sit: the photo look fills them with an eyeball
+// (light sclera, dark iris and pupil) instead of letting the background show through, and
+// leaves every other pixel as it was.
+TEST(PhotoLook, FillsTheMeshsEyeOpeningsWithEyeballs) {
+    const FaceModel model = loadDefaultFaceModel();
+    CaptureOptions co;
+    co.depthNoise = co.rgbNoise = false;
+    const CaptureFrame fr =
+        renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()), frontalHeadPose(model.rig, 0.5), co, 1);
+    ASSERT_EQ(fr.landmarks.size(), 68u);
+    PhotoLookOptions o;
+    o.readNoise = o.shotNoise = 0;
+    const cv::Mat filled = renderPhotoLook(fr, o, 3);
+    o.fillHoles = false;
+    const cv::Mat open = renderPhotoLook(fr, o, 3);
+    const cv::Mat none = fr.clean.depth <= 0;
+    for (int side = 0; side < 2; ++side) {
+        std::vector<cv::Point> eye;
+        cv::Point2d centre(0, 0);
+        for (int i = 36 + 6 * side; i < 42 + 6 * side; ++i) {
+            eye.emplace_back(int(std::lround(fr.landmarks[size_t(i)].x())), int(std::lround(fr.landmarks[size_t(i)].y())));
+            centre += cv::Point2d(fr.landmarks[size_t(i)].x(), fr.landmarks[size_t(i)].y()) / 6.0;
+        }
+        const double width = cv::norm(eye[0] - eye[3]);
+        cv::Mat inEye = cv::Mat::zeros(none.size(), CV_8U), iris = inEye.clone();
+        cv::fillPoly(inEye, std::vector<std::vector<cv::Point>>{eye}, cv::Scalar(255));
+        cv::circle(iris, cv::Point(int(std::lround(centre.x)), int(std::lround(centre.y))), int(0.15 * width), cv::Scalar(255), -1);
+        const cv::Mat hole = inEye & none, irisHole = hole & iris, sclera = hole & ~iris;
+        ASSERT_GT(cv::countNonZero(irisHole), 10) << "eye " << side << ": the mesh has no opening at its centre";
+        ASSERT_GT(cv::countNonZero(sclera), 10);
+        // unfilled: the background's grey through the opening; filled: a dark iris in a light sclera
+        EXPECT_NEAR(cv::mean(open, irisHole)[1], cv::mean(open, none & ~inEye)[1], 25.0);
+        EXPECT_LT(cv::mean(filled, irisHole)[1], 0.5 * cv::mean(filled, sclera)[1]) << "eye " << side;
+        EXPECT_GT(cv::norm(filled, open, cv::NORM_L1, irisHole) / cv::countNonZero(irisHole), 30.0);
+    }
+    // nothing else changes: the skin and the background outside the head
+    cv::Mat diff;
+    cv::absdiff(filled, open, diff);
+    cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+    EXPECT_EQ(cv::countNonZero(diff & (fr.clean.depth > 0)), 0);
+    // the outside background: connected to the image's border (its corner)
+    EXPECT_EQ(diff.at<uchar>(0, 0), 0);
+    EXPECT_EQ(cv::countNonZero(diff), cv::countNonZero(diff & none));
 }

@@ -72,6 +72,8 @@ void applyFitEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_BROW")) fo.browWeight = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
     if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+    if (const char* e = std::getenv("FIT_ROBUST")) fo.landmarkRobust = std::atof(e);
+    if (const char* e = std::getenv("FIT_ROBUST_ROUNDS")) fo.robustRounds = std::atoi(e);
 }
 
 /// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).
@@ -107,7 +109,11 @@ int main(int argc, char** argv) {
     }
     const FaceModel model = loadDefaultFaceModel();
     const double mm = millimetresPerUnit(model.rig.neutral.units);
-    DlibLandmarkDetector dlib;
+    DlibLandmarkOptions dlibOptions;
+    if (const char* e = std::getenv("FIT_MIRROR")) dlibOptions.mirrorAverage = std::atoi(e) != 0;
+    if (const char* e = std::getenv("FIT_JITTER")) dlibOptions.boxJitter = std::atoi(e);
+    if (const char* e = std::getenv("FIT_JITTER_SCALE")) dlibOptions.boxJitterScale = std::atof(e);
+    DlibLandmarkDetector dlib(dlibOptions);
     std::vector<int> calibrated;
     std::vector<double> spreadWeights;
     if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <opencv2/imgproc.hpp>
 
@@ -282,6 +283,48 @@ struct DlibLandmarkDetector::Impl {
     dlib::full_object_detection predict(const Image& img, const dlib::rectangle& box) const {
         return cached ? (*cached)(img, box, options.cascadeLevels) : predictor(img, box);
     }
+    /// The 68 points (pixels of `grey`) in `box`, with the options' test-time augmentation:
+    /// the points of the box and its jittered copies (boxJitter), each also on the mirrored
+    /// image (mirrorAverage), mapped back and averaged.
+    std::vector<cv::Point2f> points(const cv::Mat& grey, const dlib::rectangle& box) const {
+        std::vector<dlib::rectangle> boxes{box};
+        // a fixed pattern: shifts right/left/down/up, then larger/smaller, then the diagonals
+        static const double kPattern[][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},  {0, -1, 0}, {0, 0, 1},
+                                             {0, 0, -1}, {1, 1, 0},  {-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}};
+        const int n = std::clamp(options.boxJitter, 0, int(std::size(kPattern)));
+        const double js = options.boxJitterScale;
+        for (int j = 0; j < n; ++j) {
+            const double w = box.width(), h = box.height();
+            const double cx = 0.5 * (box.left() + box.right()) + kPattern[j][0] * js * w;
+            const double cy = 0.5 * (box.top() + box.bottom()) + kPattern[j][1] * js * h;
+            const double sc = 1.0 + kPattern[j][2] * js;
+            boxes.emplace_back(std::lround(cx - 0.5 * sc * (w - 1)), std::lround(cy - 0.5 * sc * (h - 1)),
+                               std::lround(cx + 0.5 * sc * (w - 1)), std::lround(cy + 0.5 * sc * (h - 1)));
+        }
+        std::vector<cv::Point2f> sum(size_t(kNumFaceLandmarks), cv::Point2f(0, 0));
+        int runs = 0;
+        auto add = [&](const std::vector<cv::Point2f>& p) {
+            for (size_t i = 0; i < sum.size(); ++i) sum[i] += p[i];
+            ++runs;
+        };
+        auto run = [&](const cv::Mat& g, const dlib::rectangle& b) {
+            const dlib::full_object_detection shape = predict(dlib::cv_image<unsigned char>(g), b);
+            std::vector<cv::Point2f> p;
+            for (unsigned long i = 0; i < shape.num_parts(); ++i)
+                p.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
+            return p;
+        };
+        for (const auto& b : boxes) add(run(grey, b));
+        if (options.mirrorAverage) {
+            cv::Mat flipped;
+            cv::flip(grey, flipped, 1);
+            const long w1 = grey.cols - 1;
+            for (const auto& b : boxes)
+                add(mirrorLandmarks(run(flipped, dlib::rectangle(w1 - b.right(), b.top(), w1 - b.left(), b.bottom())), grey.cols));
+        }
+        for (auto& p : sum) p *= 1.0f / float(runs);
+        return sum;
+    }
 };
 
 DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
@@ -399,10 +442,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
                                   std::lround(best.right() / used), std::lround(best.bottom() / used));
         lm.faceBox = cv::Rect2f(static_cast<float>(box.left()), static_cast<float>(box.top()), static_cast<float>(box.width()),
                                 static_cast<float>(box.height()));
-        const dlib::cv_image<unsigned char> full(grey);
-        const dlib::full_object_detection shape = impl_->predict(full, box);
-        for (unsigned long i = 0; i < shape.num_parts(); ++i)
-            lm.points.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
+        lm.points = impl_->points(grey, box);
     } catch (const Error&) {
         throw;
     } catch (const std::exception& e) {
@@ -431,13 +471,11 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
     }
     try {
         const cv::Mat grey = toGrey8(image(crop));
-        const dlib::cv_image<unsigned char> img(grey);  // a view of the grey crop, not a copy
         // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
         const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
         const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
-        const dlib::full_object_detection shape = impl_->predict(img, box);
-        for (unsigned long i = 0; i < shape.num_parts(); ++i)
-            lm.points.emplace_back(static_cast<float>(shape.part(i).x() + crop.x), static_cast<float>(shape.part(i).y() + crop.y));
+        for (const cv::Point2f& p : impl_->points(grey, box))  // grey: the crop (a view, not a copy)
+            lm.points.emplace_back(p.x + float(crop.x), p.y + float(crop.y));
         lm.facesFound = 1;
     } catch (const Error&) {
         throw;

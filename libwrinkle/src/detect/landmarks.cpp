@@ -41,6 +41,34 @@ std::string FaceLandmarks::report() const {
     return s.str();
 }
 
+int mirroredLandmark(int i) {
+    // iBUG 68: the image's left side first in each group
+    static const int kMirror[kNumFaceLandmarks] = {
+        16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0,  // jaw
+        26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                    // brows
+        27, 28, 29, 30,                                            // nose bridge
+        35, 34, 33, 32, 31,                                        // nose base
+        45, 44, 43, 42, 47, 46,                                    // eye 36-41 <-> 42-47 (corner to corner)
+        39, 38, 37, 36, 41, 40,
+        54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,            // outer lips
+        64, 63, 62, 61, 60, 67, 66, 65};                           // inner lips
+    if (i < 0 || i >= kNumFaceLandmarks)
+        throw InvalidInputError("mirroredLandmark: landmark " + std::to_string(i) + " is not in 0-67");
+    return kMirror[i];
+}
+
+std::vector<cv::Point2f> mirrorLandmarks(const std::vector<cv::Point2f>& points, int imageWidth) {
+    if (static_cast<int>(points.size()) != kNumFaceLandmarks)
+        throw InvalidInputError("mirrorLandmarks: need 68 points, got " + std::to_string(points.size()));
+    std::vector<cv::Point2f> out(points.size());
+    const float w1 = static_cast<float>(imageWidth - 1);
+    for (int i = 0; i < kNumFaceLandmarks; ++i) {
+        const cv::Point2f& p = points[size_t(i)];
+        out[size_t(mirroredLandmark(i))] = cv::Point2f(w1 - p.x, p.y);
+    }
+    return out;
+}
+
 std::string defaultLandmarkModelPath() { return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"; }
 
 std::string defaultCacheDir() {

@@ -4,6 +4,7 @@
 #include "wrinkle/facelab/photo_look.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -77,7 +78,12 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
     // regions from the true landmarks (image space, softened)
     const bool regions = fr.landmarks.size() == 68;
     cv::Mat brow = cv::Mat::zeros(size, CV_32F), beard = brow.clone(), lips = brow.clone(), oily = brow.clone(),
-            eyes = brow.clone(), iris = brow.clone();
+            eyes = brow.clone(), iris = brow.clone(), irisDisc = brow.clone();
+    struct EyeBall {
+        cv::Point2f centre{0, 0};
+        double width = 0, depth = 0;
+    };
+    std::array<EyeBall, 2> eyeBalls{};
     if (regions) {
         const auto& lm = fr.landmarks;
         const double faceWidth = (lm[16] - lm[0]).norm();
@@ -114,7 +120,36 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
             c *= 1.0f / 6.0f;
             cv::circle(iris, c, std::max(1, int(0.45 * cv::norm((*e)[0] - (*e)[3]) * 0.5)), cv::Scalar(1.0), -1);
         }
+        irisDisc = iris.clone();
         iris = iris.mul(eyes);
+        for (int side = 0; side < 2; ++side) {  // the eye's centre, width and depth (its landmarks on the skin)
+            const std::vector<cv::Point2f>& e = side == 0 ? eyeL : eyeR;
+            EyeBall& b = eyeBalls[size_t(side)];
+            for (const cv::Point2f& q : e) b.centre += q * (1.0f / 6.0f);
+            b.width = cv::norm(e[0] - e[3]);
+            std::vector<float> zs;
+            for (const cv::Point2f& q : e) {
+                const int x = std::clamp(int(std::lround(q.x)), 0, size.width - 1), y = std::clamp(int(std::lround(q.y)), 0, size.height - 1);
+                if (depth.at<float>(y, x) > 0) zs.push_back(depth.at<float>(y, x));
+            }
+            if (!zs.empty()) {
+                std::nth_element(zs.begin(), zs.begin() + std::ptrdiff_t(zs.size() / 2), zs.end());
+                b.depth = zs[zs.size() / 2];
+            }
+        }
+    }
+    // holes: pixels without a surface that the background does not reach (the mesh's eye openings,
+    // a parted mouth); a photo never shows the background through them
+    cv::Mat holes = cv::Mat::zeros(size, CV_8U);
+    if (o.fillHoles) {
+        cv::Mat open = depth <= 0, labels;
+        const int n = cv::connectedComponents(open, labels, 4, CV_32S);
+        std::vector<bool> outside(size_t(std::max(n, 1)), false);
+        for (int x = 0; x < size.width; ++x) outside[size_t(labels.at<int>(0, x))] = outside[size_t(labels.at<int>(size.height - 1, x))] = true;
+        for (int y = 0; y < size.height; ++y) outside[size_t(labels.at<int>(y, 0))] = outside[size_t(labels.at<int>(y, size.width - 1))] = true;
+        for (int y = 0; y < size.height; ++y)
+            for (int x = 0; x < size.width; ++x)
+                if (open.at<uchar>(y, x) && !outside[size_t(labels.at<int>(y, x))]) holes.at<uchar>(y, x) = 1;
     }
     std::normal_distribution<double> gauss(0.0, 1.0);
     const cv::Mat bgSmooth = smoothField(size, 60.0, rng), bgFine = smoothField(size, 6.0, rng);
@@ -152,6 +187,30 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
                 const Eigen::Vector3d half = (L1 + view).normalized();
                 const double spec = n.dot(L1) > 0 ? ks * std::pow(std::max(0.0, n.dot(half)), o.shininess) * shade : 0.0;
                 radiance = albedo.cwiseProduct(o.keyColor * d1 + o.fillColor * d2 + o.ambient) + spec * o.keyColor;
+            } else if (holes.at<uchar>(y, x)) {
+                // an eyeball behind the lids (sclera, iris, pupil; a sphere of 0.4 eye widths facing
+                // the camera, lit like the skin, a corneal glint), or a dark mouth or nostril far from the eyes
+                const EyeBall& b = cv::norm(cv::Point2f(float(x), float(y)) - eyeBalls[0].centre) <
+                                           cv::norm(cv::Point2f(float(x), float(y)) - eyeBalls[1].centre)
+                                       ? eyeBalls[0]
+                                       : eyeBalls[1];
+                const cv::Point2f d = cv::Point2f(float(x), float(y)) - b.centre;
+                if (b.width > 0 && b.depth > 0 && cv::norm(d) < b.width) {
+                    const double R = 0.4 * b.width;
+                    const Eigen::Vector3d n = Eigen::Vector3d(d.x / R, d.y / R, -1.0).normalized();
+                    const Eigen::Vector3d p((x - K.cx) * b.depth / K.fx, (y - K.cy) * b.depth / K.fy, b.depth);
+                    const Eigen::Vector3d view = -p.normalized(), h = toHead * p;
+                    const double iw = irisDisc.at<float>(y, x), pupil = cv::norm(d) < 0.09 * b.width ? 1.0 : 0.0;
+                    const Eigen::Vector3d albedo = (1 - iw) * Eigen::Vector3d(0.70, 0.68, 0.66) +
+                                                   iw * (1 - pupil) * Eigen::Vector3d(0.10, 0.07, 0.05) + iw * pupil * Eigen::Vector3d(0.01, 0.01, 0.01);
+                    const double shade = 1.0 - o.shadow * smoothstep(0.0, 0.04, -0.02 - h.x());
+                    const double d1 = std::max(0.0, n.dot(L1)) * shade, d2 = std::max(0.0, n.dot(L2));
+                    const Eigen::Vector3d half = (L1 + view).normalized();
+                    const double spec = n.dot(L1) > 0 ? 0.6 * std::pow(std::max(0.0, n.dot(half)), 200.0) * shade : 0.0;
+                    radiance = albedo.cwiseProduct(o.keyColor * d1 + o.fillColor * d2 + o.ambient) + spec * o.keyColor;
+                } else {
+                    radiance = 0.03 * o.skin.cwiseProduct(o.ambient + 0.2 * o.keyColor);
+                }
             } else {
                 const double g = o.background * std::max(0.05, 1.0 + o.backgroundTexture * (0.7 * bgSmooth.at<float>(y, x) +
                                                                                          0.3 * bgFine.at<float>(y, x)));

@@ -370,6 +370,21 @@ double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>
 
 }  // namespace
 
+std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected, const std::vector<cv::Point2f>& points,
+                                          double sigmaPx, double c) {
+    if (projected.size() != size_t(kNumFaceLandmarks) || points.size() != size_t(kNumFaceLandmarks))
+        throw InvalidInputError("robustLandmarkWeights: need 68 projected and 68 detected points");
+    if (!(c > 0) || !(sigmaPx > 0)) throw InvalidInputError("robustLandmarkWeights: the constant and the noise must be > 0");
+    std::vector<double> r(static_cast<size_t>(kNumFaceLandmarks));
+    for (size_t i = 0; i < r.size(); ++i) r[i] = (projected[i] - Eigen::Vector2d(points[i].x, points[i].y)).norm();
+    std::vector<double> inner(r.begin() + 17, r.end());
+    std::nth_element(inner.begin(), inner.begin() + std::ptrdiff_t(inner.size() / 2), inner.end());
+    const double scale = std::max(sigmaPx, inner[inner.size() / 2] / 1.1774);
+    std::vector<double> w(r.size(), 1.0);
+    for (size_t i = 17; i < r.size(); ++i) w[i] = 1.0 / (1.0 + std::pow(r[i] / (c * scale), 2));
+    return w;
+}
+
 std::string FaceFit::report() const {
     std::ostringstream s;
     s.precision(3);
@@ -394,8 +409,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         throw InvalidInputError("fitFaceModel: " + model.name + " has no 68 landmark vertices");
     if (size.width <= 0 || size.height <= 0) throw InvalidInputError("fitFaceModel: empty image size");
     if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
-        o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0) || !(o.browWeight >= 0))
-        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight and browWeight >= 0");
+        o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0) || !(o.browWeight >= 0) ||
+        !(o.landmarkRobust >= 0) || o.robustRounds < 0)
+        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight, browWeight, "
+                                "landmarkRobust and robustRounds >= 0");
     if (!o.landmarkWeights.empty() &&
         (o.landmarkWeights.size() != size_t(kNumFaceLandmarks) ||
          !std::all_of(o.landmarkWeights.begin(), o.landmarkWeights.end(), [](double w) { return w >= 0 && std::isfinite(w); })))
@@ -459,12 +476,13 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
 
     const double sigmaPx = std::max(0.5, o.landmarkSigma * std::max(1.0, lm.faceWidth()));
     std::vector<int> vertices = base;
+    std::vector<double> robust(size_t(kNumFaceLandmarks), 1.0);  // IRLS weights (landmarkRobust)
     auto targets = [&](const std::vector<int>& vs) {
         std::vector<Target> t;
         for (int i = 0; i < kNumFaceLandmarks; ++i)
             t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y),
-                         (i < 17 ? o.jawWeight : i < 27 ? o.browWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) /
-                             sigmaPx});
+                         (i < 17 ? o.jawWeight : i < 27 ? o.browWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) *
+                             std::sqrt(robust[size_t(i)]) / sigmaPx});
         return t;
     };
     auto project = [&](const State& st, const std::vector<int>& vs) {
@@ -507,7 +525,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         skin = detail::skinMask(lm.points, size);
         shadeRegion = detail::outlineRegion(model, OutlineRegion::Face);
     }
-    for (int outer = 0; outer < o.outerIterations; ++outer) {
+    const int rounds = o.outerIterations + (o.landmarkRobust > 0 ? o.robustRounds : 0);
+    for (int outer = 0; outer < rounds; ++outer) {
+        if (o.landmarkRobust > 0 && outer > 0)
+            robust = robustLandmarkWeights(project(s, vertices), lm.points, sigmaPx, o.landmarkRobust);
         const double f = f0 * std::exp(s.logFocal);
         Intrinsics kf = k;
         kf.fx = kf.fy = f;

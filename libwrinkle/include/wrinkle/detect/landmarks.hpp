@@ -41,6 +41,18 @@ struct FaceLandmarks {
     std::string report() const;
 };
 
+/// The iBUG 68-point left/right correspondence: the landmark that landmark `i` (0-67) becomes
+/// when the face is mirrored horizontally (jaw 0 <-> 16, brow 17 <-> 26, eye corner 36 <-> 45,
+/// mouth corner 48 <-> 54, ...; the points on the midline, 8, 27-30, 33, 51, 57, 62 and 66, map
+/// to themselves). An involution. Throws InvalidInputError for `i` outside 0-67.
+int mirroredLandmark(int i);
+
+/// 68 points (iBUG order) of a face in an image `imageWidth` pixels wide, as they lie in that
+/// image mirrored horizontally: x -> imageWidth - 1 - x (pixel centres), renumbered with
+/// mirroredLandmark() so that the result is again in iBUG order. Mirroring twice gives the
+/// points back. Throws InvalidInputError when there are not 68 points.
+std::vector<cv::Point2f> mirrorLandmarks(const std::vector<cv::Point2f>& points, int imageWidth);
+
 /// A source of 68 landmarks for an image. detect() never throws for "no face":
 /// it returns FaceLandmarks with found() == false and a reason.
 class LandmarkDetector {
@@ -89,6 +101,19 @@ struct DlibLandmarkOptions {
     /// move the points by fractions of a pixel; face-track run uses 12 (useDlibTrackingOptions,
     /// track/rgb_landmarks.hpp, with the measurements), the photo pipeline all of them.
     int cascadeLevels = 0;
+    /// Test-time augmentation of the shape predictor: it runs also on the image mirrored
+    /// horizontally (with the box mirrored), and the mirrored run's points, mapped back through
+    /// mirrorLandmarks(), are averaged with the direct ones. About twice the predictor's cost
+    /// (a few ms; the face search is not repeated). The predictor's errors on the two sides of
+    /// a face are partly independent and partly mirror-asymmetric: the average halves the
+    /// asymmetric part (measurements in face_fit_bench, README "Fitting the face model").
+    bool mirrorAverage = false;
+    /// Test-time augmentation over boxes: besides the detector's box, the predictor runs on
+    /// this many more boxes, scaled by 1 +- boxJitterScale and shifted by +- boxJitterScale of
+    /// the box size (a fixed pattern, no randomness), and the points of all of them are averaged
+    /// (with mirrorAverage, each box mirrored too). 0 = the detector's box only.
+    int boxJitter = 0;
+    double boxJitterScale = 0.05;  ///< see boxJitter
 };
 
 /// dlib's HOG frontal face detector + 68-point shape predictor. The model (about

@@ -5,8 +5,8 @@
 /// the fit: spatially varying albedo (smooth blotches fixed to the skin, darker brows and a
 /// beard region with stubble, redder lips, eyes), a white key light with Blinn-Phong
 /// specular highlights (stronger on the forehead and nose), a second coloured fill light,
-/// a soft cast-shadow band, camera exposure and gamma, a textured grey background and
-/// sensor noise (read + shot). Regions come from the frame's true landmark projections.
+/// a soft cast-shadow band, camera exposure and gamma, a textured grey background,
+/// eyeballs in the eye openings and sensor noise (read + shot). Regions come from the frame's true landmark projections.
 #pragma once
 
 #include <Eigen/Core>
@@ -42,6 +42,11 @@ struct PhotoLookOptions {
     double backgroundTexture = 0.35;                ///< relative smooth texture of the background
     double readNoise = 2.5;                         ///< Gaussian sigma, 8-bit levels
     double shotNoise = 0.6;                         ///< sigma = shotNoise * sqrt(level), 8-bit levels
+    /// Fill the render's holes (pixels without a surface that the background does not reach:
+    /// the mesh's eye openings, a parted mouth) as a photo shows them: an eyeball behind the lids
+    /// (sclera, iris, pupil, a corneal glint, lit like the skin) within an eye width of an eye's
+    /// centre, dark elsewhere. false: the background shows through them (the renders before).
+    bool fillHoles = true;
 };
 
 /// The frame re-shaded as above: CV_8UC3 BGR of frame.clean's size. Needs frame.clean

@@ -57,6 +57,15 @@ struct FaceFitOptions {
     /// the plain face-lab renders 1.23 -> 1.19 mm; on the Biden portrait the landmark RMS
     /// (over all 68, brows included) grows from 6.27 to 6.90 px.
     double browWeight = 0.3;
+    /// Robust landmark weights (iteratively reweighted least squares, 0 = off): from the second
+    /// contour round on, each inner landmark (17-67) is weighted by the Cauchy weight
+    /// 1 / (1 + (r / (landmarkRobust * s))^2) of its reprojection distance r after the last solve,
+    /// s the robust scale of those distances (their median / 1.1774, the median of a 2-D Gaussian's
+    /// radius, and at least the landmark noise), so that one gross detector miss (a mouth read on
+    /// the upper lip) no longer drags the face. 2.385: the Cauchy constant of 95 % efficiency.
+    double landmarkRobust = 0.0;
+    /// Extra contour rounds (each a solve) when landmarkRobust > 0, so that the weights settle.
+    int robustRounds = 0;
     bool contour = true;             ///< match jaw landmarks to the model's silhouette
     bool fitFocal = true;            ///< fit the focal length (else keep focalPx)
     double focalPx = 0;              ///< start (and prior centre) of the focal length; 0 = 1.2 x the longer image side
@@ -128,6 +137,13 @@ struct FaceFit {
 /// or the model has no 68 landmark vertices, SolverError when the start pose fails.
 FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& landmarks, cv::Size imageSize,
                      const FaceFitOptions& options = {});
+
+/// The IRLS weights of FaceFitOptions::landmarkRobust: for 68 landmarks `points` and the
+/// model's projections `projected` of them (pixels), 1 on the jaw (0-16) and, on the inner
+/// landmarks, the Cauchy weight 1 / (1 + (r / (c s))^2) of each distance r, s = max(sigmaPx,
+/// median inner r / 1.1774). Throws InvalidInputError unless both have 68 points and c, sigmaPx > 0.
+std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected, const std::vector<cv::Point2f>& points,
+                                          double sigmaPx, double c);
 
 /// Mean vertex distance (model units) between `a` and `b` after the similarity
 /// transform (rotation, translation, scale) that best maps a onto b, over `vertices`
