@@ -105,13 +105,16 @@ struct DlibLandmarkOptions {
     /// horizontally (with the box mirrored), and the mirrored run's points, mapped back through
     /// mirrorLandmarks(), are averaged with the direct ones. About twice the predictor's cost
     /// (a few ms; the face search is not repeated). The predictor's errors on the two sides of
-    /// a face are partly independent and partly mirror-asymmetric: the average halves the
-    /// asymmetric part (measurements in face_fit_bench, README "Fitting the face model").
+    /// a face are partly independent and partly mirror-asymmetric: the average removes the
+    /// predictor's own asymmetry (not the scene's: a light from one side flips with the image).
+    /// Off by default: on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) the fitted
+    /// face's error went 2.36 / 2.21 / 2.35 / 2.15 / 2.27 -> 2.27 / 2.27 / 2.29 / 2.07 / 2.31 mm.
     bool mirrorAverage = false;
     /// Test-time augmentation over boxes: besides the detector's box, the predictor runs on
     /// this many more boxes, scaled by 1 +- boxJitterScale and shifted by +- boxJitterScale of
     /// the box size (a fixed pattern, no randomness), and the points of all of them are averaged
-    /// (with mirrorAverage, each box mirrored too). 0 = the detector's box only.
+    /// (with mirrorAverage, each box mirrored too). 0 = the detector's box only; at most 10
+    /// (the pattern's length: more are ignored).
     int boxJitter = 0;
     double boxJitterScale = 0.05;  ///< see boxJitter
 };

@@ -63,6 +63,10 @@ struct FaceFitOptions {
     /// s the robust scale of those distances (their median / 1.1774, the median of a 2-D Gaussian's
     /// radius, and at least the landmark noise), so that one gross detector miss (a mouth read on
     /// the upper lip) no longer drags the face. 2.385: the Cauchy constant of 95 % efficiency.
+    /// Off by default: on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) 2.385 gave
+    /// 2.32 / 2.26 / 2.33 / 2.11 / 2.31 mm against 2.36 / 2.21 / 2.35 / 2.15 / 2.27 (its misses
+    /// move a whole group of points, which a per-point weight cannot single out); Biden 6.95 px
+    /// landmark RMS against 6.90.
     double landmarkRobust = 0.0;
     /// Extra contour rounds (each a solve) when landmarkRobust > 0, so that the weights settle.
     int robustRounds = 0;
