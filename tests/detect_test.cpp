@@ -14,9 +14,9 @@
 #include "wrinkle/detect/regions_io.hpp"
 #include "wrinkle/detect/wrinkle_regions.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/json_io.hpp"
-#include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/model/default_data.hpp"
 
 using namespace wrinkle;
@@ -359,7 +359,8 @@ TEST(Landmarks, MirrorCorrespondenceIsAnInvolutionThatFollowsTheFace) {
     const Eigen::MatrixX3d& V = model.rig.neutral.vertices;
     std::vector<cv::Point2f> front;  // the face seen from the front: x right, y down (pixels = mm, centred at 100)
     for (int i = 0; i < kNumFaceLandmarks; ++i) {
-        const Eigen::RowVector3d a = V.row(model.rig.landmarkVertices[size_t(i)]), b = V.row(model.rig.landmarkVertices[size_t(mirroredLandmark(i))]);
+        const Eigen::RowVector3d a = V.row(model.rig.landmarkVertices[size_t(i)]),
+                                 b = V.row(model.rig.landmarkVertices[size_t(mirroredLandmark(i))]);
         EXPECT_LT(mm * (a - Eigen::RowVector3d(-b.x(), b.y(), b.z())).norm(), 3.0) << i;
         front.emplace_back(float(100.0 + mm * a.x()), float(100.0 - mm * a.y()));
     }
@@ -420,7 +421,8 @@ TEST_F(DlibDetect, MirrorAveragedLandmarksAreMirrorEquivariant) {
     const FaceLandmarks a = tta.detectInBox(fr.rgb, box);
     cv::Mat flipped;
     cv::flip(fr.rgb, flipped, 1);
-    const FaceLandmarks b = tta.detectInBox(flipped, cv::Rect2f(float(fr.rgb.cols) - box.x - box.width, box.y, box.width, box.height));
+    const FaceLandmarks b =
+        tta.detectInBox(flipped, cv::Rect2f(float(fr.rgb.cols) - box.x - box.width, box.y, box.width, box.height));
     ASSERT_TRUE(a.found() && b.found());
     const std::vector<cv::Point2f> back = mirrorLandmarks(b.points, fr.rgb.cols);
     double moved = 0;
@@ -428,15 +430,16 @@ TEST_F(DlibDetect, MirrorAveragedLandmarksAreMirrorEquivariant) {
         EXPECT_LT(cv::norm(back[size_t(i)] - a.points[size_t(i)]), 1e-3) << i;
         moved = std::max(moved, cv::norm(a.points[size_t(i)] - plain.points[size_t(i)]));
     }
-    EXPECT_GT(moved, 0.0);                          // the mirrored run counts
-    EXPECT_LT(moved, 0.1 * plain.faceWidth());      // and agrees with the plain one
+    EXPECT_GT(moved, 0.0);                      // the mirrored run counts
+    EXPECT_LT(moved, 0.1 * plain.faceWidth());  // and agrees with the plain one
     // box jitter: more runs averaged, still near the plain points
     o.mirrorAverage = false;
     o.boxJitter = 4;
     DlibLandmarkDetector jitter(o);
     const FaceLandmarks j = jitter.detectInBox(fr.rgb, box);
     ASSERT_TRUE(j.found());
-    for (int i = 0; i < kNumFaceLandmarks; ++i) EXPECT_LT(cv::norm(j.points[size_t(i)] - plain.points[size_t(i)]), 0.1 * plain.faceWidth()) << i;
+    for (int i = 0; i < kNumFaceLandmarks; ++i)
+        EXPECT_LT(cv::norm(j.points[size_t(i)] - plain.points[size_t(i)]), 0.1 * plain.faceWidth()) << i;
 }
 
 TEST_F(DlibDetect, BidenPhotoForeheadRegions) {

@@ -346,15 +346,18 @@ TEST(FaceFit, RobustLandmarkWeightsKeepAMisreadMouthFromBendingTheFace) {
     TurnedHead c = turnedHead(model);
     const cv::Size size = c.frame.rgb.size();
     FaceFitOptions o;
-    const double clean = mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
+    const double clean =
+        mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
     const float down = float(0.08 * c.lm.faceWidth());
     for (int i : {56, 57, 58}) c.lm.points[size_t(i)].y += down;
-    const double missed = mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
+    const double missed =
+        mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
     o.landmarkRobust = 2.385;
     o.robustRounds = 2;
     const FaceFit robust = fitFaceModel(model, c.lm, size, o);
     const double eRobust = mm * alignedMeanVertexError(robust.mesh.vertices, c.person.neutral.vertices);
-    std::printf("lower lip 8 %% low: clean %.2f mm, with the miss %.2f mm, robust weights %.2f mm\n", clean, missed, eRobust);
+    std::printf("lower lip 8 %% low: clean %.2f mm, with the miss %.2f mm, robust weights %.2f mm\n", clean, missed,
+                eRobust);
     EXPECT_GT(missed, clean + 0.1);  // the miss matters
     EXPECT_LT(eRobust - clean, 0.5 * (missed - clean));
     o.landmarkRobust = -1;

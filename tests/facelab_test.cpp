@@ -1,16 +1,15 @@
 // Face lab: the built-in rig, wrinkle ground truth, skin patches, captures and
 // TUM folders carry consistent ground truth; the ICT rig loads (skips without data).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
-#include <opencv2/imgproc.hpp>
 
 #include "test_support.hpp"
 #include "wrinkle/error.hpp"
@@ -426,13 +425,15 @@ TEST(PhotoLook, FillsTheMeshsEyeOpeningsWithEyeballs) {
         std::vector<cv::Point> eye;
         cv::Point2d centre(0, 0);
         for (int i = 36 + 6 * side; i < 42 + 6 * side; ++i) {
-            eye.emplace_back(int(std::lround(fr.landmarks[size_t(i)].x())), int(std::lround(fr.landmarks[size_t(i)].y())));
+            eye.emplace_back(int(std::lround(fr.landmarks[size_t(i)].x())),
+                             int(std::lround(fr.landmarks[size_t(i)].y())));
             centre += cv::Point2d(fr.landmarks[size_t(i)].x(), fr.landmarks[size_t(i)].y()) / 6.0;
         }
         const double width = cv::norm(eye[0] - eye[3]);
         cv::Mat inEye = cv::Mat::zeros(none.size(), CV_8U), iris = inEye.clone();
         cv::fillPoly(inEye, std::vector<std::vector<cv::Point>>{eye}, cv::Scalar(255));
-        cv::circle(iris, cv::Point(int(std::lround(centre.x)), int(std::lround(centre.y))), int(0.15 * width), cv::Scalar(255), -1);
+        cv::circle(iris, cv::Point(int(std::lround(centre.x)), int(std::lround(centre.y))), int(0.15 * width),
+                   cv::Scalar(255), -1);
         const cv::Mat hole = inEye & none, irisHole = hole & iris, sclera = hole & ~iris;
         ASSERT_GT(cv::countNonZero(irisHole), 10) << "eye " << side << ": the mesh has no opening at its centre";
         ASSERT_GT(cv::countNonZero(sclera), 10);

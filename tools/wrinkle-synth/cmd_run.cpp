@@ -95,9 +95,10 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_flag("--landmarks-mirror", f.landmarksMirror,
                "dlib: run the shape predictor on the mirrored photo too and average the two (test-time augmentation; "
                "about twice the predictor's few ms; off: measured within 0.1 mm on face-lab renders)");
-    a.add_option("--landmarks-box-jitter", f.landmarksBoxJitter,
-                 "dlib: average the shape predictor over this many more face boxes, shifted and scaled by 5 % (0 = off, "
-                 "at most 10)")
+    a.add_option(
+         "--landmarks-box-jitter", f.landmarksBoxJitter,
+         "dlib: average the shape predictor over this many more face boxes, shifted and scaled by 5 % (0 = off, "
+         "at most 10)")
         ->capture_default_str();
     a.add_option("--mesh-format", f.meshFormat, "obj (keeps UVs) or ply")->capture_default_str();
     a.add_option("--light", f.light, "exemplar | global | per-region (relight exemplars in each region's frame)")

@@ -13,8 +13,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <sstream>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "detail/fs_query.hpp"
 #include "landmark_model_cache.hpp"
@@ -289,7 +289,7 @@ struct DlibLandmarkDetector::Impl {
     std::vector<cv::Point2f> points(const cv::Mat& grey, const dlib::rectangle& box) const {
         std::vector<dlib::rectangle> boxes{box};
         // a fixed pattern: shifts right/left/down/up, then larger/smaller, then the diagonals
-        static const double kPattern[][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},  {0, -1, 0}, {0, 0, 1},
+        static const double kPattern[][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},   {0, -1, 0}, {0, 0, 1},
                                              {0, 0, -1}, {1, 1, 0},  {-1, -1, 0}, {1, -1, 0}, {-1, 1, 0}};
         const int n = std::clamp(options.boxJitter, 0, int(std::size(kPattern)));
         const double js = options.boxJitterScale;
@@ -320,7 +320,8 @@ struct DlibLandmarkDetector::Impl {
             cv::flip(grey, flipped, 1);
             const long w1 = grey.cols - 1;
             for (const auto& b : boxes)
-                add(mirrorLandmarks(run(flipped, dlib::rectangle(w1 - b.right(), b.top(), w1 - b.left(), b.bottom())), grey.cols));
+                add(mirrorLandmarks(run(flipped, dlib::rectangle(w1 - b.right(), b.top(), w1 - b.left(), b.bottom())),
+                                    grey.cols));
         }
         for (auto& p : sum) p *= 1.0f / float(runs);
         return sum;

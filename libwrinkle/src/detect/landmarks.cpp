@@ -43,6 +43,7 @@ std::string FaceLandmarks::report() const {
 
 int mirroredLandmark(int i) {
     // iBUG 68: the image's left side first in each group
+    // clang-format off
     static const int kMirror[kNumFaceLandmarks] = {
         16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0,  // jaw
         26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                    // brows
@@ -52,6 +53,7 @@ int mirroredLandmark(int i) {
         39, 38, 37, 36, 41, 40,
         54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,            // outer lips
         64, 63, 62, 61, 60, 67, 66, 65};                           // inner lips
+    // clang-format on
     if (i < 0 || i >= kNumFaceLandmarks)
         throw InvalidInputError("mirroredLandmark: landmark " + std::to_string(i) + " is not in 0-67");
     return kMirror[i];

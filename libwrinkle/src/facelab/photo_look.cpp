@@ -129,7 +129,8 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
             b.width = cv::norm(e[0] - e[3]);
             std::vector<float> zs;
             for (const cv::Point2f& q : e) {
-                const int x = std::clamp(int(std::lround(q.x)), 0, size.width - 1), y = std::clamp(int(std::lround(q.y)), 0, size.height - 1);
+                const int x = std::clamp(int(std::lround(q.x)), 0, size.width - 1),
+                          y = std::clamp(int(std::lround(q.y)), 0, size.height - 1);
                 if (depth.at<float>(y, x) > 0) zs.push_back(depth.at<float>(y, x));
             }
             if (!zs.empty()) {
@@ -145,8 +146,10 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
         cv::Mat open = depth <= 0, labels;
         const int n = cv::connectedComponents(open, labels, 4, CV_32S);
         std::vector<bool> outside(size_t(std::max(n, 1)), false);
-        for (int x = 0; x < size.width; ++x) outside[size_t(labels.at<int>(0, x))] = outside[size_t(labels.at<int>(size.height - 1, x))] = true;
-        for (int y = 0; y < size.height; ++y) outside[size_t(labels.at<int>(y, 0))] = outside[size_t(labels.at<int>(y, size.width - 1))] = true;
+        for (int x = 0; x < size.width; ++x)
+            outside[size_t(labels.at<int>(0, x))] = outside[size_t(labels.at<int>(size.height - 1, x))] = true;
+        for (int y = 0; y < size.height; ++y)
+            outside[size_t(labels.at<int>(y, 0))] = outside[size_t(labels.at<int>(y, size.width - 1))] = true;
         for (int y = 0; y < size.height; ++y)
             for (int x = 0; x < size.width; ++x)
                 if (open.at<uchar>(y, x) && !outside[size_t(labels.at<int>(y, x))]) holes.at<uchar>(y, x) = 1;
@@ -202,7 +205,8 @@ cv::Mat renderPhotoLook(const CaptureFrame& fr, const PhotoLookOptions& o, std::
                     const Eigen::Vector3d view = -p.normalized(), h = toHead * p;
                     const double iw = irisDisc.at<float>(y, x), pupil = cv::norm(d) < 0.09 * b.width ? 1.0 : 0.0;
                     const Eigen::Vector3d albedo = (1 - iw) * Eigen::Vector3d(0.70, 0.68, 0.66) +
-                                                   iw * (1 - pupil) * Eigen::Vector3d(0.10, 0.07, 0.05) + iw * pupil * Eigen::Vector3d(0.01, 0.01, 0.01);
+                                                   iw * (1 - pupil) * Eigen::Vector3d(0.10, 0.07, 0.05) +
+                                                   iw * pupil * Eigen::Vector3d(0.01, 0.01, 0.01);
                     const double shade = 1.0 - o.shadow * smoothstep(0.0, 0.04, -0.02 - h.x());
                     const double d1 = std::max(0.0, n.dot(L1)) * shade, d2 = std::max(0.0, n.dot(L2));
                     const Eigen::Vector3d half = (L1 + view).normalized();

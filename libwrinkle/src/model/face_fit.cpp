@@ -370,11 +370,12 @@ double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>
 
 }  // namespace
 
-std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected, const std::vector<cv::Point2f>& points,
-                                          double sigmaPx, double c) {
+std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected,
+                                          const std::vector<cv::Point2f>& points, double sigmaPx, double c) {
     if (projected.size() != size_t(kNumFaceLandmarks) || points.size() != size_t(kNumFaceLandmarks))
         throw InvalidInputError("robustLandmarkWeights: need 68 projected and 68 detected points");
-    if (!(c > 0) || !(sigmaPx > 0)) throw InvalidInputError("robustLandmarkWeights: the constant and the noise must be > 0");
+    if (!(c > 0) || !(sigmaPx > 0))
+        throw InvalidInputError("robustLandmarkWeights: the constant and the noise must be > 0");
     std::vector<double> r(static_cast<size_t>(kNumFaceLandmarks));
     for (size_t i = 0; i < r.size(); ++i) r[i] = (projected[i] - Eigen::Vector2d(points[i].x, points[i].y)).norm();
     std::vector<double> inner(r.begin() + 17, r.end());
@@ -411,8 +412,9 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
         o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0) || !(o.browWeight >= 0) ||
         !(o.landmarkRobust >= 0) || o.robustRounds < 0)
-        throw InvalidInputError("fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight, browWeight, "
-                                "landmarkRobust and robustRounds >= 0");
+        throw InvalidInputError(
+            "fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight, browWeight, "
+            "landmarkRobust and robustRounds >= 0");
     if (!o.landmarkWeights.empty() &&
         (o.landmarkWeights.size() != size_t(kNumFaceLandmarks) ||
          !std::all_of(o.landmarkWeights.begin(), o.landmarkWeights.end(), [](double w) { return w >= 0 && std::isfinite(w); })))
@@ -481,7 +483,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         std::vector<Target> t;
         for (int i = 0; i < kNumFaceLandmarks; ++i)
             t.push_back({vs[i], Eigen::Vector2d(lm.points[i].x, lm.points[i].y),
-                         (i < 17 ? o.jawWeight : i < 27 ? o.browWeight : 1.0) * (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) *
+                         (i < 17   ? o.jawWeight
+                          : i < 27 ? o.browWeight
+                                   : 1.0) *
+                             (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) *
                              std::sqrt(robust[size_t(i)]) / sigmaPx});
         return t;
     };

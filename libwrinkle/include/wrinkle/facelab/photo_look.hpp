@@ -6,7 +6,8 @@
 /// beard region with stubble, redder lips, eyes), a white key light with Blinn-Phong
 /// specular highlights (stronger on the forehead and nose), a second coloured fill light,
 /// a soft cast-shadow band, camera exposure and gamma, a textured grey background,
-/// eyeballs in the eye openings and sensor noise (read + shot). Regions come from the frame's true landmark projections.
+/// eyeballs in the eye openings and sensor noise (read + shot). Regions come from the frame's true landmark
+/// projections.
 #pragma once
 
 #include <Eigen/Core>

@@ -146,8 +146,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& landmarks, cv:
 /// model's projections `projected` of them (pixels), 1 on the jaw (0-16) and, on the inner
 /// landmarks, the Cauchy weight 1 / (1 + (r / (c s))^2) of each distance r, s = max(sigmaPx,
 /// median inner r / 1.1774). Throws InvalidInputError unless both have 68 points and c, sigmaPx > 0.
-std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected, const std::vector<cv::Point2f>& points,
-                                          double sigmaPx, double c);
+std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected,
+                                          const std::vector<cv::Point2f>& points, double sigmaPx, double c);
 
 /// Mean vertex distance (model units) between `a` and `b` after the similarity
 /// transform (rotation, translation, scale) that best maps a onto b, over `vertices`
