@@ -164,6 +164,29 @@ TEST(FaceFitShading, FitsASphericalHarmonicsLightAndShrugsOffOutliers) {
     }
 }
 
+TEST(FaceFitShading, TheShadingImageReadsTheChosenColourChannel) {
+    // blue 40, green 100, red a ramp 100..227 left to right: the red channel is read as it is
+    // (value and gradient), the grey mixes all three, a channel outside 0..2 is refused
+    cv::Mat bgr(32, 128, CV_8UC3);
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x) bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(40, 100, uchar(100 + x));
+    const detail::ShadingImage red(bgr, 0, {}, 2), grey(bgr, 0, {}, -1);
+    double v = 0;
+    Eigen::Vector2d g;
+    ASSERT_TRUE(red.sample(64, 16, v, g));
+    EXPECT_NEAR(v, 164.0 / 255, 1e-3);
+    EXPECT_NEAR(g.x(), 1.0 / 255, 1e-4);
+    ASSERT_TRUE(grey.sample(64, 16, v, g));
+    EXPECT_NEAR(v, (0.114 * 40 + 0.587 * 100 + 0.299 * 164) / 255, 2.0 / 255);
+    double slope = 0;  // the grey is 8-bit: its slope, averaged over the ramp
+    for (int x = 10; x < 118; ++x) {
+        ASSERT_TRUE(grey.sample(x, 16, v, g));
+        slope += g.x() / 108;
+    }
+    EXPECT_NEAR(slope, 0.299 / 255, 0.03 / 255);
+    EXPECT_THROW(detail::ShadingImage(bgr, 0, {}, 3), InvalidInputError);
+}
+
 TEST(FaceFitShading, SkinMaskKeepsCheeksAndForeheadAndCutsEyesAndLips) {
     const FaceModel model = loadDefaultFaceModel();
     const CaptureOptions co = photoCamera();

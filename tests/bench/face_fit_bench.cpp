@@ -23,7 +23,7 @@
 // FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
 // the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
-// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM,
+// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
 // FIT_MIRROR=1 (DlibLandmarkOptions::mirrorAverage), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
 // boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds).
 #include <Eigen/Geometry>
@@ -57,6 +57,7 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
     if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
     if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_CHANNEL")) fo.shadingChannel = std::atoi(e);
     if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);

@@ -11,14 +11,20 @@
 
 namespace wrinkle::detail {
 
-ShadingImage::ShadingImage(const cv::Mat& image, double smoothPx, const cv::Rect& roi) {
+ShadingImage::ShadingImage(const cv::Mat& image, double smoothPx, const cv::Rect& roi, int channel) {
     if (image.empty() || (image.type() != CV_8UC3 && image.type() != CV_8UC1))
         throw InvalidInputError("face fit shading: the photo must be 8-bit BGR or grey");
+    if (channel < -1 || channel > 2)
+        throw InvalidInputError("face fit shading: channel must be -1 (grey) or 0..2 (BGR)");
     cv::Rect r = roi & cv::Rect(0, 0, image.cols, image.rows);
     if (r.area() == 0) r = cv::Rect(0, 0, image.cols, image.rows);
     origin_ = r.tl();
-    if (image.channels() == 3) cv::cvtColor(image(r), grey_, cv::COLOR_BGR2GRAY);
-    else grey_ = image(r).clone();
+    if (image.channels() == 1)
+        grey_ = image(r).clone();
+    else if (channel >= 0)
+        cv::extractChannel(image(r), grey_, channel);
+    else
+        cv::cvtColor(image(r), grey_, cv::COLOR_BGR2GRAY);
     grey_.convertTo(grey_, CV_32F, 1.0 / 255.0);
     if (smoothPx > 0) cv::GaussianBlur(grey_, grey_, cv::Size(), smoothPx);
     cv::Sobel(grey_, gx_, CV_32F, 1, 0, 3, 0.125);

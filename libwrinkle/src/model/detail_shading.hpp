@@ -15,8 +15,9 @@ namespace wrinkle::detail {
 class ShadingImage {
 public:
     /// `image`: CV_8UC3 BGR or CV_8UC1; `smoothPx`: Gaussian sigma; `roi`: the part kept (the
-    /// face; empty = all).
-    ShadingImage(const cv::Mat& image, double smoothPx, const cv::Rect& roi = {});
+    /// face; empty = all); `channel`: of a BGR image, the channel read (0..2; -1 = the grey of
+    /// all three). Throws InvalidInputError on another type or channel.
+    ShadingImage(const cv::Mat& image, double smoothPx, const cv::Rect& roi = {}, int channel = -1);
     /// Intensity and gradient at the photo's pixel (x, y); false outside the kept part.
     bool sample(double x, double y, double& value, Eigen::Vector2d& gradient) const;
 

@@ -424,10 +424,11 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     if (!o.image.empty() && ((o.image.type() != CV_8UC3 && o.image.type() != CV_8UC1) || o.image.size() != size))
         throw InvalidInputError("fitFaceModel: image must be 8-bit BGR or grey of the image's size");
     if (!(o.outlineWeight >= 0) || !(o.outlineSearch > 0) || !(o.outlineSmooth >= 0) || !(o.outlineTrim >= 0) ||
-        !(o.shadingWeight >= 0) || !(o.shadingSmooth >= 0) || o.shadingSamples < 1 ||
-        !(o.shadingAlbedoSmooth >= 0) || !(o.shadingHighlightTrim >= 0))
-        throw InvalidInputError("fitFaceModel: outline and shading weights, smoothing and trim must be >= 0, "
-                                "outlineSearch > 0, shadingSamples >= 1");
+        !(o.shadingWeight >= 0) || !(o.shadingSmooth >= 0) || o.shadingSamples < 1 || !(o.shadingAlbedoSmooth >= 0) ||
+        !(o.shadingHighlightTrim >= 0) || o.shadingChannel < -1 || o.shadingChannel > 2)
+        throw InvalidInputError(
+            "fitFaceModel: outline and shading weights, smoothing and trim must be >= 0, "
+            "outlineSearch > 0, shadingSamples >= 1, shadingChannel -1..2");
     const double mpu = millimetresPerUnit(model.rig.neutral.units) / 1000.0;
     const int K = o.identityModes < 0 ? model.numIdentityModes() : std::min(o.identityModes, model.numIdentityModes());
     const int E = o.fitExpressions ? model.rig.numShapes() : 0;
@@ -526,7 +527,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         const int margin = int(std::ceil(0.25 * facePx));
         shading = std::make_unique<detail::ShadingImage>(
             o.image, o.shadingSmooth * facePx,
-            cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin));
+            cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin),
+            o.shadingChannel);
         skin = detail::skinMask(lm.points, size);
         shadeRegion = detail::outlineRegion(model, OutlineRegion::Face);
     }

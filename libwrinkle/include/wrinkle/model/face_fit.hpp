@@ -117,6 +117,13 @@ struct FaceFitOptions {
     /// Samples brighter than the light's prediction by more than this many robust sigmas (a
     /// specular highlight) are left out of the shading term each round (0 = keep all, Huber only).
     double shadingHighlightTrim = 2.5;
+    /// Which channel of a BGR photo the shading term reads (0 blue, 1 green, 2 red; -1 = the
+    /// grey of all three). Red is nearer one albedo on skin (blood and melanin blotches darken
+    /// green and blue most): face_fit_bench --photo-look seeds 21/5/33/44/77 grey 2.36/2.21/
+    /// 2.35/2.15/2.27 mm, red 2.25/2.23/2.24/2.06/2.28 (mean 2.27 -> 2.21), but the plain
+    /// renders (seeds 21/5/33) 1.19/1.17/1.04 -> 1.25/1.15/1.05 and Biden's landmark RMS 6.90
+    /// -> 6.70 px with |identity| 1.85 -> 2.40: so opt-in, not the default.
+    int shadingChannel = -1;
 };
 
 /// What fitFaceModel() found.
