@@ -23,7 +23,9 @@
 // FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
 // the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
-// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM.
+// FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
+// FIT_MIRROR=1 (DlibLandmarkOptions::mirrorAverage), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
+// boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds).
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -55,6 +57,7 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_SHADING_N")) fo.shadingSamples = std::atoi(e);
     if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
     if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
+    if (const char* e = std::getenv("FIT_SHADING_CHANNEL")) fo.shadingChannel = std::atoi(e);
     if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
@@ -72,6 +75,8 @@ void applyFitEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_BROW")) fo.browWeight = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTER")) fo.outerIterations = std::atoi(e);
     if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
+    if (const char* e = std::getenv("FIT_ROBUST")) fo.landmarkRobust = std::atof(e);
+    if (const char* e = std::getenv("FIT_ROBUST_ROUNDS")) fo.robustRounds = std::atoi(e);
 }
 
 /// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).
@@ -107,7 +112,11 @@ int main(int argc, char** argv) {
     }
     const FaceModel model = loadDefaultFaceModel();
     const double mm = millimetresPerUnit(model.rig.neutral.units);
-    DlibLandmarkDetector dlib;
+    DlibLandmarkOptions dlibOptions;
+    if (const char* e = std::getenv("FIT_MIRROR")) dlibOptions.mirrorAverage = std::atoi(e) != 0;
+    if (const char* e = std::getenv("FIT_JITTER")) dlibOptions.boxJitter = std::atoi(e);
+    if (const char* e = std::getenv("FIT_JITTER_SCALE")) dlibOptions.boxJitterScale = std::atof(e);
+    DlibLandmarkDetector dlib(dlibOptions);
     std::vector<int> calibrated;
     std::vector<double> spreadWeights;
     if (const char* e = std::getenv("FIT_CALIBRATE")) {  // re-calibrate the detector's vertices (the library's way)
