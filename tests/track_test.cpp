@@ -39,6 +39,22 @@ test::TrackScore runPerformance(const Rig& rig, const test::PerformanceOptions& 
     return score;
 }
 
+// Depth of the plane through c with normal n seen by the camera k, plus white noise of
+// `noise` metres (seeded): the window tests' steady surface.
+cv::Mat tiltedPlaneDepth(const Intrinsics& k, const Eigen::Vector3f& n, const Eigen::Vector3f& c, double noise,
+                         unsigned seed) {
+    cv::Mat d(k.height, k.width, CV_32FC1);
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> N(0.f, 1.f);
+    const detail::FastIntrinsics fk(k);
+    for (int v = 0; v < k.height; ++v)
+        for (int u = 0; u < k.width; ++u) {
+            const Eigen::Vector3f ray = fk.unproject(u, v, 1.f);  // depth where the ray meets the plane
+            d.at<float>(v, u) = n.dot(c) / n.dot(ray) + static_cast<float>(noise) * N(rng);
+        }
+    return d;
+}
+
 }  // namespace
 
 TEST(Tracker, NoiseFreePerformanceIsRecoveredClosely) {
@@ -307,18 +323,7 @@ TEST(Tracker, WindowNormalIsSteadierOnNoisyDepth) {
     const Intrinsics k;
     const Eigen::Vector3f nTrue = Eigen::Vector3f(std::sin(0.5236f), 0.f, -std::cos(0.5236f)).normalized();
     const Eigen::Vector3f c(0.f, 0.f, 0.7f);
-    auto plane = [&](double noise) {
-        cv::Mat d(k.height, k.width, CV_32FC1);
-        std::mt19937 rng(5);
-        std::normal_distribution<float> N(0.f, 1.f);
-        const detail::FastIntrinsics fk(k);
-        for (int v = 0; v < k.height; ++v)
-            for (int u = 0; u < k.width; ++u) {
-                const Eigen::Vector3f ray = fk.unproject(u, v, 1.f);  // depth where the ray meets the plane
-                d.at<float>(v, u) = nTrue.dot(c) / nTrue.dot(ray) + static_cast<float>(noise) * N(rng);
-            }
-        return d;
-    };
+    auto plane = [&](double noise) { return tiltedPlaneDepth(k, nTrue, c, noise, 5); };
     auto meanErrDeg = [&](const cv::Mat& d, int radius) {
         const detail::FastIntrinsics fk(k);
         double sum = 0;
@@ -359,15 +364,7 @@ TEST(Tracker, WindowDepthPointAveragesPixelNoiseOnThePlane) {
     const Eigen::Vector3f nTrue = Eigen::Vector3f(std::sin(0.5236f), 0.f, -std::cos(0.5236f)).normalized();
     const Eigen::Vector3f c(0.f, 0.f, 0.7f);
     const detail::FastIntrinsics fk(k);
-    auto plane = [&](double noise) {
-        cv::Mat d(k.height, k.width, CV_32FC1);
-        std::mt19937 rng(9);
-        std::normal_distribution<float> N(0.f, 1.f);
-        for (int v = 0; v < k.height; ++v)
-            for (int u = 0; u < k.width; ++u)
-                d.at<float>(v, u) = nTrue.dot(c) / nTrue.dot(fk.unproject(u, v, 1.f)) + static_cast<float>(noise) * N(rng);
-        return d;
-    };
+    auto plane = [&](double noise) { return tiltedPlaneDepth(k, nTrue, c, noise, 9); };
     auto rmsMm = [&](const cv::Mat& d, int radius) {
         double sum = 0;
         int cnt = 0;
