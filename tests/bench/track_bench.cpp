@@ -58,6 +58,7 @@
 #include "wrinkle/geometry/laplacian_smoothing.hpp"
 #include "wrinkle/geometry/rigid_align.hpp"
 #include "wrinkle/detect/landmarks.hpp"
+#include "wrinkle/track/fixed_lag.hpp"
 #include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 
@@ -285,6 +286,8 @@ struct RealScore {
     TrackTimings stage;                    // per frame, wall ms per stage (TrackResult::timings)
 };
 
+int gLagFrames = 0;     // --lag L: extra rows with the tracker's output through a FixedLagSmoother, lag L
+double gLagSigma = FixedLagOptions().weightSigma;  // --lag-sigma S: its weightSigma (0 = a box)
 bool gConditioning = false, gLandmarkBiasSet = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false, gShapeReport = false;
 RgbLandmarkOptions gLandmarkOpt;  // --rgb-landmarks: the landmarker (--lm-search-px, --lm-redetect, --lm-margin)
@@ -410,17 +413,38 @@ void debugFrame(const bench::RealPerformance& perf, const Frame& fr, const Eigen
     std::printf("  wrote %s\n", path.c_str());
 }
 
+// lag > 0: the tracker's results through a FixedLagSmoother(lag); frame i is scored with the
+// result published for it (lag frames later), the smoother's CPU time counted with the tracker's.
 RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const TrackerOptions& opt, bool still,
-                    const std::vector<Frame>& frames) {
+                    const std::vector<Frame>& frames, int lag = 0) {
     const Rig& person = perf.person();
     std::vector<int> map(rig.numShapes());
     for (int i = 0; i < rig.numShapes(); ++i) map[i] = person.find(rig.names[i]);
-    Tracker tracker(rig, opt);
+    TrackerOptions to = opt;
+    if (lag > 0) to.reconstruct = false;  // the smoother rebuilds the vertices from its weights
+    Tracker tracker(rig, to);
     const double s = tracker.metresPerUnit();
     RealScore sc;
     sc.shapeMae = Eigen::VectorXd::Zero(person.numShapes());
     sc.shapeBias = sc.shapeMae;
     const int jaw = person.find("jawOpen");
+    std::vector<TrackResult> results;  // per frame, as published
+    std::vector<double> cpu;           // per frame: the tracker's (and smoother's) thread CPU, ms
+    if (!still) {
+        FixedLagOptions fo;
+        fo.lagFrames = lag;
+        fo.weightSigma = gLagSigma;
+        FixedLagSmoother smoother(fo, &rig);
+        TrackResult out;
+        for (int i = 0; i < perf.size(); ++i) {
+            const double c0 = threadCpuMs();
+            TrackResult r = tracker.track(frames[i]);
+            const bool got = smoother.push(std::move(r), out);
+            cpu.push_back(threadCpuMs() - c0);
+            if (got) results.push_back(out);
+        }
+        while (smoother.flush(out)) results.push_back(out);
+    }
     for (int i = 0; i < perf.size(); ++i) {
         TrackResult r;
         Eigen::VectorXd w = Eigen::VectorXd::Zero(person.numShapes());
@@ -430,9 +454,8 @@ RealScore trackReal(const bench::RealPerformance& perf, const Rig& rig, const Tr
             Ee = person.neutral.vertices;
             pose = perf.pose(i);
         } else {
-            const double c0 = threadCpuMs();
-            r = tracker.track(frames[i]);
-            sc.cpuMs += threadCpuMs() - c0;
+            r = results[i];
+            sc.cpuMs += cpu[i];
             sc.rounds += r.fitRounds;
             sc.solves += r.nnlsSolves;
             sc.flagged += r.tracked ? 0 : 1;
@@ -933,6 +956,11 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     const RealScore ex = trackReal(perf, perf.person(), o, false, fs);
     printReal("exact rig (57)", ex);
     printShapes(perf.person(), ex);
+    if (gLagFrames > 0) {  // the same tracker, its output published gLagFrames frames late (FixedLagSmoother)
+        const RealScore exg = trackReal(perf, perf.person(), o, false, fs, gLagFrames);
+        printReal(("exact rig, fixed lag " + std::to_string(gLagFrames)).c_str(), exg);
+        printShapes(perf.person(), exg);
+    }
     Observability obs;
     if (gShapeReport) {
         obs = shapeObservability(perf, fs);
@@ -941,6 +969,7 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
     for (const auto& t : gTry) {  // A/B rows on the same frames; CPU ratio against the row above
         const RealScore r = trackReal(perf, perf.person(), withFlags(o, t), false, fs);
         printReal(("exact rig, " + t).c_str(), r);
+        printShapes(perf.person(), r);
         std::printf("     CPU time vs exact rig (57): x%.2f; %.2f fit rounds per frame (%.2f)\n", r.cpuMs / std::max(1e-9, ex.cpuMs),
                     r.rounds, ex.rounds);
         if (gShapeReport) printShapeReport(perf, obs, r, false);
@@ -970,10 +999,18 @@ void realCase(const Rig& ictRig, const std::string& ictDir, int frames, const Tr
         const RealScore exl = trackReal(perf, perf.person(), ol, false, fl);
         printReal("exact rig + dlib landmarks", exl);
         printShapes(perf.person(), exl);
+        if (gLagFrames > 0) {
+            const RealScore exg = trackReal(perf, perf.person(), ol, false, fl, gLagFrames);
+            printReal(("exact rig + dlib, fixed lag " + std::to_string(gLagFrames)).c_str(), exg);
+            printShapes(perf.person(), exg);
+            std::printf("     latency %d frames (%.0f ms at 30 fps); CPU time vs exact rig + dlib landmarks: x%.2f\n", gLagFrames,
+                        gLagFrames * 1000.0 / 30, exg.cpuMs / std::max(1e-9, exl.cpuMs));
+        }
         if (gShapeReport) printShapeReport(perf, obs, exl);
         for (const auto& t : gTry) {
             const RealScore r = trackReal(perf, perf.person(), withFlags(ol, t), false, fl);
             printReal(("exact rig + dlib, " + t).c_str(), r);
+            printShapes(perf.person(), r);
             std::printf("     CPU time vs exact rig + dlib landmarks: x%.2f\n", r.cpuMs / std::max(1e-9, exl.cpuMs));
             if (gShapeReport) printShapeReport(perf, obs, r, false);
         }
@@ -1110,6 +1147,8 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--speed-only")) doAcc = false;
         else if (!std::strcmp(argv[i], "--ict") && i + 1 < argc) ict = argv[++i];
         else if (!std::strcmp(argv[i], "--diagnose")) doDiag = true;
+        else if (!std::strcmp(argv[i], "--lag") && i + 1 < argc) gLagFrames = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--lag-sigma") && i + 1 < argc) gLagSigma = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--conditioning")) gConditioning = true;
         else if (!std::strcmp(argv[i], "--pipeline")) doPipeline = true;
         else if (!std::strcmp(argv[i], "--real")) gReal = true;
