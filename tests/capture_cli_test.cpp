@@ -4,10 +4,12 @@
 // refused with a message naming the files and both sizes. And the --landmarks
 // choice (issue 19): dlib's 2D landmarks by default when the frames have RGB, off
 // with a message when they have none, --landmarks none, bad values refused; and
-// face-track build-rig's template shapes (on by default, --no-template-shapes).
+// face-track build-rig's template shapes (on by default, --no-template-shapes); face-track run --lag.
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <vector>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -166,4 +168,33 @@ TEST(CaptureCli, BuildRigAddsTheTemplateShapesNoCaptureGaveUnlessAskedNotTo) {
     const Rig captured = build("captured", {"--no-template-shapes"});
     EXPECT_EQ(captured.names, std::vector<std::string>{"smile"});
     EXPECT_TRUE(captured.deltas[0].isApprox(filled.deltas[0]));  // the same fit of the captured shape
+}
+
+// face-track run --lag N (track/fixed_lag.hpp): every frame is still written, in order, with its
+// mesh; the last N frames at the end of the stream. A negative lag is refused.
+TEST(CaptureCli, LagWritesEveryFrameInOrderAndRefusesANegativeLag) {
+    const fs::path root = test::tempDir("tum_lag");
+    writeTum(root, smallFace());
+    const test::ChildResult r =
+        test::runChild({test::toolPath("face-track"), "run", "--source", "tum:" + (root / "tum").string(), "--out",
+                        (root / "out").string(), "--no-gltf", "--landmarks", "none", "--obj", "--lag", "2"},
+                       root, "run");
+    EXPECT_EQ(r.signal, 0);
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    std::ifstream csv(root / "out" / "tracking.csv");
+    std::string line;
+    std::getline(csv, line);  // header
+    std::vector<long long> index;
+    while (std::getline(csv, line)) index.push_back(std::stoll(line.substr(0, line.find(','))));
+    ASSERT_EQ(index.size(), 6u);
+    for (size_t i = 0; i < index.size(); ++i) EXPECT_EQ(index[i], static_cast<long long>(i));
+    int meshes = 0;
+    for (const auto& e : fs::directory_iterator(root / "out" / "meshes")) meshes += e.path().extension() == ".obj";
+    EXPECT_EQ(meshes, 6);
+    const test::ChildResult bad =
+        test::runChild({test::toolPath("face-track"), "run", "--source", "tum:" + (root / "tum").string(), "--out",
+                        (root / "bad").string(), "--lag", "-1"},
+                       root, "bad");
+    EXPECT_NE(bad.code, 0);
+    EXPECT_NE((bad.out + bad.err).find("--lag"), std::string::npos) << bad.out << bad.err;
 }

@@ -3,6 +3,7 @@
 //   face-track record --source openni2[:URI] --out FILE.oni (cmd_record.cpp)
 #include <chrono>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -26,6 +27,7 @@
 #include "wrinkle/io/image_io.hpp"
 #include "wrinkle/io/mesh_io.hpp"
 #include "wrinkle/render/renderer.hpp"
+#include "wrinkle/track/fixed_lag.hpp"
 #include "wrinkle/track/rgb_landmarks.hpp"
 #include "wrinkle/track/tracker.hpp"
 #include "wrinkle/wrinklemap/wrinkled_surface.hpp"
@@ -39,6 +41,7 @@ struct RunArgs {
     bool obj = false, preview = false, gltf = true, noFilter = false, realtime = false, wrinkledObj = false,
          smoothedWeights = TrackerOptions{}.smoothedDepthForWeights;
     long long maxFrames = -1;
+    int lagFrames = 0;  // > 0: FixedLagSmoother (track/fixed_lag.hpp), frame t written at t + lagFrames
     // Defaults are the library's (TrackerOptions), so the CLI tracks like track_bench measures.
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
         jointIterations = TrackerOptions{}.jointIterations, samples = TrackerOptions{}.samples;
@@ -94,8 +97,13 @@ int runCommand(const RunArgs& a) {
     if (landmarks.mayHaveLandmarks()) useDlibLandmarkTerm(opt, a.landmarkWeight);  // weight 0.005 unless given
     opt.poseFilter.enabled = !a.noFilter;
     const bool obj = a.obj || a.wrinkledObj;
-    opt.reconstruct = obj || a.preview;
+    const bool wantVertices = obj || a.preview;
+    opt.reconstruct = wantVertices && a.lagFrames <= 0;  // with --lag the smoother rebuilds them from its weights
     Tracker tracker(rig, opt);
+    FixedLagOptions lagOpt;
+    lagOpt.lagFrames = std::max(0, a.lagFrames);
+    FixedLagSmoother smoother(lagOpt, wantVertices ? &rig : nullptr);
+    std::deque<Frame> held;  // --lag: the frames whose results are still held back
     const cli::RunWrinkles wrinkles = cli::loadRunWrinkles(a.rig, rig);  // the rig folder's wrinkle maps (issue 22)
     SourceOptions so;
     so.realtime = a.realtime;
@@ -130,14 +138,8 @@ int runCommand(const RunArgs& a) {
         if (tty) std::fprintf(stderr, "\r\033[K");  // clear the progress line
         std::cout << "face-track: " << text << std::endl;
     };
-    while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
-        landmarks.annotate(f, say);
-        const TrackResult r = tracker.track(f);
-        ++frames;
-        if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
-        if (f.ok()) ++withDepth;
-        reporter.update(tty);
-        sum.total += r.timings.total;
+    // One frame's outputs: its CSV row, animation key, mesh and preview (with --lag, lagFrames frames late).
+    auto emit = [&](const Frame& f, const TrackResult& r) {
         const Eigen::Quaterniond q(r.pose.linear());
         const Eigen::Vector3d t = r.pose.translation();
         csv << f.index << "," << f.timestamp << "," << t.x() << "," << t.y() << "," << t.z() << "," << q.w() << ","
@@ -163,11 +165,31 @@ int runCommand(const RunArgs& a) {
         }
         if (a.preview)
             writeImage(a.out + "/preview/" + name + ".png", cli::wrinkledPreview(f, rig, r, tracker.metresPerUnit(), wrinkles));
+    };
+    while ((a.maxFrames < 0 || frames < a.maxFrames) && !cli::interrupted() && source->next(f)) {
+        landmarks.annotate(f, say);
+        TrackResult r = tracker.track(f);
+        ++frames;
+        if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
+        if (f.ok()) ++withDepth;
+        reporter.update(tty);
+        sum.total += r.timings.total;
+        const std::string status = trackStatusString(r.status);
+        if (lagOpt.lagFrames == 0) {
+            emit(f, r);
+        } else {
+            Frame copy = f;  // the source may reuse f's buffers
+            copy.rgb = f.rgb.clone(), copy.depth = f.depth.clone();
+            held.push_back(std::move(copy));
+            TrackResult out;
+            if (smoother.push(std::move(r), out)) emit(held.front(), out), held.pop_front();
+        }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (tty)
             std::fprintf(stderr, "\rframe %lld  %.1f fps (tracker %.2f ms/frame)  flagged %lld  %-24s", frames,
-                         frames / std::max(1e-9, wall), sum.total / frames, flagged, trackStatusString(r.status).c_str());
+                         frames / std::max(1e-9, wall), sum.total / frames, flagged, status.c_str());
     }
+    for (TrackResult out; !held.empty() && smoother.flush(out); held.pop_front()) emit(held.front(), out);
     if (tty) std::fprintf(stderr, "\n");
     reporter.update(false);
     std::string why;  // "no-face+held 20, no-depth+held 2"
@@ -271,6 +293,12 @@ int main(int argc, char** argv) {
                         "none (or off) = depth alone. dlib's 68-point shape step on a tracked face box, about 1 ms "
                         "per frame")
             ->capture_default_str();
+        run->add_option("--lag", a.lagFrames,
+                        "fixed-lag smoothing of the weights: frame t is written when frame t + N is tracked, its weights "
+                        "a centred average over +-N frames that keeps fast, large changes (N frames of latency, 33 ms "
+                        "each at 30 fps; 0 = off; 2 measured: weight MAE 0.069 -> 0.064 on track_bench --real)")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");
         run->callback([&] { exitCode = runCommand(a); });
         wrinkle::cli::addBuildRigCommand(app, exitCode);  // cmd_build_rig.cpp (issue 8)
