@@ -91,7 +91,12 @@ double gFastTurn = 30;
 unsigned gSeed = 7;
 double gLandmarkNoise = -1;  // >= 0: frames carry 2D landmarks with this pixel noise
 
-void accuracy(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt) {
+int gLagFrames = 0;     // --lag L: extra rows with the tracker's output through a FixedLagSmoother, lag L
+double gLagSigma = FixedLagOptions().weightSigma;  // --lag-sigma S: its weightSigma (0 = a box)
+
+// lag > 0: the results through a FixedLagSmoother(lag, gLagSigma), each frame scored with the
+// result published for it.
+void accuracy(const Rig& rig, const std::string& label, int frames, const TrackerOptions& opt, int lag = 0) {
     test::PerformanceOptions po;
     po.frames = frames;
     po.noise = gNoise;
@@ -103,9 +108,18 @@ void accuracy(const Rig& rig, const std::string& label, int frames, const Tracke
     test::TrackScore score;
     TrackTimings sum;
     int initFrames = 0;
+    FixedLagOptions fo;
+    fo.lagFrames = lag;
+    fo.weightSigma = gLagSigma;
+    FixedLagSmoother smoother(fo, &rig);
+    std::vector<TrackResult> results;
     for (int i = 0; i < perf.size(); ++i) {
-        const Frame f = perf.frame(i);
-        const TrackResult r = tracker.track(f);
+        TrackResult out;
+        if (smoother.push(tracker.track(perf.frame(i)), out)) results.push_back(std::move(out));
+    }
+    for (TrackResult out; smoother.flush(out);) results.push_back(std::move(out));
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult& r = results[static_cast<size_t>(i)];
         if (r.status & kTrackInitialized) ++initFrames;
         // Frames in the temporal window of the initialization are scored too (no warm-up excluded).
         score.add(perf, i, r, true);
@@ -116,7 +130,8 @@ void accuracy(const Rig& rig, const std::string& label, int frames, const Tracke
     score.finish();
     std::printf("accuracy %-28s %d frames (%d shapes, %d moving): weight MAE %.4f, vertex %.3f mm, pose %.3f mm / %.3f deg "
                 "(raw %.3f mm / %.3f deg; max %.2f mm / %.2f deg), flagged %d, inits %d, %.2f ms/frame (%s build)\n",
-                label.c_str(), score.frames, rig.numShapes(), static_cast<int>(perf.activeShapes().size()),
+                (lag > 0 ? label + ", fixed lag " + std::to_string(lag) : label).c_str(), score.frames, rig.numShapes(),
+                static_cast<int>(perf.activeShapes().size()),
                 score.weightMae, score.vertexMm, score.translationMm, score.rotationDeg, score.rawTranslationMm,
                 score.rawRotationDeg, score.maxTranslationMm, score.maxRotationDeg, score.flagged, initFrames,
                 sum.total / score.frames,
@@ -286,8 +301,6 @@ struct RealScore {
     TrackTimings stage;                    // per frame, wall ms per stage (TrackResult::timings)
 };
 
-int gLagFrames = 0;     // --lag L: extra rows with the tracker's output through a FixedLagSmoother, lag L
-double gLagSigma = FixedLagOptions().weightSigma;  // --lag-sigma S: its weightSigma (0 = a box)
 bool gConditioning = false, gLandmarkBiasSet = false;
 bool gReal = false, gRealOnlyExact = false, gRgbLandmarks = false, gShapeReport = false;
 RgbLandmarkOptions gLandmarkOpt;  // --rgb-landmarks: the landmarker (--lm-search-px, --lm-redetect, --lm-margin)
@@ -1222,7 +1235,9 @@ int main(int argc, char** argv) {
     }
     if (doAcc) {
         accuracy(face, "built-in face", frames, topt);
+        if (gLagFrames > 0) accuracy(face, "built-in face", frames, topt, gLagFrames);
         if (haveIct) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt);
+        if (haveIct && gLagFrames > 0) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt, gLagFrames);
         else std::printf("accuracy ICT-FaceKit: skipped (no %s)\n", ict.c_str());
     }
     if (doSpeed) {
