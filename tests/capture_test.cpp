@@ -3,6 +3,7 @@
 // filter, face crop.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <cmath>
 #include <cstring>
@@ -310,6 +311,99 @@ TEST(TemporalFilter, RowWiseSmoothingEqualsThePerPixelRule) {
                 }
             }
     }
+}
+
+// pushCropped with a region that moves by more than the kept margin between frames: rows that lie
+// in every age's kept region go through the one-pass row (all ages at once), the others age by
+// age; both give the per-pixel rule over the ages that kept the pixel, bit for bit.
+TEST(TemporalFilter, MovingCroppedRegionEqualsThePerPixelRuleOverTheKeptAges) {
+    TemporalFilterOptions o;  // decay 0.3, gate 4 mm, k = 5
+    TemporalDepthFilter filt(o);
+    const int m = TemporalDepthFilter::kCroppedKeepMarginPx;
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    struct Past {
+        cv::Mat depth;
+        cv::Rect kept;
+    };
+    std::vector<Past> history;  // newest first
+    const cv::Rect all(0, 0, 3 * m + 61, 2 * m + 37);
+    for (int f = 0; f < 9; ++f) {
+        cv::Mat d(all.size(), CV_32F);
+        for (int y = 0; y < d.rows; ++y)
+            for (int x = 0; x < d.cols; ++x) {
+                const float r = u(rng);
+                d.at<float>(y, x) = r < 0.08f ? 0.0f : r < 0.1f ? std::numeric_limits<float>::quiet_NaN()
+                                                              : 0.7f + 0.006f * u(rng);
+            }
+        // Steps of up to m + 29 px right and m / 2 down and back: some rows and columns of the
+        // region lie outside older frames' kept regions.
+        const cv::Rect roi((f * (m + 29)) % (all.width - 29), (f % 3) * (m / 2), 29, 21 + f % 2);
+        history.insert(history.begin(), {d.clone(), cv::Rect(roi.x - m, roi.y - m, roi.width + 2 * m, roi.height + 2 * m) & all});
+        if (history.size() > 5) history.pop_back();
+        const cv::Mat b = filt.pushCropped(d, roi);
+        ASSERT_EQ(b.size(), roi.size());
+        if (f == 0) continue;  // one frame: returned as it came
+        for (int y = roi.y; y < roi.y + roi.height; ++y)
+            for (int x = roi.x; x < roi.x + roi.width; ++x) {
+                const float z0 = history[0].depth.at<float>(y, x);
+                float sw = 0, sz = 0;
+                for (size_t a = 0; a < history.size(); ++a) {
+                    if (!history[a].kept.contains(cv::Point(x, y))) continue;
+                    const float z = history[a].depth.at<float>(y, x), w = static_cast<float>(std::pow(o.decay, double(a)));
+                    if (z > 0 && std::abs(z - z0) <= static_cast<float>(o.maxDeviation)) sw += w, sz += w * z;
+                }
+                const float want = z0 > 0 && sw > 0 ? sz / sw : 0.f;
+                const float got = b.at<float>(y - roi.y, x - roi.x);
+                ASSERT_EQ(std::memcmp(&want, &got, sizeof(float)), 0) << "frame " << f << " at " << x << "," << y << ": " << want << " vs " << got;
+            }
+    }
+}
+
+// downsampleDepth's four-wide body gives the scalar rule's result bit for bit (the mean of the
+// valid samples of each 2x2 block within maxDepthJump of their minimum; 0 without any), at every
+// width and height (odd ones: partial blocks), with holes, NaN, Inf and depth jumps.
+TEST(DownsampleDepth, VectorBodyEqualsThePerBlockRule) {
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const float jump = 0.02f;
+    for (int cols = 1; cols <= 21; ++cols)
+        for (int rows : {1, 2, 5, 8}) {
+            cv::Mat d(rows, cols, CV_32F);
+            for (int y = 0; y < rows; ++y)
+                for (int x = 0; x < cols; ++x) {
+                    const float r = u(rng);
+                    d.at<float>(y, x) = r < 0.15f ? 0.0f : r < 0.18f ? std::numeric_limits<float>::quiet_NaN()
+                                      : r < 0.21f ? std::numeric_limits<float>::infinity() : r < 0.23f ? -0.5f
+                                      : r < 0.4f ? 0.9f + 0.05f * u(rng) : 0.7f + 0.03f * u(rng);  // jumps of more and less than 2 cm
+                }
+            const cv::Mat half = downsampleDepth(d, jump);
+            ASSERT_EQ(half.size(), cv::Size((cols + 1) / 2, (rows + 1) / 2));
+            for (int y = 0; y < half.rows; ++y)
+                for (int x = 0; x < half.cols; ++x) {
+                    std::vector<float> s;
+                    for (int dy = 0; dy < 2; ++dy)
+                        for (int dx = 0; dx < 2; ++dx)
+                            if (2 * y + dy < rows && 2 * x + dx < cols && d.at<float>(2 * y + dy, 2 * x + dx) > 0)
+                                s.push_back(d.at<float>(2 * y + dy, 2 * x + dx));
+                    float want = 0;
+                    if (!s.empty()) {
+                        const float zmin = *std::min_element(s.begin(), s.end());
+                        float sum = 0;
+                        int cnt = 0;
+                        for (float z : s)
+                            if (z - zmin < jump) sum += z, ++cnt;
+                        want = sum / cnt;  // NaN when every valid sample is +inf
+                    }
+                    const float got = half.at<float>(y, x);
+                    if (std::isnan(want)) {
+                        EXPECT_TRUE(std::isnan(got)) << cols << "x" << rows << " at " << x << "," << y;
+                    } else {
+                        ASSERT_EQ(std::memcmp(&want, &got, sizeof(float)), 0)
+                            << cols << "x" << rows << " at " << x << "," << y << ": " << want << " vs " << got;
+                    }
+                }
+        }
 }
 
 // pushCropped keeps each frame only near its region: a region that moves within the margin is

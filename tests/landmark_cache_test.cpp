@@ -227,4 +227,31 @@ TEST(LandmarkModelCache, DetectorGivesDlibsLandmarksWithoutACacheAndFromAFreshAC
     fs::remove_all(dir);
 }
 
+// The tracking setting (12 of the 15 cascade levels, useDlibTrackingOptions) from the cache runs
+// the levels packed for the per-frame walk (splits side by side, leaves copied): the landmarks of
+// dlib's own predictor cut to those levels, bit for bit, on the face boxes dlib finds.
+TEST(LandmarkModelCache, PackedTrackingLevelsGiveDlibsLandmarks) {
+    if (!fs::is_regular_file(defaultLandmarkModelPath())) GTEST_SKIP() << "dlib model not installed: " << defaultLandmarkModelPath();
+    const fs::path dir = test::tempDir("landmark_cache_packed");
+    const std::vector<cv::Mat> images = faceImages();
+    DlibLandmarkOptions o;
+    o.cascadeLevels = 12;  // useDlibTrackingOptions's (track/rgb_landmarks.hpp)
+    o.cacheDir = (dir / "cache").string();
+    DlibLandmarkOptions plain = o;
+    plain.useCache = false;
+    DlibLandmarkDetector packed(o), reference(plain);
+    EXPECT_NE(reference.loadReport().find("cache off"), std::string::npos) << reference.loadReport();
+    for (size_t i = 0; i < images.size(); ++i) {
+        const FaceLandmarks r = reference.detect(images[i]);
+        ASSERT_TRUE(r.found()) << i << ": " << r.report();
+        EXPECT_TRUE(sameLandmarks(packed.detect(images[i]), r)) << "image " << i;
+        // The tracked-box step (RgbLandmarker between searches) on a shifted box.
+        const cv::Rect2f box(r.faceBox.x + 3, r.faceBox.y - 2, r.faceBox.width, r.faceBox.height);
+        const FaceLandmarks a = packed.detectInBox(images[i], box), b = reference.detectInBox(images[i], box);
+        ASSERT_TRUE(a.found() && b.found()) << i;
+        EXPECT_EQ(a.points, b.points) << "image " << i;
+    }
+    fs::remove_all(dir);
+}
+
 #endif

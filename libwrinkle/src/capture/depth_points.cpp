@@ -1,7 +1,13 @@
 #include "wrinkle/capture/depth_points.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "wrinkle/error.hpp"
 
@@ -88,12 +94,42 @@ cv::Mat downsampleDepth(const cv::Mat& depth, float maxDepthJump) {
     if (depth.empty() || depth.type() != CV_32FC1)
         throw InvalidInputError("downsampleDepth: depth must be a non-empty CV_32FC1 image");
     const int w = (depth.cols + 1) / 2, h = (depth.rows + 1) / 2;
-    cv::Mat out(h, w, CV_32F, cv::Scalar(0));
+    cv::Mat out(h, w, CV_32F);  // every pixel is written below
     for (int y = 0; y < h; ++y) {
         float* o = out.ptr<float>(y);
         const float* r0 = depth.ptr<float>(2 * y);
         const float* r1 = 2 * y + 1 < depth.rows ? depth.ptr<float>(2 * y + 1) : nullptr;
-        for (int x = 0; x < w; ++x) {
+        int x = 0;
+#if defined(__SSE2__)
+        // Four output pixels at a time where the whole 2x2 blocks lie in the image: the same
+        // rule and the same sums as the scalar loop below (an excluded sample adds +0, which
+        // leaves a sum of positive depths as it is; zmin over the valid samples, invalid ones as
+        // +inf), so the same bits.
+        if (r1) {
+            const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+            const __m128 one = _mm_set1_ps(1.0f), jump = _mm_set1_ps(maxDepthJump);
+            for (; 2 * x + 8 <= depth.cols; x += 4) {
+                const __m128 a0 = _mm_loadu_ps(r0 + 2 * x), a1 = _mm_loadu_ps(r0 + 2 * x + 4);
+                const __m128 b0 = _mm_loadu_ps(r1 + 2 * x), b1 = _mm_loadu_ps(r1 + 2 * x + 4);
+                const __m128 s[4] = {_mm_shuffle_ps(a0, a1, _MM_SHUFFLE(2, 0, 2, 0)), _mm_shuffle_ps(a0, a1, _MM_SHUFFLE(3, 1, 3, 1)),
+                                     _mm_shuffle_ps(b0, b1, _MM_SHUFFLE(2, 0, 2, 0)), _mm_shuffle_ps(b0, b1, _MM_SHUFFLE(3, 1, 3, 1))};
+                __m128 valid[4], zmin = inf, any = zero;
+                for (int i = 0; i < 4; ++i) {
+                    valid[i] = _mm_cmpgt_ps(s[i], zero);  // false for NaN
+                    zmin = _mm_min_ps(zmin, _mm_or_ps(_mm_and_ps(valid[i], s[i]), _mm_andnot_ps(valid[i], inf)));
+                    any = _mm_or_ps(any, valid[i]);
+                }
+                __m128 sum = zero, cnt = zero;
+                for (int i = 0; i < 4; ++i) {
+                    const __m128 use = _mm_and_ps(valid[i], _mm_cmplt_ps(_mm_sub_ps(s[i], zmin), jump));
+                    sum = _mm_add_ps(sum, _mm_and_ps(use, s[i]));
+                    cnt = _mm_add_ps(cnt, _mm_and_ps(use, one));
+                }
+                _mm_storeu_ps(o + x, _mm_and_ps(any, _mm_div_ps(sum, cnt)));  // no valid sample: 0
+            }
+        }
+#endif
+        for (; x < w; ++x) {
             float s[4];
             int n = 0;
             auto take = [&](const float* r, int xx) {
@@ -103,7 +139,10 @@ cv::Mat downsampleDepth(const cv::Mat& depth, float maxDepthJump) {
             take(r0, 2 * x + 1);
             take(r1, 2 * x);
             take(r1, 2 * x + 1);
-            if (n == 0) continue;
+            if (n == 0) {
+                o[x] = 0;
+                continue;
+            }
             float zmin = s[0];
             for (int i = 1; i < n; ++i) zmin = std::min(zmin, s[i]);
             float sum = 0;

@@ -76,7 +76,66 @@ __attribute__((target("avx2"))) int finishRowAvx2(const float* z0, const float* 
     }
     return x;
 }
+
+// smoothRow's body, eight pixels at a time (see there).
+__attribute__((target("avx2"))) int smoothRowAvx2(const float* const* za, const float* wts, int n, float gate, int width,
+                                                  float* out) {
+    const __m256 gv = _mm256_set1_ps(gate), zero = _mm256_setzero_ps();
+    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    int x = 0;
+    for (; x + 8 <= width; x += 8) {
+        const __m256 ref = _mm256_loadu_ps(za[0] + x);
+        __m256 sw = zero, sz = zero;
+        for (int a = 0; a < n; ++a) {
+            const __m256 wv = _mm256_set1_ps(wts[a]), z = _mm256_loadu_ps(za[a] + x);
+            const __m256 d = _mm256_and_ps(_mm256_sub_ps(z, ref), absMask);
+            const __m256 ok = _mm256_and_ps(_mm256_cmp_ps(z, zero, _CMP_GT_OQ), _mm256_cmp_ps(d, gv, _CMP_LE_OQ));
+            sw = _mm256_add_ps(sw, _mm256_and_ps(ok, wv));
+            sz = _mm256_add_ps(sz, _mm256_and_ps(ok, _mm256_mul_ps(wv, z)));
+        }
+        const __m256 ok = _mm256_and_ps(_mm256_cmp_ps(ref, zero, _CMP_GT_OQ), _mm256_cmp_ps(sw, zero, _CMP_GT_OQ));
+        _mm256_storeu_ps(out + x, _mm256_and_ps(ok, _mm256_div_ps(sz, sw)));  // 0 / 0 lanes are masked
+    }
+    return x;
+}
 #endif
+
+// A whole row with every age in the same pass (the row lies inside every age's kept region):
+// per pixel the sums of accumulateAge over the ages in the same order, then finishRow's
+// quotient, so the same bits, with the sums in registers instead of two row buffers read and
+// written once per age. za[a]: the row of age a at the region's first column.
+void smoothRow(const float* const* za, const float* wts, int n, float gate, int width, float* out) {
+    int x = 0;
+#ifdef WRINKLE_TF_AVX2
+    if (kHaveAvx2) x = smoothRowAvx2(za, wts, n, gate, width, out);
+#endif
+#if defined(__SSE2__)
+    const __m128 gv = _mm_set1_ps(gate), zero = _mm_setzero_ps();
+    const __m128 absMask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    for (; x + 4 <= width; x += 4) {
+        const __m128 ref = _mm_loadu_ps(za[0] + x);
+        __m128 sw = zero, sz = zero;
+        for (int a = 0; a < n; ++a) {
+            const __m128 wv = _mm_set1_ps(wts[a]), z = _mm_loadu_ps(za[a] + x);
+            const __m128 d = _mm_and_ps(_mm_sub_ps(z, ref), absMask);
+            const __m128 ok = _mm_and_ps(_mm_cmpgt_ps(z, zero), _mm_cmple_ps(d, gv));
+            sw = _mm_add_ps(sw, _mm_and_ps(ok, wv));
+            sz = _mm_add_ps(sz, _mm_and_ps(ok, _mm_mul_ps(wv, z)));
+        }
+        const __m128 ok = _mm_and_ps(_mm_cmpgt_ps(ref, zero), _mm_cmpgt_ps(sw, zero));
+        _mm_storeu_ps(out + x, _mm_and_ps(ok, _mm_div_ps(sz, sw)));
+    }
+#endif
+    for (; x < width; ++x) {
+        const float ref = za[0][x];
+        float sw = 0, sz = 0;
+        for (int a = 0; a < n; ++a) {
+            const float z = za[a][x];
+            if (z > 0 && std::abs(z - ref) <= gate) sw += wts[a], sz += wts[a] * z;
+        }
+        out[x] = ref > 0 && sw > 0 ? sz / sw : 0.f;
+    }
+}
 
 // One age of a row: sw += w, sz += w z where z > 0 and |z - ref| <= gate (false for NaN and
 // Inf). AVX2 eight or SSE2 four pixels at a time (IEEE single precision like the scalar code:
@@ -137,6 +196,17 @@ void TemporalDepthFilter::smooth(const cv::Rect& roi, cv::Mat& out, int ox, int 
         float* o = out.ptr<float>(y - oy) - ox;
         if (!opt_.fillHoles) {
             const float* z0 = rows[0] + roi.x;
+            bool inside = true;  // the row lies in every age's kept region: all ages in one pass
+            for (int a = 0; a < n && inside; ++a) {
+                const cv::Rect& k = keptAt(a);
+                inside = y >= k.y && y < k.y + k.height && roi.x >= k.x && roi.x + roi.width <= k.x + k.width;
+            }
+            if (inside) {
+                const float* za[64];
+                for (int a = 0; a < n; ++a) za[a] = rows[a] + roi.x;
+                smoothRow(za, wts, n, gate, roi.width, o + roi.x);
+                continue;
+            }
             std::fill(sumW.begin(), sumW.end(), 0.f);
             std::fill(sumZ.begin(), sumZ.end(), 0.f);
             for (int a = 0; a < n; ++a) {  // an older frame counts inside the region it kept only

@@ -10,11 +10,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "detail/fs_query.hpp"
 #include "landmark_model_cache.hpp"
@@ -46,6 +51,46 @@ cv::Mat toGrey8(const cv::Mat& image) {
     return grey;
 }
 
+/// Floats in an anonymous mapping that asks for transparent huge pages (Linux; a plain heap
+/// buffer elsewhere): the packed leaves of the shape predictor (about 50 MB for 12 levels), read
+/// at about 6000 scattered places per frame.
+class LeafBuffer {
+public:
+    LeafBuffer() = default;
+    LeafBuffer(const LeafBuffer&) = delete;
+    LeafBuffer& operator=(const LeafBuffer&) = delete;
+    ~LeafBuffer() { release(); }
+    float* allocate(size_t count) {
+        release();
+#if defined(__linux__)
+        constexpr size_t kHuge = size_t(2) << 20;
+        mapped_ = (count * sizeof(float) + kHuge - 1) / kHuge * kHuge;
+        void* p = mmap(nullptr, mapped_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (p != MAP_FAILED) {
+            madvise(p, mapped_, MADV_HUGEPAGE);  // advice only: without it the buffer still works
+            data_ = static_cast<float*>(p);
+            return data_;
+        }
+        mapped_ = 0;
+#endif
+        heap_.assign(count, 0.f);
+        data_ = heap_.data();
+        return data_;
+    }
+
+private:
+    void release() {
+#if defined(__linux__)
+        if (mapped_) munmap(data_, mapped_);
+#endif
+        mapped_ = 0, data_ = nullptr;
+        heap_.clear();
+    }
+    float* data_ = nullptr;
+    size_t mapped_ = 0;
+    std::vector<float> heap_;
+};
+
 /// The 68-point predictor evaluated on a parsed cache (landmark_model_cache.hpp) in place:
 /// the cascade of shape_predictor::operator() (dlib/image_processing/shape_predictor.h),
 /// with dlib's own feature pixel extraction and transforms, and the trees and leaves read
@@ -53,7 +98,9 @@ cv::Mat toGrey8(const cv::Mat& image) {
 /// so the same landmarks (tests/detect_test.cpp compares them with dlib's).
 class CachedPredictor {
 public:
-    CachedPredictor(detail::CacheBytes bytes, const detail::PredictorSource& source, const std::string& what)
+    /// `levels` > 0: the cascade levels that operator() will run (DlibLandmarkOptions::cascadeLevels;
+    /// 0 = all): only these are packed (see PackedLevel).
+    CachedPredictor(detail::CacheBytes bytes, const detail::PredictorSource& source, const std::string& what, int levels = 0)
         : bytes_(std::move(bytes)), view_(detail::parsePredictorCache(bytes_.data(), bytes_.size(), source, what)) {
         initial_.set_size(view_.shapeSize);
         std::copy_n(view_.initialShape, view_.shapeSize, initial_.begin());
@@ -62,6 +109,7 @@ public:
             auto& d = deltas_.emplace_back(c.pixels);
             for (uint32_t i = 0; i < c.pixels; ++i) d[i] = dlib::vector<float, 2>(c.deltas[2 * i], c.deltas[2 * i + 1]);
         }
+        pack(levels > 0 ? std::min<size_t>(size_t(levels), view_.cascades.size()) : view_.cascades.size());
     }
     unsigned long numParts() const { return view_.shapeSize / 2; }
 
@@ -80,6 +128,10 @@ public:
             // the next trees' splits and the found leaves prefetched (the model is ~95 MB: each tree
             // is a cache and TLB miss when walked one after the other), then add the leaves in
             // dlib's order (the same sums).
+            if (c < packed_.size()) {
+                walkPacked(packed_[c], pixels.data(), shape, L, leaves);
+                continue;
+            }
             const auto& trees = view_.cascades[c].trees;
             leaves.resize(trees.size());
             constexpr size_t kAhead = 16;
@@ -104,6 +156,25 @@ public:
     }
 
 private:
+    /// One cascade level packed for the per-frame walk: every tree's splits side by side (8 bytes
+    /// each: the two feature pixels and the threshold; 500 trees of 15 splits = 60 KB a level, so
+    /// the splits of all levels stay in the CPU caches from frame to frame, where in the cache
+    /// file each tree's splits sit beside its 8.7 KB of leaves, a page and a cache miss per tree),
+    /// and the leaves of all trees in one buffer (huge pages where the system gives them: a tree's
+    /// leaf is then no TLB miss). The values are the cache's, bit for bit, so the walk finds the
+    /// same leaves and adds them in the same order: the same landmarks.
+    struct PackedSplit {
+        uint16_t idx1, idx2;
+        float thresh;
+    };
+    struct PackedLevel {
+        uint32_t splits = 0;              // per tree (a level is packed only when all its trees have as many)
+        size_t trees = 0;
+        std::vector<PackedSplit> nodes;   // trees x splits, tree after tree, breadth first
+        const float* leaves = nullptr;    // trees x (splits + 1) x shapeSize, in leafBuffer_
+    };
+    void pack(size_t levels);
+    void walkPacked(const PackedLevel& lv, const float* pixels, float* shape, uint32_t L, std::vector<const float*>& leaves) const;
     static void prefetchSplits(const detail::PredictorTreeView& t) {
         __builtin_prefetch(t.idx1);
         __builtin_prefetch(t.idx2);
@@ -115,7 +186,56 @@ private:
     dlib::matrix<float, 0, 1> initial_;
     std::vector<std::vector<unsigned long>> anchors_;
     std::vector<std::vector<dlib::vector<float, 2>>> deltas_;
+    std::vector<PackedLevel> packed_;     // the first levels (all that operator() runs), or empty
+    LeafBuffer leafBuffer_;
 };
+
+void CachedPredictor::pack(size_t levels) {
+    const uint32_t L = view_.shapeSize;
+    size_t floats = 0;
+    for (size_t c = 0; c < levels; ++c) {
+        const auto& cv = view_.cascades[c];
+        if (cv.pixels > 65536 || cv.trees.empty()) return;  // not packable: the cache's own arrays then
+        for (const auto& t : cv.trees)
+            if (t.splits != cv.trees.front().splits) return;
+        floats += cv.trees.size() * size_t(cv.trees.front().splits + 1) * L;
+    }
+    float* out = leafBuffer_.allocate(floats);
+    packed_.resize(levels);
+    for (size_t c = 0; c < levels; ++c) {
+        const auto& cv = view_.cascades[c];
+        PackedLevel& lv = packed_[c];
+        lv.splits = cv.trees.front().splits;
+        lv.trees = cv.trees.size();
+        lv.nodes.resize(lv.trees * lv.splits);
+        lv.leaves = out;
+        const size_t leafFloats = size_t(lv.splits + 1) * L;
+        for (size_t j = 0; j < lv.trees; ++j) {
+            const auto& t = cv.trees[j];
+            for (uint32_t i = 0; i < lv.splits; ++i)
+                lv.nodes[j * lv.splits + i] = {static_cast<uint16_t>(t.idx1[i]), static_cast<uint16_t>(t.idx2[i]), t.thresh[i]};
+            std::copy_n(t.leaves, leafFloats, out);
+            out += leafFloats;
+        }
+    }
+}
+
+void CachedPredictor::walkPacked(const PackedLevel& lv, const float* pixels, float* shape, uint32_t L,
+                                 std::vector<const float*>& leaves) const {
+    const size_t leafFloats = size_t(lv.splits + 1) * L;
+    leaves.resize(lv.trees);
+    const PackedSplit* n = lv.nodes.data();
+    for (size_t j = 0; j < lv.trees; ++j, n += lv.splits) {
+        uint32_t i = 0;
+        while (i < lv.splits) i = pixels[n[i].idx1] - pixels[n[i].idx2] > n[i].thresh ? 2 * i + 1 : 2 * i + 2;
+        const float* leaf = lv.leaves + j * leafFloats + size_t(i - lv.splits) * L;
+        for (uint32_t k = 0; k < L; k += 16) __builtin_prefetch(leaf + k);
+        __builtin_prefetch(leaf + L - 1);
+        leaves[j] = leaf;
+    }
+    for (const float* leaf : leaves)  // dlib's order: the same sums
+        for (uint32_t k = 0; k < L; ++k) shape[k] += leaf[k];
+}
 
 /// dlib's own deserialization of the whole predictor (the reference path); with `levels` > 0
 /// and fewer than the model's cascade levels, the model re-serialized with its first `levels`
@@ -352,7 +472,7 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
         std::string why = "no cache yet";
         if (detail::isRegularFile(cache)) {
             try {
-                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::map(cache), src, cache);
+                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::map(cache), src, cache, options.cascadeLevels);
                 impl_->loadReport = "cache " + cache;
             } catch (const Error& e) {
                 why = e.what();
@@ -370,7 +490,7 @@ DlibLandmarkDetector::DlibLandmarkDetector(const DlibLandmarkOptions& options) {
                 impl_->loadReport = "dlib " + path + " (" + why + ")";
             } else {
                 const std::string failed = writeCacheFile(cacheDir, cache, bytes);
-                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::own(std::move(bytes)), src, cache);
+                impl_->cached = std::make_unique<CachedPredictor>(detail::CacheBytes::own(std::move(bytes)), src, cache, options.cascadeLevels);
                 impl_->loadReport = "dlib " + path + " (" + why + "); " +
                                     (failed.empty() ? "cache written to " + cache : "cache not written: " + failed);
             }

@@ -13,6 +13,7 @@ void SampleSet::build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::v
     deltas.resize(3 * S, n);
     normals.resize(S);
     positions.resize(S);
+    haveAlpha = false;
     for (int j = 0; j < S; ++j) {
         const int v = index[j];
         for (int c = 0; c < 3; ++c) {
@@ -24,6 +25,11 @@ void SampleSet::build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::v
 }
 
 void SampleSet::update(const Eigen::VectorXd& alpha) {
+    // The same weights as the last call (the frame's work region, then the weight fit's first
+    // round, both at the last frame's weights): the positions are already these.
+    if (haveAlpha && alpha.size() == lastAlpha.size() && (alpha.array() == lastAlpha.array()).all()) return;
+    lastAlpha = alpha;
+    haveAlpha = true;
     Eigen::VectorXf p = neutral;
     if (alpha.size() > 0) p.noalias() += deltas * alpha.cast<float>();
     for (size_t j = 0; j < positions.size(); ++j) positions[j] = p.segment<3>(3 * j);

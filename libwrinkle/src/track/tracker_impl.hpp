@@ -25,10 +25,17 @@ struct SampleSet {
     Eigen::VectorXf neutral;  // 3S
     RowMatrixXf deltas;       // 3S x n
     std::vector<Eigen::Vector3f> normals;
-    std::vector<Eigen::Vector3f> positions;  // scratch: current expression
+    std::vector<Eigen::Vector3f> positions;  // current expression: the weights of the last update()
 
     void build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::vector<int> idx, double s);
+    /// positions = neutral + deltas alpha; nothing to do when alpha equals the last call's (exactly).
     void update(const Eigen::VectorXd& alpha);
+
+private:
+    Eigen::VectorXd lastAlpha;  // the weights positions hold (haveAlpha)
+    bool haveAlpha = false;
+
+public:
 };
 
 /// The rig's landmark vertices (Rig::landmarkVertices) packed for the per-round landmark and
