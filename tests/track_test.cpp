@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -56,6 +57,38 @@ cv::Mat tiltedPlaneDepth(const Intrinsics& k, const Eigen::Vector3f& n, const Ei
 }
 
 }  // namespace
+
+// The reconstruction's sums over the deltas' nonzero stretches (ColumnRuns::axpy, AVX2 where the
+// CPU has it) equal the dense column sums bit for bit: the skipped entries are exact zeros, and each
+// entry is a product and a sum rounded apart in ascending column order; odd stretch lengths
+// exercise the vector tails.
+TEST(TrackerReconstruction, StretchSumsEqualTheDenseSumsBitForBit) {
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const int rows = 301, cols = 7;
+    Eigen::MatrixXf m = Eigen::MatrixXf::Zero(rows, cols);
+    for (int i = 0; i < cols; ++i)
+        for (int b = 0; b < 4; ++b) {  // stretches of 1-40 nonzeros with gaps, some closer than the merge gap
+            const int start = std::uniform_int_distribution<int>(0, rows - 41)(rng), len = 1 + 13 * b % 40;
+            for (int r = start; r < start + len; ++r) m(r, i) = u(rng);
+        }
+    track_detail::ColumnRuns runs;
+    runs.build(m);
+    Eigen::VectorXf neutral(rows);
+    for (int r = 0; r < rows; ++r) neutral[r] = 0.5f + u(rng);
+    for (int trial = 0; trial < 5; ++trial) {
+        Eigen::VectorXf e = neutral, dense = neutral;
+        for (int i = 0; i < cols; ++i) {
+            const float a = u(rng);
+            runs.axpy(i, a, m, e);
+            for (int r = 0; r < rows; ++r) {
+                const float p = a * m(r, i);
+                dense[r] = dense[r] + p;
+            }
+        }
+        for (int r = 0; r < rows; ++r) ASSERT_EQ(std::memcmp(&e[r], &dense[r], sizeof(float)), 0) << "row " << r;
+    }
+}
 
 TEST(Tracker, NoiseFreePerformanceIsRecoveredClosely) {
     const Rig rig = smallFace();

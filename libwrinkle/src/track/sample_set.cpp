@@ -2,6 +2,10 @@
 #include <algorithm>
 #include <random>
 
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
+
 #include "tracker_impl.hpp"
 
 namespace wrinkle::track_detail {
@@ -49,6 +53,32 @@ void LandmarkSet::build(const Rig& rig) {
         for (size_t k = 0; k < shapes[l].size(); ++k)
             deltas[l].col(static_cast<Eigen::Index>(k)) = rig.deltas[shapes[l][k]].row(v).transpose();
     }
+}
+
+namespace {
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#define WRINKLE_RUNS_AVX2 1
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+// y += a x, eight at a time (no FMA: the product and the sum rounded apart, like Eigen's SSE2
+// packets and the scalar tail).
+__attribute__((target("avx2"))) void axpyAvx2(float a, const float* x, float* y, int n) {
+    const __m256 av = _mm256_set1_ps(a);
+    int k = 0;
+    for (; k + 8 <= n; k += 8) _mm256_storeu_ps(y + k, _mm256_add_ps(_mm256_loadu_ps(y + k), _mm256_mul_ps(av, _mm256_loadu_ps(x + k))));
+    for (; k < n; ++k) y[k] += a * x[k];
+}
+#endif
+}  // namespace
+
+void ColumnRuns::axpy(int i, float a, const Eigen::MatrixXf& m, Eigen::VectorXf& e) const {
+#ifdef WRINKLE_RUNS_AVX2
+    if (kHaveAvx2) {
+        const float* col = m.col(i).data();
+        for (const auto& r : runs[i]) axpyAvx2(a, col + r.first, e.data() + r.first, r.second - r.first);
+        return;
+    }
+#endif
+    for (const auto& r : runs[i]) e.segment(r.first, r.second - r.first).noalias() += a * m.col(i).segment(r.first, r.second - r.first);
 }
 
 void ColumnRuns::build(const Eigen::MatrixXf& m, int gap) {

@@ -176,7 +176,8 @@ TrackResult Tracker::track(const Frame& frame) {
         r.rawPose = m.lastRaw;
         if (m.opt.reconstruct) {
             const auto t0 = Clock::now();
-            Eigen::VectorXf e = m.fullNeutral;
+            Eigen::VectorXf& e = m.recon;
+            e = m.fullNeutral;  // into the buffer of the last frame
             for (int i = 0; i < m.n; ++i)
                 if (m.alpha[i] != 0.0) m.fullDeltaRuns.axpy(i, static_cast<float>(m.alpha[i]), m.fullDeltas, e);
             r.vertices = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(e.data(), e.size() / 3, 3)

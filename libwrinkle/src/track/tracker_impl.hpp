@@ -68,10 +68,9 @@ struct ColumnRuns {
     std::vector<std::vector<std::pair<int, int>>> runs;
 
     void build(const Eigen::MatrixXf& m, int gap = 16);
-    /// e += a * m.col(i) on column i's runs.
-    void axpy(int i, float a, const Eigen::MatrixXf& m, Eigen::VectorXf& e) const {
-        for (const auto& r : runs[i]) e.segment(r.first, r.second - r.first).noalias() += a * m.col(i).segment(r.first, r.second - r.first);
-    }
+    /// e += a * m.col(i) on column i's runs (a product, then a sum, each rounded: AVX2 eight at a
+    /// time where the CPU has it, else SSE2; the same bits either way).
+    void axpy(int i, float a, const Eigen::MatrixXf& m, Eigen::VectorXf& e) const;
 };
 
 /// `count` of `all` at random (sorted), or all of them when there are no more.
@@ -121,6 +120,7 @@ struct Tracker::Impl {
     Eigen::VectorXf fullNeutral;  // 3V, rig units
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
     track_detail::ColumnRuns fullDeltaRuns;  // fullDeltas' nonzero stretches (the reconstruction)
+    Eigen::VectorXf recon;        // 3V: the reconstruction's float sums (kept: no allocation per frame)
     // State.
     TemporalDepthFilter smoother;
     PoseFilter poseFilter;
