@@ -2,6 +2,10 @@
 #include <algorithm>
 #include <random>
 
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
+
 #include "tracker_impl.hpp"
 
 namespace wrinkle::track_detail {
@@ -13,6 +17,7 @@ void SampleSet::build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::v
     deltas.resize(3 * S, n);
     normals.resize(S);
     positions.resize(S);
+    haveAlpha = false;
     for (int j = 0; j < S; ++j) {
         const int v = index[j];
         for (int c = 0; c < 3; ++c) {
@@ -24,6 +29,11 @@ void SampleSet::build(const Rig& rig, const Eigen::MatrixX3d& normalsAll, std::v
 }
 
 void SampleSet::update(const Eigen::VectorXd& alpha) {
+    // The same weights as the last call (the frame's work region, then the weight fit's first
+    // round, both at the last frame's weights): the positions are already these.
+    if (haveAlpha && alpha.size() == lastAlpha.size() && (alpha.array() == lastAlpha.array()).all()) return;
+    lastAlpha = alpha;
+    haveAlpha = true;
     Eigen::VectorXf p = neutral;
     if (alpha.size() > 0) p.noalias() += deltas * alpha.cast<float>();
     for (size_t j = 0; j < positions.size(); ++j) positions[j] = p.segment<3>(3 * j);
@@ -43,6 +53,32 @@ void LandmarkSet::build(const Rig& rig) {
         for (size_t k = 0; k < shapes[l].size(); ++k)
             deltas[l].col(static_cast<Eigen::Index>(k)) = rig.deltas[shapes[l][k]].row(v).transpose();
     }
+}
+
+namespace {
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#define WRINKLE_RUNS_AVX2 1
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+// y += a x, eight at a time (no FMA: the product and the sum rounded apart, like Eigen's SSE2
+// packets and the scalar tail).
+__attribute__((target("avx2"))) void axpyAvx2(float a, const float* x, float* y, int n) {
+    const __m256 av = _mm256_set1_ps(a);
+    int k = 0;
+    for (; k + 8 <= n; k += 8) _mm256_storeu_ps(y + k, _mm256_add_ps(_mm256_loadu_ps(y + k), _mm256_mul_ps(av, _mm256_loadu_ps(x + k))));
+    for (; k < n; ++k) y[k] += a * x[k];
+}
+#endif
+}  // namespace
+
+void ColumnRuns::axpy(int i, float a, const Eigen::MatrixXf& m, Eigen::VectorXf& e) const {
+#ifdef WRINKLE_RUNS_AVX2
+    if (kHaveAvx2) {
+        const float* col = m.col(i).data();
+        for (const auto& r : runs[i]) axpyAvx2(a, col + r.first, e.data() + r.first, r.second - r.first);
+        return;
+    }
+#endif
+    for (const auto& r : runs[i]) e.segment(r.first, r.second - r.first).noalias() += a * m.col(i).segment(r.first, r.second - r.first);
 }
 
 void ColumnRuns::build(const Eigen::MatrixXf& m, int gap) {
