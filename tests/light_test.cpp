@@ -93,3 +93,35 @@ TEST(Specular, HighlightsComeOutAndTheDiffuseShadingStays) {
     EXPECT_THROW(removeSpecular(photo, cv::Mat(4, 4, CV_8U)), InvalidInputError);
     EXPECT_THROW(removeSpecular(cv::Mat(N, N, CV_8UC3, cv::Scalar(200, 200, 200)), mask), InvalidInputError);  // grey: no chroma
 }
+
+TEST(Specular, TheLocalSkinColourAgreesWithTheGlobalOneOnUniformSkinAndKeepsTheHighlight) {
+    // uniform skin (linear albedo BGR 0.40 0.50 0.72) with shading that varies across the patch and one
+    // Gaussian highlight, gamma 2.2: the local skin colour (localSkinPx, a blur of the first pass's diffuse
+    // colour) is the global one here, so both find the same highlight, and the true one
+    const int W = 120, H = 80;
+    const double albedo[3] = {0.40, 0.50, 0.72};
+    cv::Mat photo(H, W, CV_8UC3), mask(H, W, CV_8U, cv::Scalar(255));
+    auto encode = [](double v) { return cv::saturate_cast<uchar>(255.0 * std::pow(std::clamp(v, 0.0, 1.0), 1 / 2.2)); };
+    const cv::Point spot(60, 40);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const double d = 0.4 + 0.5 * x / double(W) + 0.1 * std::sin(y * 0.3);
+            const double r2 = double((x - spot.x) * (x - spot.x) + (y - spot.y) * (y - spot.y));
+            const double s = 0.25 * std::exp(-r2 / (2.0 * 5.0 * 5.0));
+            for (int c = 0; c < 3; ++c) photo.at<cv::Vec3b>(y, x)[c] = encode(d * albedo[c] + s);
+        }
+    SpecularOptions global;
+    global.localSkinPx = 0;
+    SpecularOptions local;
+    local.localSkinPx = 15;
+    const DiffuseImage g = removeSpecular(photo, mask, global), l = removeSpecular(photo, mask, local);
+    EXPECT_LT(cv::norm(g.specular, l.specular, cv::NORM_INF), 0.01) << g.report() << " / " << l.report();
+    // the highlight's peak (s per unit white, 0.25 per channel = 0.25 sqrt 3) within 20 %, none far from it
+    const double truePeak = 0.25 * std::sqrt(3.0);
+    EXPECT_NEAR(l.specular.at<float>(spot), truePeak, 0.2 * truePeak) << l.report();
+    EXPECT_LT(l.specular.at<float>(cv::Point(10, 10)), 0.01);
+    EXPECT_LT(l.specular.at<float>(cv::Point(W - 10, H - 10)), 0.01);
+    SpecularOptions bad;
+    bad.localSkinPx = -1;
+    EXPECT_THROW(removeSpecular(photo, mask, bad), InvalidInputError);
+}

@@ -45,18 +45,52 @@ DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const Specu
     DiffuseImage out;
     for (int c = 0; c < 3; ++c) out.skin[c] = A[c] /= na;
     const double w = 1.0 / std::sqrt(3.0), aw = w * (A[0] + A[1] + A[2]), det = 1.0 - aw * aw;
+    if (!(o.localSkinPx >= 0) || !std::isfinite(o.localSkinPx)) throw InvalidInputError("removeSpecular: localSkinPx must be >= 0");
     if (!(det > 1e-6)) throw InvalidInputError("removeSpecular: the skin colour is white (no chroma to tell highlights by)");
-    // s per pixel: least squares of I = d A + s W (unit A, W), d, s >= 0
+    // s per pixel: least squares of I = d A + s W (unit A, W), d, s >= 0, with A the skin colour at the pixel
+    auto solve = [&](const double* a, const double L[3]) {
+        const double awl = w * (a[0] + a[1] + a[2]), dl = 1.0 - awl * awl;
+        if (!(dl > 1e-6)) return 0.0;  // (a white skin colour here: nothing told apart)
+        const double al = a[0] * L[0] + a[1] * L[1] + a[2] * L[2], wl = w * (L[0] + L[1] + L[2]);
+        const double d = (al - awl * wl) / dl, s = (wl - awl * al) / dl;
+        return d >= 0 ? std::max(0.0, s) : 0.0;  // (d < 0: outside the model, kept)
+    };
     out.specular = cv::Mat(bgr.size(), CV_32F, cv::Scalar(0));
     for (int y = 0; y < bgr.rows; ++y)
         for (int x = 0; x < bgr.cols; ++x) {
             if (!inMask(y, x)) continue;
             const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
             const double L[3] = {lut[p[0]], lut[p[1]], lut[p[2]]};
-            const double al = A[0] * L[0] + A[1] * L[1] + A[2] * L[2], wl = w * (L[0] + L[1] + L[2]);
-            const double d = (al - aw * wl) / det, s = (wl - aw * al) / det;
-            out.specular.at<float>(y, x) = float(d >= 0 ? std::max(0.0, s) : 0.0);  // (d < 0: outside the model, kept)
+            out.specular.at<float>(y, x) = float(solve(A, L));
         }
+    if (o.localSkinPx > 0) {
+        // A per pixel: the first pass's diffuse colour (the photo minus s W, A global), Gaussian-weighted
+        // over the mask (normalized convolution); then s again with it
+        cv::Mat num(bgr.size(), CV_32FC3, cv::Scalar::all(0)), wt(bgr.size(), CV_32F, cv::Scalar(0));
+        for (int y = 0; y < bgr.rows; ++y)
+            for (int x = 0; x < bgr.cols; ++x) {
+                if (!inMask(y, x)) continue;
+                const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+                const double s = out.specular.at<float>(y, x);
+                cv::Vec3f& q = num.at<cv::Vec3f>(y, x);
+                for (int c = 0; c < 3; ++c) q[c] = float(std::max(0.0, lut[p[c]] - s * w));
+                wt.at<float>(y, x) = 1.0f;
+            }
+        cv::GaussianBlur(num, num, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
+        cv::GaussianBlur(wt, wt, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
+        for (int y = 0; y < bgr.rows; ++y)
+            for (int x = 0; x < bgr.cols; ++x) {
+                if (!inMask(y, x)) continue;
+                const cv::Vec3f q = num.at<cv::Vec3f>(y, x);
+                double a[3] = {q[0], q[1], q[2]};
+                const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+                if (!(wt.at<float>(y, x) > 1e-6f) || !(n > 1e-9)) continue;
+                for (double& v : a) v /= n;
+                const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+                const double L[3] = {lut[p[0]], lut[p[1]], lut[p[2]]};
+                out.specular.at<float>(y, x) = float(solve(a, L));
+            }
+    }
     if (o.smoothPx > 0) cv::GaussianBlur(out.specular, out.specular, cv::Size(), o.smoothPx, o.smoothPx, cv::BORDER_REPLICATE);
     out.bgr = bgr.clone();
     double sum = 0;

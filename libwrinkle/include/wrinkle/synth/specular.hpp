@@ -18,6 +18,11 @@ namespace wrinkle {
 struct SpecularOptions {
     double gamma = 2.2;       ///< the photo's encoding: linear = (value / 255)^gamma (sRGB-like; 1 = linear)
     double smoothPx = 1.0;    ///< the specular share is Gaussian-smoothed (sigma, px; 0 = off) before it is taken out
+    /// > 0: the skin colour A is local: a Gaussian (sigma, px) over the mask of the photo's linear colour,
+    /// each pixel weighed down by the highlight a first pass with the global A finds there; s is then
+    /// solved again with it. Albedo blotches and a coloured fill light change the skin's chroma over a
+    /// face, which a global A reads as highlight. 0 = global A (as before).
+    double localSkinPx = 15.0;
 };
 
 /// What removeSpecular() found.
