@@ -548,6 +548,49 @@ TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     EXPECT_THROW(fitHeightToShading(image, wrong, cv::Mat(), depth, normals, k, light, pitch), InvalidInputError);
 }
 
+TEST(HeightFromShading, HighlightSoftnessLetsThePriorLeadWhereAHighlightWasRemoved) {
+    // the synthesized height is the truth; the photo's shading is the truth's except in a disk where a
+    // highlight was taken out badly (30 % too bright left over). The specular map marks the disk: with
+    // highlightSoftness the fit there follows the prior (the truth) instead of the spoiled shading
+    const PlaneView v;
+    const int W = v.W, H = v.H;
+    const double pitch = v.pitch;
+    cv::Mat truth(H, W, CV_32F);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    Light light;
+    light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
+    light.ambient = 0.3;
+    cv::Mat image = v.shade(truth, light);
+    cv::Mat disk = cv::Mat::zeros(H, W, CV_8U), specular(H, W, CV_32F, cv::Scalar(0));
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            if ((x - W / 2) * (x - W / 2) + (y - H / 2) * (y - H / 2) <= 12 * 12) disk.at<uchar>(y, x) = 255;
+    cv::Mat bright = image * 1.3;
+    bright.copyTo(image, disk);
+    specular.setTo(cv::Scalar(0.3), disk);
+    cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
+    mask(cv::Rect(10, 10, W - 20, H - 20)).setTo(255);
+    auto rmsIn = [&](const cv::Mat& a, const cv::Mat& m) {
+        cv::Mat d = a - truth, d2;
+        cv::multiply(d, d, d2);
+        return std::sqrt(cv::mean(d2, m)[0]);
+    };
+    ShadingFitOptions o;
+    o.detailMm = 0.1;
+    const cv::Mat off = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o, specular);
+    o.highlightSoftness = 0.05;
+    const cv::Mat on = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o, specular);
+    EXPECT_GT(rmsIn(off, disk), 0.02) << rmsIn(off, disk);
+    std::printf("highlight disk RMS error: %.4f mm off, %.4f mm on\n", rmsIn(off, disk), rmsIn(on, disk));
+    EXPECT_LT(rmsIn(on, disk), 0.5 * rmsIn(off, disk)) << rmsIn(on, disk) << " vs " << rmsIn(off, disk);
+    // without a map the option does nothing
+    const cv::Mat noMap = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o);
+    EXPECT_EQ(cv::norm(noMap, off, cv::NORM_INF), 0.0);
+    EXPECT_THROW(fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o, cv::Mat(4, 4, CV_32F)),
+                 InvalidInputError);
+}
+
 TEST(HeightFromShading, RidgeWeightKeepsTheFitFromInventingRidges) {
     // furrows only (h <= 0) in the photo; the synthesized start has narrow furrows on the upper
     // walls of the true ones: the shading fit makes ridges of the lower walls, fewer when ridges

@@ -12,7 +12,7 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
-// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH (removeSpecular and its options),
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options),
 // DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
@@ -23,7 +23,7 @@
 // synthesizer's input pitch, mm/px), DS_GFIT/DS_PRIOR/DS_CG/DS_GN (the gradient fit),
 // DS_SS_MESH=0|1, DS_SFIT_MESH=0|1 (meshShading of the scale step and the fit), DS_SS_MINCORR, DS_SS_SHARE (its minCorrelation, shareScale), DS_SFIT=0|1 (shadingFit of the first column: the coarse height fitted to the photo's
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
-// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_ALONG, DS_SFIT_ALONG_SIGMA, DS_SFIT_DETAIL_GAIN, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
+// DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_ALONG, DS_SFIT_ALONG_SIGMA, DS_SFIT_DETAIL_GAIN, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP, DS_SFIT_HIGHLIGHT (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_KNOWN_AMBIENT (with DS_KNOWN_LIGHT: the photo-look rows' ambient share), DS_LINEARIZE (the photo-look image's gamma
 // undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
@@ -204,6 +204,8 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SPEC")) o.removeSpecular = std::atoi(e) != 0;
                 if (const char* e = std::getenv("DS_SPEC_GAMMA")) o.specular.gamma = std::atof(e);
                 if (const char* e = std::getenv("DS_SPEC_SMOOTH")) o.specular.smoothPx = std::atof(e);
+                if (const char* e = std::getenv("DS_SPEC_LOCAL")) o.specular.localSkinPx = std::atof(e);
+                if (const char* e = std::getenv("DS_SFIT_HIGHLIGHT")) o.shadingFitOptions.highlightSoftness = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_DETAIL")) o.shadingFitOptions.detailMm = std::atof(e);

@@ -150,6 +150,14 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_flag("!--keep-highlights", f.options.removeSpecular,
                "do not take the photo's specular highlights out (dichromatic model over the face) before the light, "
                "the synthesis and the depth scale");
+    a.add_option("--skin-colour-px", f.options.specular.localSkinPx,
+                 "highlight removal: the skin colour is local, a Gaussian of this sigma (px) of the first pass's diffuse "
+                 "colour (0 = one skin colour for the face)")
+        ->capture_default_str();
+    a.add_option("--fit-highlight", f.options.shadingFitOptions.highlightSoftness,
+                 "shading fit: weigh each pixel's shading by 1 / (1 + (s / S)^2), s the highlight share taken out there "
+                 "(0 = off)")
+        ->capture_default_str();
     a.add_option("--max-depth", f.options.shadingScale.maxDepthMm,
                  "bound the height-from-shading scale so that a region's deepest point is at most this deep, mm "
                  "(0 = off; a scale at a bound is reported as not a measurement)")
@@ -201,6 +209,9 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     if (!(f.options.shadingScale.maxDepthMm >= 0)) throw InvalidInputError("run: --max-depth must be >= 0 (mm; 0 = off)");
     if (!(f.options.photoAlongMm >= 0)) throw InvalidInputError("run: --photo-along must be >= 0 (mm; 0 = off)");
     if (!(f.options.shadingFitOptions.alongWeight >= 0)) throw InvalidInputError("run: --fit-along must be >= 0 (0 = off)");
+    if (!(f.options.specular.localSkinPx >= 0)) throw InvalidInputError("run: --skin-colour-px must be >= 0 (px; 0 = off)");
+    if (!(f.options.shadingFitOptions.highlightSoftness >= 0))
+        throw InvalidInputError("run: --fit-highlight must be >= 0 (0 = off)");
     WrinkleSynthOptions o = f.options;
     if (f.noRefine) o.displace.refine = false;
     o.light = parseLightMode(f.light);

@@ -36,6 +36,7 @@ struct PhotoLight {
     SynthOptions synth;   ///< opt.synth with the measured pitch
     cv::Mat photo;        ///< the photo the light, the synthesis and the depth scale see (removeSpecular: without highlights)
     cv::Mat smoothed;     ///< the photo the gradients come from (photoSmoothMm)
+    cv::Mat specular;     ///< removeSpecular: the highlight share taken out per pixel (CV_32F), else empty
     cv::Mat gradient;     ///< its gradient
     LightMode mode = LightMode::PerRegion;  ///< the mode used (falls back to Exemplar when no light is found)
     Light cameraLight;    ///< camera: the photo's light, camera frame

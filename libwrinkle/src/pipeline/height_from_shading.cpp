@@ -240,8 +240,11 @@ ShadingScale heightScaleFromShading(const cv::Mat& image, const cv::Mat& heightM
 
 cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask, const cv::Mat& depthM,
                            const cv::Mat& normals, const Intrinsics& k, const Light& light, double mmPerPixel,
-                           const ShadingFitOptions& o) {
+                           const ShadingFitOptions& o, const cv::Mat& specular) {
     const cv::Size size = heightMm.size();
+    if (!specular.empty() && (specular.type() != CV_32F || specular.size() != size))
+        throw InvalidInputError("fitHeightToShading: the specular map must be CV_32F of the height's size");
+    if (!(o.highlightSoftness >= 0)) throw InvalidInputError("fitHeightToShading: highlightSoftness must be >= 0");
     if (heightMm.type() != CV_32F || mask.type() != CV_8U || depthM.type() != CV_32F || normals.type() != CV_32FC3 ||
         mask.size() != size || depthM.size() != size || normals.size() != size || image.size() != size)
         throw InvalidInputError("fitHeightToShading: height CV_32F, mask CV_8U, depth CV_32F, normals CV_32FC3 and "
@@ -273,6 +276,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
         Eigen::Matrix<double, 3, 2> M;
         Eigen::Vector3d n;
         double q;  // the photo over its low-pass: the shading ratio to explain
+        double w;  // the shading residual's weight (highlightSoftness)
     };
     cv::Mat pxIndex(size, CV_32S, cv::Scalar(-1));
     std::vector<Px> pxs;
@@ -288,8 +292,13 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
                 const cv::Vec3f nv = normals.at<cv::Vec3f>(y, x);
                 const Eigen::Vector3d nn = Eigen::Vector3d(nv[0], nv[1], nv[2]).normalized();
                 if (!(nn.dot(l) > 0.05)) continue;
+                double w = o.shadingWeight;
+                if (!specular.empty() && o.highlightSoftness > 0) {
+                    const double r = specular.at<float>(y, x) / o.highlightSoftness;
+                    w /= 1.0 + r * r;
+                }
                 pxIndex.at<int>(y, x) = int(pxs.size());
-                pxs.push_back({M, nn, q});
+                pxs.push_back({M, nn, q, w});
             }
     // Lambertian shading ratio of the tilted normal n - M hd to the untilted one
     auto ratio = [&](const Px& px, const Eigen::Vector2d& hd) {
@@ -359,7 +368,7 @@ cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const 
                 const double f0 = ratio(px, hd0 + hdF), e = 1e-4;
                 const Eigen::Vector2d df((ratio(px, hd0 + hdF + Eigen::Vector2d(e, 0)) - f0) / e,
                                          (ratio(px, hd0 + hdF + Eigen::Vector2d(0, e)) - f0) / e);
-                addRow(o.shadingWeight,
+                addRow(px.w,
                        {{cv::Point(x + 1, y), 0.5 * df.x()}, {cv::Point(x - 1, y), -0.5 * df.x()},
                         {cv::Point(x, y + 1), 0.5 * df.y()}, {cv::Point(x, y - 1), -0.5 * df.y()}},
                        px.q - f0 + df.dot(hd0));

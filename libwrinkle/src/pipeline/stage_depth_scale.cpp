@@ -73,7 +73,8 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
             k.height = roi.height;
             const cv::Mat fitted = fitHeightToShading(fitPhoto(roi), res.heightMm(roi), masks[i](roi), c.view.depth(roi),
                                                       c.view.normals(roi), k, light.cameraLight, res.mmPerPixel,
-                                                      c.opt.shadingFitOptions);
+                                                      c.opt.shadingFitOptions,
+                                                      light.specular.empty() ? cv::Mat() : light.specular(roi));
             fitted.copyTo(res.heightMm(roi), masks[i](roi));
         }
     res.secondsDepthScale = secondsSince(t);

@@ -63,6 +63,7 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
         if (cv::countNonZero(skin) >= 64) {
             const DiffuseImage d = removeSpecular(image, skin, opt.specular);
             photo = d.bgr;
+            out.specular = d.specular;
             res.highlights = d.report();
         }
     }

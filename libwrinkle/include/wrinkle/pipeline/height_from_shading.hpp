@@ -148,6 +148,15 @@ struct ShadingFitOptions {
     /// 0.785, 0.762, 0.723 (the unit test's plane needs 100 for a visible effect)
     double alongWeight = 30.0;
     double alongSigmaMm = 1.5;
+    /// with a `specular` map (the highlight share taken out of the photo, DiffuseImage::specular; the
+    /// pipeline passes removeSpecular's): each pixel's shading weight is shadingWeight / (1 + (s /
+    /// highlightSoftness)^2), so where a highlight was taken out (its diffuse estimate least sure) the
+    /// prior and the line penalty lead (linear s per unit white; 0 = off). depth_scale_bench 8
+    /// --photo-look (DS_ONLY_LOOK=1 DS_ONLY_SCALE=1): correlation 0.629 -> 0.651 at 0.15 (RMS ratio 0.98 ->
+    /// 0.82); a lower shadingWeight alone (50, 25) does not do it (0.678 / 0.678 against 0.692, on top of
+    /// SpecularOptions::localSkinPx 15); weights rescaled to keep their mean at shadingWeight: 0.648;
+    /// wrinkle_synth_bench 5 --default-only unchanged (0.861)
+    double highlightSoftness = 0.15;
 };
 
 /// Coarse shape from the photo's own shading, combined with the synthesized fine detail.
@@ -163,8 +172,10 @@ struct ShadingFitOptions {
 /// mask hold L(H).
 /// Returns h_c + (H - L(H)) inside the mask (clamped to clampRange times H's range there)
 /// and H outside (same size and type as `heightMm`). Arguments as heightScaleFromShading(); throws InvalidInputError likewise.
+/// `specular` (optional, CV_32F of the image's size): the highlight share removed per pixel
+/// (ShadingFitOptions::highlightSoftness).
 cv::Mat fitHeightToShading(const cv::Mat& image, const cv::Mat& heightMm, const cv::Mat& mask, const cv::Mat& depthM,
                            const cv::Mat& normals, const Intrinsics& k, const Light& light, double mmPerPixel,
-                           const ShadingFitOptions& options = {});
+                           const ShadingFitOptions& options = {}, const cv::Mat& specular = cv::Mat());
 
 }  // namespace wrinkle

@@ -18,11 +18,13 @@ namespace wrinkle {
 struct SpecularOptions {
     double gamma = 2.2;       ///< the photo's encoding: linear = (value / 255)^gamma (sRGB-like; 1 = linear)
     double smoothPx = 1.0;    ///< the specular share is Gaussian-smoothed (sigma, px; 0 = off) before it is taken out
-    /// > 0: the skin colour A is local: a Gaussian (sigma, px) over the mask of the photo's linear colour,
-    /// each pixel weighed down by the highlight a first pass with the global A finds there; s is then
-    /// solved again with it. Albedo blotches and a coloured fill light change the skin's chroma over a
-    /// face, which a global A reads as highlight. 0 = global A (as before).
-    double localSkinPx = 15.0;
+    /// > 0: the skin colour A is local: a Gaussian (sigma, px) over the mask of the first pass's diffuse
+    /// colour (the photo minus s W with the global A), and s is solved again with it. Opt-in:
+    /// depth_scale_bench 8 --photo-look (DS_ONLY_LOOK=1 DS_ONLY_SCALE=1) correlation 0.629 -> 0.673 at 15
+    /// (every case up; 4 cases 0.651 -> 0.676, 8 px 0.683, 25 px 0.681, 40 px 0.665; Lambertian rows
+    /// 0.787 -> 0.786), but wrinkle_synth_bench 5 --default-only mesh correlation 0.861 -> 0.847 (0.847-0.849
+    /// at 8-40 px). Blurring the photo's own colour instead: 0.623. 0 = one skin colour (default).
+    double localSkinPx = 0.0;
 };
 
 /// What removeSpecular() found.
