@@ -578,6 +578,7 @@ TEST(HeightFromShading, HighlightSoftnessLetsThePriorLeadWhereAHighlightWasRemov
     };
     ShadingFitOptions o;
     o.detailMm = 0.1;
+    o.highlightSoftness = 0;
     const cv::Mat off = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o, specular);
     o.highlightSoftness = 0.05;
     const cv::Mat on = fitHeightToShading(image, truth, mask, v.depth, v.normals, v.k, light, pitch, o, specular);
