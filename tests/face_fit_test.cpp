@@ -92,6 +92,58 @@ TEST(FaceFitOutline, TheFaceRegionLeavesOutTheSkullTheEarsAndTheNeck) {
     EXPECT_LT(n, model.numVertices() * 3 / 4);
 }
 
+TEST(FaceFitOutline, TheColourGradientFindsSkinAgainstABackgroundOfTheSameGrey) {
+    // the head's footprint painted skin-pink on a blue-grey background of the same luminance:
+    // the grey image has no edge there, the colour gradient has
+    const FaceModel model = loadDefaultFaceModel();
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame f = renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()),
+                                         frontalHeadPose(model.rig, 0.6, 20.0, 0.0), co, 3);
+    const cv::Scalar skin(150, 170, 220), background(205, 197, 146);  // BGR; grey 0.114 B + 0.587 G + 0.299 R
+    ASSERT_NEAR(0.114 * skin[0] + 0.587 * skin[1] + 0.299 * skin[2],
+                0.114 * background[0] + 0.587 * background[1] + 0.299 * background[2], 1.0);
+    cv::Mat img(co.intrinsics.height, co.intrinsics.width, CV_8UC3, background);
+    const Eigen::MatrixX3i& T = model.rig.neutral.triangles;
+    for (Eigen::Index t = 0; t < T.rows(); ++t) {
+        cv::Point p[3];
+        for (int c = 0; c < 3; ++c) {
+            const Eigen::Vector2d q = co.intrinsics.project(f.cameraVertices.row(T(t, c)).transpose());
+            p[c] = cv::Point(int(std::lround(q.x())), int(std::lround(q.y())));
+        }
+        cv::fillConvexPoly(img, p, 3, skin);
+    }
+    const std::vector<bool> region = detail::outlineRegion(model, OutlineRegion::Face);
+    const cv::Rect box = faceBoxOf(f.landmarks);
+    const detail::OutlineEdges grey(img, model.rig.neutral, region, 1.5, box, 0.5, false),
+        colour(img, model.rig.neutral, region, 1.5, box, 0.5, true);
+    const auto withColour = colour.match(f.cameraVertices, co.intrinsics, 12.0);
+    ASSERT_GT(withColour.size(), 40u);
+    std::vector<double> d;
+    for (const auto& m : withColour)
+        d.push_back(std::abs(m.normal.dot(co.intrinsics.project(f.cameraVertices.row(m.vertex).transpose()) - m.edge)));
+    EXPECT_LT(median(d), 1.0);
+    EXPECT_LT(grey.match(f.cameraVertices, co.intrinsics, 12.0).size(), withColour.size() / 4);
+}
+
+TEST(FaceFitOutline, TheFaceAndNeckRegionAddsTheNeckButNotTheSkull) {
+    const FaceModel model = loadDefaultFaceModel();
+    const std::vector<bool> face = detail::outlineRegion(model, OutlineRegion::Face);
+    const std::vector<bool> neck = detail::outlineRegion(model, OutlineRegion::FaceAndNeck);
+    ASSERT_EQ(neck.size(), size_t(model.numVertices()));
+    const Eigen::MatrixX3d& V = model.rig.neutral.vertices;
+    Eigen::Index top, bottom;
+    V.col(1).maxCoeff(&top);
+    V.col(1).minCoeff(&bottom);
+    EXPECT_FALSE(neck[size_t(top)]);
+    EXPECT_TRUE(neck[size_t(bottom)]);
+    for (size_t v = 0; v < face.size(); ++v) {
+        if (face[v]) {
+            ASSERT_TRUE(neck[v]) << "face vertex " << v << " left out";
+        }
+    }
+    EXPECT_GT(std::count(neck.begin(), neck.end(), true), std::count(face.begin(), face.end(), true));
+}
+
 TEST(FaceFitOutline, ThePhotosOutlineImprovesALandmarkFitOfATurnedHead) {
     // a random person turned 25 degrees, the detector's landmark vertices projected with
     // 2 px of noise: the outline adds what the 68 points do not say (the face's width and

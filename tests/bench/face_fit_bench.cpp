@@ -18,11 +18,13 @@
 // FIT_PHOTO), FIT_DROP=A-B (landmarks A..B weight 0), FIT_TRUE_LM=sigma_px
 // (oracle: the true projections of the model's landmark vertices plus noise instead of dlib),
 // FIT_ORACLE_INNER (oracle: the inner landmarks 17-67 exact, the true face's detector vertices
-// projected; the jaw dlib's), FIT_STATS (the error per face region, its along-view part, beside
+// projected; the jaw dlib's), FIT_STATS (the error per face region (nearest landmark group;
+// the neck 5 mm below the chin and the scalp 25 mm above the brows apart), its along-view part, beside
 // the mean face's; dlib's mean offset and RMS per landmark from the true detector vertices),
 // FIT_DEBUG (per-landmark residuals), FIT_PHOTO=path (a real photo's landmark RMS, and how far
 // the fits of the photo mirrored and at half size lie from it), FIT_OUTLINE_W, FIT_OUTLINE_TRIM,
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
+// FIT_OUTLINE_NECK (OutlineRegion::FaceAndNeck), FIT_OUTLINE_COLOUR=1 (FaceFitOptions::outlineColour),
 // FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
 // FIT_MIRROR=1 (DlibLandmarkOptions::mirrorAverage), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
 // boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds).
@@ -62,6 +64,8 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);
     if (std::getenv("FIT_OUTLINE_HEAD")) fo.outlineRegion = OutlineRegion::Head;
+    if (std::getenv("FIT_OUTLINE_NECK")) fo.outlineRegion = OutlineRegion::FaceAndNeck;
+    if (const char* e = std::getenv("FIT_OUTLINE_COLOUR")) fo.outlineColour = std::atoi(e) != 0;
 }
 
 // The fit's other knobs from the environment (priors, landmark noise, iterations), one list for
@@ -84,7 +88,7 @@ void drawOutline(cv::Mat& img, const FaceFitOptions& fo, const FaceModel& model,
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     const Eigen::MatrixX3d V = fit.mesh.vertices * (mm / 1000.0);
     const detail::OutlineEdges edges(fo.image, model.rig.neutral, detail::outlineRegion(model, fo.outlineRegion),
-                                     fo.outlineSmooth * lm.faceWidth(), lm.faceBox);
+                                     fo.outlineSmooth * lm.faceWidth(), lm.faceBox, 0.5, fo.outlineColour);
     Eigen::MatrixX3d camV(V.rows(), 3);
     for (Eigen::Index v = 0; v < V.rows(); ++v) camV.row(v) = (fit.camera.worldToCamera * V.row(v).transpose()).transpose();
     for (const auto& m : edges.match(camV, fit.camera.intrinsics, fo.outlineSearch * lm.faceWidth())) {
@@ -226,7 +230,9 @@ int main(int argc, char** argv) {
     int lmCount = 0;
     // FIT_STATS regions: each vertex to the landmark group nearest on the mean face (jaw,
     // brows, nose, eyes, mouth), vertices facing away from the front as "side/back"
-    const char* regionNames[] = {"jaw", "brows", "nose", "eyes", "mouth", "side/back"};
+    // (and, apart from those, the neck: 5 mm below the chin landmark; the scalp: 25 mm above the brows)
+    const char* regionNames[] = {"jaw", "brows", "nose", "eyes", "mouth", "side/back", "neck", "scalp"};
+    constexpr int kRegions = 8;
     std::vector<int> region(size_t(model.numVertices()));
     {
         const std::vector<int>& dv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
@@ -239,10 +245,13 @@ int main(int argc, char** argv) {
                 if (d < best) best = d, bi = i;
             }
             region[size_t(v)] = model.rig.neutral.normals(v, 2) <= 0.3 ? 5 : bi < 17 ? 0 : bi < 27 ? 1 : bi < 36 ? 2 : bi < 48 ? 3 : 4;
+            const double y = model.rig.neutral.vertices(v, 1);
+            if (y < model.rig.neutral.vertices(dv[8], 1) - 5.0 / mm) region[size_t(v)] = 6;
+            if (y > model.rig.neutral.vertices(dv[19], 1) + 25.0 / mm) region[size_t(v)] = 7;
         }
     }
-    std::vector<double> regSum(6, 0.0), regDepth(6, 0.0), regMeanSum(6, 0.0);
-    std::vector<int> regCount(6, 0);
+    std::vector<double> regSum(kRegions, 0.0), regDepth(kRegions, 0.0), regMeanSum(kRegions, 0.0);
+    std::vector<int> regCount(kRegions, 0);
     double sumFit = 0, sumMean = 0, sumFitFront = 0, sumMeanFront = 0, sumRms = 0, sumSec = 0;
     int used = 0, missed = 0;
     std::printf("case  yaw   pitch  dlib | fitted mm (front)  | mean face mm (front) | RMS px  focal px (true)  s  dlib inner error (RMS, %% of face width)\n");
@@ -411,7 +420,7 @@ int main(int argc, char** argv) {
     std::printf("landmark RMS %.2f px, fit %.3f s per case\n", sumRms / used, sumSec / used);
     if (std::getenv("FIT_STATS")) {
         std::printf("per region (vertices): fitted mm (|z| part) / mean face mm\n");
-        for (int r = 0; r < 6; ++r)
+        for (int r = 0; r < kRegions; ++r)
             if (regCount[size_t(r)])
                 std::printf("  %-9s %6d: %5.2f (%5.2f) / %5.2f\n", regionNames[r], regCount[size_t(r)] / used,
                             regSum[size_t(r)] / regCount[size_t(r)], regDepth[size_t(r)] / regCount[size_t(r)],

@@ -47,7 +47,7 @@ float bilinear(const cv::Mat& m, double x, double y) {
 }  // namespace
 
 OutlineEdges::OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vector<bool> region, double smoothPx,
-                           const cv::Rect& faceBox, double threshold)
+                           const cv::Rect& faceBox, double threshold, bool colour)
     : triangles_(mesh.triangles) {
     if (image.empty() || (image.type() != CV_8UC3 && image.type() != CV_8UC1))
         throw InvalidInputError("face fit outline: the photo must be 8-bit BGR or grey");
@@ -59,13 +59,22 @@ OutlineEdges::OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vect
     cv::Rect roi = cv::Rect(faceBox.x - margin, faceBox.y - margin, faceBox.width + 2 * margin, faceBox.height + 2 * margin) & full;
     if (roi.area() == 0) roi = full;
     origin_ = Eigen::Vector2d(roi.x, roi.y);
-    cv::Mat grey;
-    if (image.channels() == 3) cv::cvtColor(image(roi), grey, cv::COLOR_BGR2GRAY);
-    else grey = image(roi).clone();
-    grey.convertTo(grey, CV_32F, 1.0 / 255.0);
-    if (smoothPx > 0) cv::GaussianBlur(grey, grey, cv::Size(), smoothPx);
-    cv::Sobel(grey, gx_, CV_32F, 1, 0, 3, 0.125);
-    cv::Sobel(grey, gy_, CV_32F, 0, 1, 3, 0.125);
+    std::vector<cv::Mat> channels;
+    if (image.channels() == 3 && colour) {
+        cv::split(image(roi), channels);
+    } else {
+        channels.emplace_back();
+        if (image.channels() == 3) cv::cvtColor(image(roi), channels[0], cv::COLOR_BGR2GRAY);
+        else channels[0] = image(roi).clone();
+    }
+    for (cv::Mat& c : channels) {
+        c.convertTo(c, CV_32F, 1.0 / 255.0);
+        if (smoothPx > 0) cv::GaussianBlur(c, c, cv::Size(), smoothPx);
+        gx_.emplace_back();
+        gy_.emplace_back();
+        cv::Sobel(c, gx_.back(), CV_32F, 1, 0, 3, 0.125);
+        cv::Sobel(c, gy_.back(), CV_32F, 0, 1, 3, 0.125);
+    }
     std::vector<bool> border;
     vertexRings(mesh.triangles, mesh.numVertices(), neighbours_, border);
     usable_.assign(size_t(mesh.numVertices()), false);
@@ -74,13 +83,27 @@ OutlineEdges::OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vect
     const cv::Rect box = (faceBox & roi) - roi.tl();
     std::vector<float> mags;
     for (int y = box.y; y < box.y + box.height; ++y)
-        for (int x = box.x; x < box.x + box.width; ++x) mags.push_back(std::hypot(gx_.at<float>(y, x), gy_.at<float>(y, x)));
+        for (int x = box.x; x < box.x + box.width; ++x) {
+            float m2 = 0;
+            for (size_t c = 0; c < gx_.size(); ++c) m2 += gx_[c].at<float>(y, x) * gx_[c].at<float>(y, x) + gy_[c].at<float>(y, x) * gy_[c].at<float>(y, x);
+            mags.push_back(std::sqrt(m2));
+        }
     if (!mags.empty()) {
         auto nth = mags.begin() + std::ptrdiff_t(0.9 * double(mags.size() - 1));
         std::nth_element(mags.begin(), nth, mags.end());
         minEdge_ = threshold * double(*nth);
     }
     minEdge_ = std::max(minEdge_, 1e-3);
+}
+
+double OutlineEdges::strength(const Eigen::Vector2d& x, const Eigen::Vector2d& n) const {
+    if (gx_.size() == 1) return std::abs(bilinear(gx_[0], x.x(), x.y()) * n.x() + bilinear(gy_[0], x.x(), x.y()) * n.y());
+    double s2 = 0;
+    for (size_t c = 0; c < gx_.size(); ++c) {
+        const double d = bilinear(gx_[c], x.x(), x.y()) * n.x() + bilinear(gy_[c], x.x(), x.y()) * n.y();
+        s2 += d * d;
+    }
+    return std::sqrt(s2);
 }
 
 std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const Intrinsics& k, double searchPx) const {
@@ -94,7 +117,7 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
         px[size_t(v)] = Eigen::Vector2d(k.fx * V(v, 0) / z + k.cx, k.fy * V(v, 1) / z + k.cy) - origin_;  // the crop's pixels
     }
     // the projected mesh's footprint, holes (eyes, mouth) filled: what lies outside is background
-    const int W = gx_.cols, H = gx_.rows;
+    const int W = gx_[0].cols, H = gx_[0].rows;
     cv::Mat mask = cv::Mat::zeros(H, W, CV_8U);
     for (Eigen::Index f = 0; f < triangles_.rows(); ++f) {
         cv::Point tri[3];
@@ -132,7 +155,7 @@ std::vector<OutlineMatch> OutlineEdges::match(const Eigen::MatrixX3d& V, const I
         if (inside(x0 + 3.0 * n)) continue;  // an inner contour (nose, ear): the mesh lies beyond it
         for (int s = -steps; s <= steps; ++s) {
             const Eigen::Vector2d x = x0 + double(s) * n;
-            e[size_t(s + steps)] = std::abs(bilinear(gx_, x.x(), x.y()) * n.x() + bilinear(gy_, x.x(), x.y()) * n.y());
+            e[size_t(s + steps)] = strength(x, n);
         }
         int best = -1;
         for (int i = 1; i + 1 < int(e.size()); ++i)
@@ -162,8 +185,11 @@ std::vector<bool> outlineRegion(const FaceModel& m, OutlineRegion region) {
     const double chinY = V(lm[8], 1);
     const double earZ = 0.5 * (V(lm[0], 2) + V(lm[16], 2));
     std::vector<bool> in(size_t(nv), false);
-    for (int v = 0; v < nv; ++v)
-        in[size_t(v)] = V(v, 1) > chinY - 10.0 / mm && V(v, 1) < browY + 25.0 / mm && V(v, 2) > earZ;
+    for (int v = 0; v < nv; ++v) {
+        const bool below = V(v, 1) <= chinY - 10.0 / mm;
+        in[size_t(v)] = region == OutlineRegion::FaceAndNeck ? V(v, 1) < browY + 25.0 / mm && (below || V(v, 2) > earZ)
+                                                            : !below && V(v, 1) < browY + 25.0 / mm && V(v, 2) > earZ;
+    }
     return in;
 }
 

@@ -31,15 +31,20 @@ public:
     /// with `region`, which vertices may take part: empty = all); `smoothPx`: Gaussian sigma of
     /// the edge image; `faceBox`: where the face's own edge strength is measured (an edge
     /// counts when it is at least `threshold` x the 90th percentile of the gradient there; only
-    /// the box and 0.75 of its size around it are searched).
+    /// the box and 0.75 of its size around it are searched). `colour`: with a BGR photo, the
+    /// edge strength across a direction n is the colour gradient's, sqrt(sum over the channels
+    /// of (grad_c . n)^2), so that skin against a background of the same grey still shows
+    /// (false: the grey image's gradient).
     OutlineEdges(const cv::Mat& image, const FaceMesh& mesh, std::vector<bool> region, double smoothPx,
-                 const cv::Rect& faceBox, double threshold = 0.5);
+                 const cv::Rect& faceBox, double threshold = 0.5, bool colour = false);
     /// `cameraVertices`: the current shape in the camera frame (metres); `searchPx`: how far
     /// along the normal (each way) an edge is looked for.
     std::vector<OutlineMatch> match(const Eigen::MatrixX3d& cameraVertices, const Intrinsics& k, double searchPx) const;
 
 private:
-    cv::Mat gx_, gy_;  // CV_32F gradient of the smoothed grey image
+    std::vector<cv::Mat> gx_, gy_;  // CV_32F gradient of each smoothed channel (one: the grey image)
+    /// The edge strength across unit direction n at crop pixel x (0 off the crop).
+    double strength(const Eigen::Vector2d& x, const Eigen::Vector2d& n) const;
     Eigen::MatrixX3i triangles_;
     std::vector<std::vector<int>> neighbours_;
     std::vector<bool> usable_;  // in the region and not on a mesh border

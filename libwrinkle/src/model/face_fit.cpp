@@ -512,7 +512,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     const double facePx = std::max(1.0, lm.faceWidth());
     if (!o.image.empty() && o.outlineWeight > 0)
         outline = std::make_unique<detail::OutlineEdges>(o.image, model.rig.neutral, detail::outlineRegion(model, o.outlineRegion),
-                                                          o.outlineSmooth * facePx, lm.faceBox);
+                                                          o.outlineSmooth * facePx, lm.faceBox, 0.5, o.outlineColour);
     std::vector<DepthTarget> depthTargets;
     std::vector<LineTarget> lineTargets;
     // the photo's shading: skin the landmarks enclose, the light fitted to it each round

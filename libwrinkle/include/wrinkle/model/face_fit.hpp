@@ -32,6 +32,15 @@ namespace wrinkle {
 enum class OutlineRegion {
     Face,  ///< chin to above the brows, in front of the ears (a photo: hair, ears, collars hide the rest)
     Head,  ///< every vertex off the mesh's border (a bald render against a plain background)
+    /// Face and the neck below the chin (any depth; the mesh's cut border stays out, as
+    /// everywhere): the neck is the worst-fitted part (face_fit_bench FIT_STATS, seed 21: 5.8 mm
+    /// against 1.5-2.9 elsewhere) and the landmarks say nothing about it. Opt-in: with
+    /// outlineWeight 0.5 and outlineColour, face_fit_bench --photo-look seeds 21/5/33/44/77
+    /// 2.36/2.21/2.35/2.15/2.27 -> 2.10/2.12/2.29/2.23/2.19 mm; with shadingChannel 2,
+    /// landmarkRobust 2.385 and mirror-averaged dlib too 1.97/1.98/2.01/1.75/2.19 (mean 1.98),
+    /// plain renders 1.19/1.17/1.04 -> 1.16/1.07/0.96; but the Biden portrait's fit is less
+    /// stable (half size / mirrored 0.55 / 0.48 -> 1.59 / 1.16 mm apart).
+    FaceAndNeck,
 };
 
 /// Options of fitFaceModel().
@@ -94,6 +103,11 @@ struct FaceFitOptions {
     double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
     double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
     OutlineRegion outlineRegion = OutlineRegion::Face;
+    /// The outline's edges from the colour gradient of a BGR photo (sqrt of the sum over the
+    /// channels of each one's squared gradient across the contour) instead of the grey image's:
+    /// skin against a background of about its own grey still makes an edge. Opt-in (see
+    /// OutlineRegion::FaceAndNeck for what it was measured with).
+    bool outlineColour = false;
     /// Outline edges farther than this many robust standard deviations of their distances
     /// (median-based, at least landmarkSigma's) are dropped each round (0 = keep all); the rest
     /// are Huber-weighted beyond landmarkSigma.
