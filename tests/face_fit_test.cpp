@@ -421,6 +421,7 @@ TEST(FaceFit, RobustLandmarkWeightsKeepAMisreadMouthFromBendingTheFace) {
     TurnedHead c = turnedHead(model);
     const cv::Size size = c.frame.rgb.size();
     FaceFitOptions o;
+    o.landmarkRobust = 0;  // plain least squares first (the default is robust)
     const double clean =
         mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
     const float down = float(0.08 * c.lm.faceWidth());

@@ -26,7 +26,7 @@
 // FIT_OUTLINE_SEARCH, FIT_OUTLINE_SMOOTH, FIT_OUTLINE_HEAD (the whole head's outline),
 // FIT_OUTLINE_NECK (OutlineRegion::FaceAndNeck), FIT_OUTLINE_COLOUR=1 (FaceFitOptions::outlineColour),
 // FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
-// FIT_MIRROR=1 (DlibLandmarkOptions::mirrorAverage), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
+// FIT_MIRROR=0 (DlibLandmarkOptions::mirrorAverage off; on by default, as in wrinkle-synth run), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
 // boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds).
 #include <Eigen/Geometry>
 #include <chrono>
@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
     const FaceModel model = loadDefaultFaceModel();
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     DlibLandmarkOptions dlibOptions;
+    dlibOptions.mirrorAverage = true;  // as `wrinkle-synth run` detects by default (FIT_MIRROR=0: one pass)
     if (const char* e = std::getenv("FIT_MIRROR")) dlibOptions.mirrorAverage = std::atoi(e) != 0;
     if (const char* e = std::getenv("FIT_JITTER")) dlibOptions.boxJitter = std::atoi(e);
     if (const char* e = std::getenv("FIT_JITTER_SCALE")) dlibOptions.boxJitterScale = std::atof(e);

@@ -34,7 +34,7 @@ struct RunFlags {
     std::string meshFormat = "obj", light = "per-region", engine = "patchmatch", weights = "uniform",
                 smoothTarget = "displacement";
     std::string jobs;
-    bool uv = false, preview = false, noRefine = false, noResume = false, landmarksMirror = false;
+    bool uv = false, preview = false, noRefine = false, noResume = false, landmarksMirror = true;
     int landmarksBoxJitter = 0;
     double focalPx = 0;
     std::vector<double> lightDirection;
@@ -66,8 +66,8 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_flag("!--fit-no-contour", f.fit.contour, "--mesh fit: keep the jaw landmarks on fixed vertices (no silhouette)");
     a.add_option("--fit-outline-weight", f.fit.outlineWeight,
                  "--mesh fit: weight of the face's outline in the photo (its edges matched to the model's occluding "
-                 "contour, chin to forehead in front of the ears) relative to the landmarks; 0 = off (a photo's hair and "
-                 "background edges mislead it; 1 helps on plain-background renders)")
+                 "contour, chin to forehead in front of the ears, colour edges) relative to the landmarks; 0 = off "
+                 "(1 and more: a photo's hair and background edges mislead it)")
         ->capture_default_str();
     a.add_option("--fit-shading-weight", f.fit.shadingWeight,
                  "--mesh fit: weight of the photo's shading (skin inside the landmarks, one albedo, a fitted light: "
@@ -92,9 +92,10 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--landmark-vertices", f.landmarkVertices,
                  "68 iBUG mesh vertex indices: JSON array or {\"idx_to_landmark_verts\": [...]} (ICT vertex_indices.json)");
     a.add_option("--landmarks-model", f.options.landmarkModel, "dlib 68-point shape predictor");
-    a.add_flag("--landmarks-mirror", f.landmarksMirror,
+    a.add_flag("--landmarks-mirror,!--no-landmarks-mirror", f.landmarksMirror,
                "dlib: run the shape predictor on the mirrored photo too and average the two (test-time augmentation; "
-               "about twice the predictor's few ms; off: measured within 0.1 mm on face-lab renders)");
+               "about twice the predictor's few ms; on by default: with the face fit's defaults 0.1 mm better on "
+               "face-lab photo-look renders; --no-landmarks-mirror: one pass)");
     a.add_option(
          "--landmarks-box-jitter", f.landmarksBoxJitter,
          "dlib: average the shape predictor over this many more face boxes, shifted and scaled by 5 % (0 = off, "

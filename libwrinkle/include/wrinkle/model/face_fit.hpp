@@ -38,8 +38,10 @@ enum class OutlineRegion {
     /// outlineWeight 0.5 and outlineColour, face_fit_bench --photo-look seeds 21/5/33/44/77
     /// 2.36/2.21/2.35/2.15/2.27 -> 2.10/2.12/2.29/2.23/2.19 mm; with shadingChannel 2,
     /// landmarkRobust 2.385 and mirror-averaged dlib too 1.97/1.98/2.01/1.75/2.19 (mean 1.98),
+    /// (the same with the Face region, the defaults: 2.03/2.08/2.04/1.97/2.21, mean 2.07),
     /// plain renders 1.19/1.17/1.04 -> 1.16/1.07/0.96; but the Biden portrait's fit is less
-    /// stable (half size / mirrored 0.55 / 0.48 -> 1.59 / 1.16 mm apart).
+    /// stable (half size / mirrored 0.55 / 0.48 -> 1.59 / 1.16 mm apart; the Face region's
+    /// 0.44 / 0.46): a collar and the shirt's edges stand where the neck's outline would be.
     FaceAndNeck,
 };
 
@@ -72,11 +74,13 @@ struct FaceFitOptions {
     /// s the robust scale of those distances (their median / 1.1774, the median of a 2-D Gaussian's
     /// radius, and at least the landmark noise), so that one gross detector miss (a mouth read on
     /// the upper lip) no longer drags the face. 2.385: the Cauchy constant of 95 % efficiency.
-    /// Off by default: on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) 2.385 gave
+    /// Alone on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) 2.385 gave
     /// 2.32 / 2.26 / 2.33 / 2.11 / 2.31 mm against 2.36 / 2.21 / 2.35 / 2.15 / 2.27 (its misses
     /// move a whole group of points, which a per-point weight cannot single out); Biden 6.95 px
-    /// landmark RMS against 6.90.
-    double landmarkRobust = 0.0;
+    /// landmark RMS against 6.90. The default (2.385) with the colour outline (outlineWeight,
+    /// outlineColour), the red shading channel and mirror-averaged dlib (the CLI's default):
+    /// 2.03 / 2.08 / 2.04 / 1.97 / 2.21 mm (mean 2.27 -> 2.07), see outlineWeight.
+    double landmarkRobust = 2.385;
     /// Extra contour rounds (each a solve) when landmarkRobust > 0, so that the weights settle.
     int robustRounds = 0;
     bool contour = true;             ///< match jaw landmarks to the model's silhouette
@@ -98,16 +102,21 @@ struct FaceFitOptions {
     /// Outline term's total weight relative to the landmarks (0 = off, the default): on face-lab
     /// renders (bald, black background) 1 lowers the error (face_fit_bench 2.43 -> 2.16 mm without
     /// shading, nothing more with it); on a real photo hair, ears and the background's edges made
-    /// the fit less stable (Biden mirrored: 0.86 -> 2.44 mm apart), so it is opt-in.
-    double outlineWeight = 0.0;
+    /// the fit less stable (Biden mirrored: 0.86 -> 2.44 mm apart, grey edges, weight 1). 0.5
+    /// with outlineColour, shadingChannel 2, landmarkRobust 2.385 and mirror-averaged dlib
+    /// (DlibLandmarkOptions::mirrorAverage, `wrinkle-synth run`'s default), the defaults since:
+    /// face_fit_bench --photo-look seeds 21 / 5 / 33 / 44 / 77 2.36 / 2.21 / 2.35 / 2.15 / 2.27 ->
+    /// 2.03 / 2.08 / 2.04 / 1.97 / 2.21 mm (mean 2.27 -> 2.07), the plain renders (seeds 21 / 5 /
+    /// 33) 1.19 / 1.17 / 1.04 -> 1.13 / 1.11 / 0.94; Biden half size / mirrored 0.55 / 0.48 ->
+    /// 0.44 / 0.46 mm apart, landmark RMS 6.90 -> 6.77 px.
+    double outlineWeight = 0.5;
     double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
     double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
     OutlineRegion outlineRegion = OutlineRegion::Face;
     /// The outline's edges from the colour gradient of a BGR photo (sqrt of the sum over the
     /// channels of each one's squared gradient across the contour) instead of the grey image's:
-    /// skin against a background of about its own grey still makes an edge. Opt-in (see
-    /// OutlineRegion::FaceAndNeck for what it was measured with).
-    bool outlineColour = false;
+    /// skin against a background of about its own grey still makes an edge (see outlineWeight).
+    bool outlineColour = true;
     /// Outline edges farther than this many robust standard deviations of their distances
     /// (median-based, at least landmarkSigma's) are dropped each round (0 = keep all); the rest
     /// are Huber-weighted beyond landmarkSigma.
@@ -136,8 +145,10 @@ struct FaceFitOptions {
     /// green and blue most): face_fit_bench --photo-look seeds 21/5/33/44/77 grey 2.36/2.21/
     /// 2.35/2.15/2.27 mm, red 2.25/2.23/2.24/2.06/2.28 (mean 2.27 -> 2.21), but the plain
     /// renders (seeds 21/5/33) 1.19/1.17/1.04 -> 1.25/1.15/1.05 and Biden's landmark RMS 6.90
-    /// -> 6.70 px with |identity| 1.85 -> 2.40: so opt-in, not the default.
-    int shadingChannel = -1;
+    /// -> 6.70 px with |identity| 1.85 -> 2.40 (alone). With the colour outline, robust
+    /// landmarks and mirror-averaged dlib the plain renders gain too (see outlineWeight): the
+    /// default since.
+    int shadingChannel = 2;
 };
 
 /// What fitFaceModel() found.
