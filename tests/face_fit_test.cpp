@@ -263,6 +263,26 @@ TEST(FaceFitShading, SkinMaskKeepsCheeksAndForeheadAndCutsEyesAndLips) {
     EXPECT_FALSE(at(cv::Point2f(5, 5)));                     // background
 }
 
+TEST(FaceFitShading, TheSkinMaskReachesUnderTheJawOnlyWhenAskedTo) {
+    // a face-lab render's true landmarks: with neck 0.3 the mask adds the skin under the chin
+    // (down to 0.3 face widths below it), nothing above the jaw changes, the rest stays out
+    const FaceModel model = loadDefaultFaceModel();
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame f = renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()),
+                                         frontalHeadPose(model.rig, 0.6, 0.0, 0.0), co, 3);
+    std::vector<cv::Point2f> p;
+    for (const auto& q : f.landmarks) p.emplace_back(float(q.x()), float(q.y()));
+    const cv::Size size(co.intrinsics.width, co.intrinsics.height);
+    const cv::Mat face = detail::skinMask(p, size), neck = detail::skinMask(p, size, 0.3);
+    const double width = cv::boundingRect(p).width;
+    const cv::Point chin(int(p[8].x), int(p[8].y));
+    EXPECT_EQ(face.at<uchar>(chin.y + int(0.15 * width), chin.x), 0);
+    EXPECT_EQ(neck.at<uchar>(chin.y + int(0.15 * width), chin.x), 255);
+    EXPECT_EQ(neck.at<uchar>(chin.y + int(0.4 * width), chin.x), 0);
+    EXPECT_EQ(cv::countNonZero(face & ~neck), 0);  // the neck mask only adds
+    EXPECT_GT(cv::countNonZero(neck), cv::countNonZero(face) * 11 / 10);
+}
+
 TEST(FaceFitShading, HiddenVerticesAreNotVisible) {
     // two squares, the near one covering the far one's centre: the far centre is hidden, its
     // corners (outside the near square) are seen

@@ -60,6 +60,7 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_SHADING_ALBEDO")) fo.shadingAlbedoSmooth = std::atof(e);
     if (const char* e = std::getenv("FIT_SHADING_TRIM")) fo.shadingHighlightTrim = std::atof(e);
     if (const char* e = std::getenv("FIT_SHADING_CHANNEL")) fo.shadingChannel = std::atoi(e);
+    if (const char* e = std::getenv("FIT_SHADING_NECK")) fo.shadingNeck = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_TRIM")) fo.outlineTrim = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SEARCH")) fo.outlineSearch = std::atof(e);
     if (const char* e = std::getenv("FIT_OUTLINE_SMOOTH")) fo.outlineSmooth = std::atof(e);

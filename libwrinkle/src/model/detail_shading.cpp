@@ -47,7 +47,7 @@ bool ShadingImage::sample(double x, double y, double& value, Eigen::Vector2d& gr
     return true;
 }
 
-cv::Mat skinMask(const std::vector<cv::Point2f>& p, cv::Size size) {
+cv::Mat skinMask(const std::vector<cv::Point2f>& p, cv::Size size, double neck) {
     cv::Mat mask = cv::Mat::zeros(size, CV_8U);
     if (p.size() != 68) return mask;
     const double width = cv::boundingRect(p).width;
@@ -57,6 +57,13 @@ cv::Mat skinMask(const std::vector<cv::Point2f>& p, cv::Size size) {
     const cv::Point2f up(0.f, -float(0.2 * width));
     for (int i = 26; i >= 17; --i) outline.emplace_back(p[size_t(i)] + up);
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{outline}, cv::Scalar(255));
+    if (neck > 0) {
+        std::vector<cv::Point> below;
+        for (int i = 4; i <= 12; ++i) below.emplace_back(p[size_t(i)]);
+        const cv::Point2f down(0.f, float(neck * width));
+        for (int i = 12; i >= 4; --i) below.emplace_back(p[size_t(i)] + down);
+        cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{below}, cv::Scalar(255));
+    }
     auto cut = [&](int from, int to, bool closed, double thickness) {
         std::vector<cv::Point> part;
         for (int i = from; i <= to; ++i) part.emplace_back(p[size_t(i)]);

@@ -28,7 +28,9 @@ private:
 
 /// The skin the 68 landmarks enclose (jaw line up to above the brows), without the
 /// eyes, brows, nostrils and lips (their albedo differs): CV_8U 255 = skin.
-cv::Mat skinMask(const std::vector<cv::Point2f>& landmarks, cv::Size size);
+/// `neck` > 0: the neck under the jaw too (jaw landmarks 4-12 and the same line lowered by
+/// this share of the face width).
+cv::Mat skinMask(const std::vector<cv::Point2f>& landmarks, cv::Size size, double neck = 0);
 
 /// Which vertices (camera frame, metres) are the nearest surface along their pixel's ray:
 /// a z-buffer of the triangles at `scale` of the image's resolution, with a tolerance.

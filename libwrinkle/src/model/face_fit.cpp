@@ -529,8 +529,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             o.image, o.shadingSmooth * facePx,
             cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin),
             o.shadingChannel);
-        skin = detail::skinMask(lm.points, size);
-        shadeRegion = detail::outlineRegion(model, OutlineRegion::Face);
+        skin = detail::skinMask(lm.points, size, o.shadingNeck);
+        shadeRegion = detail::outlineRegion(model, o.shadingNeck > 0 ? OutlineRegion::FaceAndNeck : OutlineRegion::Face);
     }
     const int rounds = o.outerIterations + (o.landmarkRobust > 0 ? o.robustRounds : 0);
     for (int outer = 0; outer < rounds; ++outer) {

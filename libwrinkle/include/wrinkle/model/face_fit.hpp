@@ -129,7 +129,7 @@ struct FaceFitOptions {
     /// 1: measured on face-lab renders of seeds apart from face_fit_bench's (0.5-4 within 0.1 mm there).
     double shadingWeight = 1.0;
     double shadingSmooth = 0.005;    ///< Gaussian sigma of the shading image, as a share of the face width
-    int shadingSamples = 400;        ///< at most this many skin vertices (more: slower, no better on renders)
+    int shadingSamples = 800;        ///< at most this many skin vertices (800 with shadingNeck: see there; 400 before)
     /// Gaussian sigma (share of the face width) of a smooth albedo map fitted with the light each
     /// round (the photo's ratio to the light's prediction around each sample; 0 = one albedo):
     /// blotches, a beard or make-up then no longer read as shape. 0.1 with shadingHighlightTrim
@@ -149,6 +149,16 @@ struct FaceFitOptions {
     /// landmarks and mirror-averaged dlib the plain renders gain too (see outlineWeight): the
     /// default since.
     int shadingChannel = 2;
+    /// The shading term reads the neck under the jaw too, down this share of the face width
+    /// below the jaw landmarks (0 = off): the neck is the worst-fitted part of the face (the
+    /// landmarks say nothing about it; face_fit_bench FIT_STATS seed 5: 6.9 mm against 1.1-2.4
+    /// elsewhere). 0.3 with shadingSamples 800 (the defaults since; before 0 and 400):
+    /// face_fit_bench --photo-look seeds 21/5/33/44/77 2.03/2.08/2.04/1.97/2.21 ->
+    /// 1.97/1.96/1.97/1.92/2.11 mm (mean 2.07 -> 1.99; 800 samples without the neck 2.05/2.03/
+    /// 2.01/1.95/2.21 with 600); plain renders 1.13/1.11/0.94 -> 1.02/1.17/1.00; Biden half size /
+    /// mirrored 0.44/0.46 -> 0.44/0.41 mm apart, landmark RMS 6.77 -> 6.84 px; 0.4: 1.98 mm
+    /// mean but plain seed 5 1.21 and Biden 0.77/0.70.
+    double shadingNeck = 0.3;
 };
 
 /// What fitFaceModel() found.
