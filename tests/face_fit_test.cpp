@@ -92,6 +92,58 @@ TEST(FaceFitOutline, TheFaceRegionLeavesOutTheSkullTheEarsAndTheNeck) {
     EXPECT_LT(n, model.numVertices() * 3 / 4);
 }
 
+TEST(FaceFitOutline, TheColourGradientFindsSkinAgainstABackgroundOfTheSameGrey) {
+    // the head's footprint painted skin-pink on a blue-grey background of the same luminance:
+    // the grey image has no edge there, the colour gradient has
+    const FaceModel model = loadDefaultFaceModel();
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame f = renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()),
+                                         frontalHeadPose(model.rig, 0.6, 20.0, 0.0), co, 3);
+    const cv::Scalar skin(150, 170, 220), background(205, 197, 146);  // BGR; grey 0.114 B + 0.587 G + 0.299 R
+    ASSERT_NEAR(0.114 * skin[0] + 0.587 * skin[1] + 0.299 * skin[2],
+                0.114 * background[0] + 0.587 * background[1] + 0.299 * background[2], 1.0);
+    cv::Mat img(co.intrinsics.height, co.intrinsics.width, CV_8UC3, background);
+    const Eigen::MatrixX3i& T = model.rig.neutral.triangles;
+    for (Eigen::Index t = 0; t < T.rows(); ++t) {
+        cv::Point p[3];
+        for (int c = 0; c < 3; ++c) {
+            const Eigen::Vector2d q = co.intrinsics.project(f.cameraVertices.row(T(t, c)).transpose());
+            p[c] = cv::Point(int(std::lround(q.x())), int(std::lround(q.y())));
+        }
+        cv::fillConvexPoly(img, p, 3, skin);
+    }
+    const std::vector<bool> region = detail::outlineRegion(model, OutlineRegion::Face);
+    const cv::Rect box = faceBoxOf(f.landmarks);
+    const detail::OutlineEdges grey(img, model.rig.neutral, region, 1.5, box, 0.5, false),
+        colour(img, model.rig.neutral, region, 1.5, box, 0.5, true);
+    const auto withColour = colour.match(f.cameraVertices, co.intrinsics, 12.0);
+    ASSERT_GT(withColour.size(), 40u);
+    std::vector<double> d;
+    for (const auto& m : withColour)
+        d.push_back(std::abs(m.normal.dot(co.intrinsics.project(f.cameraVertices.row(m.vertex).transpose()) - m.edge)));
+    EXPECT_LT(median(d), 1.0);
+    EXPECT_LT(grey.match(f.cameraVertices, co.intrinsics, 12.0).size(), withColour.size() / 4);
+}
+
+TEST(FaceFitOutline, TheFaceAndNeckRegionAddsTheNeckButNotTheSkull) {
+    const FaceModel model = loadDefaultFaceModel();
+    const std::vector<bool> face = detail::outlineRegion(model, OutlineRegion::Face);
+    const std::vector<bool> neck = detail::outlineRegion(model, OutlineRegion::FaceAndNeck);
+    ASSERT_EQ(neck.size(), size_t(model.numVertices()));
+    const Eigen::MatrixX3d& V = model.rig.neutral.vertices;
+    Eigen::Index top, bottom;
+    V.col(1).maxCoeff(&top);
+    V.col(1).minCoeff(&bottom);
+    EXPECT_FALSE(neck[size_t(top)]);
+    EXPECT_TRUE(neck[size_t(bottom)]);
+    for (size_t v = 0; v < face.size(); ++v) {
+        if (face[v]) {
+            ASSERT_TRUE(neck[v]) << "face vertex " << v << " left out";
+        }
+    }
+    EXPECT_GT(std::count(neck.begin(), neck.end(), true), std::count(face.begin(), face.end(), true));
+}
+
 TEST(FaceFitOutline, ThePhotosOutlineImprovesALandmarkFitOfATurnedHead) {
     // a random person turned 25 degrees, the detector's landmark vertices projected with
     // 2 px of noise: the outline adds what the 68 points do not say (the face's width and
@@ -209,6 +261,26 @@ TEST(FaceFitShading, SkinMaskKeepsCheeksAndForeheadAndCutsEyesAndLips) {
     EXPECT_TRUE(at(0.5f * (p[2] + p[31])));                  // cheek
     EXPECT_TRUE(at(0.5f * (p[21] + p[22]) - cv::Point2f(0, 0.1f * float(cv::boundingRect(p).width))));  // forehead
     EXPECT_FALSE(at(cv::Point2f(5, 5)));                     // background
+}
+
+TEST(FaceFitShading, TheSkinMaskReachesUnderTheJawOnlyWhenAskedTo) {
+    // a face-lab render's true landmarks: with neck 0.3 the mask adds the skin under the chin
+    // (down to 0.3 face widths below it), nothing above the jaw changes, the rest stays out
+    const FaceModel model = loadDefaultFaceModel();
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame f = renderCapture(model.rig, Eigen::VectorXd::Zero(model.rig.numShapes()),
+                                         frontalHeadPose(model.rig, 0.6, 0.0, 0.0), co, 3);
+    std::vector<cv::Point2f> p;
+    for (const auto& q : f.landmarks) p.emplace_back(float(q.x()), float(q.y()));
+    const cv::Size size(co.intrinsics.width, co.intrinsics.height);
+    const cv::Mat face = detail::skinMask(p, size), neck = detail::skinMask(p, size, 0.3);
+    const double width = cv::boundingRect(p).width;
+    const cv::Point chin(int(p[8].x), int(p[8].y));
+    EXPECT_EQ(face.at<uchar>(chin.y + int(0.15 * width), chin.x), 0);
+    EXPECT_EQ(neck.at<uchar>(chin.y + int(0.15 * width), chin.x), 255);
+    EXPECT_EQ(neck.at<uchar>(chin.y + int(0.4 * width), chin.x), 0);
+    EXPECT_EQ(cv::countNonZero(face & ~neck), 0);  // the neck mask only adds
+    EXPECT_GT(cv::countNonZero(neck), cv::countNonZero(face) * 11 / 10);
 }
 
 TEST(FaceFitShading, HiddenVerticesAreNotVisible) {
@@ -369,6 +441,7 @@ TEST(FaceFit, RobustLandmarkWeightsKeepAMisreadMouthFromBendingTheFace) {
     TurnedHead c = turnedHead(model);
     const cv::Size size = c.frame.rgb.size();
     FaceFitOptions o;
+    o.landmarkRobust = 0;  // plain least squares first (the default is robust)
     const double clean =
         mm * alignedMeanVertexError(fitFaceModel(model, c.lm, size, o).mesh.vertices, c.person.neutral.vertices);
     const float down = float(0.08 * c.lm.faceWidth());

@@ -512,7 +512,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     const double facePx = std::max(1.0, lm.faceWidth());
     if (!o.image.empty() && o.outlineWeight > 0)
         outline = std::make_unique<detail::OutlineEdges>(o.image, model.rig.neutral, detail::outlineRegion(model, o.outlineRegion),
-                                                          o.outlineSmooth * facePx, lm.faceBox);
+                                                          o.outlineSmooth * facePx, lm.faceBox, 0.5, o.outlineColour);
     std::vector<DepthTarget> depthTargets;
     std::vector<LineTarget> lineTargets;
     // the photo's shading: skin the landmarks enclose, the light fitted to it each round
@@ -529,8 +529,8 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
             o.image, o.shadingSmooth * facePx,
             cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin),
             o.shadingChannel);
-        skin = detail::skinMask(lm.points, size);
-        shadeRegion = detail::outlineRegion(model, OutlineRegion::Face);
+        skin = detail::skinMask(lm.points, size, o.shadingNeck);
+        shadeRegion = detail::outlineRegion(model, o.shadingNeck > 0 ? OutlineRegion::FaceAndNeck : OutlineRegion::Face);
     }
     const int rounds = o.outerIterations + (o.landmarkRobust > 0 ? o.robustRounds : 0);
     for (int outer = 0; outer < rounds; ++outer) {

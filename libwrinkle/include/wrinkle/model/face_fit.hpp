@@ -32,6 +32,17 @@ namespace wrinkle {
 enum class OutlineRegion {
     Face,  ///< chin to above the brows, in front of the ears (a photo: hair, ears, collars hide the rest)
     Head,  ///< every vertex off the mesh's border (a bald render against a plain background)
+    /// Face and the neck below the chin (any depth; the mesh's cut border stays out, as
+    /// everywhere): the neck is the worst-fitted part (face_fit_bench FIT_STATS, seed 21: 5.8 mm
+    /// against 1.5-2.9 elsewhere) and the landmarks say nothing about it. Opt-in: with
+    /// outlineWeight 0.5 and outlineColour, face_fit_bench --photo-look seeds 21/5/33/44/77
+    /// 2.36/2.21/2.35/2.15/2.27 -> 2.10/2.12/2.29/2.23/2.19 mm; with shadingChannel 2,
+    /// landmarkRobust 2.385 and mirror-averaged dlib too 1.97/1.98/2.01/1.75/2.19 (mean 1.98),
+    /// (the same with the Face region, the defaults: 2.03/2.08/2.04/1.97/2.21, mean 2.07),
+    /// plain renders 1.19/1.17/1.04 -> 1.16/1.07/0.96; but the Biden portrait's fit is less
+    /// stable (half size / mirrored 0.55 / 0.48 -> 1.59 / 1.16 mm apart; the Face region's
+    /// 0.44 / 0.46): a collar and the shirt's edges stand where the neck's outline would be.
+    FaceAndNeck,
 };
 
 /// Options of fitFaceModel().
@@ -63,11 +74,13 @@ struct FaceFitOptions {
     /// s the robust scale of those distances (their median / 1.1774, the median of a 2-D Gaussian's
     /// radius, and at least the landmark noise), so that one gross detector miss (a mouth read on
     /// the upper lip) no longer drags the face. 2.385: the Cauchy constant of 95 % efficiency.
-    /// Off by default: on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) 2.385 gave
+    /// Alone on face_fit_bench --photo-look (seeds 21 / 5 / 33 / 44 / 77) 2.385 gave
     /// 2.32 / 2.26 / 2.33 / 2.11 / 2.31 mm against 2.36 / 2.21 / 2.35 / 2.15 / 2.27 (its misses
     /// move a whole group of points, which a per-point weight cannot single out); Biden 6.95 px
-    /// landmark RMS against 6.90.
-    double landmarkRobust = 0.0;
+    /// landmark RMS against 6.90. The default (2.385) with the colour outline (outlineWeight,
+    /// outlineColour), the red shading channel and mirror-averaged dlib (the CLI's default):
+    /// 2.03 / 2.08 / 2.04 / 1.97 / 2.21 mm (mean 2.27 -> 2.07), see outlineWeight.
+    double landmarkRobust = 2.385;
     /// Extra contour rounds (each a solve) when landmarkRobust > 0, so that the weights settle.
     int robustRounds = 0;
     bool contour = true;             ///< match jaw landmarks to the model's silhouette
@@ -89,11 +102,21 @@ struct FaceFitOptions {
     /// Outline term's total weight relative to the landmarks (0 = off, the default): on face-lab
     /// renders (bald, black background) 1 lowers the error (face_fit_bench 2.43 -> 2.16 mm without
     /// shading, nothing more with it); on a real photo hair, ears and the background's edges made
-    /// the fit less stable (Biden mirrored: 0.86 -> 2.44 mm apart), so it is opt-in.
-    double outlineWeight = 0.0;
+    /// the fit less stable (Biden mirrored: 0.86 -> 2.44 mm apart, grey edges, weight 1). 0.5
+    /// with outlineColour, shadingChannel 2, landmarkRobust 2.385 and mirror-averaged dlib
+    /// (DlibLandmarkOptions::mirrorAverage, `wrinkle-synth run`'s default), the defaults since:
+    /// face_fit_bench --photo-look seeds 21 / 5 / 33 / 44 / 77 2.36 / 2.21 / 2.35 / 2.15 / 2.27 ->
+    /// 2.03 / 2.08 / 2.04 / 1.97 / 2.21 mm (mean 2.27 -> 2.07), the plain renders (seeds 21 / 5 /
+    /// 33) 1.19 / 1.17 / 1.04 -> 1.13 / 1.11 / 0.94; Biden half size / mirrored 0.55 / 0.48 ->
+    /// 0.44 / 0.46 mm apart, landmark RMS 6.90 -> 6.77 px.
+    double outlineWeight = 0.5;
     double outlineSearch = 0.05;     ///< how far an edge is looked for, each way, as a share of the face width
     double outlineSmooth = 0.006;    ///< Gaussian sigma of the edge image, as a share of the face width
     OutlineRegion outlineRegion = OutlineRegion::Face;
+    /// The outline's edges from the colour gradient of a BGR photo (sqrt of the sum over the
+    /// channels of each one's squared gradient across the contour) instead of the grey image's:
+    /// skin against a background of about its own grey still makes an edge (see outlineWeight).
+    bool outlineColour = true;
     /// Outline edges farther than this many robust standard deviations of their distances
     /// (median-based, at least landmarkSigma's) are dropped each round (0 = keep all); the rest
     /// are Huber-weighted beyond landmarkSigma.
@@ -106,7 +129,7 @@ struct FaceFitOptions {
     /// 1: measured on face-lab renders of seeds apart from face_fit_bench's (0.5-4 within 0.1 mm there).
     double shadingWeight = 1.0;
     double shadingSmooth = 0.005;    ///< Gaussian sigma of the shading image, as a share of the face width
-    int shadingSamples = 400;        ///< at most this many skin vertices (more: slower, no better on renders)
+    int shadingSamples = 800;        ///< at most this many skin vertices (800 with shadingNeck: see there; 400 before)
     /// Gaussian sigma (share of the face width) of a smooth albedo map fitted with the light each
     /// round (the photo's ratio to the light's prediction around each sample; 0 = one albedo):
     /// blotches, a beard or make-up then no longer read as shape. 0.1 with shadingHighlightTrim
@@ -122,8 +145,20 @@ struct FaceFitOptions {
     /// green and blue most): face_fit_bench --photo-look seeds 21/5/33/44/77 grey 2.36/2.21/
     /// 2.35/2.15/2.27 mm, red 2.25/2.23/2.24/2.06/2.28 (mean 2.27 -> 2.21), but the plain
     /// renders (seeds 21/5/33) 1.19/1.17/1.04 -> 1.25/1.15/1.05 and Biden's landmark RMS 6.90
-    /// -> 6.70 px with |identity| 1.85 -> 2.40: so opt-in, not the default.
-    int shadingChannel = -1;
+    /// -> 6.70 px with |identity| 1.85 -> 2.40 (alone). With the colour outline, robust
+    /// landmarks and mirror-averaged dlib the plain renders gain too (see outlineWeight): the
+    /// default since.
+    int shadingChannel = 2;
+    /// The shading term reads the neck under the jaw too, down this share of the face width
+    /// below the jaw landmarks (0 = off): the neck is the worst-fitted part of the face (the
+    /// landmarks say nothing about it; face_fit_bench FIT_STATS seed 5: 6.9 mm against 1.1-2.4
+    /// elsewhere). 0.3 with shadingSamples 800 (the defaults since; before 0 and 400):
+    /// face_fit_bench --photo-look seeds 21/5/33/44/77 2.03/2.08/2.04/1.97/2.21 ->
+    /// 1.97/1.96/1.97/1.92/2.11 mm (mean 2.07 -> 1.99; 800 samples without the neck 2.05/2.03/
+    /// 2.01/1.95/2.21 with 600); plain renders 1.13/1.11/0.94 -> 1.02/1.17/1.00; Biden half size /
+    /// mirrored 0.44/0.46 -> 0.44/0.41 mm apart, landmark RMS 6.77 -> 6.84 px; 0.4: 1.98 mm
+    /// mean but plain seed 5 1.21 and Biden 0.77/0.70.
+    double shadingNeck = 0.3;
 };
 
 /// What fitFaceModel() found.
