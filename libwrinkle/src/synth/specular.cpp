@@ -76,8 +76,15 @@ DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const Specu
                 for (int c = 0; c < 3; ++c) q[c] = float(std::max(0.0, lut[p[c]] - s * w));
                 wt.at<float>(y, x) = 1.0f;
             }
-        cv::GaussianBlur(num, num, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
-        cv::GaussianBlur(wt, wt, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
+        // (over the mask's box grown by the kernel's reach: outside the mask both are 0, so the crop's
+        // replicated border is the same zeros the whole image would give; the image's own border as before)
+        const int reach = int(std::ceil(4.0 * o.localSkinPx)) + 2;
+        const cv::Rect mb = mask.empty() ? cv::Rect(0, 0, bgr.cols, bgr.rows) : cv::boundingRect(mask);
+        const cv::Rect box =
+            cv::Rect(mb.x - reach, mb.y - reach, mb.width + 2 * reach, mb.height + 2 * reach) & cv::Rect(0, 0, bgr.cols, bgr.rows);
+        const cv::Mat numBox = num(box), wtBox = wt(box);
+        cv::GaussianBlur(numBox, numBox, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
+        cv::GaussianBlur(wtBox, wtBox, cv::Size(), o.localSkinPx, o.localSkinPx, cv::BORDER_REPLICATE);
         for (int y = 0; y < bgr.rows; ++y)
             for (int x = 0; x < bgr.cols; ++x) {
                 if (!inMask(y, x)) continue;
