@@ -382,6 +382,51 @@ TEST(WrinkleSynthPipeline, PhotoSmoothingAlongTheLinesKeepsTheFurrowsProfile) {
     }
 }
 
+// The depth-scale stage reads its own highlight removal, with the local skin colour
+// (depthSkinColourPx); the light estimate and the synthesis keep the one-colour removal. On the
+// face-lab photo with a reddish-to-yellowish albedo ramp across the face and a white highlight on
+// the forehead: the light and the synthesized regions' lights are the same as with
+// depthSkinColourPx 0 (the local colour everywhere moves the light), the height differs.
+TEST(WrinkleSynthPipeline, OnlyTheDepthStageReadsTheLocalSkinColourRemoval) {
+    test::FaceLabCase fc = test::makeFaceLabCase();
+    cv::Mat img = fc.input.image.clone();
+    const double cx = 0.5 * img.cols, cy = 0.3 * img.rows, r = 0.08 * img.cols;
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+            const double t = double(x) / img.cols, hl = 60.0 * std::exp(-((x - cx) * (x - cx) + (y - cy) * (y - cy)) / (2 * r * r));
+            p[1] = cv::saturate_cast<uchar>(p[1] * (0.8 + 0.4 * t) + hl);  // green rises left to right
+            p[0] = cv::saturate_cast<uchar>(p[0] + hl);
+            p[2] = cv::saturate_cast<uchar>(p[2] + hl);
+        }
+    fc.input.image = img;
+    WrinkleSynthOptions opt = test::faceLabOptions();
+    opt.specular.localSkinPx = 0;
+    opt.depthSkinColourPx = 0;
+    const WrinkleSynthResult global = runWrinkleSynth(fc.input, opt);
+    opt.depthSkinColourPx = 15;
+    const WrinkleSynthResult depthOnly = runWrinkleSynth(fc.input, opt);
+    opt.specular.localSkinPx = 15;
+    const WrinkleSynthResult everywhere = runWrinkleSynth(fc.input, opt);
+    ASSERT_FALSE(global.detect.regions.empty());
+    ASSERT_EQ(global.regions.size(), depthOnly.regions.size());
+    EXPECT_EQ(global.light.light.direction, depthOnly.light.light.direction) << "the light reads the one-colour removal";
+    for (size_t i = 0; i < global.regions.size(); ++i) {
+        EXPECT_EQ(global.regions[i].box, depthOnly.regions[i].box);
+        EXPECT_EQ(global.regions[i].light.direction, depthOnly.regions[i].light.direction) << "region " << i;
+    }
+    const double moved = (everywhere.light.light.direction - global.light.light.direction).norm();
+    const double changed = cv::norm(global.heightMm, depthOnly.heightMm, cv::NORM_INF);
+    std::cout << "light moved by the local colour everywhere " << moved << ", height changed by the depth stage's "
+              << changed << " mm\n";
+    EXPECT_GT(moved, 1e-6) << "the local colour changes the photo the light is estimated from";
+    EXPECT_GT(changed, 1e-4) << "the depth stage reads the local-colour removal";
+    for (const double bad : {-1.0, 1000.0, std::nan("")}) {
+        opt.depthSkinColourPx = bad;
+        EXPECT_THROW(runWrinkleSynth(fc.input, opt), InvalidInputError) << bad;
+    }
+}
+
 // Real data: a Lee Perry-Smith exemplar set (exemplar module, displacement-map route)
 // and the Biden portrait on the built-in face with a camera fitted to dlib's landmarks.
 // Writes the outputs (with preview.png) to $TMPDIR/wrinkle_test_biden_<pid>/.

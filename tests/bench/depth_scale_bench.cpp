@@ -12,7 +12,7 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
-// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options),
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx),
 // DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
@@ -205,6 +205,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SPEC_GAMMA")) o.specular.gamma = std::atof(e);
                 if (const char* e = std::getenv("DS_SPEC_SMOOTH")) o.specular.smoothPx = std::atof(e);
                 if (const char* e = std::getenv("DS_SPEC_LOCAL")) o.specular.localSkinPx = std::atof(e);
+                if (const char* e = std::getenv("DS_DEPTH_SKIN")) o.depthSkinColourPx = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HIGHLIGHT")) o.shadingFitOptions.highlightSoftness = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);

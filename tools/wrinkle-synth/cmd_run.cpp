@@ -151,8 +151,12 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                "do not take the photo's specular highlights out (dichromatic model over the face) before the light, "
                "the synthesis and the depth scale");
     a.add_option("--skin-colour-px", f.options.specular.localSkinPx,
-                 "highlight removal: the skin colour is local, a Gaussian of this sigma (px) of the first pass's diffuse "
-                 "colour (0 = one skin colour for the face)")
+                 "highlight removal for the light estimate and the synthesis: the skin colour is local, a Gaussian of "
+                 "this sigma (px) of the first pass's diffuse colour (0 = one skin colour for the face)")
+        ->capture_default_str();
+    a.add_option("--depth-skin-colour-px", f.options.depthSkinColourPx,
+                 "highlight removal for the depth scale and the shading fit: the same, their own sigma (px; 0 = one "
+                 "skin colour for the face)")
         ->capture_default_str();
     a.add_option("--fit-highlight", f.options.shadingFitOptions.highlightSoftness,
                  "shading fit: weigh each pixel's shading by 1 / (1 + (s / S)^2), s the highlight share taken out there "
@@ -210,6 +214,8 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     if (!(f.options.photoAlongMm >= 0)) throw InvalidInputError("run: --photo-along must be >= 0 (mm; 0 = off)");
     if (!(f.options.shadingFitOptions.alongWeight >= 0)) throw InvalidInputError("run: --fit-along must be >= 0 (0 = off)");
     if (!(f.options.specular.localSkinPx >= 0)) throw InvalidInputError("run: --skin-colour-px must be >= 0 (px; 0 = off)");
+    if (!(f.options.depthSkinColourPx >= 0 && f.options.depthSkinColourPx <= 500))
+        throw InvalidInputError("run: --depth-skin-colour-px must be in [0, 500] (px; 0 = off)");
     if (!(f.options.shadingFitOptions.highlightSoftness >= 0))
         throw InvalidInputError("run: --fit-highlight must be >= 0 (0 = off)");
     WrinkleSynthOptions o = f.options;

@@ -38,6 +38,9 @@ struct PhotoLight {
     cv::Mat smoothed;     ///< the photo the gradients come from (photoSmoothMm)
     cv::Mat specular;     ///< removeSpecular: the highlight share taken out per pixel (CV_32F), else empty
     cv::Mat gradient;     ///< its gradient
+    /// What the depth-scale stage reads in place of photo, smoothed and specular: the removal with the
+    /// local skin colour (WrinkleSynthOptions::depthSkinColourPx), or the same images when it matches.
+    cv::Mat depthPhoto, depthSmoothed, depthSpecular;
     LightMode mode = LightMode::PerRegion;  ///< the mode used (falls back to Exemplar when no light is found)
     Light cameraLight;    ///< camera: the photo's light, camera frame
 };

@@ -31,7 +31,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
         k.cy -= roi.y;
         k.width = roi.width;
         k.height = roi.height;
-        const ShadingScale s = heightScaleFromShading(light.photo(roi), res.heightMm(roi), mask(roi), c.view.depth(roi),
+        const ShadingScale s = heightScaleFromShading(light.depthPhoto(roi), res.heightMm(roi), mask(roi), c.view.depth(roi),
                                                       c.view.normals(roi), k, light.cameraLight, res.mmPerPixel,
                                                       c.opt.shadingScale);
         done |= mask;
@@ -60,7 +60,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
         }
     // the coarse height refitted to the photo's own shading, the synthesized fine band kept (on the
     // photo as band-limited by photoSmoothMm, like the synthesis: pores and JPEG noise do not lead)
-    const cv::Mat& fitPhoto = light.smoothed.empty() ? light.photo : light.smoothed;
+    const cv::Mat& fitPhoto = light.depthSmoothed.empty() ? light.depthPhoto : light.depthSmoothed;
     if (c.opt.shadingFit)
         for (size_t i = 0; i < masks.size(); ++i) {
             const ShadingScale& hs = res.heightScales[i].scale;
@@ -74,7 +74,7 @@ void depthScaleStage(const PipelineContext& c, const cv::Mat& hood, const PhotoL
             const cv::Mat fitted = fitHeightToShading(fitPhoto(roi), res.heightMm(roi), masks[i](roi), c.view.depth(roi),
                                                       c.view.normals(roi), k, light.cameraLight, res.mmPerPixel,
                                                       c.opt.shadingFitOptions,
-                                                      light.specular.empty() ? cv::Mat() : light.specular(roi));
+                                                      light.depthSpecular.empty() ? cv::Mat() : light.depthSpecular(roi));
             fitted.copyTo(res.heightMm(roi), masks[i](roi));
         }
     res.secondsDepthScale = secondsSince(t);

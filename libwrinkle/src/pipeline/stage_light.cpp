@@ -56,36 +56,49 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
 
     // the photo without its specular highlights over the face (removeSpecular): every later step assumes
     // Lambertian skin
-    cv::Mat photo = image;
+    // (the depth-scale stage reads its own removal, with the local skin colour depthSkinColourPx: see
+    // WrinkleSynthOptions; the light estimate and the synthesis read the one with opt.specular)
+    cv::Mat photo = image, specular, depthPhoto, depthSpecular;
     if (camera && opt.removeSpecular) {
         cv::Mat skin = view.mask.clone();
         if (!res.detect.features.face.empty()) skin &= res.detect.features.face;
         if (cv::countNonZero(skin) >= 64) {
             const DiffuseImage d = removeSpecular(image, skin, opt.specular);
             photo = d.bgr;
-            out.specular = d.specular;
+            specular = d.specular;
             res.highlights = d.report();
+            if (opt.depthSkinColourPx != opt.specular.localSkinPx && opt.heightFromShading) {
+                SpecularOptions so = opt.specular;
+                so.localSkinPx = opt.depthSkinColourPx;
+                const DiffuseImage dd = removeSpecular(image, skin, so);
+                depthPhoto = dd.bgr;
+                depthSpecular = dd.specular;
+            }
         }
     }
     // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
     // (a fresh buffer: `image` shares the caller's pixels, which must stay as they are)
-    cv::Mat smoothed;
-    const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
-    if (sigma >= 0.2) cv::GaussianBlur(photo, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-    else smoothed = photo;
-    // ... and along its lines (photoAlongMm): noise and stubble out, the furrows' profiles kept
-    // (over the wrinkle neighbourhood's box with room for every reader's filters: the synthesis, the
-    // tangent-plane warps, the shading fit's high-pass; a fresh buffer, `smoothed` may share the caller's pixels)
-    const double along = opt.photoAlongMm > 0 && res.mmPerPixel > 0 ? opt.photoAlongMm / res.mmPerPixel : 0.0;
-    if (along >= 0.3 && cv::countNonZero(hood) > 0) {
-        const int grow = int(std::ceil(3.0 * along + 3.0 * opt.shadingFitOptions.highPassMm / res.mmPerPixel)) +
-                         opt.tileMarginPx + opt.displace.neighbourhoodPx + 8;
-        const cv::Rect b = cv::boundingRect(hood);
-        const cv::Rect r = cv::Rect(b.x - grow, b.y - grow, b.width + 2 * grow, b.height + 2 * grow) & cv::Rect(0, 0, size.width, size.height);
-        smoothed = smoothed.clone();
-        const cv::Mat part = smoothed(r);
-        smoothAlongLines(part, lineDirections(luminance(part), 0.5 * along, along), along).copyTo(part);
-    }
+    auto bandLimit = [&](const cv::Mat& ph) {
+        cv::Mat smoothed;
+        const double sigma = opt.photoSmoothMm > 0 && res.mmPerPixel > 0 ? opt.photoSmoothMm / res.mmPerPixel : 0.0;
+        if (sigma >= 0.2) cv::GaussianBlur(ph, smoothed, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+        else smoothed = ph;
+        // ... and along its lines (photoAlongMm): noise and stubble out, the furrows' profiles kept
+        // (over the wrinkle neighbourhood's box with room for every reader's filters: the synthesis, the
+        // tangent-plane warps, the shading fit's high-pass; a fresh buffer, `smoothed` may share the caller's pixels)
+        const double along = opt.photoAlongMm > 0 && res.mmPerPixel > 0 ? opt.photoAlongMm / res.mmPerPixel : 0.0;
+        if (along >= 0.3 && cv::countNonZero(hood) > 0) {
+            const int grow = int(std::ceil(3.0 * along + 3.0 * opt.shadingFitOptions.highPassMm / res.mmPerPixel)) +
+                             opt.tileMarginPx + opt.displace.neighbourhoodPx + 8;
+            const cv::Rect b = cv::boundingRect(hood);
+            const cv::Rect r = cv::Rect(b.x - grow, b.y - grow, b.width + 2 * grow, b.height + 2 * grow) & cv::Rect(0, 0, size.width, size.height);
+            smoothed = smoothed.clone();
+            const cv::Mat part = smoothed(r);
+            smoothAlongLines(part, lineDirections(luminance(part), 0.5 * along, along), along).copyTo(part);
+        }
+        return smoothed;
+    };
+    const cv::Mat smoothed = bandLimit(photo);
     const cv::Mat gradient = gradientFromImage(smoothed);
     LightMode mode = opt.light;
     if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
@@ -113,6 +126,16 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
             }
         }
         // UV space: the synth module estimates the light from the gradients itself
+    }
+    out.specular = specular;
+    if (depthPhoto.empty()) {
+        out.depthPhoto = photo;
+        out.depthSmoothed = smoothed;
+        out.depthSpecular = specular;
+    } else {
+        out.depthPhoto = depthPhoto;
+        out.depthSmoothed = bandLimit(depthPhoto);
+        out.depthSpecular = depthSpecular;
     }
     res.secondsLight = secondsSince(t);
     out.synth = sopt;

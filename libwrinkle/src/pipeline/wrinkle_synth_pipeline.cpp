@@ -66,6 +66,9 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     opt.synth.validate();
     if (!std::isfinite(opt.photoSmoothMm) || opt.photoSmoothMm < 0 || opt.photoSmoothMm > 20)
         throw InvalidInputError("photo smoothing must be in [0, 20] mm, got " + std::to_string(opt.photoSmoothMm));
+    if (!std::isfinite(opt.depthSkinColourPx) || opt.depthSkinColourPx < 0 || opt.depthSkinColourPx > 500)
+        throw InvalidInputError("the depth stage's skin colour sigma must be in [0, 500] px, got " +
+                                std::to_string(opt.depthSkinColourPx));
     if (!std::isfinite(opt.photoAlongMm) || opt.photoAlongMm < 0 || opt.photoAlongMm > 20)
         throw InvalidInputError("photo smoothing along the lines must be in [0, 20] mm, got " + std::to_string(opt.photoAlongMm));
     in.exemplars.validate(what + ": exemplar set");

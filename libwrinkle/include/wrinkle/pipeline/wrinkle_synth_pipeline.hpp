@@ -117,6 +117,15 @@ struct WrinkleSynthOptions {
     /// Lambertian skin (depth_scale_bench --photo-look).
     bool removeSpecular = true;
     SpecularOptions specular;
+    /// With removeSpecular and heightFromShading: the depth-scale stage (the scale step and the shading
+    /// fit) reads its own removal, `specular` with SpecularOptions::localSkinPx set to this (px; 0 = one
+    /// skin colour for the face); the light estimate and the synthesis read the one with `specular`.
+    /// The local skin colour helps the depth but not the exemplar match: depth_scale_bench 4 --photo-look
+    /// (DS_ONLY_SCALE=1) photo-look correlation 0.673 -> 0.705 at 15 (0.698 with the local colour for every
+    /// stage), Lambertian 0.788 both; wrinkle_synth_bench 5 --default-only mesh correlation 0.861 at 15 and 0
+    /// (0.846 with the local colour in the synthesis, 0.861 in the light estimate alone). It costs a second
+    /// removal: the light stage on the Biden portrait 0.28 -> 0.46 s.
+    double depthSkinColourPx = 15.0;
     ShadingScaleOptions shadingScale;
     /// With heightFromShading, after the scale: the coarse height refitted per region to the
     /// photo's linearized shading, the synthesized height's fine band kept

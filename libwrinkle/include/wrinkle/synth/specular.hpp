@@ -23,7 +23,8 @@ struct SpecularOptions {
     /// depth_scale_bench 8 --photo-look (DS_ONLY_LOOK=1 DS_ONLY_SCALE=1) correlation 0.629 -> 0.673 at 15
     /// (every case up; 4 cases 0.651 -> 0.676, 8 px 0.683, 25 px 0.681, 40 px 0.665; Lambertian rows
     /// 0.787 -> 0.786), but wrinkle_synth_bench 5 --default-only mesh correlation 0.861 -> 0.847 (0.847-0.849
-    /// at 8-40 px). Blurring the photo's own colour instead: 0.623. 0 = one skin colour (default).
+    /// at 8-40 px). Blurring the photo's own colour instead: 0.623. 0 = one skin colour (default). The
+    /// pipeline's depth stage has its own removal with 15 (WrinkleSynthOptions::depthSkinColourPx).
     double localSkinPx = 0.0;
 };
 
