@@ -313,6 +313,15 @@ struct PlaneView {
         depth = cv::Mat(H, W, CV_32F, cv::Scalar(0.5));
         normals = cv::Mat(H, W, CV_32FC3, cv::Scalar(0, 0, -1));
     }
+    /// Parallel furrows across the rows: -depthMm exp(-8 sin^2((y + shiftPx) pitch / 2.5)) by
+    /// default (a 0.5 mm furrow every 2.5 pi mm); `sharpness` narrows them.
+    cv::Mat furrows(double depthMm = 0.5, double shiftPx = 0, double sharpness = 8) const {
+        cv::Mat h(H, W, CV_32F);
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x)
+                h.at<float>(y, x) = float(-depthMm * std::exp(-std::pow(std::sin((y + shiftPx) * pitch / 2.5), 2) * sharpness));
+        return h;
+    }
     /// Lambertian photo (albedo 0.6) of `heightMm` on the plane under `light`; `textured`
     /// multiplies a fine +-3 % pattern (pores, albedo) that the height does not explain.
     cv::Mat shade(const cv::Mat& heightMm, const Light& light, bool textured = false) const {
@@ -340,9 +349,8 @@ TEST(HeightFromShading, MeasuresTheScaleOfAFurrowFromItsShading) {
     const double pitch = v.pitch;
     const Intrinsics& k = v.k;
     const cv::Mat &depth = v.depth, &normals = v.normals;
-    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    const cv::Mat truth = v.furrows();
+    cv::Mat image(H, W, CV_32F);
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();  // camera frame: from above, toward the camera
     light.ambient = 0.3;
@@ -442,9 +450,8 @@ TEST(HeightFromShading, DividesOutTheMeshShadingBeforeComparing) {
     Light light;
     light.direction = Eigen::Vector3d(-0.35, -0.45, -1.0).normalized();
     light.ambient = 0.3;
-    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    const cv::Mat truth = v.furrows();
+    cv::Mat image(H, W, CV_32F);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
             auto h = [&](int xx, int yy) { return double(truth.at<float>(std::clamp(yy, 0, H - 1), std::clamp(xx, 0, W - 1))); };
@@ -471,9 +478,7 @@ TEST(HeightFromShading, ShadeDetailCountsTheKeptFineBandInTheShading) {
     const PlaneView v;
     const int W = v.W, H = v.H;
     const double pitch = v.pitch;
-    cv::Mat truth(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    const cv::Mat truth = v.furrows();
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
     light.ambient = 0.3;
@@ -498,12 +503,8 @@ TEST(HeightFromShading, FitsTheCoarseHeightToTheShadingAndKeepsTheFineBand) {
     const double pitch = v.pitch;
     const Intrinsics& k = v.k;
     const cv::Mat &depth = v.depth, &normals = v.normals;
-    cv::Mat truth(H, W, CV_32F), image(H, W, CV_32F), wrong(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
-            wrong.at<float>(y, x) = float(-0.2 * std::exp(-std::pow(std::sin((y + 9) * pitch / 2.5), 2) * 8));
-        }
+    const cv::Mat truth = v.furrows(), wrong = v.furrows(0.2, 9);
+    cv::Mat image(H, W, CV_32F);
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
     light.ambient = 0.3;
@@ -555,9 +556,7 @@ TEST(HeightFromShading, HighlightSoftnessLetsThePriorLeadWhereAHighlightWasRemov
     const PlaneView v;
     const int W = v.W, H = v.H;
     const double pitch = v.pitch;
-    cv::Mat truth(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
+    const cv::Mat truth = v.furrows();
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
     light.ambient = 0.3;
@@ -599,12 +598,7 @@ TEST(HeightFromShading, RidgeWeightKeepsTheFitFromInventingRidges) {
     const PlaneView v;
     const int W = v.W, H = v.H;
     const double pitch = v.pitch;
-    cv::Mat truth(H, W, CV_32F), wrong(H, W, CV_32F);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            truth.at<float>(y, x) = float(-0.5 * std::exp(-std::pow(std::sin(y * pitch / 2.5), 2) * 8));
-            wrong.at<float>(y, x) = float(-0.3 * std::exp(-std::pow(std::sin((y - 5) * pitch / 2.5), 2) * 30));
-        }
+    const cv::Mat truth = v.furrows(), wrong = v.furrows(0.3, -5, 30);
     Light light;
     light.direction = Eigen::Vector3d(0.2, -0.8, -0.6).normalized();
     light.ambient = 0.3;
