@@ -383,6 +383,13 @@ int main(int argc, char** argv) {
                      eMeanF = mm * alignedMeanVertexError(model.rig.neutral.vertices, truth, front);
         std::printf("%4d %5.1f %5.1f  ok   | %6.2f (%5.2f)     | %6.2f (%5.2f)       | %5.2f  %6.0f (1300)  %.3f  dlib %.1f%%\n", c, yaw,
                     pitch, eFit, eFitF, eMean, eMeanF, fit.rmsPx, fit.camera.intrinsics.fx, fit.seconds, dlibInnerPct);
+        if (std::getenv("FIT_STATS")) {  // the fitted identity against the true one: how far the prior held it back
+            const Eigen::Index n = std::min(fit.identity.size(), id.size());
+            const Eigen::VectorXd t = id.head(n), g = fit.identity.head(n);
+            std::printf("      identity |true| %.2f |fitted| %.2f, fitted along true / |true| %.2f, cosine %.2f\n",
+                        t.norm(), g.norm(), t.squaredNorm() > 0 ? g.dot(t) / t.squaredNorm() : 0.0,
+                        t.norm() > 0 && g.norm() > 0 ? g.dot(t) / (t.norm() * g.norm()) : 0.0);
+        }
         if (std::getenv("FIT_STATS")) {  // per-region error after the similarity alignment; its along-view (head z) part
             for (int which = 0; which < 2; ++which) {
                 const Eigen::MatrixX3d& A = which == 0 ? fitted : model.rig.neutral.vertices;
