@@ -25,7 +25,7 @@
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
 // DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_ALONG, DS_SFIT_ALONG_SIGMA, DS_SFIT_DETAIL_GAIN, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP, DS_SFIT_HIGHLIGHT (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_KNOWN_AMBIENT (with DS_KNOWN_LIGHT: the photo-look rows' ambient share), DS_LINEARIZE (the photo-look image's gamma
-// undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_DEBUG (blurred / clipped / shifted
+// undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_YAW (deg: every case at this yaw instead of -8 / +12 alternating), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <cstdio>
 #include <cstdlib>
@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
         cam.intrinsics.fx = cam.intrinsics.fy = 1500;
         cam.intrinsics.cx = 359.5;
         cam.intrinsics.cy = 449.5;
-        cam.worldToCamera = frontalHeadPose(rig, 0.55, c % 2 ? 12.0 : -8.0, 4.0);
+        const char* yawEnv = std::getenv("DS_YAW");  // one yaw for every case (deg; a diagnostic of the pose's share)
+        cam.worldToCamera = frontalHeadPose(rig, 0.55, yawEnv ? std::atof(yawEnv) : c % 2 ? 12.0 : -8.0, 4.0);
         RenderOptions ro;
         ro.heightMap = field.heightMm;
         WrinkleSynthInput in;
@@ -332,14 +333,15 @@ int main(int argc, char** argv) {
                 for (int j = 0; j < 3; ++j) sums[ph][k][j] += figures[k][j];
                 if (k == 0)
                     std::printf("    %s light: %s; %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str(), r.highlights.c_str());
-                if (k == 0) {
+                if (k == 0 || k == 2) {  // per region (k 2: the same regions without the shading fit)
                     cv::Mat done = cv::Mat::zeros(truth.size(), CV_8U);
                     for (const auto& h : r.heightScales) {
                         cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
                         m(h.box) = r.detect.wrinkleMask(h.box) & ~done(h.box);
                         done |= m;
                         const HeightComparison hr = compareHeights(r.heightMm, truth, m);
-                        std::printf("    region %d,%d %dx%d: %s; here corr %.3f, RMS %.3f / true %.3f mm\n", h.box.x, h.box.y,
+                        std::printf("    %sregion %d,%d %dx%d: %s; here corr %.3f, RMS %.3f / true %.3f mm\n", k ? "scale-only " : "",
+                                    h.box.x, h.box.y,
                                     h.box.width, h.box.height, h.scale.report().c_str(), hr.correlation, hr.synthRmsMm,
                                     hr.trueRmsMm);
                     }
