@@ -6,6 +6,7 @@
 #include "bench/synth_skin_cases.hpp"
 #include "wrinkle/synth/gradient.hpp"
 #include "wrinkle/synth/light.hpp"
+#include "synth/detail_specular.hpp"
 #include "wrinkle/synth/specular.hpp"
 #include "wrinkle/error.hpp"
 #include <cmath>
@@ -124,4 +125,36 @@ TEST(Specular, TheLocalSkinColourAgreesWithTheGlobalOneOnUniformSkinAndKeepsTheH
     SpecularOptions bad;
     bad.localSkinPx = -1;
     EXPECT_THROW(removeSpecular(photo, mask, bad), InvalidInputError);
+}
+
+TEST(Specular, TwoRemovalsFromOneFirstPassEqualTheirOwnRemovals) {
+    // the light stage takes its two removals (one skin colour; the local one for the depth scale) from one
+    // global pass: each must be bit-for-bit the removal made on its own. A colour ramp (so the local skin
+    // colour differs from the global one), a highlight, a mask that leaves a border out
+    const int W = 96, H = 64;
+    cv::Mat photo(H, W, CV_8UC3), mask(H, W, CV_8U, cv::Scalar(0));
+    mask(cv::Rect(8, 6, W - 16, H - 12)).setTo(255);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const double t = x / double(W), d = 0.5 + 0.3 * std::sin(y * 0.2);
+            const double a[3] = {0.35 + 0.1 * t, 0.5, 0.75 - 0.15 * t};
+            const double s = 0.3 * std::exp(-((x - 40) * (x - 40) + (y - 30) * (y - 30)) / 50.0);
+            for (int c = 0; c < 3; ++c)
+                photo.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(255.0 * std::pow(std::min(1.0, d * a[c] + s), 1 / 2.2));
+        }
+    SpecularOptions one, local;
+    local.localSkinPx = 9;
+    const detail::SpecularPass first = detail::specularFirstPass(photo, mask, one);
+    const DiffuseImage a = detail::specularFinish(first, photo, mask, one), b = detail::specularFinish(first, photo, mask, local);
+    const DiffuseImage ra = removeSpecular(photo, mask, one), rb = removeSpecular(photo, mask, local);
+    EXPECT_EQ(cv::norm(a.specular, ra.specular, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(a.bgr, ra.bgr, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(b.specular, rb.specular, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(b.bgr, rb.bgr, cv::NORM_INF), 0.0);
+    EXPECT_EQ(a.meanSpecular, ra.meanSpecular);
+    EXPECT_EQ(b.meanSpecular, rb.meanSpecular);
+    EXPECT_GT(cv::norm(a.specular, b.specular, cv::NORM_INF), 1e-4);  // the two removals do differ
+    SpecularOptions otherGamma;
+    otherGamma.gamma = 1.0;
+    EXPECT_THROW(detail::specularFinish(first, photo, mask, otherGamma), InvalidInputError);
 }

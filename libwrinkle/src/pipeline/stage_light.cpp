@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "pipeline/detail_stages.hpp"
+#include "synth/detail_specular.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/exemplar/height_bake.hpp"
 #include "wrinkle/geometry/uv_raster.hpp"
@@ -63,14 +64,16 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
         cv::Mat skin = view.mask.clone();
         if (!res.detect.features.face.empty()) skin &= res.detect.features.face;
         if (cv::countNonZero(skin) >= 64) {
-            const DiffuseImage d = removeSpecular(image, skin, opt.specular);
+            // (one global pass for both removals: they differ only in the local skin colour)
+            const detail::SpecularPass first = detail::specularFirstPass(image, skin, opt.specular);
+            const DiffuseImage d = detail::specularFinish(first, image, skin, opt.specular);
             photo = d.bgr;
             specular = d.specular;
             res.highlights = d.report();
             if (opt.depthSkinColourPx != opt.specular.localSkinPx && opt.heightFromShading) {
                 SpecularOptions so = opt.specular;
                 so.localSkinPx = opt.depthSkinColourPx;
-                const DiffuseImage dd = removeSpecular(image, skin, so);
+                const DiffuseImage dd = detail::specularFinish(first, image, skin, so);
                 depthPhoto = dd.bgr;
                 depthSpecular = dd.specular;
             }

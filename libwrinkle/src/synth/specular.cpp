@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "synth/detail_specular.hpp"
 #include "wrinkle/error.hpp"
 
 namespace wrinkle {
@@ -18,12 +19,36 @@ std::string DiffuseImage::report() const {
     return b;
 }
 
-DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const SpecularOptions& o) {
+namespace {
+
+// s at one pixel: least squares of I = d A + s W (unit A, W = w (1, 1, 1)), d, s >= 0, `a` the
+// skin colour at the pixel, L its linear colour
+double solveShare(const double* a, const double L[3], double w) {
+    const double awl = w * (a[0] + a[1] + a[2]), dl = 1.0 - awl * awl;
+    if (!(dl > 1e-6)) return 0.0;  // (a white skin colour here: nothing told apart)
+    const double al = a[0] * L[0] + a[1] * L[1] + a[2] * L[2], wl = w * (L[0] + L[1] + L[2]);
+    const double d = (al - awl * wl) / dl, s = (wl - awl * al) / dl;
+    return d >= 0 ? std::max(0.0, s) : 0.0;  // (d < 0: outside the model, kept)
+}
+
+const double kWhite = 1.0 / std::sqrt(3.0);  // W's components
+
+void checkPassOptions(const SpecularOptions& o) {
+    if (!(o.gamma > 0) || !(o.smoothPx >= 0)) throw InvalidInputError("removeSpecular: gamma must be > 0, smoothPx >= 0");
+}
+
+}  // namespace
+
+namespace detail {
+
+SpecularPass specularFirstPass(const cv::Mat& bgr, const cv::Mat& mask, const SpecularOptions& o) {
     if (bgr.empty() || bgr.type() != CV_8UC3) throw InvalidInputError("removeSpecular: the photo must be 8-bit BGR");
     if (!mask.empty() && (mask.type() != CV_8U || mask.size() != bgr.size()))
         throw InvalidInputError("removeSpecular: the mask must be CV_8U of the photo's size");
-    if (!(o.gamma > 0) || !(o.smoothPx >= 0)) throw InvalidInputError("removeSpecular: gamma must be > 0, smoothPx >= 0");
-    double lut[256];
+    checkPassOptions(o);
+    SpecularPass pass;
+    pass.gamma = o.gamma;
+    double* lut = pass.lut;
     for (int v = 0; v < 256; ++v) lut[v] = std::pow(v / 255.0, o.gamma);
     auto inMask = [&](int y, int x) { return mask.empty() || mask.at<uchar>(y, x) != 0; };
     // A: the per-channel median of the linear colour over the mask
@@ -35,34 +60,39 @@ DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const Specu
                 for (int c = 0; c < 3; ++c) ch[c].push_back(lut[p[c]]);
             }
     if (ch[0].size() < 16) throw InvalidInputError("removeSpecular: fewer than 16 mask pixels");
-    double A[3];
+    double* A = pass.skin;
     for (int c = 0; c < 3; ++c) {
         std::nth_element(ch[c].begin(), ch[c].begin() + ch[c].size() / 2, ch[c].end());
         A[c] = ch[c][ch[c].size() / 2];
     }
     const double na = std::sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2]);
     if (!(na > 1e-9)) throw InvalidInputError("removeSpecular: the skin is black");
-    DiffuseImage out;
-    for (int c = 0; c < 3; ++c) out.skin[c] = A[c] /= na;
-    const double w = 1.0 / std::sqrt(3.0), aw = w * (A[0] + A[1] + A[2]), det = 1.0 - aw * aw;
+    for (int c = 0; c < 3; ++c) A[c] /= na;
+    const double w = kWhite, aw = w * (A[0] + A[1] + A[2]), det = 1.0 - aw * aw;
     if (!(o.localSkinPx >= 0) || !std::isfinite(o.localSkinPx)) throw InvalidInputError("removeSpecular: localSkinPx must be >= 0");
     if (!(det > 1e-6)) throw InvalidInputError("removeSpecular: the skin colour is white (no chroma to tell highlights by)");
-    // s per pixel: least squares of I = d A + s W (unit A, W), d, s >= 0, with A the skin colour at the pixel
-    auto solve = [&](const double* a, const double L[3]) {
-        const double awl = w * (a[0] + a[1] + a[2]), dl = 1.0 - awl * awl;
-        if (!(dl > 1e-6)) return 0.0;  // (a white skin colour here: nothing told apart)
-        const double al = a[0] * L[0] + a[1] * L[1] + a[2] * L[2], wl = w * (L[0] + L[1] + L[2]);
-        const double d = (al - awl * wl) / dl, s = (wl - awl * al) / dl;
-        return d >= 0 ? std::max(0.0, s) : 0.0;  // (d < 0: outside the model, kept)
-    };
-    out.specular = cv::Mat(bgr.size(), CV_32F, cv::Scalar(0));
+    pass.specular = cv::Mat(bgr.size(), CV_32F, cv::Scalar(0));
     for (int y = 0; y < bgr.rows; ++y)
         for (int x = 0; x < bgr.cols; ++x) {
             if (!inMask(y, x)) continue;
             const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
             const double L[3] = {lut[p[0]], lut[p[1]], lut[p[2]]};
-            out.specular.at<float>(y, x) = float(solve(A, L));
+            pass.specular.at<float>(y, x) = float(solveShare(A, L, w));
         }
+    return pass;
+}
+
+DiffuseImage specularFinish(const SpecularPass& first, const cv::Mat& bgr, const cv::Mat& mask, const SpecularOptions& o) {
+    checkPassOptions(o);
+    if (!(o.localSkinPx >= 0) || !std::isfinite(o.localSkinPx)) throw InvalidInputError("removeSpecular: localSkinPx must be >= 0");
+    if (o.gamma != first.gamma || first.specular.size() != bgr.size())
+        throw InvalidInputError("removeSpecular: the first pass was made with another gamma or photo");
+    const double* lut = first.lut;
+    const double w = kWhite;
+    auto inMask = [&](int y, int x) { return mask.empty() || mask.at<uchar>(y, x) != 0; };
+    DiffuseImage out;
+    for (int c = 0; c < 3; ++c) out.skin[c] = first.skin[c];
+    out.specular = first.specular.clone();
     if (o.localSkinPx > 0) {
         // A per pixel: the first pass's diffuse colour (the photo minus s W, A global), Gaussian-weighted
         // over the mask (normalized convolution); then s again with it
@@ -95,7 +125,7 @@ DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const Specu
                 for (double& v : a) v /= n;
                 const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
                 const double L[3] = {lut[p[0]], lut[p[1]], lut[p[2]]};
-                out.specular.at<float>(y, x) = float(solve(a, L));
+                out.specular.at<float>(y, x) = float(solveShare(a, L, w));
             }
     }
     if (o.smoothPx > 0) cv::GaussianBlur(out.specular, out.specular, cv::Size(), o.smoothPx, o.smoothPx, cv::BORDER_REPLICATE);
@@ -118,6 +148,13 @@ DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const Specu
         }
     out.meanSpecular = n ? sum / double(n) : 0.0;
     return out;
+}
+
+
+}  // namespace detail
+
+DiffuseImage removeSpecular(const cv::Mat& bgr, const cv::Mat& mask, const SpecularOptions& o) {
+    return detail::specularFinish(detail::specularFirstPass(bgr, mask, o), bgr, mask, o);
 }
 
 }  // namespace wrinkle
