@@ -9,7 +9,7 @@
 // frame and units), for face_fit_scan_bench --score-lps / --score-ict.
 // --lambda: eos's lambda_identity (default: the prior our fit uses, see below; eos's example uses 30).
 // --no-expr: one zero blendshape instead of the model's expressions (eos's NNLS blendshape fit has
-// no prior, so 53 blendshapes against 68 landmarks overfit).
+// no prior, so 55 blendshapes against 68 landmarks overfit).
 #include "eos/core/Landmark.hpp"
 #include "eos/core/LandmarkMapper.hpp"
 #include "eos/fitting/fitting.hpp"
