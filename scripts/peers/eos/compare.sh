@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # eos vs libwrinkle vs the generic neutral on the same landmarks (README, "Face fit on data the
-# project did not make"). Usage, from the repository root after a Release build and build.sh:
+# project did not make"). Usage, from the repository root after a Release build and make-peer.sh:
 #   build-release/tests/bench/face_fit_scan_bench --ict 12 --seed 21 --seed 77 --dump /tmp/fitcmp
 #   DUMP=/tmp/fitcmp scripts/peers/eos/compare.sh
 # Prints one score line per case and variant: libwrinkle (written by the bench), eos with the

@@ -1,5 +1,5 @@
 // A driver for the peer eos (patrikhuber/eos, Apache-2.0; header-only; built outside the
-// repository by scripts/peers/eos/build.sh, never part of libwrinkle's build): eos's
+// repository by scripts/peers/eos/make-peer.sh, never part of libwrinkle's build): eos's
 // fit_shape_and_pose() (scaled-orthographic camera, linear identity fit, NNLS blendshapes, the
 // front contour from a model contour and the occluding one from the edge topology) on the 68
 // landmarks face_fit_scan_bench --dump writes, with the ICT model it exports (ict_model.bin).
