@@ -459,3 +459,54 @@ TEST(FaceFit, RobustLandmarkWeightsKeepAMisreadMouthFromBendingTheFace) {
     o.landmarkRobust = -1;
     EXPECT_THROW(fitFaceModel(model, c.lm, size, o), InvalidInputError);
 }
+
+TEST(FaceFit, TheIdentityPriorFollowsTheLandmarksMeasuredNoise) {
+    // the model's own landmark vertices projected, plus Gaussian noise of a known std (each
+    // landmark's over its weight: the jaw and brows noisier, as the fit assumes): the noise the
+    // fit measures from its residuals is that std, and the identity prior loosens where it is small
+    const FaceModel model = loadDefaultFaceModel();
+    const double mm = millimetresPerUnit(model.rig.neutral.units);
+    std::mt19937 rng(17);
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd id(model.numIdentityModes());
+    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Rig person = model.person(id);
+    const CaptureOptions co = photoCamera();
+    const CaptureFrame frame =
+        renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), frontalHeadPose(person, 0.6, 12.0, 3.0), co, 5);
+    const std::vector<int>& lmv =
+        model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
+    FaceFitOptions o;
+    o.contour = false;  // the jaw on its fixed vertices: the model is exact, only the noise differs
+    auto landmarks = [&](double sigmaPx) {
+        FaceLandmarks lm;
+        for (int i = 0; i < 68; ++i) {
+            const double s = sigmaPx / (i < 17 ? o.jawWeight : i < 27 ? o.browWeight : 1.0);
+            const Eigen::Vector2d p = co.intrinsics.project(frame.cameraVertices.row(lmv[size_t(i)]).transpose());
+            lm.points.emplace_back(float(p.x() + s * n01(rng)), float(p.y() + s * n01(rng)));
+        }
+        lm.faceBox = cv::boundingRect(lm.points);
+        return lm;
+    };
+    const FaceLandmarks sharp = landmarks(0.8), noisy = landmarks(5.0);
+    const cv::Size size = frame.rgb.size();
+    const FaceFit a = fitFaceModel(model, sharp, size, o), b = fitFaceModel(model, noisy, size, o);
+    o.identityFromNoise = false;
+    const FaceFit fixed = fitFaceModel(model, sharp, size, o);
+    const double eA = mm * alignedMeanVertexError(a.mesh.vertices, person.neutral.vertices);
+    const double eFixed = mm * alignedMeanVertexError(fixed.mesh.vertices, person.neutral.vertices);
+    std::printf("landmark noise 0.8 / 5 px measured as %.2f / %.2f px (dof %.1f / %.1f), identity prior std %.2f / %.2f; "
+                "0.8 px: %.2f mm against %.2f with the fixed prior %.2f\n",
+                a.landmarkNoisePx, b.landmarkNoisePx, a.landmarkDof, b.landmarkDof, a.identitySigma, b.identitySigma, eA,
+                eFixed, fixed.identitySigma);
+    EXPECT_NEAR(a.landmarkNoisePx / 0.8, 1.0, 0.3);
+    EXPECT_NEAR(b.landmarkNoisePx / 5.0, 1.0, 0.3);
+    EXPECT_GT(a.landmarkDof, 6.0);  // at least the pose and focal length
+    EXPECT_GT(a.identitySigma, 2.0 * b.identitySigma);
+    EXPECT_LT(eA, eFixed - 0.1);  // sharp landmarks: the identity goes further from the mean face
+    EXPECT_EQ(fixed.landmarkNoisePx, 0.0);
+    EXPECT_EQ(fixed.identitySigma, o.identitySigma);
+    o.identityFromNoise = true;
+    o.identityModelSigma = 0;
+    EXPECT_THROW(fitFaceModel(model, sharp, size, o), InvalidInputError);
+}

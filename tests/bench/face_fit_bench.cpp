@@ -11,7 +11,8 @@
 // textured grey background, sensor noise), not the Lambertian one-albedo face-lab shading.
 // Each case line gives dlib's inner-landmark error: the RMS distance (% of the face width) of
 // its points 17-67 from the true face's detector vertices projected by the true camera.
-// Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
+// Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_ID_NOISE=0 (FaceFitOptions::identityFromNoise
+// off: FIT_ID_SIGMA throughout), FIT_ID_MODEL_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
 // FIT_BROW, FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
 // FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
 // FIT_CALIBRATE_PHOTO (photo-look renders), FIT_SPREAD_WEIGHTS=floor_mm; also used by
@@ -73,6 +74,8 @@ void applyPhotoTermEnv(FaceFitOptions& fo) {
 // the render cases and the real-photo mode.
 void applyFitEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_ID_SIGMA")) fo.identitySigma = std::atof(e);
+    if (const char* e = std::getenv("FIT_ID_NOISE")) fo.identityFromNoise = std::atoi(e) != 0;
+    if (const char* e = std::getenv("FIT_ID_MODEL_SIGMA")) fo.identityModelSigma = std::atof(e);
     if (const char* e = std::getenv("FIT_EXPR_SIGMA")) fo.expressionSigma = std::atof(e);
     if (const char* e = std::getenv("FIT_NO_EXPR")) fo.fitExpressions = std::atoi(e) == 0;
     if (const char* e = std::getenv("FIT_LM_SIGMA")) fo.landmarkSigma = std::atof(e);
@@ -386,9 +389,11 @@ int main(int argc, char** argv) {
         if (std::getenv("FIT_STATS")) {  // the fitted identity against the true one: how far the prior held it back
             const Eigen::Index n = std::min(fit.identity.size(), id.size());
             const Eigen::VectorXd t = id.head(n), g = fit.identity.head(n);
-            std::printf("      identity |true| %.2f |fitted| %.2f, fitted along true / |true| %.2f, cosine %.2f\n",
+            std::printf("      identity |true| %.2f |fitted| %.2f, fitted along true / |true| %.2f, cosine %.2f; "
+                        "prior std %.2f (landmark noise %.2f px, %.2f %% of the face width, dof %.1f)\n",
                         t.norm(), g.norm(), t.squaredNorm() > 0 ? g.dot(t) / t.squaredNorm() : 0.0,
-                        t.norm() > 0 && g.norm() > 0 ? g.dot(t) / (t.norm() * g.norm()) : 0.0);
+                        t.norm() > 0 && g.norm() > 0 ? g.dot(t) / (t.norm() * g.norm()) : 0.0, fit.identitySigma,
+                        fit.landmarkNoisePx, 100 * fit.landmarkNoisePx / lm.faceWidth(), fit.landmarkDof);
         }
         if (std::getenv("FIT_STATS")) {  // per-region error after the similarity alignment; its along-view (head z) part
             for (int which = 0; which < 2; ++which) {

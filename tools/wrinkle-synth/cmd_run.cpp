@@ -55,8 +55,14 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--face", f.face, "which face of a photo with several (0 = the largest, 1 = the next, ...); "
                                    "report.json lists every face found with its box")
         ->capture_default_str();
-    a.add_option("--fit-identity-sigma", f.fit.identitySigma, "--mesh fit: prior std of each identity coefficient")
+    a.add_option("--fit-identity-sigma", f.fit.identitySigma,
+                 "--mesh fit: prior std of each identity coefficient (the first solve's; then from the landmarks' "
+                 "noise unless --fit-fixed-identity-prior)")
         ->capture_default_str();
+    a.add_flag("!--fit-fixed-identity-prior", f.fit.identityFromNoise,
+               "--mesh fit: keep --fit-identity-sigma throughout instead of weighing the identity prior by the "
+               "landmarks' noise measured after each solve (the model's prior std 1 over that noise in units of "
+               "the nominal one)");
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
     a.add_option("--fit-landmark-robust", f.fit.landmarkRobust,

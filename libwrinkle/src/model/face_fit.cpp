@@ -82,7 +82,8 @@ struct Targets {
 class Problem {
 public:
     Problem(const FaceModel& m, int K, const Intrinsics& k, double mpu, double f0, const FaceFitOptions& o)
-        : m_(m), K_(K), E_(o.fitExpressions ? m.rig.numShapes() : 0), k_(k), mpu_(mpu), f0_(f0), o_(o) {
+        : m_(m), K_(K), E_(o.fitExpressions ? m.rig.numShapes() : 0), k_(k), mpu_(mpu), f0_(f0), o_(o),
+          idSigma_(o.identitySigma) {
         if (!o.image.empty() && o.shadingWeight > 0) {
             vertexTriangles_.resize(size_t(m.numVertices()));
             for (Eigen::Index f = 0; f < m.rig.neutral.triangles.rows(); ++f)
@@ -133,6 +134,8 @@ public:
     Eigen::Vector3d cameraNormal(const State& s, int v) const { return (s.R * areaNormal(v)).normalized(); }
 
     int numParams() const { return K_ + E_ + 7; }
+    /// The identity prior's std from now on (FaceFitOptions::identitySigma, or the per-image one).
+    void setIdentitySigma(double sigma) { idSigma_ = sigma; }
 
     Eigen::Vector3d modelPoint(const State& s, int v) const {  // metres, head frame
         Eigen::Vector3d p = m_.rig.neutral.vertices.row(v).transpose();
@@ -214,8 +217,8 @@ public:
             ++row;
         }
         for (int k = 0; k < K_; ++k, ++row) {
-            r[row] = s.c[k] / o_.identitySigma;
-            if (J) (*J)(row, k) = 1.0 / o_.identitySigma;
+            r[row] = s.c[k] / idSigma_;
+            if (J) (*J)(row, k) = 1.0 / idSigma_;
         }
         for (int i = 0; i < E_; ++i, ++row) {
             r[row] = s.w[i] / o_.expressionSigma;
@@ -235,6 +238,34 @@ public:
         n.t += d.segment<3>(K_ + E_ + 3);
         n.logFocal += d[numParams() - 1];
         return n;
+    }
+
+    /// The landmark noise as a multiple of its nominal sigma, from the landmarks' weighted
+    /// residuals at s: kappa^2 = RSS / (n - gamma), gamma = trace(H^-1 H_lm) the degrees of
+    /// freedom the fit spends on the landmark rows (H = J^T J of every row, priors included,
+    /// over the free parameters: expression weights at a bound are held), n the rows' count
+    /// (each landmark's two rows counted by its robust weight). Also returns gamma.
+    double landmarkNoiseScale(const State& s, const Targets& tg, double n, double* gamma) const {
+        Eigen::VectorXd r;
+        Eigen::MatrixXd J;
+        evaluate(s, tg, r, &J);
+        std::vector<int> free;
+        for (int p = 0; p < numParams(); ++p) {
+            if (p >= K_ && p < K_ + E_ && (s.w[p - K_] <= 0.0 || s.w[p - K_] >= 1.0)) continue;
+            if (p == numParams() - 1 && !o_.fitFocal) continue;
+            free.push_back(p);
+        }
+        const Eigen::Index F = Eigen::Index(free.size());
+        Eigen::MatrixXd Jf(J.rows(), F);
+        for (Eigen::Index j = 0; j < F; ++j) Jf.col(j) = J.col(free[size_t(j)]);
+        const int from = 0, to = 2 * int(tg.points.size());
+        const Eigen::MatrixXd H = Jf.transpose() * Jf;
+        const Eigen::MatrixXd Ji = Jf.middleRows(from, to - from);
+        const Eigen::MatrixXd Hi = Ji.transpose() * Ji;  // the landmark rows' share of H
+        const double g = H.ldlt().solve(Hi).trace();
+        if (gamma) *gamma = g;
+        const double rss = r.segment(from, to - from).squaredNorm();
+        return std::sqrt(rss / std::max(1.0, n - g));
     }
 
     /// Projected Levenberg-Marquardt: expression weights at a bound whose gradient pushes
@@ -357,6 +388,7 @@ private:
     Intrinsics k_;
     double mpu_, f0_;
     const FaceFitOptions& o_;
+    double idSigma_;  // the identity prior's std (identitySigma or identityFromNoise's)
     std::vector<std::vector<int>> vertexTriangles_;  // with the shading term
     mutable Eigen::MatrixX3d pos_;  // shadePositions(): the current head-frame positions (metres) of the vertices it was given
     Eigen::MatrixXd basis_;  // (K + E) x 3V: column 3v + d = every shape coefficient's effect on coordinate d of v
@@ -392,6 +424,8 @@ std::string FaceFit::report() const {
     s << "face fit: landmark RMS " << rmsPx << " px (inner " << rmsInnerPx << ", mean face rigid " << initialRmsPx
       << "), focal " << camera.intrinsics.fx << " px, distance " << camera.worldToCamera.translation().norm()
       << " m, |identity| " << identity.norm();
+    if (landmarkNoisePx > 0)
+        s << " (prior std " << identitySigma << " from the landmarks' noise " << landmarkNoisePx << " px)";
     std::vector<std::pair<double, int>> top;
     for (int i = 0; i < expression.size(); ++i)
         if (expression[i] > 0.05) top.emplace_back(expression[i], i);
@@ -411,7 +445,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     if (size.width <= 0 || size.height <= 0) throw InvalidInputError("fitFaceModel: empty image size");
     if (!(o.landmarkSigma > 0) || !(o.identitySigma > 0) || !(o.expressionSigma > 0) || !(o.focalSigma > 0) ||
         o.outerIterations < 1 || o.innerIterations < 1 || !(o.jawWeight >= 0) || !(o.browWeight >= 0) ||
-        !(o.landmarkRobust >= 0) || o.robustRounds < 0)
+        !(o.landmarkRobust >= 0) || o.robustRounds < 0 || !(o.identityModelSigma > 0))
         throw InvalidInputError(
             "fitFaceModel: sigmas must be > 0, iterations >= 1, jawWeight, browWeight, "
             "landmarkRobust and robustRounds >= 0");
@@ -439,7 +473,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     const double f0 = o.focalPx > 0 ? o.focalPx : 1.2 * std::max(size.width, size.height);
     k.cx = (size.width - 1) * 0.5;
     k.cy = (size.height - 1) * 0.5;
-    const Problem problem(model, K, k, mpu, f0, o);
+    Problem problem(model, K, k, mpu, f0, o);
 
     const std::vector<int>& base =
         model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
@@ -501,6 +535,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         return px;
     };
     FaceFit fit;
+    fit.identitySigma = o.identitySigma;
     // rigid pose of the mean face first (the camera-fit baseline), then everything
     Targets rigidTargets;
     rigidTargets.points = targets(vertices);
@@ -676,6 +711,16 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         all.image = shading.get();
         all.light = light;
         fit.iterations += problem.solve(s, all, o.innerIterations, false);
+        if (o.identityFromNoise && outer + 1 < rounds) {
+            // the landmarks' own noise after this solve: the data weighed against the model's prior
+            double n = 0, gamma = 0;
+            for (int i = 0; i < kNumFaceLandmarks; ++i) n += 2 * robust[size_t(i)];
+            const double kappa = problem.landmarkNoiseScale(s, all, n, &gamma);
+            fit.landmarkNoisePx = kappa * sigmaPx;
+            fit.landmarkDof = gamma;
+            fit.identitySigma = o.identityModelSigma / std::max(kappa, 1e-3);
+            problem.setIdentitySigma(fit.identitySigma);
+        }
     }
 
     const auto px = project(s, vertices);

@@ -52,8 +52,29 @@ struct FaceFitOptions {
     /// Landmark noise, as a share of the landmarks' bounding-box width (dlib on a photo: about 1 %).
     double landmarkSigma = 0.01;
     /// Prior std of an identity coefficient (the ICT modes are about one std each; 0.5 = a
-    /// stronger pull to the mean face, measured best on face-lab renders: face_fit_bench).
+    /// stronger pull to the mean face, measured best on face-lab renders: face_fit_bench). With
+    /// identityFromNoise (the default) only the first solve's; the later ones' from the landmarks' noise.
     double identitySigma = 0.5;
+    /// The identity prior's strength from this image's own landmark noise (false: identitySigma
+    /// throughout). After each solve the landmarks' noise is estimated from their residuals,
+    /// kappa^2 = RSS / (n - gamma) in units of each landmark's nominal noise (landmarkSigma over
+    /// its jaw / brow / robust weight), gamma the degrees of freedom the fit spends on the
+    /// landmarks (the trace of the landmark rows' share of the Gauss-Newton matrix), and the
+    /// next solve's identity prior std is identityModelSigma / kappa: the fit with the landmarks
+    /// at their measured noise and the model's own identity prior, scaled by kappa^2 so that
+    /// the outline and shading keep their weights relative to the landmarks. The first solve
+    /// uses identitySigma. Sharp, well-placed landmarks then let the identity go further from
+    /// the mean face; noisy ones (a turned head) hold it back. face_fit_bench --photo-look
+    /// seeds 21 / 5 / 33 / 44 / 77 (8 / 91 apart): 1.97 / 1.96 / 1.97 / 1.92 / 2.11 (2.05 /
+    /// 2.04) mm with identitySigma 0.5 throughout -> 1.89 / 1.97 / 2.00 / 1.81 / 2.02 (2.03 /
+    /// 1.99); plain renders (21 / 5 / 33) 1.02 / 1.17 / 1.00 -> 0.99 / 1.10 / 0.99; Biden's
+    /// half size / mirrored fits 0.44 / 0.41 -> 0.57 / 0.47 mm from the full-size one (its
+    /// |identity| 1.9 -> 3.35). The inner landmarks alone as the noise gauge: 1.87 / 1.96 /
+    /// 1.99 / 1.79 / 2.05 (2.03 / 1.94), but Biden 1.76 / 1.90 mm apart.
+    bool identityFromNoise = true;
+    /// Prior std of an identity coefficient at the nominal landmark noise (identityFromNoise):
+    /// the ICT modes' own, about 1 (the face lab draws identities as N(0, 1)).
+    double identityModelSigma = 1.0;
     double expressionSigma = 0.1;    ///< prior std of an expression weight (small: the fit cannot tell a smile from a wide mouth)
     /// Optional per-landmark weights (68, relative to 1; empty = all 1), e.g. the inverse of
     /// how far the detector wanders at each landmark; multiplied with jawWeight on the jaw and
@@ -171,6 +192,9 @@ struct FaceFit {
     std::vector<int> landmarkVertices;  ///< vertices matched to the 68 landmarks at the end (jaw: silhouette)
     double rmsPx = 0;                ///< landmark reprojection RMS (all 68), pixels
     double rmsInnerPx = 0;           ///< the same over the 51 inner landmarks
+    double landmarkNoisePx = 0;      ///< identityFromNoise: the last landmark noise estimate (px, at weight 1), else 0
+    double identitySigma = 0;        ///< the identity prior's std the last solve used
+    double landmarkDof = 0;          ///< identityFromNoise: the degrees of freedom the fit spent on the landmarks
     double initialRmsPx = 0;         ///< mean face, rigid pose only (the camera-fit baseline)
     int iterations = 0;              ///< Levenberg-Marquardt steps taken
     double seconds = 0;
