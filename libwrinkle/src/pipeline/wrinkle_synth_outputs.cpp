@@ -175,6 +175,8 @@ nlohmann::json reportJson(const WrinkleSynthResult& r, const WrinkleSynthInput& 
                          {"mean_face_rigid_rms_px", f.initialRmsPx},
                          {"focal_px", f.camera.intrinsics.fx},
                          {"identity", std::vector<double>(f.identity.data(), f.identity.data() + f.identity.size())},
+                         {"identity_prior_std", f.identitySigma},
+                         {"landmark_noise_px", f.landmarkNoisePx},
                          {"expressions", expr},
                          {"iterations", f.iterations},
                          {"seconds", f.seconds},
