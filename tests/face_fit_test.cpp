@@ -478,6 +478,7 @@ TEST(FaceFit, TheIdentityPriorFollowsTheLandmarksMeasuredNoise) {
         model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
     FaceFitOptions o;
     o.contour = false;  // the jaw on its fixed vertices: the model is exact, only the noise differs
+    o.identityFromNoise = true;
     auto landmarks = [&](double sigmaPx) {
         FaceLandmarks lm;
         for (int i = 0; i < 68; ++i) {

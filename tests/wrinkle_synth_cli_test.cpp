@@ -583,9 +583,9 @@ TEST(WrinkleSynthCli, PlainPhotoWithDefaultsFitsTheFaceModel) {
     ASSERT_TRUE(rep.contains("face_fit")) << rep.dump();
     EXPECT_LT(rep["face_fit"]["landmark_rms_px"].get<double>(), 15.0) << rep["face_fit"].dump();
     EXPECT_LE(rep["face_fit"]["landmark_rms_px"].get<double>(), rep["face_fit"]["mean_face_rigid_rms_px"].get<double>());
-    // the identity prior from the landmarks' measured noise (FaceFitOptions::identityFromNoise)
-    EXPECT_GT(rep["face_fit"]["landmark_noise_px"].get<double>(), 0.0) << rep["face_fit"].dump();
-    EXPECT_GT(rep["face_fit"]["identity_prior_std"].get<double>(), 0.0) << rep["face_fit"].dump();
+    // the identity prior the fit used: the fixed one (FaceFitOptions::identityFromNoise is opt-in)
+    EXPECT_EQ(rep["face_fit"]["landmark_noise_px"].get<double>(), 0.0) << rep["face_fit"].dump();
+    EXPECT_EQ(rep["face_fit"]["identity_prior_std"].get<double>(), FaceFitOptions().identitySigma) << rep["face_fit"].dump();
     EXPECT_EQ(rep["faces"].size(), 1u);
     EXPECT_EQ(readMesh((out / "fitted.obj").string()).numVertices(), model.numVertices());
     EXPECT_GT(rep["height_mm"]["span"].get<double>(), 0.2) << rep["height_mm"].dump();

@@ -11,8 +11,8 @@
 // textured grey background, sensor noise), not the Lambertian one-albedo face-lab shading.
 // Each case line gives dlib's inner-landmark error: the RMS distance (% of the face width) of
 // its points 17-67 from the true face's detector vertices projected by the true camera.
-// Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_ID_NOISE=0 (FaceFitOptions::identityFromNoise
-// off: FIT_ID_SIGMA throughout), FIT_ID_MODEL_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
+// Environment (diagnostics): FIT_NO_EXPR, FIT_ID_SIGMA, FIT_ID_NOISE=1 (FaceFitOptions::identityFromNoise:
+// the identity prior from the landmarks' measured noise), FIT_ID_MODEL_SIGMA, FIT_EXPR_SIGMA, FIT_LM_SIGMA, FIT_JAW,
 // FIT_BROW, FIT_FOCAL, FIT_KNOWN_FOCAL, FIT_OUTER, FIT_IDENTITY_ONLY (score the identity only),
 // FIT_CALIBRATE=N (re-calibrate the detector vertices on N renders; FIT_CALIBRATE_YAW,
 // FIT_CALIBRATE_PHOTO (photo-look renders), FIT_SPREAD_WEIGHTS=floor_mm; also used by

@@ -56,13 +56,13 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                                    "report.json lists every face found with its box")
         ->capture_default_str();
     a.add_option("--fit-identity-sigma", f.fit.identitySigma,
-                 "--mesh fit: prior std of each identity coefficient (the first solve's; then from the landmarks' "
-                 "noise unless --fit-fixed-identity-prior)")
+                 "--mesh fit: prior std of each identity coefficient (with --fit-identity-from-noise the first "
+                 "solve's only)")
         ->capture_default_str();
-    a.add_flag("!--fit-fixed-identity-prior", f.fit.identityFromNoise,
-               "--mesh fit: keep --fit-identity-sigma throughout instead of weighing the identity prior by the "
-               "landmarks' noise measured after each solve (the model's prior std 1 over that noise in units of "
-               "the nominal one)");
+    a.add_flag("--fit-identity-from-noise", f.fit.identityFromNoise,
+               "--mesh fit: after the first solve, weigh the identity prior by the landmarks' noise measured from "
+               "their residuals (the model's prior std 1 over that noise in units of the nominal one) instead of "
+               "--fit-identity-sigma throughout");
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
     a.add_option("--fit-landmark-robust", f.fit.landmarkRobust,

@@ -53,25 +53,28 @@ struct FaceFitOptions {
     double landmarkSigma = 0.01;
     /// Prior std of an identity coefficient (the ICT modes are about one std each; 0.5 = a
     /// stronger pull to the mean face, measured best on face-lab renders: face_fit_bench). With
-    /// identityFromNoise (the default) only the first solve's; the later ones' from the landmarks' noise.
+    /// identityFromNoise only the first solve's; the later ones' from the landmarks' noise.
     double identitySigma = 0.5;
-    /// The identity prior's strength from this image's own landmark noise (false: identitySigma
-    /// throughout). After each solve the landmarks' noise is estimated from their residuals,
-    /// kappa^2 = RSS / (n - gamma) in units of each landmark's nominal noise (landmarkSigma over
-    /// its jaw / brow / robust weight), gamma the degrees of freedom the fit spends on the
-    /// landmarks (the trace of the landmark rows' share of the Gauss-Newton matrix), and the
-    /// next solve's identity prior std is identityModelSigma / kappa: the fit with the landmarks
-    /// at their measured noise and the model's own identity prior, scaled by kappa^2 so that
-    /// the outline and shading keep their weights relative to the landmarks. The first solve
-    /// uses identitySigma. Sharp, well-placed landmarks then let the identity go further from
-    /// the mean face; noisy ones (a turned head) hold it back. face_fit_bench --photo-look
-    /// seeds 21 / 5 / 33 / 44 / 77 (8 / 91 apart): 1.97 / 1.96 / 1.97 / 1.92 / 2.11 (2.05 /
-    /// 2.04) mm with identitySigma 0.5 throughout -> 1.89 / 1.97 / 2.00 / 1.81 / 2.02 (2.03 /
-    /// 1.99); plain renders (21 / 5 / 33) 1.02 / 1.17 / 1.00 -> 0.99 / 1.10 / 0.99; Biden's
-    /// half size / mirrored fits 0.44 / 0.41 -> 0.57 / 0.47 mm from the full-size one (its
-    /// |identity| 1.9 -> 3.35). The inner landmarks alone as the noise gauge: 1.87 / 1.96 /
-    /// 1.99 / 1.79 / 2.05 (2.03 / 1.94), but Biden 1.76 / 1.90 mm apart.
-    bool identityFromNoise = true;
+    /// The identity prior's strength from this image's own landmark noise (opt-in; false:
+    /// identitySigma throughout). After each solve the landmarks' noise is estimated from their
+    /// residuals, kappa^2 = RSS / (n - gamma) in units of each landmark's nominal noise
+    /// (landmarkSigma over its jaw / brow / robust weight), gamma the degrees of freedom the fit
+    /// spends on the landmarks (the trace of the landmark rows' share of the Gauss-Newton
+    /// matrix), and the next solve's identity prior std is identityModelSigma / kappa: the fit
+    /// with the landmarks at their measured noise and the model's own identity prior, scaled by
+    /// kappa^2 so that the outline and shading keep their weights relative to the landmarks. The
+    /// first solve uses identitySigma. On iid landmark noise the estimate is within a few per
+    /// cent (face_fit_test). Not the default: on face_fit_bench --photo-look it gains on the
+    /// issue's five seeds 21 / 5 / 33 / 44 / 77 (1.97 / 1.96 / 1.97 / 1.92 / 2.11 ->
+    /// 1.89 / 1.97 / 2.00 / 1.81 / 2.02 mm) but not on eight others (8 / 91 / 12 / 60 / 3 / 50 /
+    /// 66 / 99: 2.05 / 2.04 / 1.86 / 1.57 / 2.22 / 1.90 / 2.13 / 2.26 -> 2.03 / 1.99 / 1.98 /
+    /// 1.64 / 2.28 / 1.88 / 2.09 / 2.45, mean +0.04; 13 seeds 2.00 either way): dlib's errors lie
+    /// mostly in the model's span, the fit absorbs them, and the residual does not see them
+    /// (the estimate comes out at 0.5-1 of the nominal noise, prior std 0.85-1.9, on renders
+    /// whose dlib error is 2-5 % of the face width). Plain renders (seeds 21 / 5 / 33) 1.02 /
+    /// 1.17 / 1.00 -> 0.99 / 1.10 / 0.99; Biden's half size / mirrored fits 0.44 / 0.41 -> 0.57
+    /// / 0.47 mm from the full-size one.
+    bool identityFromNoise = false;
     /// Prior std of an identity coefficient at the nominal landmark noise (identityFromNoise):
     /// the ICT modes' own, about 1 (the face lab draws identities as N(0, 1)).
     double identityModelSigma = 1.0;
