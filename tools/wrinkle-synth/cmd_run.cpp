@@ -55,8 +55,14 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--face", f.face, "which face of a photo with several (0 = the largest, 1 = the next, ...); "
                                    "report.json lists every face found with its box")
         ->capture_default_str();
-    a.add_option("--fit-identity-sigma", f.fit.identitySigma, "--mesh fit: prior std of each identity coefficient")
+    a.add_option("--fit-identity-sigma", f.fit.identitySigma,
+                 "--mesh fit: prior std of each identity coefficient (with --fit-identity-from-noise the first "
+                 "solve's only)")
         ->capture_default_str();
+    a.add_flag("--fit-identity-from-noise", f.fit.identityFromNoise,
+               "--mesh fit: after the first solve, weigh the identity prior by the landmarks' noise measured from "
+               "their residuals (the model's prior std 1 over that noise in units of the nominal one) instead of "
+               "--fit-identity-sigma throughout");
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
     a.add_option("--fit-landmark-robust", f.fit.landmarkRobust,
