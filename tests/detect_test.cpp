@@ -12,6 +12,7 @@
 #include "wrinkle/config.hpp"
 #include "wrinkle/detect/detection_score.hpp"
 #include "wrinkle/detect/regions_io.hpp"
+#include "wrinkle/detect/shading_edges.hpp"
 #include "wrinkle/detect/wrinkle_regions.hpp"
 #include "wrinkle/error.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
@@ -167,6 +168,60 @@ TEST(Detect, FeatureLinesAreRemoved) {
     none.features.browDepth = 0.0;
     none.minLineLength = 8;
     EXPECT_FALSE(detectWrinkleRegions(f.image, f.landmarks, none).regions.empty());
+}
+
+TEST(ShadingEdges, ShareOfAGrooveThatTheShadingHasOrNot) {
+    // One vertical groove at column 32 in the photo; the line along its trough.
+    const cv::Mat img = grooveImage(32, 60.0, 150.0);
+    EdgeLine line;
+    for (int y = 6; y < 58; ++y) line.points.emplace_back(32, y);
+    auto shading = [](double depth) {  // the same groove (or a ridge, depth < 0) in a shading image
+        cv::Mat s(64, 64, CV_32F);
+        for (int y = 0; y < s.rows; ++y)
+            for (int x = 0; x < s.cols; ++x) s.at<float>(y, x) = float(0.6 - depth * std::exp(-0.5 * (x - 32) * (x - 32)));
+        return s;
+    };
+    const double same = lineShadingShares(img, luminance(img), {line})[0];
+    const double flat = lineShadingShares(img, shading(0.0), {line})[0];
+    const double half = lineShadingShares(img, shading(0.5 * 60.0 / 150.0 * 0.6), {line})[0];
+    const double ridge = lineShadingShares(img, shading(-0.1), {line})[0];
+    EXPECT_NEAR(same, 1.0, 0.02);
+    EXPECT_NEAR(flat, 0.0, 1e-6);
+    EXPECT_GT(half, 0.25);  // a shallower trough in the shading explains part of it
+    EXPECT_LT(half, 0.75);
+    EXPECT_LT(ridge, -0.1);  // the opposite curvature
+    // Unknown shading (0) counts for nothing; a bad size or sigma is an input error.
+    EXPECT_EQ(lineShadingShares(img, cv::Mat::zeros(64, 64, CV_32F), {line})[0], 0.0);
+    EXPECT_THROW(lineShadingShares(img, cv::Mat::zeros(10, 10, CV_32F), {line}), InvalidInputError);
+    EXPECT_THROW(lineShadingShares(img, luminance(img), {line}, 0.0), InvalidInputError);
+}
+
+TEST(Detect, LinesThatTheFacesShadingExplainsAreRemoved) {
+    const auto f = test::makeSyntheticFace();
+    const DetectResult plain = detectWrinkleRegions(f.image, f.landmarks);
+    ASSERT_FALSE(plain.regions.empty());
+    // A flat shading explains nothing: the same lines and regions.
+    DetectOptions o;
+    o.shading = cv::Mat(f.image.size(), CV_32F, cv::Scalar(0.5));
+    const DetectResult flat = detectWrinkleRegions(f.image, f.landmarks, o);
+    EXPECT_EQ(flat.keptLines.size(), plain.keptLines.size());
+    EXPECT_EQ(flat.regions.size(), plain.regions.size());
+    // The photo's own luminance as the shading explains every line: all removed as "shading".
+    o.shading = luminance(f.image);
+    const DetectResult all = detectWrinkleRegions(f.image, f.landmarks, o);
+    EXPECT_TRUE(all.regions.empty()) << all.report();
+    int shading = 0;
+    for (const auto& l : all.removedLines) shading += l.removedBy == "shading";
+    EXPECT_EQ(size_t(shading), plain.keptLines.size()) << all.report();
+    // ... except in a user box; 0 switches the test off; a shading of another size is an input error.
+    o.userBoxes = {plain.regions.front().box};
+    const DetectResult user = detectWrinkleRegions(f.image, f.landmarks, o);
+    EXPECT_FALSE(user.keptLines.empty());
+    o.userBoxes.clear();
+    o.maxShadingShare = 0;
+    EXPECT_EQ(detectWrinkleRegions(f.image, f.landmarks, o).keptLines.size(), plain.keptLines.size());
+    o.shading = cv::Mat::zeros(10, 10, CV_32F);
+    EXPECT_THROW(detectWrinkleRegions(f.image, f.landmarks, o), InvalidInputError);
 }
 
 TEST(Detect, UserBoxesAndExcludeMask) {

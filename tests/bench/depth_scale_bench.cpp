@@ -12,7 +12,7 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
-// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx),
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx), DS_SHADING_EDGES=0|1 (dropShadingEdges), DS_SHADING_SHARE (DetectOptions::maxShadingShare), DS_MIN_CONTRAST, DS_FAINT_ELONG (DetectOptions::minLineContrast, faintElongation),
 // DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
@@ -27,12 +27,14 @@
 // DS_KNOWN_AMBIENT (with DS_KNOWN_LIGHT: the photo-look rows' ambient share), DS_LINEARIZE (the photo-look image's gamma
 // undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_YAW (deg: every case at this yaw instead of -8 / +12 alternating), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "wrinkle/detect/shading_edges.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
 #include "wrinkle/facelab/photo_look.hpp"
@@ -92,7 +94,8 @@ int main(int argc, char** argv) {
     rig.deltas.clear();
     const ExemplarSet lps = ExemplarSet::load(findDefaultData(kDefaultExemplarsDir));
     double sums[2][3][3] = {};
-    double oracleSums[2][3] = {};
+    double oracleSums[2][3] = {}, falseSums[2][3] = {};
+    double coverage[2] = {};  // the true furrows' share inside the detected neighbourhood (the compared pixels)
     const bool oracle = std::getenv("DS_ORACLE") != nullptr;
     std::printf("case photo | scale from shading + shading fit (default): RMS synth/true, corr | exemplar depth: RMS ratio, corr | "
                 "scale only (no shading fit): RMS ratio, corr | true RMS mm\n");
@@ -207,6 +210,10 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SPEC_SMOOTH")) o.specular.smoothPx = std::atof(e);
                 if (const char* e = std::getenv("DS_SPEC_LOCAL")) o.specular.localSkinPx = std::atof(e);
                 if (const char* e = std::getenv("DS_DEPTH_SKIN")) o.depthSkinColourPx = std::atof(e);
+                if (const char* e = std::getenv("DS_SHADING_EDGES")) o.dropShadingEdges = std::atoi(e) != 0;
+                if (const char* e = std::getenv("DS_SHADING_SHARE")) o.detect.maxShadingShare = std::atof(e);
+                if (const char* e = std::getenv("DS_MIN_CONTRAST")) o.detect.minLineContrast = std::atof(e);
+                if (const char* e = std::getenv("DS_FAINT_ELONG")) o.detect.faintElongation = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HIGHLIGHT")) o.shadingFitOptions.highlightSoftness = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HP")) o.shadingFitOptions.highPassMm = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_LP")) o.shadingFitOptions.lowPassMm = std::atof(e);
@@ -326,13 +333,62 @@ int main(int argc, char** argv) {
                             .correlation;
                     oracleSums[ph][k] += oc;
                     std::printf("    column %d oracle per-region scale: corr %.3f (as run %.3f)\n", k, oc, hc.correlation);
+                    // the regions without a true furrow (true RMS < 0.03 mm) set to 0: what a perfect false-detection filter gains
+                    cv::Mat zeroed = r.heightMm.clone();
+                    cv::Mat done = cv::Mat::zeros(truth.size(), CV_8U);
+                    for (const auto& h : r.heightScales) {
+                        cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
+                        m(h.box) = r.detect.wrinkleMask(h.box) & ~done(h.box);
+                        done |= m;
+                        if (compareHeights(r.heightMm, truth, m).trueRmsMm < 0.03) zeroed.setTo(0, m);
+                    }
+                    const double zc = compareHeights(zeroed, truth, r.detect.wrinkleMask).correlation;
+                    falseSums[ph][k] += zc;
+                    std::printf("    column %d false regions zeroed (oracle): corr %.3f\n", k, zc);
                 }
                 figures[k][0] = hc.synthRmsMm / std::max(1e-9, hc.trueRmsMm);
                 figures[k][1] = hc.correlation;
                 figures[k][2] = hc.trueRmsMm;
+                if (k == 0) coverage[ph] += hc.furrowCoverage;
                 for (int j = 0; j < 3; ++j) sums[ph][k][j] += figures[k][j];
                 if (k == 0)
                     std::printf("    %s light: %s; %s\n", ph ? "photo-look" : "Lambertian", r.light.report().c_str(), r.highlights.c_str());
+                if (k == 0 && std::getenv("DS_DEBUG")) {  // the regions on the photo: green with a true furrow, red without
+                    cv::Mat pic = in.image.clone();
+                    cv::Mat done = cv::Mat::zeros(truth.size(), CV_8U);
+                    for (const auto& h : r.heightScales) {
+                        cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
+                        m(h.box) = r.detect.wrinkleMask(h.box) & ~done(h.box);
+                        done |= m;
+                        const bool real = compareHeights(r.heightMm, truth, m).trueRmsMm >= 0.03;
+                        cv::rectangle(pic, h.box, real ? cv::Scalar(0, 200, 0) : cv::Scalar(0, 0, 255), 1);
+                    }
+                    pic.setTo(cv::Scalar(255, 255, 0), r.lineMask);
+                    writeImage("ds_boxes" + std::to_string(c) + (ph ? "_look" : "") + ".png", pic);
+                }
+                if (k == 0 && std::getenv("DS_SHARES")) {  // each kept line's mesh-shading share, by region, with the truth's label
+                    const Light& L = r.light.light;
+                    const double a = std::clamp(L.ambient, 0.0, 0.95);
+                    cv::Mat S(truth.size(), CV_32F, cv::Scalar(0));
+                    for (int y = 0; y < S.rows; ++y)
+                        for (int x = 0; x < S.cols; ++x) {
+                            const cv::Vec3f nv = clean.normals.at<cv::Vec3f>(y, x);
+                            const Eigen::Vector3d n(nv[0], nv[1], nv[2]);
+                            if (n.norm() > 0.5)
+                                S.at<float>(y, x) = float(a + (1 - a) * std::max(0.05, n.normalized().dot(L.direction.normalized())));
+                        }
+                    const std::vector<double> sh = lineShadingShares(in.image, S, r.detect.keptLines);
+                    for (size_t li = 0; li < r.detect.keptLines.size(); ++li) {
+                        const EdgeLine& l = r.detect.keptLines[li];
+                        cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
+                        for (const auto& p : l.points) m.at<uchar>(p) = 255;
+                        cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(11, 11)));
+                        const double tr = compareHeights(truth, truth, m).trueRmsMm;
+                        std::printf("    line at %d,%d %dx%d, %d px, elong %.1f, contrast %.2f: mesh-shading share %.2f; true RMS %.3f mm %s\n",
+                                    l.box.x, l.box.y, l.box.width, l.box.height, l.length(), l.elongation, l.contrast, sh[li], tr,
+                                    tr < 0.03 ? "FALSE" : "");
+                    }
+                }
                 if (k == 0 || k == 2) {  // per region (k 2: the same regions without the shading fit)
                     cv::Mat done = cv::Mat::zeros(truth.size(), CV_8U);
                     for (const auto& h : r.heightScales) {
@@ -357,10 +413,16 @@ int main(int argc, char** argv) {
                     ph ? "photo-look (independent shading)" : "Lambertian (self-check)", cases, sums[ph][0][0] / cases,
                     sums[ph][0][1] / cases, sums[ph][1][0] / cases, sums[ph][1][1] / cases, sums[ph][2][0] / cases,
                     sums[ph][2][1] / cases);
+    for (int ph = 0; ph < photos; ++ph)
+        std::printf("%s: mean furrow coverage of the detected neighbourhood %.3f\n", ph ? "photo-look" : "Lambertian", coverage[ph] / cases);
     if (oracle)
         for (int ph = 0; ph < photos; ++ph)
             std::printf("%s, oracle per-region scale (DS_ORACLE): corr %.3f (default) | %.3f (exemplar depth) | %.3f (scale only)\n",
                         ph ? "photo-look" : "Lambertian", oracleSums[ph][0] / cases, oracleSums[ph][1] / cases,
                         oracleSums[ph][2] / cases);
+    if (oracle)
+        for (int ph = 0; ph < photos; ++ph)
+            std::printf("%s, false regions (true RMS < 0.03 mm) zeroed (DS_ORACLE): corr %.3f (default) | %.3f (scale only)\n",
+                        ph ? "photo-look" : "Lambertian", falseSums[ph][0] / cases, falseSums[ph][2] / cases);
     return 0;
 }

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "wrinkle/detect/shading_edges.hpp"
 #include "wrinkle/error.hpp"
 
 namespace wrinkle {
@@ -58,6 +59,11 @@ void validateOptions(const DetectOptions& o, cv::Size size) {
                                 std::to_string(size.height) + ")");
     for (const auto& b : o.userBoxes)
         if (b.width <= 0 || b.height <= 0) throw InvalidInputError("detect: user boxes need positive width and height");
+    if (!o.shading.empty() && (o.shading.size() != size || o.shading.type() != CV_32FC1))
+        throw InvalidInputError("detect: shading image is " + std::to_string(o.shading.cols) + "x" + std::to_string(o.shading.rows) +
+                                " (need CV_32F, " + std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
+    if (!(o.maxShadingShare >= 0) || !std::isfinite(o.maxShadingShare) || !(o.shadingSigmaPx > 0) || !std::isfinite(o.shadingSigmaPx))
+        throw InvalidInputError("detect: maxShadingShare must be >= 0 and shadingSigmaPx > 0");
 }
 
 // Mean of strength / epsilon over the line's points (epsilon per pixel when there is a map).
@@ -243,6 +249,23 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             updateLineStatistics(part, res.edges.strength);
             res.removedLines.push_back(std::move(part));
         }
+    }
+    // Lines that the face's own shading explains (DetectOptions::shading): the face's shape, not wrinkles.
+    if (!o.shading.empty() && o.maxShadingShare > 0 && !res.keptLines.empty()) {
+        const std::vector<double> shares = lineShadingShares(image, o.shading, res.keptLines, o.shadingSigmaPx);
+        std::vector<EdgeLine> kept;
+        for (size_t i = 0; i < res.keptLines.size(); ++i) {
+            EdgeLine& l = res.keptLines[i];
+            int inUser = 0;
+            for (const auto& p : l.points) inUser += userMask.at<uchar>(p) ? 1 : 0;
+            if (shares[i] > o.maxShadingShare && 2 * inUser <= l.length()) {
+                l.removedBy = "shading";
+                res.removedLines.push_back(std::move(l));
+            } else {
+                kept.push_back(std::move(l));
+            }
+        }
+        res.keptLines = std::move(kept);
     }
     reportProgress(progress, "detect: regions", 0.8);
 

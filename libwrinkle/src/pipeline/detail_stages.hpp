@@ -48,9 +48,18 @@ struct PhotoLight {
 /// In order, as given or from the mesh's landmark vertices (projected, or through the UVs) or dlib (stage_landmarks.cpp).
 FaceLandmarks findLandmarks(const PipelineContext& c);
 /// Regions, wrinkle lines and neighbourhood (paper 3.2; stage_detect.cpp): res.detect, res.lineMask, secondsDetect.
-void detectStage(const PipelineContext& c, const FaceLandmarks& lm, WrinkleSynthResult& res);
-/// Skin pitch and the photo's light (stage_light.cpp): res.mmPerPixel, res.light, secondsLight.
-PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynthResult& res);
+/// `shading` (optional): the wrinkle-free face's shading under the photo's light (DetectOptions::shading).
+void detectStage(const PipelineContext& c, const FaceLandmarks& lm, const cv::Mat& shading, WrinkleSynthResult& res);
+/// The photo's highlights out and its light (stage_light.cpp), before detection: the photo, specular and
+/// depth-stage images, mode and cameraLight of the result; res.light, res.highlights, secondsLight.
+/// `features`: the landmarks' face and feature masks (empty without landmarks).
+PhotoLight photoLightStage(const PipelineContext& c, const FeatureMasks& features, WrinkleSynthResult& res);
+/// Camera with a light: the mesh's unwrinkled Lambertian shading a + (1 - a) max(n . l, 0.05) under
+/// the photo's light, 0 off the mesh (DetectOptions::shading); else empty.
+cv::Mat meshShading(const PipelineContext& c, const PhotoLight& light);
+/// After detection: the skin pitch over the wrinkle neighbourhood and the band-limited photos and
+/// gradients (stage_light.cpp): res.mmPerPixel, the rest of `light`, secondsLight.
+void pitchStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynthResult& res, PhotoLight& light);
 /// Per-region synthesis (paper 3.3, Eq. 1; stage_synthesis.cpp): res.heightMm, res.regions, relitSets, secondsSynth.
 void synthesisStage(const PipelineContext& c, const cv::Mat& hood, const PhotoLight& light, WrinkleSynthResult& res);
 /// The height's scale from the photo's shading, per detected region (stage_depth_scale.cpp): res.heightMm, res.heightScales.

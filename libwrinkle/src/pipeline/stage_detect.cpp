@@ -6,7 +6,7 @@
 
 namespace wrinkle::detail {
 
-void detectStage(const PipelineContext& c, const FaceLandmarks& lm, WrinkleSynthResult& res) {
+void detectStage(const PipelineContext& c, const FaceLandmarks& lm, const cv::Mat& shading, WrinkleSynthResult& res) {
     const WrinkleSynthInput& in = c.in;
     const WrinkleSynthOptions& opt = c.opt;
     const ProgressCallback& progress = c.progress;
@@ -28,6 +28,7 @@ void detectStage(const PipelineContext& c, const FaceLandmarks& lm, WrinkleSynth
         if (!dopt.excludeMask.empty() && dopt.excludeMask.size() == size) outline |= (dopt.excludeMask != 0);
         dopt.excludeMask = outline;
     }
+    if (!shading.empty()) dopt.shading = shading;
     res.detect = detectWrinkleRegions(image, lm, dopt, progress ? ProgressCallback([&](const std::string& stage, double f) {
         reportProgress(progress, stage, 0.1 + 0.1 * f);
     }) : ProgressCallback{});

@@ -24,17 +24,99 @@ double median(std::vector<double> v) {
 }
 }  // namespace
 
-PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynthResult& res) {
-    const WrinkleSynthInput& in = c.in;
+PhotoLight photoLightStage(const PipelineContext& c, const FeatureMasks& features, WrinkleSynthResult& res) {
     const WrinkleSynthOptions& opt = c.opt;
     const cv::Mat& image = c.image;
+    const bool camera = c.camera;
+    const RenderResult& view = c.view;
+    PhotoLight out;
+    auto t = PipelineClock::now();
+    // the photo without its specular highlights over the face (removeSpecular): every later step assumes
+    // Lambertian skin
+    // (the depth-scale stage reads its own removal, with the local skin colour depthSkinColourPx: see
+    // WrinkleSynthOptions; the light estimate and the synthesis read the one with opt.specular)
+    cv::Mat photo = image, specular, depthPhoto, depthSpecular;
+    if (camera && opt.removeSpecular) {
+        cv::Mat skin = view.mask.clone();
+        if (!features.face.empty()) skin &= features.face;
+        if (cv::countNonZero(skin) >= 64) {
+            // (one global pass for both removals: they differ only in the local skin colour)
+            const detail::SpecularPass first = detail::specularFirstPass(image, skin, opt.specular);
+            const DiffuseImage d = detail::specularFinish(first, image, skin, opt.specular);
+            photo = d.bgr;
+            specular = d.specular;
+            res.highlights = d.report();
+            if (opt.depthSkinColourPx != opt.specular.localSkinPx && opt.heightFromShading) {
+                SpecularOptions so = opt.specular;
+                so.localSkinPx = opt.depthSkinColourPx;
+                const DiffuseImage dd = detail::specularFinish(first, image, skin, so);
+                depthPhoto = dd.bgr;
+                depthSpecular = dd.specular;
+            }
+        }
+    }
+    LightMode mode = opt.light;
+    if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
+    Light cameraLight;
+    if (mode != LightMode::Exemplar) {
+        if (camera && opt.knownLight) {
+            res.light = LightEstimate{};
+            res.light.light = opt.cameraLight;
+            res.light.method = "given";
+            cameraLight = opt.cameraLight;
+        } else if (camera) {
+            cv::Mat faceMask = view.mask.clone();
+            if (!features.face.empty()) faceMask &= features.face;
+            // skin only: eyes, brows, lips and nostrils have their own albedo
+            if (!features.labels.empty()) faceMask &= (features.labels == 0);
+            if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
+            try {
+                res.light = estimateLightFromNormals(view.normals, photo, faceMask);
+                cameraLight = res.light.light;
+            } catch (const InvalidInputError& e) {
+                // shading does not follow the mesh (e.g. a poorly fitting mesh): keep the exemplars' light
+                res.light = LightEstimate{};
+                res.light.method = std::string("none (") + e.what() + "; exemplar light used)";
+                mode = LightMode::Exemplar;
+            }
+        }
+        // UV space: the synth module estimates the light from the gradients itself
+    }
+    out.photo = photo;
+    out.specular = specular;
+    out.depthPhoto = depthPhoto.empty() ? photo : depthPhoto;
+    out.depthSpecular = depthPhoto.empty() ? specular : depthSpecular;
+    out.mode = mode;
+    out.cameraLight = cameraLight;
+    res.secondsLight += secondsSince(t);
+    return out;
+}
+
+cv::Mat meshShading(const PipelineContext& c, const PhotoLight& light) {
+    if (!c.camera || light.mode == LightMode::Exemplar || c.view.normals.empty()) return cv::Mat();
+    const double a = std::clamp(light.cameraLight.ambient, 0.0, 0.95);
+    const Eigen::Vector3d l = light.cameraLight.direction.normalized();
+    cv::Mat s(c.size, CV_32F, cv::Scalar(0));
+    for (int y = 0; y < s.rows; ++y)
+        for (int x = 0; x < s.cols; ++x) {
+            const cv::Vec3f nv = c.view.normals.at<cv::Vec3f>(y, x);
+            const Eigen::Vector3d n(nv[0], nv[1], nv[2]);
+            if (c.view.mask.at<uchar>(y, x) && n.norm() > 0.5)
+                s.at<float>(y, x) = float(a + (1.0 - a) * std::max(0.05, n.normalized().dot(l)));
+        }
+    return s;
+}
+
+void pitchStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynthResult& res, PhotoLight& out) {
+    const WrinkleSynthInput& in = c.in;
+    const WrinkleSynthOptions& opt = c.opt;
     const cv::Size size = c.size;
     const bool camera = c.camera;
     const double mmPerUnit = c.mmPerUnit;
     const RenderResult& view = c.view;
-    PhotoLight out;
     auto t = PipelineClock::now();
     std::vector<double> pitches;
+
     if (camera) {
         const double f = std::sqrt(in.mapping.camera.intrinsics.fx * in.mapping.camera.intrinsics.fy);
         for (int y = 0; y < size.height; ++y)
@@ -55,30 +137,6 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
     SynthOptions sopt = opt.synth;
     if (sopt.inputMmPerPixel <= 0 && res.mmPerPixel > 0) sopt.inputMmPerPixel = res.mmPerPixel;
 
-    // the photo without its specular highlights over the face (removeSpecular): every later step assumes
-    // Lambertian skin
-    // (the depth-scale stage reads its own removal, with the local skin colour depthSkinColourPx: see
-    // WrinkleSynthOptions; the light estimate and the synthesis read the one with opt.specular)
-    cv::Mat photo = image, specular, depthPhoto, depthSpecular;
-    if (camera && opt.removeSpecular) {
-        cv::Mat skin = view.mask.clone();
-        if (!res.detect.features.face.empty()) skin &= res.detect.features.face;
-        if (cv::countNonZero(skin) >= 64) {
-            // (one global pass for both removals: they differ only in the local skin colour)
-            const detail::SpecularPass first = detail::specularFirstPass(image, skin, opt.specular);
-            const DiffuseImage d = detail::specularFinish(first, image, skin, opt.specular);
-            photo = d.bgr;
-            specular = d.specular;
-            res.highlights = d.report();
-            if (opt.depthSkinColourPx != opt.specular.localSkinPx && opt.heightFromShading) {
-                SpecularOptions so = opt.specular;
-                so.localSkinPx = opt.depthSkinColourPx;
-                const DiffuseImage dd = detail::specularFinish(first, image, skin, so);
-                depthPhoto = dd.bgr;
-                depthSpecular = dd.specular;
-            }
-        }
-    }
     // band-limited photo for the gradients (photoSmoothMm); the light estimate keeps the photo as it is
     // (a fresh buffer: `image` shares the caller's pixels, which must stay as they are)
     auto bandLimit = [&](const cv::Mat& ph) {
@@ -101,53 +159,13 @@ PhotoLight lightStage(const PipelineContext& c, const cv::Mat& hood, WrinkleSynt
         }
         return smoothed;
     };
-    const cv::Mat smoothed = bandLimit(photo);
+    const cv::Mat smoothed = bandLimit(out.photo);
     const cv::Mat gradient = gradientFromImage(smoothed);
-    LightMode mode = opt.light;
-    if (mode == LightMode::PerRegion && !camera) mode = LightMode::Global;
-    Light cameraLight;
-    if (mode != LightMode::Exemplar) {
-        if (camera && opt.knownLight) {
-            res.light = LightEstimate{};
-            res.light.light = opt.cameraLight;
-            res.light.method = "given";
-            cameraLight = opt.cameraLight;
-        } else if (camera) {
-            cv::Mat faceMask = view.mask.clone();
-            if (!res.detect.features.face.empty()) faceMask &= res.detect.features.face;
-            // skin only: eyes, brows, lips and nostrils have their own albedo
-            if (!res.detect.features.labels.empty()) faceMask &= (res.detect.features.labels == 0);
-            if (cv::countNonZero(faceMask) < 64) faceMask = view.mask;
-            try {
-                res.light = estimateLightFromNormals(view.normals, photo, faceMask);
-                cameraLight = res.light.light;
-            } catch (const InvalidInputError& e) {
-                // shading does not follow the mesh (e.g. a poorly fitting mesh): keep the exemplars' light
-                res.light = LightEstimate{};
-                res.light.method = std::string("none (") + e.what() + "; exemplar light used)";
-                mode = LightMode::Exemplar;
-            }
-        }
-        // UV space: the synth module estimates the light from the gradients itself
-    }
-    out.specular = specular;
-    if (depthPhoto.empty()) {
-        out.depthPhoto = photo;
-        out.depthSmoothed = smoothed;
-        out.depthSpecular = specular;
-    } else {
-        out.depthPhoto = depthPhoto;
-        out.depthSmoothed = bandLimit(depthPhoto);
-        out.depthSpecular = depthSpecular;
-    }
-    res.secondsLight = secondsSince(t);
+    out.depthSmoothed = out.depthPhoto.data == out.photo.data ? smoothed : bandLimit(out.depthPhoto);
+    res.secondsLight += secondsSince(t);
     out.synth = sopt;
-    out.photo = photo;
     out.smoothed = smoothed;
     out.gradient = gradient;
-    out.mode = mode;
-    out.cameraLight = cameraLight;
-    return out;
 }
 
 }  // namespace wrinkle::detail

@@ -103,15 +103,22 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
         c.view = render(in.mesh, in.mapping.camera, ro);
     }
 
+    // the photo's highlights and light, before detection: the mesh's own shading under that light tells
+    // the face's shape from its wrinkles (DetectOptions::shading)
+    reportProgress(progress, "light", 0.05);
+    const FeatureMasks features = lm.found() ? buildFeatureMasks(lm, size, opt.detect.features) : FeatureMasks{};
+    detail::PhotoLight light = detail::photoLightStage(c, features, res);
+    const cv::Mat shading = opt.dropShadingEdges ? detail::meshShading(c, light) : cv::Mat();
+
     // detection (paper 3.2)
     reportProgress(progress, "detect", 0.1);
-    detail::detectStage(c, lm, res);
+    detail::detectStage(c, lm, shading, res);
     const cv::Mat hood = res.detect.wrinkleMask.empty() ? cv::Mat::zeros(size, CV_8U) : res.detect.wrinkleMask;
     res.heightMm = cv::Mat::zeros(size, CV_32F);
 
     if (cv::countNonZero(hood) > 0) {
         reportProgress(progress, "light", 0.2);
-        const detail::PhotoLight light = detail::lightStage(c, hood, res);
+        detail::pitchStage(c, hood, res, light);
         detail::synthesisStage(c, hood, light, res);   // paper 3.3, Eq. 1
         if (opt.heightFromShading) detail::depthScaleStage(c, hood, light, res);
     }

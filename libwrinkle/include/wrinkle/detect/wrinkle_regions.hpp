@@ -63,6 +63,14 @@ struct DetectOptions {
     std::vector<cv::Rect> userBoxes;  ///< user rectangles (px): added as regions; their lines are kept even on features
     bool fillUserBoxes = false;   ///< true: a user box is all wrinkle neighbourhood; false: only its lines, dilated
     cv::Mat excludeMask;          ///< CV_8U, same size as the image, nonzero = never a wrinkle (optional)
+    /// Optional CV_32F of the image's size, > 0 where known: the luminance the wrinkle-free face's
+    /// own shape gives (e.g. the face mesh's Lambertian shading under the photo's light). A kept line
+    /// whose trough or crest this shading explains by more than maxShadingShare
+    /// (detect/shading_edges.hpp, lineShadingShares) is the face's shape, not a wrinkle (the side of the
+    /// nose, the alar groove), and removed as "shading" (lines in user boxes are kept).
+    cv::Mat shading;
+    double maxShadingShare = 0.4;
+    double shadingSigmaPx = 2.0;  ///< lineShadingShares' smoothing
 };
 
 /// One wrinkle region: a line set's box (or a user box) and its lines' statistics.

@@ -81,6 +81,11 @@ struct WrinkleSynthOptions {
     /// use the set folder's cached tables (about 1.5 s per 192^2 exemplar to build); 0 = off.
     int relitEnrichmentK = 0;
     double lightBinDeg = 10.0;       ///< regions whose local lights are within about this angle share one light
+    /// Camera with a light from the photo or given: the photo's light is found before detection, and
+    /// lines whose trough the face mesh's own shading under it explains (the side of the nose, the alar
+    /// groove: the face's shape, not wrinkles) are dropped by the detector (DetectOptions::shading,
+    /// maxShadingShare; detect/shading_edges.hpp).
+    bool dropShadingEdges = true;
     /// Camera, per-region light: resample each region's photo onto its tangent plane (an
     /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
     /// back after it, so exemplars are matched without the curved face's foreshortening.
