@@ -12,7 +12,7 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
-// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx), DS_SHADING_EDGES=0|1 (dropShadingEdges), DS_SHADING_SHARE (DetectOptions::maxShadingShare), DS_MIN_CONTRAST, DS_FAINT_ELONG (DetectOptions::minLineContrast, faintElongation),
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx), DS_SHADING_EDGES=0|1 (dropShadingEdges), DS_SHADING_SHARE (DetectOptions::maxShadingShare), DS_DETECT_ALONG (detectAlongMm), DS_MIN_CONTRAST, DS_FAINT_ELONG (DetectOptions::minLineContrast, faintElongation),
 // DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
@@ -212,6 +212,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_DEPTH_SKIN")) o.depthSkinColourPx = std::atof(e);
                 if (const char* e = std::getenv("DS_SHADING_EDGES")) o.dropShadingEdges = std::atoi(e) != 0;
                 if (const char* e = std::getenv("DS_SHADING_SHARE")) o.detect.maxShadingShare = std::atof(e);
+                if (const char* e = std::getenv("DS_DETECT_ALONG")) o.detectAlongMm = std::atof(e);
                 if (const char* e = std::getenv("DS_MIN_CONTRAST")) o.detect.minLineContrast = std::atof(e);
                 if (const char* e = std::getenv("DS_FAINT_ELONG")) o.detect.faintElongation = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HIGHLIGHT")) o.shadingFitOptions.highlightSoftness = std::atof(e);

@@ -41,10 +41,19 @@ std::vector<double> lineShadingShares(const cv::Mat& image, const cv::Mat& shadi
     if (!(sigmaPx > 0)) throw InvalidInputError("lineShadingShares: sigma must be > 0");
     if (image.empty() || shading.type() != CV_32F || shading.size() != image.size())
         throw InvalidInputError("lineShadingShares: the shading must be CV_32F of the image's size");
-    const cv::Mat lum = luminance(image);
+    std::vector<double> shares(lines.size(), 0.0);
+    // over the lines' box grown by the Gaussian's reach (OpenCV's kernel: 4 sigma) and the Hessian's pixel: the
+    // same values as over the whole image, at a fraction of the cost on a large photo
+    cv::Rect box;
+    for (const auto& l : lines)
+        for (const cv::Point& p : l.points) box |= cv::Rect(p.x, p.y, 1, 1);
+    if (box.empty()) return shares;
+    const int grow = int(std::ceil(4.0 * sigmaPx)) + 3;
+    box = cv::Rect(box.x - grow, box.y - grow, box.width + 2 * grow, box.height + 2 * grow) & cv::Rect(0, 0, image.cols, image.rows);
+    const cv::Mat lum = luminance(image(box));
     cv::Mat knownL, knownS;
-    const cv::Mat lL = smoothedLog(lum, sigmaPx, knownL), lS = smoothedLog(shading, sigmaPx, knownS);
-    const int W = image.cols, H = image.rows;
+    const cv::Mat lL = smoothedLog(lum, sigmaPx, knownL), lS = smoothedLog(shading(box).clone(), sigmaPx, knownS);
+    const int W = box.width, H = box.height;
     auto hessian = [&](const cv::Mat& f, int x, int y, double& hxx, double& hyy, double& hxy) {
         const float c = f.at<float>(y, x);
         hxx = f.at<float>(y, x + 1) - 2.0 * c + f.at<float>(y, x - 1);
@@ -57,10 +66,10 @@ std::vector<double> lineShadingShares(const cv::Mat& image, const cv::Mat& shadi
                 if (!k.at<uchar>(y + dy, x + dx)) return false;
         return true;
     };
-    std::vector<double> shares(lines.size(), 0.0);
     for (size_t i = 0; i < lines.size(); ++i) {
         double num = 0, den = 0;
-        for (const cv::Point& p : lines[i].points) {
+        for (const cv::Point& q : lines[i].points) {
+            const cv::Point p = q - box.tl();
             if (p.x < 1 || p.y < 1 || p.x + 1 >= W || p.y + 1 >= H) continue;
             if (!known3(knownL, p.x, p.y) || !known3(knownS, p.x, p.y)) continue;
             double a, b, c;

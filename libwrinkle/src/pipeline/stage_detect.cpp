@@ -1,8 +1,13 @@
 // Stage: salient wrinkle regions and lines (paper 3.2), with the mesh's outline excluded.
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "pipeline/detail_stages.hpp"
+#include "wrinkle/detect/edge_points.hpp"
 #include "wrinkle/error.hpp"
+#include "wrinkle/synth/line_directions.hpp"
 
 namespace wrinkle::detail {
 
@@ -29,7 +34,30 @@ void detectStage(const PipelineContext& c, const FaceLandmarks& lm, const cv::Ma
         dopt.excludeMask = outline;
     }
     if (!shading.empty()) dopt.shading = shading;
-    res.detect = detectWrinkleRegions(image, lm, dopt, progress ? ProgressCallback([&](const std::string& stage, double f) {
+    // the photo smoothed along its local line direction over the mesh's footprint (detectAlongMm): a
+    // furrow that pores, noise or stubble broke into short troughs becomes one line again
+    cv::Mat detectImage = image;
+    if (camera && opt.detectAlongMm > 0 && cv::countNonZero(view.mask) > 0) {
+        std::vector<float> depths;
+        for (int y = 0; y < size.height; y += 2)
+            for (int x = 0; x < size.width; x += 2)
+                if (view.mask.at<uchar>(y, x) && view.depth.at<float>(y, x) > 0) depths.push_back(view.depth.at<float>(y, x));
+        if (!depths.empty()) {
+            std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+            const auto& k = in.mapping.camera.intrinsics;
+            const double mmPerPx = 1000.0 * depths[depths.size() / 2] / std::sqrt(k.fx * k.fy);
+            const double along = opt.detectAlongMm / mmPerPx;
+            if (along >= 0.3) {
+                const int grow = int(std::ceil(3.0 * along)) + 4;
+                const cv::Rect b = cv::boundingRect(view.mask);
+                const cv::Rect r = cv::Rect(b.x - grow, b.y - grow, b.width + 2 * grow, b.height + 2 * grow) & cv::Rect(0, 0, size.width, size.height);
+                detectImage = image.clone();
+                const cv::Mat part = detectImage(r);
+                smoothAlongLines(part, lineDirections(luminance(part), 0.5 * along, along), along).copyTo(part);
+            }
+        }
+    }
+    res.detect = detectWrinkleRegions(detectImage, lm, dopt, progress ? ProgressCallback([&](const std::string& stage, double f) {
         reportProgress(progress, stage, 0.1 + 0.1 * f);
     }) : ProgressCallback{});
     res.lineMask = cv::Mat::zeros(size, CV_8U);

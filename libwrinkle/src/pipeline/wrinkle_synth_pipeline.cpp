@@ -69,6 +69,8 @@ WrinkleSynthResult runWrinkleSynth(const WrinkleSynthInput& in, const WrinkleSyn
     if (!std::isfinite(opt.depthSkinColourPx) || opt.depthSkinColourPx < 0 || opt.depthSkinColourPx > 500)
         throw InvalidInputError("the depth stage's skin colour sigma must be in [0, 500] px, got " +
                                 std::to_string(opt.depthSkinColourPx));
+    if (!std::isfinite(opt.detectAlongMm) || opt.detectAlongMm < 0 || opt.detectAlongMm > 20)
+        throw InvalidInputError("detection smoothing along the lines must be in [0, 20] mm, got " + std::to_string(opt.detectAlongMm));
     if (!std::isfinite(opt.photoAlongMm) || opt.photoAlongMm < 0 || opt.photoAlongMm > 20)
         throw InvalidInputError("photo smoothing along the lines must be in [0, 20] mm, got " + std::to_string(opt.photoAlongMm));
     in.exemplars.validate(what + ": exemplar set");

@@ -86,6 +86,11 @@ struct WrinkleSynthOptions {
     /// groove: the face's shape, not wrinkles) are dropped by the detector (DetectOptions::shading,
     /// maxShadingShare; detect/shading_edges.hpp).
     bool dropShadingEdges = true;
+    /// Camera: the photo the detector sees is smoothed along its local line direction over the mesh's
+    /// footprint (synth/line_directions.hpp), sigma in mm of skin (the pitch from the mesh's median depth;
+    /// 0 = off, the photo as it is): a furrow that pores, JPEG noise or stubble broke into short troughs
+    /// is traced as one line.
+    double detectAlongMm = 0.0;
     /// Camera, per-region light: resample each region's photo onto its tangent plane (an
     /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
     /// back after it, so exemplars are matched without the curved face's foreshortening.
