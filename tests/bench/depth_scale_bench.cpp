@@ -12,7 +12,7 @@
 // gamma 2.2, sensor noise) from the furrowed surface's shading normals
 // (render/shading_normals.hpp), and the same columns are reported for it beside the
 // Lambertian rows: the independent depth check.
-// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx), DS_SHADING_EDGES=0|1 (dropShadingEdges), DS_SHADING_SHARE (DetectOptions::maxShadingShare), DS_DETECT_ALONG (detectAlongMm), DS_MIN_CONTRAST, DS_FAINT_ELONG (DetectOptions::minLineContrast, faintElongation),
+// DS_SPEC=0|1, DS_SPEC_GAMMA, DS_SPEC_SMOOTH, DS_SPEC_LOCAL (removeSpecular and its options), DS_DEPTH_SKIN (depthSkinColourPx), DS_SHADING_EDGES=0|1 (dropShadingEdges), DS_SHADING_SHARE (DetectOptions::maxShadingShare), DS_DETECT_ALONG (detectAlongMm), DS_MIN_COHERENCE (minLineCoherence), DS_MIN_CONTRAST, DS_FAINT_ELONG (DetectOptions::minLineContrast, faintElongation),
 // DS_LOOK_SPEC, DS_LOOK_GAMMA, DS_LOOK_BLOTCHES, DS_LOOK_SHADOW, DS_LOOK_NOISE, DS_LOOK_FILL (a factor), DS_LOOK_WHITE_KEY, DS_LOOK_EXPOSURE:
 // PhotoLookOptions of the independent rows (specular and specularOily, gamma, ...).
 // Usage: depth_scale_bench [CASES] [--photo-look]
@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "wrinkle/detect/edge_points.hpp"
 #include "wrinkle/detect/shading_edges.hpp"
 #include "wrinkle/facelab/capture_scene.hpp"
 #include "wrinkle/facelab/evaluation.hpp"
@@ -45,6 +46,7 @@
 #include "wrinkle/render/shading_normals.hpp"
 #include "wrinkle/io/image_io.hpp"
 #include <opencv2/imgproc.hpp>
+#include "wrinkle/synth/line_directions.hpp"
 #include "wrinkle/synth/synthesize.hpp"
 
 using namespace wrinkle;
@@ -213,6 +215,7 @@ int main(int argc, char** argv) {
                 if (const char* e = std::getenv("DS_SHADING_EDGES")) o.dropShadingEdges = std::atoi(e) != 0;
                 if (const char* e = std::getenv("DS_SHADING_SHARE")) o.detect.maxShadingShare = std::atof(e);
                 if (const char* e = std::getenv("DS_DETECT_ALONG")) o.detectAlongMm = std::atof(e);
+                if (const char* e = std::getenv("DS_MIN_COHERENCE")) o.minLineCoherence = std::atof(e);
                 if (const char* e = std::getenv("DS_MIN_CONTRAST")) o.detect.minLineContrast = std::atof(e);
                 if (const char* e = std::getenv("DS_FAINT_ELONG")) o.detect.faintElongation = std::atof(e);
                 if (const char* e = std::getenv("DS_SFIT_HIGHLIGHT")) o.shadingFitOptions.highlightSoftness = std::atof(e);
@@ -379,14 +382,18 @@ int main(int argc, char** argv) {
                                 S.at<float>(y, x) = float(a + (1 - a) * std::max(0.05, n.normalized().dot(L.direction.normalized())));
                         }
                     const std::vector<double> sh = lineShadingShares(in.image, S, r.detect.keptLines);
+                    const cv::Mat dirs = lineDirections(luminance(in.image), 1.0, 3.0);
                     for (size_t li = 0; li < r.detect.keptLines.size(); ++li) {
                         const EdgeLine& l = r.detect.keptLines[li];
                         cv::Mat m = cv::Mat::zeros(truth.size(), CV_8U);
                         for (const auto& p : l.points) m.at<uchar>(p) = 255;
                         cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(11, 11)));
                         const double tr = compareHeights(truth, truth, m).trueRmsMm;
-                        std::printf("    line at %d,%d %dx%d, %d px, elong %.1f, contrast %.2f: mesh-shading share %.2f; true RMS %.3f mm %s\n",
-                                    l.box.x, l.box.y, l.box.width, l.box.height, l.length(), l.elongation, l.contrast, sh[li], tr,
+                        double coh = 0;
+                        for (const auto& p : l.points) coh += dirs.at<cv::Vec3f>(p)[2];
+                        coh /= std::max<size_t>(1, l.points.size());
+                        std::printf("    line at %d,%d %dx%d, %d px, elong %.1f, contrast %.2f, coherence %.2f: mesh-shading share %.2f; true RMS %.3f mm %s\n",
+                                    l.box.x, l.box.y, l.box.width, l.box.height, l.length(), l.elongation, l.contrast, coh, sh[li], tr,
                                     tr < 0.03 ? "FALSE" : "");
                     }
                 }

@@ -3,8 +3,8 @@
 // round-trip score, and ratios against baselines measured in the same run
 // (exemplar light = no relighting; no refinement). Target: < 1 s total on 2 cores.
 // Usage: wrinkle_synth_bench [REPEATS] [--default-only]; WS_KEEP_SPECULAR=1: removeSpecular off in every variant;
-// WS_PHOTO_SMOOTH=MM, WS_PHOTO_ALONG=MM, WS_SFIT_ALONG=W, WS_SPEC_LOCAL=PX, WS_SFIT_HIGHLIGHT=S, WS_DEPTH_SKIN=PX, WS_SHADING_EDGES=0|1, WS_DETECT_ALONG=MM: photoSmoothMm /
-// photoAlongMm / shadingFitOptions.alongWeight / specular.localSkinPx / shadingFitOptions.highlightSoftness / depthSkinColourPx / dropShadingEdges / detectAlongMm of every variant
+// WS_PHOTO_SMOOTH=MM, WS_PHOTO_ALONG=MM, WS_SFIT_ALONG=W, WS_SPEC_LOCAL=PX, WS_SFIT_HIGHLIGHT=S, WS_DEPTH_SKIN=PX, WS_SHADING_EDGES=0|1, WS_DETECT_ALONG=MM, WS_MIN_COHERENCE=C: photoSmoothMm /
+// photoAlongMm / shadingFitOptions.alongWeight / specular.localSkinPx / shadingFitOptions.highlightSoftness / depthSkinColourPx / dropShadingEdges / detectAlongMm / minLineCoherence of every variant
 #include <algorithm>
 #include <vector>
 #include <chrono>
@@ -197,6 +197,8 @@ int main(int argc, char** argv) {
         for (auto& v : vs) v.o.dropShadingEdges = std::atoi(e) != 0;
     if (const char* e = std::getenv("WS_DETECT_ALONG"))  // detectAlongMm of every variant (0 = off)
         for (auto& v : vs) v.o.detectAlongMm = std::atof(e);
+    if (const char* e = std::getenv("WS_MIN_COHERENCE"))  // minLineCoherence of every variant (0 = off)
+        for (auto& v : vs) v.o.minLineCoherence = std::atof(e);
     if (const char* e = std::getenv("WS_DEPTH_SKIN"))  // depthSkinColourPx of every variant
         for (auto& v : vs) v.o.depthSkinColourPx = std::atof(e);
     if (const char* e = std::getenv("WS_SPEC_LOCAL"))  // SpecularOptions::localSkinPx of every variant (0 = global skin colour)

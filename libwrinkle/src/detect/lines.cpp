@@ -217,4 +217,40 @@ std::vector<int> clusterLines(const std::vector<EdgeLine>& lines, cv::Size image
     return ids;
 }
 
+std::vector<double> lineCoherences(const cv::Mat& luminance, const std::vector<EdgeLine>& lines, double gradientPx,
+                                   double integratePx) {
+    if (luminance.empty() || luminance.type() != CV_32F) throw InvalidInputError("lineCoherences: need a non-empty CV_32F image");
+    if (!(integratePx > 0)) throw InvalidInputError("lineCoherences: the integration sigma must be > 0");
+    std::vector<double> out(lines.size(), 0.0);
+    // over the lines' box grown by the filters' reach (OpenCV's kernels: 4 sigma, Sobel 1 px): as over the whole image
+    cv::Rect box;
+    for (const auto& l : lines)
+        for (const cv::Point& p : l.points) box |= cv::Rect(p.x, p.y, 1, 1);
+    if (box.empty()) return out;
+    const int grow = int(std::ceil(4.0 * std::max(gradientPx, 0.0) + 4.0 * integratePx)) + 3;
+    box = cv::Rect(box.x - grow, box.y - grow, box.width + 2 * grow, box.height + 2 * grow) &
+          cv::Rect(0, 0, luminance.cols, luminance.rows);
+    cv::Mat f, gx, gy;
+    if (gradientPx >= 0.3) cv::GaussianBlur(luminance(box), f, cv::Size(), gradientPx, gradientPx, cv::BORDER_REPLICATE);
+    else f = luminance(box).clone();
+    cv::Sobel(f, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+    cv::Sobel(f, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+    cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
+    for (cv::Mat* j : {&jxx, &jxy, &jyy}) cv::GaussianBlur(*j, *j, cv::Size(), integratePx, integratePx, cv::BORDER_REPLICATE);
+    for (size_t i = 0; i < lines.size(); ++i) {
+        double sum = 0;
+        int n = 0;
+        for (const cv::Point& q : lines[i].points) {
+            if (!box.contains(q)) continue;
+            const cv::Point p = q - box.tl();
+            const double a = jxx.at<float>(p), b = jxy.at<float>(p), d = jyy.at<float>(p), tr = a + d;
+            const double c = tr > 1e-20 ? std::sqrt((a - d) * (a - d) + 4 * b * b) / tr : 0.0;
+            sum += std::min(1.0, c * c);
+            ++n;
+        }
+        out[i] = n > 0 ? sum / n : 0.0;
+    }
+    return out;
+}
+
 }  // namespace wrinkle

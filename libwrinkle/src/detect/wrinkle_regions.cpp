@@ -64,6 +64,9 @@ void validateOptions(const DetectOptions& o, cv::Size size) {
                                 " (need CV_32F, " + std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
     if (!(o.maxShadingShare >= 0) || !std::isfinite(o.maxShadingShare) || !(o.shadingSigmaPx > 0) || !std::isfinite(o.shadingSigmaPx))
         throw InvalidInputError("detect: maxShadingShare must be >= 0 and shadingSigmaPx > 0");
+    if (!(o.minLineCoherence >= 0) || !std::isfinite(o.minLineCoherence) || !(o.coherenceGradientPx >= 0) ||
+        !(o.coherenceIntegratePx > 0) || !std::isfinite(o.coherenceIntegratePx))
+        throw InvalidInputError("detect: minLineCoherence and coherenceGradientPx must be >= 0, coherenceIntegratePx > 0");
 }
 
 // Mean of strength / epsilon over the line's points (epsilon per pixel when there is a map).
@@ -250,16 +253,25 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             res.removedLines.push_back(std::move(part));
         }
     }
-    // Lines that the face's own shading explains (DetectOptions::shading): the face's shape, not wrinkles.
-    if (!o.shading.empty() && o.maxShadingShare > 0 && !res.keptLines.empty()) {
-        const std::vector<double> shares = lineShadingShares(image, o.shading, res.keptLines, o.shadingSigmaPx);
+    // Lines that the face's own shading explains (DetectOptions::shading): the face's shape, not wrinkles;
+    // and lines where the image runs no one way (minLineCoherence): texture chained into a clump.
+    const bool byShading = !o.shading.empty() && o.maxShadingShare > 0, byCoherence = o.minLineCoherence > 0;
+    if ((byShading || byCoherence) && !res.keptLines.empty()) {
+        const std::vector<double> shares =
+            byShading ? lineShadingShares(image, o.shading, res.keptLines, o.shadingSigmaPx) : std::vector<double>();
+        const std::vector<double> coherences =
+            byCoherence ? lineCoherences(lum, res.keptLines, o.coherenceGradientPx, o.coherenceIntegratePx) : std::vector<double>();
         std::vector<EdgeLine> kept;
         for (size_t i = 0; i < res.keptLines.size(); ++i) {
             EdgeLine& l = res.keptLines[i];
             int inUser = 0;
             for (const auto& p : l.points) inUser += userMask.at<uchar>(p) ? 1 : 0;
-            if (shares[i] > o.maxShadingShare && 2 * inUser <= l.length()) {
-                l.removedBy = "shading";
+            const char* why = 2 * inUser > l.length()                                 ? nullptr
+                              : byShading && shares[i] > o.maxShadingShare           ? "shading"
+                              : byCoherence && coherences[i] < o.minLineCoherence ? "incoherent"
+                                                                                      : nullptr;
+            if (why) {
+                l.removedBy = why;
                 res.removedLines.push_back(std::move(l));
             } else {
                 kept.push_back(std::move(l));

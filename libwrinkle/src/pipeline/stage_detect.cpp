@@ -34,6 +34,7 @@ void detectStage(const PipelineContext& c, const FaceLandmarks& lm, const cv::Ma
         dopt.excludeMask = outline;
     }
     if (!shading.empty()) dopt.shading = shading;
+    dopt.minLineCoherence = opt.minLineCoherence;
     // the photo smoothed along its local line direction over the mesh's footprint (detectAlongMm): a
     // furrow that pores, noise or stubble broke into short troughs becomes one line again
     cv::Mat detectImage = image;

@@ -40,6 +40,15 @@ void updateLineStatistics(EdgeLine& line, const cv::Mat& strength = cv::Mat());
 std::vector<EdgeLine> chainCollinearLines(std::vector<EdgeLine> lines, double minExtent, double maxGap, double maxAngleDeg,
                                           double maxOffset, const cv::Mat& strength = cv::Mat());
 
+/// Per line: the mean over its pixels of the luminance's orientation coherence, ((l1 - l2) /
+/// (l1 + l2))^2 of the structure tensor (Sobel gradients after a Gaussian of sigma `gradientPx`,
+/// < 0.3: none; their outer products Gaussian-weighted with sigma `integratePx`): near 1 where the
+/// image runs one way (a furrow, a bundle of parallel crow's feet), low in isotropic texture (stubble,
+/// pores, noise chained into a clump). `luminance`: CV_32F. Throws InvalidInputError on another type
+/// or integratePx <= 0.
+std::vector<double> lineCoherences(const cv::Mat& luminance, const std::vector<EdgeLine>& lines, double gradientPx = 1.0,
+                                   double integratePx = 3.0);
+
 /// Difference of two line directions in degrees, in [0, 90] (directions are axial: 0 = 180).
 double axialAngleDifference(double aDeg, double bDeg);
 

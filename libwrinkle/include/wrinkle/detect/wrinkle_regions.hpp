@@ -69,6 +69,13 @@ struct DetectOptions {
     /// (detect/shading_edges.hpp, lineShadingShares) is the face's shape, not a wrinkle (the side of the
     /// nose, the alar groove), and removed as "shading" (lines in user boxes are kept).
     cv::Mat shading;
+    /// Kept lines whose mean orientation coherence (lineCoherences, sigmas coherenceGradientPx and
+    /// coherenceIntegratePx) is below this are removed as "incoherent": stubble, pores and noise chained
+    /// into a clump, where the image runs no one way (0 = off, the default here; the wrinkle-synth
+    /// pipeline sets WrinkleSynthOptions::minLineCoherence). Lines in user boxes are kept.
+    double minLineCoherence = 0.0;
+    double coherenceGradientPx = 1.0;
+    double coherenceIntegratePx = 3.0;
     double maxShadingShare = 0.4;
     double shadingSigmaPx = 2.0;  ///< lineShadingShares' smoothing
 };

@@ -91,6 +91,9 @@ struct WrinkleSynthOptions {
     /// 0 = off, the photo as it is): a furrow that pores, JPEG noise or stubble broke into short troughs
     /// is traced as one line.
     double detectAlongMm = 0.0;
+    /// The detector's DetectOptions::minLineCoherence in this pipeline (0 = off): lines where the photo runs
+    /// no one way (beard stubble, pores chained into a clump) are not wrinkles.
+    double minLineCoherence = 0.3;
     /// Camera, per-region light: resample each region's photo onto its tangent plane (an
     /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
     /// back after it, so exemplars are matched without the curved face's foreshortening.
