@@ -224,6 +224,44 @@ TEST(Detect, LinesThatTheFacesShadingExplainsAreRemoved) {
     EXPECT_THROW(detectWrinkleRegions(f.image, f.landmarks, o), InvalidInputError);
 }
 
+TEST(Lines, CoherenceOfAFurrowAndOfTexture) {
+    // A vertical groove runs one way: coherence near 1 along it; the same line over isotropic noise: low.
+    const cv::Mat groove = luminance(grooveImage(32, 60.0, 150.0));
+    cv::Mat noise(64, 64, CV_32F);
+    cv::RNG rng(3);
+    rng.fill(noise, cv::RNG::UNIFORM, 0.3, 0.7);
+    EdgeLine line;
+    for (int y = 6; y < 58; ++y) line.points.emplace_back(32, y);
+    const double g = lineCoherences(groove, {line})[0], n = lineCoherences(noise, {line})[0];
+    EXPECT_GT(g, 0.9);
+    EXPECT_LT(n, 0.3);
+    EXPECT_THROW(lineCoherences(cv::Mat(8, 8, CV_8U, cv::Scalar(1)), {line}), InvalidInputError);
+    EXPECT_THROW(lineCoherences(groove, {line}, 1.0, 0.0), InvalidInputError);
+    // In the detector: a bound no line reaches removes every line that is also weak (any contrast here)
+    // and short of faintElongation as "incoherent"; the long ones stay.
+    const auto f = test::makeSyntheticFace();
+    const DetectResult plain = detectWrinkleRegions(f.image, f.landmarks);
+    DetectOptions o;
+    o.minLineCoherence = 1.01;
+    o.incoherentContrast = 1e9;
+    const DetectResult none = detectWrinkleRegions(f.image, f.landmarks, o);
+    size_t round = 0;
+    for (const auto& l : plain.keptLines) round += l.elongation < o.faintElongation;
+    ASSERT_GT(round, 0u);
+    int incoherent = 0;
+    for (const auto& l : none.removedLines) incoherent += l.removedBy == "incoherent";
+    EXPECT_EQ(size_t(incoherent), round);
+    EXPECT_EQ(none.keptLines.size(), plain.keptLines.size() - round);
+    for (const auto& l : none.keptLines) EXPECT_GE(l.elongation, o.faintElongation);
+    // ... and at the default incoherentContrast, a strong line is kept whatever its coherence
+    o.incoherentContrast = DetectOptions{}.incoherentContrast;
+    const DetectResult weak = detectWrinkleRegions(f.image, f.landmarks, o);
+    for (const auto& l : weak.removedLines)
+        if (l.removedBy == "incoherent") EXPECT_LT(l.contrast, o.incoherentContrast);
+    o.minLineCoherence = -1;
+    EXPECT_THROW(detectWrinkleRegions(f.image, f.landmarks, o), InvalidInputError);
+}
+
 TEST(Detect, UserBoxesAndExcludeMask) {
     const auto f = test::makeSyntheticFace();
     DetectOptions o;

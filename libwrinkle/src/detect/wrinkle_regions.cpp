@@ -268,7 +268,9 @@ DetectResult detectWrinkleRegions(const cv::Mat& image, const FaceLandmarks& lan
             for (const auto& p : l.points) inUser += userMask.at<uchar>(p) ? 1 : 0;
             const char* why = 2 * inUser > l.length()                                 ? nullptr
                               : byShading && shares[i] > o.maxShadingShare           ? "shading"
-                              : byCoherence && coherences[i] < o.minLineCoherence ? "incoherent"
+                              : byCoherence && coherences[i] < o.minLineCoherence && l.contrast < o.incoherentContrast &&
+                                        l.elongation < o.faintElongation
+                                  ? "incoherent"
                                                                                       : nullptr;
             if (why) {
                 l.removedBy = why;

@@ -70,10 +70,13 @@ struct DetectOptions {
     /// nose, the alar groove), and removed as "shading" (lines in user boxes are kept).
     cv::Mat shading;
     /// Kept lines whose mean orientation coherence (lineCoherences, sigmas coherenceGradientPx and
-    /// coherenceIntegratePx) is below this are removed as "incoherent": stubble, pores and noise chained
-    /// into a clump, where the image runs no one way (0 = off, the default here; the wrinkle-synth
-    /// pipeline sets WrinkleSynthOptions::minLineCoherence). Lines in user boxes are kept.
+    /// coherenceIntegratePx) is below this, whose contrast is below incoherentContrast and whose
+    /// elongation is below faintElongation are removed as "incoherent": stubble, pores and noise chained
+    /// into a weak round clump, where the image runs no one way (0 = off, the default here; the
+    /// wrinkle-synth pipeline sets WrinkleSynthOptions::minLineCoherence). A strong clump (crow's feet)
+    /// or a long line is kept. Lines in user boxes are kept.
     double minLineCoherence = 0.0;
+    double incoherentContrast = 1.4;
     double coherenceGradientPx = 1.0;
     double coherenceIntegratePx = 3.0;
     double maxShadingShare = 0.4;
