@@ -256,8 +256,11 @@ TEST(Lines, CoherenceOfAFurrowAndOfTexture) {
     // ... and at the default incoherentContrast, a strong line is kept whatever its coherence
     o.incoherentContrast = DetectOptions{}.incoherentContrast;
     const DetectResult weak = detectWrinkleRegions(f.image, f.landmarks, o);
-    for (const auto& l : weak.removedLines)
-        if (l.removedBy == "incoherent") EXPECT_LT(l.contrast, o.incoherentContrast);
+    for (const auto& l : weak.removedLines) {
+        if (l.removedBy == "incoherent") {
+            EXPECT_LT(l.contrast, o.incoherentContrast);
+        }
+    }
     o.minLineCoherence = -1;
     EXPECT_THROW(detectWrinkleRegions(f.image, f.landmarks, o), InvalidInputError);
 }

@@ -159,6 +159,10 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                  "highlight removal for the depth scale and the shading fit: the same, their own sigma (px; 0 = one "
                  "skin colour for the face)")
         ->capture_default_str();
+    a.add_option("--min-coherence", f.options.minLineCoherence,
+                 "detection: drop weak round lines whose mean orientation coherence is below this (beard stubble, "
+                 "pores chained into a clump; 0 = off)")
+        ->capture_default_str();
     a.add_option("--detect-along", f.options.detectAlongMm,
                  "detection: the photo smoothed along its local line direction first, sigma in mm of skin (0 = off): "
                  "furrows broken into short pieces by pores or noise are traced as one line")
@@ -226,6 +230,7 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     if (!(f.options.depthSkinColourPx >= 0 && f.options.depthSkinColourPx <= 500))
         throw InvalidInputError("run: --depth-skin-colour-px must be in [0, 500] (px; 0 = off)");
     if (!(f.options.detectAlongMm >= 0 && f.options.detectAlongMm <= 20)) throw InvalidInputError("run: --detect-along must be in [0, 20] (mm; 0 = off)");
+    if (!(f.options.minLineCoherence >= 0)) throw InvalidInputError("run: --min-coherence must be >= 0 (0 = off)");
     if (!(f.options.detect.maxShadingShare >= 0)) throw InvalidInputError("run: --max-shading-share must be >= 0 (0 = off)");
     if (!(f.options.shadingFitOptions.highlightSoftness >= 0))
         throw InvalidInputError("run: --fit-highlight must be >= 0 (0 = off)");
