@@ -25,7 +25,7 @@
 // shading), DS_SFIT_HP, DS_SFIT_LP, DS_SFIT_DETAIL, DS_SFIT_W, DS_SFIT_PRIOR, DS_SFIT_SMOOTH,
 // DS_SFIT_GN, DS_SFIT_RIDGE, DS_SFIT_ALONG, DS_SFIT_ALONG_SIGMA, DS_SFIT_DETAIL_GAIN, DS_SFIT_MEASURED, DS_SFIT_SHADE_DETAIL, DS_SFIT_CLAMP, DS_SFIT_HIGHLIGHT (its options), DS_DEBUG_BANDS (the true height's predicted contrast per band),
 // DS_KNOWN_AMBIENT (with DS_KNOWN_LIGHT: the photo-look rows' ambient share), DS_LINEARIZE (the photo-look image's gamma
-// undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there), DS_ONLY_SCALE (skip the exemplar-depth run), DS_YAW (deg: every case at this yaw instead of -8 / +12 alternating), DS_DEBUG (blurred / clipped / shifted
+// undone before the run: a diagnostic), DS_ONLY_LOOK (with --photo-look: skip the Lambertian rows), DS_ORACLE (also the correlation with each region's scale set to the truth's RMS there, and with the regions without a true furrow set to 0), DS_SHARES (each kept line's mesh-shading share and coherence with the truth's label; DS_SFIT=0 makes it faster), DS_DEBUG also writes ds_boxes*.png (regions green with a true furrow, red without), DS_ONLY_SCALE (skip the exemplar-depth run), DS_YAW (deg: every case at this yaw instead of -8 / +12 alternating), DS_DEBUG (blurred / clipped / shifted
 // correlations and ds_case*.png, ds_region*.png pictures).
 #include <algorithm>
 #include <cstdio>
