@@ -63,6 +63,24 @@ struct DetectOptions {
     std::vector<cv::Rect> userBoxes;  ///< user rectangles (px): added as regions; their lines are kept even on features
     bool fillUserBoxes = false;   ///< true: a user box is all wrinkle neighbourhood; false: only its lines, dilated
     cv::Mat excludeMask;          ///< CV_8U, same size as the image, nonzero = never a wrinkle (optional)
+    /// Optional CV_32F of the image's size, > 0 where known: the luminance the wrinkle-free face's
+    /// own shape gives (e.g. the face mesh's Lambertian shading under the photo's light). A kept line
+    /// whose trough or crest this shading explains by more than maxShadingShare
+    /// (detect/shading_edges.hpp, lineShadingShares) is the face's shape, not a wrinkle (the side of the
+    /// nose, the alar groove), and removed as "shading" (lines in user boxes are kept).
+    cv::Mat shading;
+    /// Kept lines whose mean orientation coherence (lineCoherences, sigmas coherenceGradientPx and
+    /// coherenceIntegratePx) is below this, whose contrast is below incoherentContrast and whose
+    /// elongation is below faintElongation are removed as "incoherent": stubble, pores and noise chained
+    /// into a weak round clump, where the image runs no one way (0 = off, the default here; the
+    /// wrinkle-synth pipeline sets WrinkleSynthOptions::minLineCoherence). A strong clump (crow's feet)
+    /// or a long line is kept. Lines in user boxes are kept.
+    double minLineCoherence = 0.0;
+    double incoherentContrast = 1.4;
+    double coherenceGradientPx = 1.0;
+    double coherenceIntegratePx = 3.0;
+    double maxShadingShare = 0.4;
+    double shadingSigmaPx = 2.0;  ///< lineShadingShares' smoothing
 };
 
 /// One wrinkle region: a line set's box (or a user box) and its lines' statistics.

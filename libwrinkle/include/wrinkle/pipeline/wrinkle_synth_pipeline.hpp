@@ -81,6 +81,19 @@ struct WrinkleSynthOptions {
     /// use the set folder's cached tables (about 1.5 s per 192^2 exemplar to build); 0 = off.
     int relitEnrichmentK = 0;
     double lightBinDeg = 10.0;       ///< regions whose local lights are within about this angle share one light
+    /// Camera with a light from the photo or given: the photo's light is found before detection, and
+    /// lines whose trough the face mesh's own shading under it explains (the side of the nose, the alar
+    /// groove: the face's shape, not wrinkles) are dropped by the detector (DetectOptions::shading,
+    /// maxShadingShare; detect/shading_edges.hpp).
+    bool dropShadingEdges = true;
+    /// Camera: the photo the detector sees is smoothed along its local line direction over the mesh's
+    /// footprint (synth/line_directions.hpp), sigma in mm of skin (the pitch from the mesh's median depth;
+    /// 0 = off, the photo as it is): a furrow that pores, JPEG noise or stubble broke into short troughs
+    /// is traced as one line.
+    double detectAlongMm = 0.0;
+    /// The detector's DetectOptions::minLineCoherence in this pipeline (0 = off): lines where the photo runs
+    /// no one way (beard stubble, pores chained into a clump) are not wrinkles.
+    double minLineCoherence = 0.3;
     /// Camera, per-region light: resample each region's photo onto its tangent plane (an
     /// isotropic mm grid, affine from the rendered mesh) before synthesis and the height
     /// back after it, so exemplars are matched without the curved face's foreshortening.
