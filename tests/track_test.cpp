@@ -600,3 +600,108 @@ TEST(Tracker, DeltaRunsReconstructBitForBit) {
     }
     for (int r = 0; r < rows; ++r) ASSERT_EQ(dense[r], sparse[r]) << r;
 }
+
+TEST(Tracker, LidHoleRunIsTheLongestOpeningBoundedBySkin) {
+    // Column 3: skin, a 1-pixel dropout at row 8, skin, the opening rows 12-16, skin.
+    cv::Mat depth(30, 8, CV_32F, cv::Scalar(0.7f));
+    depth.at<float>(8, 3) = 0;
+    for (int y = 12; y <= 16; ++y) depth.at<float>(y, 3) = 0;
+    int first = -1, last = -1;
+    ASSERT_TRUE(track_detail::lidHoleRun(depth, 3, 5, 22, 0.7, 0.03, first, last));
+    EXPECT_EQ(first, 12);
+    EXPECT_EQ(last, 16);
+    // The window must hold the opening with skin on both sides.
+    EXPECT_FALSE(track_detail::lidHoleRun(depth, 3, 13, 22, 0.7, 0.03, first, last));
+    EXPECT_FALSE(track_detail::lidHoleRun(depth, 3, 5, 16, 0.7, 0.03, first, last));
+    // Skin far from the model's depth (the background) is no lid.
+    EXPECT_FALSE(track_detail::lidHoleRun(depth, 3, 5, 22, 0.8, 0.03, first, last));
+    // No opening in the column; outside the image.
+    EXPECT_FALSE(track_detail::lidHoleRun(depth, 5, 5, 22, 0.7, 0.03, first, last));
+    EXPECT_FALSE(track_detail::lidHoleRun(depth, 3, 5, 40, 0.7, 0.03, first, last));
+}
+
+namespace {
+// A flat grid face (mm, z = 0, x left of the subject, y up) of 41 x 31 vertices 2 mm apart with
+// two eye openings (the quads in columns 8-14 / 26-32, rows 18-20 left out) and 68 landmarks:
+// the eyes' corners and lids around the openings, every other landmark at the centre.
+Rig gridFaceWithEyes() {
+    Rig rig;
+    const int C = 41, Rr = 31;
+    rig.neutral.vertices.resize(C * Rr, 3);
+    for (int r = 0; r < Rr; ++r)
+        for (int c = 0; c < C; ++c) rig.neutral.vertices.row(r * C + c) << 2.0 * (c - 20), 2.0 * (r - 15), 0.0;
+    auto hole = [](int c, int r) { return r >= 18 && r < 20 && ((c >= 8 && c < 14) || (c >= 26 && c < 32)); };
+    std::vector<Eigen::Vector3i> tris;
+    for (int r = 0; r + 1 < Rr; ++r)
+        for (int c = 0; c + 1 < C; ++c) {
+            if (hole(c, r)) continue;
+            const int a = r * C + c;
+            tris.emplace_back(a, a + 1, a + C + 1);
+            tris.emplace_back(a, a + C + 1, a + C);
+        }
+    rig.neutral.triangles.resize(static_cast<Eigen::Index>(tris.size()), 3);
+    for (size_t t = 0; t < tris.size(); ++t) rig.neutral.triangles.row(static_cast<Eigen::Index>(t)) = tris[t].transpose();
+    rig.neutral.units = "mm";
+    auto at = [&](int c, int r) { return r * C + c; };
+    rig.landmarkVertices.assign(68, at(20, 10));
+    // iBUG order per eye: outer/inner corner, upper lid (2), corner, lower lid (2).
+    const int eye[2][6][2] = {{{7, 19}, {10, 20}, {12, 20}, {15, 19}, {12, 18}, {10, 18}},
+                              {{25, 19}, {28, 20}, {30, 20}, {33, 19}, {30, 18}, {28, 18}}};
+    for (int e = 0; e < 2; ++e)
+        for (int j = 0; j < 6; ++j) rig.landmarkVertices[36 + 6 * e + j] = at(eye[e][j][0], eye[e][j][1]);
+    rig.names = {"lid"};
+    rig.deltas.push_back(Eigen::MatrixX3d::Zero(C * Rr, 3));
+    return rig;
+}
+}  // namespace
+
+TEST(Tracker, LidContoursAreTheEyeOpeningsBands) {
+    const Rig rig = gridFaceWithEyes();
+    const auto lids = track_detail::buildLidContours(rig, 2);
+    ASSERT_EQ(lids.size(), 2u);
+    for (const auto& lid : lids) {
+        ASSERT_GT(lid.upper.size(), 0);
+        ASSERT_GT(lid.lower.size(), 0);
+        // The upper band lies above the line through the corners (y = 8 mm here), the lower below.
+        for (int j = 0; j < lid.upper.size(); ++j) EXPECT_GT(lid.upper.neutral(1, j), 8.0);
+        for (int j = 0; j < lid.lower.size(); ++j) EXPECT_LE(lid.lower.neutral(1, j), 8.0);
+        EXPECT_FALSE(lid.upperTriangles.empty());
+        EXPECT_FALSE(lid.lowerTriangles.empty());
+        EXPECT_EQ(lid.upperNeutral.size(), 3 * lid.upper.size());
+        EXPECT_EQ(lid.lowerDeltas.rows(), 3 * lid.lower.size());
+        EXPECT_EQ(lid.lowerDeltas.cols(), 1);
+    }
+    // Each band holds its lid landmarks (1 ring from the opening) and nothing of the other eye.
+    auto holds = [&](const track_detail::LandmarkSet& set, int l) {
+        const Eigen::Vector3d p = rig.neutral.vertices.row(rig.landmarkVertices[l]).transpose();
+        for (int j = 0; j < set.size(); ++j)
+            if ((set.neutral.col(j) - p).norm() == 0) return true;
+        return false;
+    };
+    EXPECT_TRUE(holds(lids[0].upper, 37) && holds(lids[0].upper, 38) && holds(lids[0].lower, 40) && holds(lids[0].lower, 41));
+    EXPECT_TRUE(holds(lids[1].upper, 43) && holds(lids[1].lower, 47));
+    EXPECT_FALSE(holds(lids[0].upper, 43) || holds(lids[1].lower, 41));
+    // Without 68 landmarks, or without an opening near the eyes, there is nothing.
+    Rig none = rig;
+    none.landmarkVertices.resize(10);
+    EXPECT_TRUE(track_detail::buildLidContours(none, 2).empty());
+    EXPECT_TRUE(track_detail::buildLidContours(smallFace(), 4).empty());
+}
+
+TEST(Tracker, LidContourTermIsInertWithoutEyeOpenings) {
+    // The built-in face's mesh has no eye openings: the term has no lids and the weights are
+    // those of a tracker without it.
+    const Rig rig = smallFace();
+    test::PerformanceOptions po;
+    po.frames = 8;
+    po.noise = false;
+    test::Performance perf(rig, po);
+    TrackerOptions on, off;
+    on.lidContourWeight = 0.02;
+    Tracker a(rig, on), b(rig, off);
+    for (int i = 0; i < perf.size(); ++i) {
+        const TrackResult ra = a.track(perf.frame(i)), rb = b.track(perf.frame(i));
+        EXPECT_EQ(ra.lidColumns, 0) << i;
+        EXPECT_EQ((ra.weights - rb.weights).cwiseAbs().maxCoeff(), 0.0) << i;
+    }
+}

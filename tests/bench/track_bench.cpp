@@ -367,6 +367,11 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--hole-edge-max") t.holeEdgeMaxPx = k;
     else if (f == "--hole-edge-min") t.holeEdgeMinPx = k;
     else if (f == "--hole-edge-turn") t.holeEdgeMaxTurnDeg = x;
+    else if (f == "--lid-contour") t.lidContourWeight = x;
+    else if (f == "--lid-rings") t.lidContourRings = k;
+    else if (f == "--lid-margin") t.lidContourMarginFrac = x;
+    else if (f == "--lid-step") t.lidContourColumnStep = k;
+    else if (f == "--lid-rounds") t.lidContourRounds = k;
     else return false;
     ++i;
     return true;

@@ -39,13 +39,15 @@ void SampleSet::update(const Eigen::VectorXd& alpha) {
     for (size_t j = 0; j < positions.size(); ++j) positions[j] = p.segment<3>(3 * j);
 }
 
-void LandmarkSet::build(const Rig& rig) {
-    const int L = static_cast<int>(rig.landmarkVertices.size()), n = rig.numShapes();
+void LandmarkSet::build(const Rig& rig) { build(rig, rig.landmarkVertices); }
+
+void LandmarkSet::build(const Rig& rig, const std::vector<int>& vertices) {
+    const int L = static_cast<int>(vertices.size()), n = rig.numShapes();
     neutral.resize(3, L);
     shapes.assign(L, {});
     deltas.assign(L, Eigen::Matrix3Xd());
     for (int l = 0; l < L; ++l) {
-        const int v = rig.landmarkVertices[l];
+        const int v = vertices[l];
         neutral.col(l) = rig.neutral.vertices.row(v).transpose();
         for (int i = 0; i < n; ++i)
             if (rig.deltas[i].row(v).squaredNorm() > 0) shapes[l].push_back(i);

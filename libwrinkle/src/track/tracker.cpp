@@ -128,6 +128,7 @@ Tracker::Tracker(const Rig& rig, const TrackerOptions& o) : impl_(std::make_uniq
     for (size_t j = 0; j < m.fit.index.size(); ++j) m.centre += m.fit.neutral.segment<3>(3 * j).cast<double>();
     m.centre /= static_cast<double>(std::max<size_t>(1, m.fit.index.size()));
     m.landmarks.build(rig);
+    if (o.lidContourWeight > 0) m.lids = track_detail::buildLidContours(rig, o.lidContourRings);
     std::vector<int> rigid = rig.rigidVertices;
     if (o.rigidIcpOnly && static_cast<int>(rigid.size()) >= 50)
         m.rigid.build(rig, normals, subsample(rigid, o.rigidSamples, 2), m.s);

@@ -48,6 +48,8 @@ struct LandmarkSet {
     std::vector<Eigen::Matrix3Xd> deltas;      // per landmark: 3 x shapes[l].size()
 
     void build(const Rig& rig);
+    /// The same for any of the rig's vertices (in this order).
+    void build(const Rig& rig, const std::vector<int>& vertices);
     int size() const { return static_cast<int>(shapes.size()); }
     /// Landmark l in the expression alpha (rig units): N + sum alpha_i B_i, in ascending i.
     Eigen::Vector3d position(int l, const Eigen::VectorXd& alpha) const {
@@ -93,6 +95,26 @@ const std::vector<HoleRimVertex>& holeRimLandmarks();
 double holeEdgeTarget(const cv::Mat& depth, double u, double v, int skin, double z, int gapPx, int maxPx,
                       double maxDepthStep, int* holeLength = nullptr);
 
+/// One eye opening of the rig's mesh for the lid-contour term (lid_contour.cpp): the
+/// vertices within lidContourRings edges of the opening's boundary loop, split into the
+/// upper and the lower lid by the line through the eye's corner landmarks (rig frame), and
+/// the mesh's triangles whose three vertices lie in one of them.
+struct LidContour {
+    LandmarkSet upper, lower;  // packed band vertices
+    std::vector<Eigen::Vector3i> upperTriangles, lowerTriangles;  // the mesh's triangles within a band (its indices)
+    Eigen::VectorXf upperNeutral, lowerNeutral;  // 3K: the bands' neutral positions (rig units), x y z per vertex
+    Eigen::MatrixXf upperDeltas, lowerDeltas;    // 3K x n: their deltas, for the positions in one product
+    int cornerA = -1, cornerB = -1;  // the corner landmarks (iBUG index): the columns between them
+};
+/// The rig's eye openings: for each eye of the iBUG 68 landmarks (36-41, 42-47) the mesh
+/// boundary loop nearest the eye's landmark centroid, when it lies within half the eye's
+/// width of it. Empty when the rig has no 68 landmarks or its mesh no such openings.
+std::vector<LidContour> buildLidContours(const Rig& rig, int rings);
+/// The data's opening in image column x between rows y0 and y1 (inclusive): the longest run
+/// of hole pixels there that ends inside the window on both sides on valid pixels within
+/// maxDepthStep (m) of z. False when none; else the run's first and last rows.
+bool lidHoleRun(const cv::Mat& depth, int x, int y0, int y1, double z, double maxDepthStep, int& first, int& last);
+
 /// The depth normal at pixel (u, v) from the 12 pixels at distance `radius` on the
 /// rows v - radius, v, v + radius and the columns u - radius, u, u + radius (a Sobel-like
 /// estimate over the (2 radius + 1)^2 window, window_normal.cpp), toward the camera. False
@@ -117,6 +139,7 @@ struct Tracker::Impl {
     int n = 0;
     SampleSet fit, rigid;
     track_detail::LandmarkSet landmarks;  // the rig's landmark vertices (landmark and hole-edge terms)
+    std::vector<track_detail::LidContour> lids;  // the rig's eye openings (lidContourWeight)
     Eigen::VectorXf fullNeutral;  // 3V, rig units
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
     track_detail::ColumnRuns fullDeltaRuns;  // fullDeltas' nonzero stretches (the reconstruction)
@@ -148,6 +171,9 @@ struct Tracker::Impl {
     /// `depth` is the work region and `k` its intrinsics.
     void addHoleEdges(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, int P, Eigen::MatrixXd& G,
                       Eigen::VectorXd& h, TrackResult& r);
+    /// Lid-contour rows (lidContourWeight) added to the normal equations, lid_contour.cpp.
+    void addLidContours(const cv::Mat& depth, const Intrinsics& k, const Pose& pose, int P, Eigen::MatrixXd& G,
+                        Eigen::VectorXd& h, TrackResult& r);
     /// After a tracked frame: the running per-landmark offset, weight_fit.cpp.
     void updateLandmarkBias(const Frame& frame, const Pose& pose);
     /// Face crop + ICP from the initial orientation.

@@ -134,7 +134,12 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
             frame.landmarks.size() == rig.landmarkVertices.size())
             addLandmarks(frame, pose, roi, P, G, h);
         r.holeEdges = 0;
+        r.lidColumns = 0;
         if (opt.holeEdgeWeight > 0) addHoleEdges(depth, k, pose, P, G, h, r);
+        if (opt.lidContourWeight > 0 && !lids.empty() &&
+            (opt.lidContourRounds <= 0 || it >= iterations - opt.lidContourRounds)) {
+            addLidContours(depth, k, pose, P, G, h, r);
+        }
         r.timings.correspondences += msSince(t0);
         t0 = Clock::now();
         G.bottomRightCorner(n, n).diagonal().array() += opt.smoothness + opt.regularization;
