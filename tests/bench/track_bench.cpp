@@ -8,6 +8,8 @@
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
 //               [tracker options: --k --smoothed-weights 0|1 --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
+// Tracker flags include --lid-contour W [--lid-rounds N --lid-rings R --lid-margin F --lid-step S]
+// (TrackerOptions::lidContour*).
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
 // of it no rigid motion or other shape explains); the MAE split into unobservable and
