@@ -4,9 +4,10 @@
 // refused with a message naming the files and both sizes. And the --landmarks
 // choice (issue 19): dlib's 2D landmarks by default when the frames have RGB, off
 // with a message when they have none, --landmarks none, bad values refused; and
-// face-track build-rig's template shapes (on by default, --no-template-shapes); face-track run --lag.
+// face-track build-rig's template shapes (on by default, --no-template-shapes); face-track run --lag and --lid-contour.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "wrinkle/detect/landmarks.hpp"
 #include "wrinkle/facelab/builtin_face.hpp"
 #include "wrinkle/facelab/capture_sequence.hpp"
+#include "wrinkle/model/ict_rig.hpp"
 
 using namespace wrinkle;
 namespace fs = std::filesystem;
@@ -197,4 +199,46 @@ TEST(CaptureCli, LagWritesEveryFrameInOrderAndRefusesANegativeLag) {
                        root, "bad");
     EXPECT_NE(bad.code, 0);
     EXPECT_NE((bad.out + bad.err).find("--lag"), std::string::npos) << bad.out << bad.err;
+}
+
+// face-track run --lid-contour W (TrackerOptions::lidContourWeight, on by default): on a rig whose
+// mesh has eye openings (ICT-FaceKit) the summary counts the image columns whose eye holes
+// measured the lids, and the weights differ from a run with --lid-contour 0 (the term off, the
+// summary says so); a negative weight is refused.
+TEST(CaptureCli, LidContourFlagReachesTheTracker) {
+    WRINKLE_REQUIRE_DATA("ict-facekit");
+    const std::string ict = data + "/ict-facekit";
+    const fs::path root = test::tempDir("tum_lid");
+    const Rig rig = loadIctRig(ict);
+    TrajectoryOptions to;
+    to.frames = 4;
+    to.shapes = {"eyeSquint_L", "eyeWide_R"};
+    writeTumSequence((root / "tum").string(), rig, makeTrajectory(rig, to));
+    auto run = [&](const std::string& name, std::vector<std::string> extra) {
+        std::vector<std::string> args = {test::toolPath("face-track"), "run", "--rig", "ict:" + ict, "--source",
+                                         "tum:" + (root / "tum").string(), "--out", (root / name).string(), "--no-gltf",
+                                         "--landmarks", "none"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return test::runChild(args, root, name);
+    };
+    auto weights = [&](const std::string& name) {
+        std::ifstream csv(root / name / "tracking.csv");
+        std::string line, all;
+        std::getline(csv, line);  // header
+        while (std::getline(csv, line)) all += line + "\n";
+        return all;
+    };
+    const test::ChildResult on = run("on", {});
+    ASSERT_EQ(on.code, 0) << on.out << on.err;
+    const size_t at = on.out.find("lid contours ");
+    ASSERT_NE(at, std::string::npos) << on.out;
+    const int columns = std::atoi(on.out.c_str() + at + 13);
+    EXPECT_GT(columns, 5) << on.out;  // both eyes open: about 10-15 columns each at 0.7 m
+    const test::ChildResult off = run("off", {"--lid-contour", "0"});
+    ASSERT_EQ(off.code, 0) << off.out << off.err;
+    EXPECT_NE(off.out.find("lid contours off"), std::string::npos) << off.out;
+    EXPECT_NE(weights("on"), weights("off"));
+    const test::ChildResult bad = run("bad", {"--lid-contour", "-1"});
+    EXPECT_NE(bad.code, 0);
+    EXPECT_NE((bad.out + bad.err).find("--lid-contour"), std::string::npos) << bad.out << bad.err;
 }

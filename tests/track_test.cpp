@@ -651,6 +651,8 @@ Rig gridFaceWithEyes() {
         for (int j = 0; j < 6; ++j) rig.landmarkVertices[36 + 6 * e + j] = at(eye[e][j][0], eye[e][j][1]);
     rig.names = {"lid"};
     rig.deltas.push_back(Eigen::MatrixX3d::Zero(C * Rr, 3));
+    for (int r = 21; r < Rr; ++r)  // the one shape lowers the skin above the eyes (the upper lids) by 1 mm
+        for (int c = 0; c < C; ++c) rig.deltas[0](at(c, r), 1) = -1.0;
     return rig;
 }
 }  // namespace
@@ -669,7 +671,11 @@ TEST(Tracker, LidContoursAreTheEyeOpeningsBands) {
         EXPECT_FALSE(lid.lowerTriangles.empty());
         EXPECT_EQ(lid.upperNeutral.size(), 3 * lid.upper.size());
         EXPECT_EQ(lid.lowerDeltas.rows(), 3 * lid.lower.size());
-        EXPECT_EQ(lid.lowerDeltas.cols(), 1);
+        // Only the shapes that move a band are packed: the one shape moves the upper lids only.
+        EXPECT_EQ(lid.upperShapes, std::vector<int>{0});
+        EXPECT_EQ(lid.upperDeltas.cols(), 1);
+        EXPECT_TRUE(lid.lowerShapes.empty());
+        EXPECT_EQ(lid.lowerDeltas.cols(), 0);
     }
     // Each band holds its lid landmarks (1 ring from the opening) and nothing of the other eye.
     auto holds = [&](const track_detail::LandmarkSet& set, int l) {

@@ -8,7 +8,7 @@
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
 //               [tracker options: --k --smoothed-weights 0|1 --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
-// Tracker flags include --lid-contour W [--lid-rounds N --lid-rings R --lid-margin F --lid-step S]
+// Tracker flags include --lid-contour W (0 = off) [--lid-edges 0|1 --lid-rounds N --lid-rings R --lid-margin F --lid-step S]
 // (TrackerOptions::lidContour*).
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
@@ -374,6 +374,7 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--lid-margin") t.lidContourMarginFrac = x;
     else if (f == "--lid-step") t.lidContourColumnStep = k;
     else if (f == "--lid-rounds") t.lidContourRounds = k;
+    else if (f == "--lid-edges") t.lidContourEdges = k != 0;
     else return false;
     ++i;
     return true;

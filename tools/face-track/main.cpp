@@ -46,7 +46,8 @@ struct RunArgs {
     int smoothingFrames = TrackerOptions{}.smoothing.frames, fitIterations = TrackerOptions{}.fitIterations,
         jointIterations = TrackerOptions{}.jointIterations, samples = TrackerOptions{}.samples;
     double upperBound = 1.0, smoothness = TrackerOptions{}.smoothness, sparsity = TrackerOptions{}.sparsity,
-           sparsityCap = TrackerOptions{}.sparsityCap, landmarkWeight = 0.0;
+           sparsityCap = TrackerOptions{}.sparsityCap, landmarkWeight = 0.0,
+           lidContour = TrackerOptions{}.lidContourWeight;
 };
 
 std::string csvHeader(const Rig& rig) {
@@ -92,6 +93,7 @@ int runCommand(const RunArgs& a) {
     opt.samples = a.samples;
     opt.upperBound = a.upperBound > 0 ? a.upperBound : std::numeric_limits<double>::infinity();
     opt.smoothness = a.smoothness;
+    opt.lidContourWeight = a.lidContour;
     cli::RunLandmarks landmarks(a.landmarks, rig, a.rig == "builtin");
     opt.landmarkWeight = a.landmarkWeight;
     if (landmarks.mayHaveLandmarks()) useDlibLandmarkTerm(opt, a.landmarkWeight);  // weight 0.005 unless given
@@ -125,7 +127,7 @@ int runCommand(const RunArgs& a) {
     std::ostringstream csv;
     csv << csvHeader(rig) << "\n" << std::setprecision(9);
     RigAnimation anim;
-    long long frames = 0, flagged = 0, withDepth = 0;
+    long long frames = 0, flagged = 0, withDepth = 0, lidColumns = 0;
     TrackTimings sum;
     const bool tty = cli::stdoutIsTerminal();
     const auto t0 = std::chrono::steady_clock::now();
@@ -172,6 +174,7 @@ int runCommand(const RunArgs& a) {
         ++frames;
         if (!r.tracked) ++flagged, ++flaggedBy[trackStatusString(r.status)];
         if (f.ok()) ++withDepth;
+        lidColumns += r.lidColumns;
         reporter.update(tty);
         sum.total += r.timings.total;
         const std::string status = trackStatusString(r.status);
@@ -230,7 +233,9 @@ int runCommand(const RunArgs& a) {
     std::cout << "face-track: " << frames << " frames from " << source->describe() << ", " << flagged << " flagged"
               << (why.empty() ? "" : " (" + why + ")") << ", tracker " << (frames ? sum.total / frames : 0.0)
               << " ms/frame, " << frames / std::max(1e-9, wall) << " fps overall; source: " << source->stats().report()
-              << gltfNote << (landmarks.landmarker() ? "; " + landmarks.landmarker()->stats().report() : std::string()) << "\nwrote " << a.out
+              << gltfNote << "; lid contours "
+              << (opt.lidContourWeight > 0 ? std::to_string(frames ? lidColumns / frames : 0) + " columns per frame" : "off")
+              << (landmarks.landmarker() ? "; " + landmarks.landmarker()->stats().report() : std::string()) << "\nwrote " << a.out
               << "/tracking.csv" << std::endl;
     if (cli::interrupted()) return kExitInterrupted;
     // A stream that ended early (a device gone, a recording cut short) fails the run; what was tracked is kept.
@@ -297,6 +302,13 @@ int main(int argc, char** argv) {
                         "fixed-lag smoothing of the weights: frame t is written when frame t + N is tracked, its weights "
                         "a centred average over +-N frames that keeps fast, large changes (N frames of latency, 33 ms "
                         "each at 30 fps; 0 = off; 2 measured: weight MAE 0.069 -> 0.064 on track_bench --real)")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
+        run->add_option("--lid-contour", a.lidContour,
+                        "weight of the lid-contour term (px^2 vs mm^2; 0 = off): where the rig's mesh has an opening "
+                        "at each eye (ICT-FaceKit), the middle of each eye's depth hole, column by column, pulls the "
+                        "middle of the model's opening (the lids' silhouettes), in the last joint round; the summary "
+                        "says how many image columns measured the lids per frame")
             ->capture_default_str()
             ->check(CLI::NonNegativeNumber);
         run->add_flag("--no-pose-filter", a.noFilter, "output the raw ICP pose");

@@ -105,17 +105,27 @@ std::vector<LidContour> buildLidContours(const Rig& rig, int rings) {
         LidContour lc;
         lc.upper.build(rig, up);
         lc.lower.build(rig, lo);
-        auto pack = [&](const std::vector<int>& vs, Eigen::VectorXf& neutral, Eigen::MatrixXf& deltas) {
+        // Only the shapes that move the band (its deltas' columns, in ascending shape order).
+        auto pack = [&](const std::vector<int>& vs, Eigen::VectorXf& neutral, Eigen::MatrixXf& deltas,
+                        std::vector<int>& shapes) {
             const int K = static_cast<int>(vs.size()), n = rig.numShapes();
-            neutral.resize(3 * K), deltas.resize(3 * K, n);
+            shapes.clear();
+            for (int i = 0; i < n; ++i)
+                for (int v : vs)
+                    if (rig.deltas[i].row(v).squaredNorm() > 0) {
+                        shapes.push_back(i);
+                        break;
+                    }
+            neutral.resize(3 * K), deltas.resize(3 * K, static_cast<Eigen::Index>(shapes.size()));
             for (int j = 0; j < K; ++j)
                 for (int c = 0; c < 3; ++c) {
                     neutral[3 * j + c] = static_cast<float>(N(vs[j], c));
-                    for (int i = 0; i < n; ++i) deltas(3 * j + c, i) = static_cast<float>(rig.deltas[i](vs[j], c));
+                    for (size_t m = 0; m < shapes.size(); ++m)
+                        deltas(3 * j + c, static_cast<Eigen::Index>(m)) = static_cast<float>(rig.deltas[shapes[m]](vs[j], c));
                 }
         };
-        pack(up, lc.upperNeutral, lc.upperDeltas);
-        pack(lo, lc.lowerNeutral, lc.lowerDeltas);
+        pack(up, lc.upperNeutral, lc.upperDeltas, lc.upperShapes);
+        pack(lo, lc.lowerNeutral, lc.lowerDeltas, lc.lowerShapes);
         std::vector<int> slot(V, -1), side(V, -1);
         for (size_t j = 0; j < up.size(); ++j) slot[up[j]] = static_cast<int>(j), side[up[j]] = 0;
         for (size_t j = 0; j < lo.size(); ++j) slot[lo[j]] = static_cast<int>(j), side[lo[j]] = 1;
@@ -124,6 +134,16 @@ std::vector<LidContour> buildLidContours(const Rig& rig, int rings) {
             const int a0 = T(t, 0), a1 = T(t, 1), a2 = T(t, 2);
             if (side[a0] < 0 || side[a0] != side[a1] || side[a0] != side[a2]) continue;
             (side[a0] == 0 ? lc.upperTriangles : lc.lowerTriangles).emplace_back(slot[a0], slot[a1], slot[a2]);
+        }
+        for (const auto* tris : {&lc.upperTriangles, &lc.lowerTriangles}) {
+            std::vector<Eigen::Vector2i>& es = tris == &lc.upperTriangles ? lc.upperEdges : lc.lowerEdges;
+            for (const Eigen::Vector3i& tri : *tris)
+                for (int e = 0; e < 3; ++e)
+                    es.emplace_back(std::min(tri[e], tri[(e + 1) % 3]), std::max(tri[e], tri[(e + 1) % 3]));
+            std::sort(es.begin(), es.end(), [](const Eigen::Vector2i& p, const Eigen::Vector2i& q) {
+                return p[0] != q[0] ? p[0] < q[0] : p[1] < q[1];
+            });
+            es.erase(std::unique(es.begin(), es.end()), es.end());
         }
         lc.cornerA = first, lc.cornerB = first + 3;
         out.push_back(std::move(lc));
@@ -160,10 +180,11 @@ void Tracker::Impl::addLidContours(const cv::Mat& depth, const Intrinsics& k, co
     if (facing < std::cos(opt.holeEdgeMaxTurnDeg * M_PI / 180.0)) return;
     const int D = P + n;
     // Projected band vertices (image position, camera point), all of a band's in its order.
-    const Eigen::VectorXf af = alpha.cast<float>();
-    Eigen::VectorXf e;
-    auto project = [&](const Eigen::VectorXf& neutral, const Eigen::MatrixXf& deltas, std::vector<Eigen::Vector3d>& p,
-                       std::vector<Eigen::Vector2d>& uv) {
+    Eigen::VectorXf e, af;
+    auto project = [&](const Eigen::VectorXf& neutral, const Eigen::MatrixXf& deltas, const std::vector<int>& shapes,
+                       std::vector<Eigen::Vector3d>& p, std::vector<Eigen::Vector2d>& uv) {
+        af.resize(static_cast<Eigen::Index>(shapes.size()));
+        for (size_t m = 0; m < shapes.size(); ++m) af[static_cast<Eigen::Index>(m)] = static_cast<float>(alpha[shapes[m]]);
         e = neutral;
         e.noalias() += deltas * af;
         const int K = static_cast<int>(e.size() / 3);
@@ -181,22 +202,24 @@ void Tracker::Impl::addLidContours(const cv::Mat& depth, const Intrinsics& k, co
         int a = -1, b = -1;
         double t = 0;
     };
-    auto edges = [&](const std::vector<Eigen::Vector3i>& tris, const std::vector<Eigen::Vector2d>& uv, bool upper, int x0,
+    // Every edge of the band's triangles crossing the line is a candidate, each edge once.
+    auto edges = [&](const std::vector<Eigen::Vector2i>& es, const std::vector<Eigen::Vector2d>& uv, bool upper, int x0,
                      std::vector<Edge>& col) {
-        for (const Eigen::Vector3i& tri : tris) {
-            const Eigen::Vector2d &A = uv[tri[0]], &B = uv[tri[1]], &C = uv[tri[2]];
-            const double lo = std::min({A.x(), B.x(), C.x()}), hi = std::max({A.x(), B.x(), C.x()});
-            if (!(hi >= lo)) continue;  // behind the camera (NaN)
-            for (int x = std::max(x0, static_cast<int>(std::ceil(lo))); x <= hi && x - x0 < static_cast<int>(col.size()); ++x) {
-                for (int e = 0; e < 3; ++e) {
-                    const int ia = tri[e], ib = tri[(e + 1) % 3];
-                    const Eigen::Vector2d &P0 = uv[ia], &P1 = uv[ib];
-                    if ((P0.x() - x) * (P1.x() - x) > 0 || P0.x() == P1.x()) continue;
-                    const double t = (x - P0.x()) / (P1.x() - P0.x());
-                    const double v = P0.y() + t * (P1.y() - P0.y());
-                    Edge& best = col[x - x0];
-                    if (best.a < 0 || (upper ? v > best.v : v < best.v)) best = {v, ia, ib, t};
-                }
+        const int x1 = x0 + static_cast<int>(col.size()) - 1;
+        for (const Eigen::Vector2i& ed : es) {
+            const Eigen::Vector2d &P0 = uv[ed[0]], &P1 = uv[ed[1]];
+            const double lo = std::min(P0.x(), P1.x()), hi = std::max(P0.x(), P1.x());
+            // Outside the columns, vertical in the image, or behind the camera (NaN).
+            if (!(hi >= x0 && lo <= x1 && hi > lo)) continue;
+            const double l = std::max(lo, x0 - 1.0);  // within int range
+            int xs = static_cast<int>(l);             // ceil(l) without the library call: truncated, then up
+            xs += xs < l;
+            const double inv = 1.0 / (P1.x() - P0.x());
+            for (int x = std::max(x0, xs); x <= hi && x <= x1; ++x) {
+                const double t = (x - P0.x()) * inv;
+                const double v = P0.y() + t * (P1.y() - P0.y());
+                Edge& best = col[x - x0];
+                if (best.a < 0 || (upper ? v > best.v : v < best.v)) best = {v, ed[0], ed[1], t};
             }
         }
     };
@@ -207,9 +230,10 @@ void Tracker::Impl::addLidContours(const cv::Mat& depth, const Intrinsics& k, co
     // Row `rows` += c * d v / d x of band point j (image row; weights, then the pose increments).
     auto addJacobian = [&](const track_detail::LandmarkSet& set, const Eigen::Vector3d& p, int j, double c) {
         const Eigen::RowVector3d Jv(0.0, k.fy / p.z(), -k.fy * p.y() / (p.z() * p.z()));
+        const Eigen::RowVector3d JvR = (c * s) * (Jv * R);
         const std::vector<int>& sh = set.shapes[j];
         for (size_t m = 0; m < sh.size(); ++m) {
-            const double d = c * s * Jv.dot(R * set.deltas[j].col(static_cast<Eigen::Index>(m)));
+            const double d = JvR.dot(set.deltas[j].col(static_cast<Eigen::Index>(m)));
             A(rows, P + sh[m]) += static_cast<float>(d);
             b[rows] += d * alpha[sh[m]];
         }
@@ -231,13 +255,13 @@ void Tracker::Impl::addLidContours(const cv::Mat& depth, const Intrinsics& k, co
         const double u0 = std::min(ua, ub), u1 = std::max(ua, ub), margin = opt.lidContourMarginFrac * (u1 - u0);
         const int x0 = static_cast<int>(std::ceil(u0 + margin)), x1 = static_cast<int>(std::floor(u1 - margin));
         if (x1 < x0 || x1 - x0 > maxRows) continue;
-        project(lid.upperNeutral, lid.upperDeltas, pu, uu);
-        project(lid.lowerNeutral, lid.lowerDeltas, pl, ul);
+        project(lid.upperNeutral, lid.upperDeltas, lid.upperShapes, pu, uu);
+        project(lid.lowerNeutral, lid.lowerDeltas, lid.lowerShapes, pl, ul);
 
         top.assign(x1 - x0 + 1, Edge());
         bottom.assign(x1 - x0 + 1, Edge());
-        edges(lid.upperTriangles, uu, true, x0, top);
-        edges(lid.lowerTriangles, ul, false, x0, bottom);
+        edges(lid.upperEdges, uu, true, x0, top);
+        edges(lid.lowerEdges, ul, false, x0, bottom);
         for (int x = x0; x <= x1 && rows + 2 <= maxRows; x += std::max(1, opt.lidContourColumnStep)) {
             const Edge &et = top[x - x0], &eb = bottom[x - x0];
             if (et.a < 0 || eb.a < 0) continue;
@@ -247,18 +271,28 @@ void Tracker::Impl::addLidContours(const cv::Mat& depth, const Intrinsics& k, co
             int first = 0, last = 0;
             if (!track_detail::lidHoleRun(depth, x, y0, y1, z, 0.03, first, last)) continue;
             if (last - first + 1 < opt.holeEdgeMinPx) continue;
-            // The edges between the hole's end pixels and the skin's: a row each, its right side
-            // J x0 - residual with x0 = [0; alpha].
-            b[rows] = 0;
-            addJacobian(lid.upper, pu[et.a], et.a, 1 - et.t);
-            addJacobian(lid.upper, pu[et.b], et.b, et.t);
-            b[rows] -= et.v - (first - 0.5);
-            ++rows;
-            b[rows] = 0;
-            addJacobian(lid.lower, pl[eb.a], eb.a, 1 - eb.t);
-            addJacobian(lid.lower, pl[eb.b], eb.b, eb.t);
-            b[rows] -= eb.v - (last + 0.5);
-            ++rows;
+            // The edges between the hole's end pixels and the skin's (first - 0.5, last + 0.5);
+            // each row's right side is J x0 - residual with x0 = [0; alpha].
+            if (opt.lidContourEdges) {  // a row per edge
+                b[rows] = 0;
+                addJacobian(lid.upper, pu[et.a], et.a, 1 - et.t);
+                addJacobian(lid.upper, pu[et.b], et.b, et.t);
+                b[rows] -= et.v - (first - 0.5);
+                ++rows;
+                b[rows] = 0;
+                addJacobian(lid.lower, pl[eb.a], eb.a, 1 - eb.t);
+                addJacobian(lid.lower, pl[eb.b], eb.b, eb.t);
+                b[rows] -= eb.v - (last + 0.5);
+                ++rows;
+            } else {  // one row: the opening's midline, which a dilation of the hole leaves in place
+                b[rows] = 0;
+                addJacobian(lid.upper, pu[et.a], et.a, 0.5 * (1 - et.t));
+                addJacobian(lid.upper, pu[et.b], et.b, 0.5 * et.t);
+                addJacobian(lid.lower, pl[eb.a], eb.a, 0.5 * (1 - eb.t));
+                addJacobian(lid.lower, pl[eb.b], eb.b, 0.5 * eb.t);
+                b[rows] -= 0.5 * (et.v + eb.v) - 0.5 * (first + last);
+                ++rows;
+            }
             ++r.lidColumns;
         }
     }

@@ -102,8 +102,10 @@ double holeEdgeTarget(const cv::Mat& depth, double u, double v, int skin, double
 struct LidContour {
     LandmarkSet upper, lower;  // packed band vertices
     std::vector<Eigen::Vector3i> upperTriangles, lowerTriangles;  // the mesh's triangles within a band (its indices)
+    std::vector<Eigen::Vector2i> upperEdges, lowerEdges;  // those triangles' edges, each once (a < b)
     Eigen::VectorXf upperNeutral, lowerNeutral;  // 3K: the bands' neutral positions (rig units), x y z per vertex
-    Eigen::MatrixXf upperDeltas, lowerDeltas;    // 3K x n: their deltas, for the positions in one product
+    Eigen::MatrixXf upperDeltas, lowerDeltas;    // 3K x m: their deltas, for the positions in one product
+    std::vector<int> upperShapes, lowerShapes;   // the m shapes that move each band (the deltas' columns)
     int cornerA = -1, cornerB = -1;  // the corner landmarks (iBUG index): the columns between them
 };
 /// The rig's eye openings: for each eye of the iBUG 68 landmarks (36-41, 42-47) the mesh

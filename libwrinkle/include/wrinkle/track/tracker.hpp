@@ -211,31 +211,38 @@ struct TrackerOptions {
     /// the lids and lips (track_bench --accuracy-only's 30 deg fast turn, built-in face:
     /// pose max 0.93 -> 1.63 mm without this test).
     double holeEdgeMaxTurnDeg = 20.0;
-    /// > 0: the eye openings' depth holes measure both lids, column by column. A rig whose
+    /// > 0: the eye openings' depth holes measure the lids, column by column. A rig whose
     /// mesh has an opening at each eye (a boundary loop near the eye's 68-landmark
     /// centroid; ICT-FaceKit) predicts where the sensor sees no surface: in each image column
     /// between the eye's corners (less lidContourMarginFrac of the width at each end) the
     /// lowest projected point of the upper lid's band (the vertices within lidContourRings
     /// edges of the opening, interpolated between the best one on each side of the column)
     /// and the highest of the lower lid's. Where the frame has a hole in that column within
-    /// holeEdgeGapPx of the model's opening, bounded by skin near the model's depth, both
-    /// points are pulled to the hole's edges (rows px, per column, px^2 against the mean
-    /// point term, mm^2). The lids' motion is mostly along the skin (eyeSquint raises the
+    /// holeEdgeGapPx of the model's opening, bounded by skin near the model's depth, the
+    /// middle of the model's opening is pulled to the middle of the hole (lidContourEdges
+    /// false, default) or each lid to its edge (true); rows px, per column, px^2 against the
+    /// mean point term, mm^2. The lids' motion is mostly along the skin (eyeSquint raises the
     /// lower lid about 2 mm, 1.5 px at 0.7 m, but moves the visible depth by 0.08 mm rms that
-    /// no rigid motion or other shape explains), so point-to-plane rows barely see it, while
-    /// the hole's outline is a direct measurement of it. No rows where the frame shows no
-    /// hole (a closed eye, or a sensor that measures the eyeball), nor while the face turns
-    /// more than holeEdgeMaxTurnDeg. Measured on track_bench --real-exact-only --sparsity 0
-    /// (exact rig, depth only, seeds 7 / 3 / 11, every round): 0 -> 0.01 weight MAE 0.069 /
-    /// 0.064 / 0.066 -> 0.066 / 0.060 / 0.063, mean vertex error 0.51 / 0.51 / 0.54 -> 0.48 /
-    /// 0.47 / 0.50 mm (eyeSquint_L bias -0.197 -> -0.175; the rest of it is the ridge's split
-    /// along cheekRaiser - eyeSquint - cheekSquint, which moves neither the depth nor the
-    /// lids); 0.02 in the last round only (lidContourRounds 1): 0.066 on seed 7 at x1.01 the
-    /// thread CPU. Off by default: the face lab's ICT row (track_bench --accuracy-only)
-    /// drops with it, 0.0109 / 0.242 mm -> 0.0430 / 0.432 mm at 0.02 and 0.0241 / 0.366 at
-    /// 0.005 (weight MAE / vertex): the face lab's renderer's eye holes do not end where
-    /// this model of the opening says (not yet understood).
-    double lidContourWeight = 0.0;
+    /// no rigid motion or other shape explains), so point-to-plane rows barely see it. No rows
+    /// where the frame shows no hole (a closed eye, or a sensor that measures the eyeball),
+    /// nor while the face turns more than holeEdgeMaxTurnDeg.
+    /// Why the middle: a Kinect-like sensor loses pixels next to depth edges, so its hole is
+    /// wider than the lids' silhouettes (the face lab's noise, KinectNoiseOptions
+    /// silhouetteBandPx 1 at 0.6: at the tracked weights the hole's top edge lies 0.4-1.2 px
+    /// above the upper lid, its bottom 0.3-1.0 px below the lower, every frame), and the two
+    /// edges' rows read that widening as open lids (track_bench --accuracy-only, ICT: weight
+    /// MAE 0.0109 -> 0.0241 at 0.005 with lidContourEdges). The middle of the hole moves with
+    /// the lids and not with a widening on both sides: ICT 0.0109 / 0.242 mm -> 0.0093 /
+    /// 0.207 mm at 0.02. track_bench --real-exact-only --sparsity 0 (exact rig, depth only,
+    /// seeds 7 / 3 / 11 / 5 / 13): 0.069 / 0.064 / 0.066 / 0.066 / 0.069 -> 0.067 / 0.062 /
+    /// 0.064 / 0.065 / 0.068 (README: with landmarks, and the figures' noise); with
+    /// lidContourEdges (that sequence's sensor keeps the pixels beside the eye holes) 0.065 /
+    /// 0.060 / 0.063 at 0.01 in every round. About 0.03 ms per frame (20 shapes, thread CPU).
+    double lidContourWeight = 0.02;
+    /// false: each column's one row is the opening's midline, (upper + lower) / 2 against the
+    /// middle of the hole, which an edge dropout that widens the hole on both sides leaves in
+    /// place; true: a row per lid, at the hole's two edges.
+    bool lidContourEdges = false;
     int lidContourRings = 4;            ///< band of the lids: vertices within this many edges of the opening
     double lidContourMarginFrac = 0.2;  ///< columns left out at each eye corner, fraction of the eye's width
     int lidContourColumnStep = 1;       ///< every this-many-th image column between the corners
