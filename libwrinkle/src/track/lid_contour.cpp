@@ -7,8 +7,10 @@
 // predicted hole in an image column is bounded by the lowest projected point of the upper
 // lid (the silhouette of its margin, which folds back into the opening) and the highest of
 // the lower lid. Both are taken from a band of vertices around the opening, interpolated
-// between the best vertex on each side of the column, and pulled to the edges of the
-// frame's hole in that column.
+// between the best vertex on each side of the column. By default their middle is pulled to
+// the middle of the frame's hole in that column: a sensor that drops the pixels next to a
+// depth edge (Kinect v1; the face lab's noise model) widens the hole on both sides, which
+// leaves its middle in place but would pull both edges' rows (lidContourEdges) apart.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>

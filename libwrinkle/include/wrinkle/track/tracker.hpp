@@ -229,7 +229,7 @@ struct TrackerOptions {
     /// Why the middle: a Kinect-like sensor loses pixels next to depth edges, so its hole is
     /// wider than the lids' silhouettes (the face lab's noise, KinectNoiseOptions
     /// silhouetteBandPx 1 at 0.6: at the tracked weights the hole's top edge lies 0.4-1.2 px
-    /// above the upper lid, its bottom 0.3-1.0 px below the lower, every frame), and the two
+    /// above the upper lid, its bottom 0.3-1.0 px below the lower), and the two
     /// edges' rows read that widening as open lids (track_bench --accuracy-only, ICT: weight
     /// MAE 0.0109 -> 0.0241 at 0.005 with lidContourEdges). The middle of the hole moves with
     /// the lids and not with a widening on both sides: ICT 0.0109 / 0.242 mm -> 0.0093 /
