@@ -8,6 +8,8 @@
 //               [--shape-report [--trace SHAPE,SHAPE,... [--trace-frames A:B]]] [--try "TRACKER FLAGS"]...
 //               [tracker options: --k --smoothed-weights 0|1 --joint --refine --reg --normal-radius --depth-radius --depth-gate MM --noise-weight 0|1|2 --fit-huber MM
 //                --smoothness --sparsity --landmark-weight ...]
+// Tracker flags include --lid-contour W (0 = off) [--lid-edges 0|1 --lid-rounds N --lid-rings R --lid-margin F --lid-step S]
+// (TrackerOptions::lidContour*).
 // --shape-report (--real): per-shape weight MAE and bias over the sequence beside each shape's
 // observability on that frame's valid depth (its normal motion per unit weight, and the part
 // of it no rigid motion or other shape explains); the MAE split into unobservable and
@@ -367,6 +369,12 @@ bool trackerFlag(int argc, char** argv, int& i, TrackerOptions& t) {
     else if (f == "--hole-edge-max") t.holeEdgeMaxPx = k;
     else if (f == "--hole-edge-min") t.holeEdgeMinPx = k;
     else if (f == "--hole-edge-turn") t.holeEdgeMaxTurnDeg = x;
+    else if (f == "--lid-contour") t.lidContourWeight = x;
+    else if (f == "--lid-rings") t.lidContourRings = k;
+    else if (f == "--lid-margin") t.lidContourMarginFrac = x;
+    else if (f == "--lid-step") t.lidContourColumnStep = k;
+    else if (f == "--lid-rounds") t.lidContourRounds = k;
+    else if (f == "--lid-edges") t.lidContourEdges = k != 0;
     else return false;
     ++i;
     return true;
