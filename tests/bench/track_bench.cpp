@@ -1244,9 +1244,12 @@ int main(int argc, char** argv) {
     if (doAcc) {
         accuracy(face, "built-in face", frames, topt);
         if (gLagFrames > 0) accuracy(face, "built-in face", frames, topt, gLagFrames);
-        if (haveIct) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt);
-        if (haveIct && gLagFrames > 0) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt, gLagFrames);
-        else std::printf("accuracy ICT-FaceKit: skipped (no %s)\n", ict.c_str());
+        if (haveIct) {
+            accuracy(ictRig, "ICT-FaceKit (57)", frames, topt);
+            if (gLagFrames > 0) accuracy(ictRig, "ICT-FaceKit (57)", frames, topt, gLagFrames);
+        } else {
+            std::printf("accuracy ICT-FaceKit: skipped (no %s)\n", ict.c_str());
+        }
     }
     if (doSpeed) {
         const int sf = std::min(frames, 120);
