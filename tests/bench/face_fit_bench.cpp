@@ -28,7 +28,8 @@
 // FIT_OUTLINE_NECK (OutlineRegion::FaceAndNeck), FIT_OUTLINE_COLOUR=1 (FaceFitOptions::outlineColour),
 // FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
 // FIT_MIRROR=0 (DlibLandmarkOptions::mirrorAverage off; on by default, as in wrinkle-synth run), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
-// boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds).
+// boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds),
+// FIT_SPREAD=1|2 (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage).
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -85,6 +86,10 @@ void applyFitEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_FOCAL")) fo.fitFocal = std::atoi(e) != 0;
     if (const char* e = std::getenv("FIT_ROBUST")) fo.landmarkRobust = std::atof(e);
     if (const char* e = std::getenv("FIT_ROBUST_ROUNDS")) fo.robustRounds = std::atoi(e);
+    if (const char* e = std::getenv("FIT_SPREAD"))  // 1 per landmark, 2 per image (FaceFitOptions::mirrorSpreadWeighting)
+        fo.mirrorSpreadWeighting = std::atoi(e) == 1   ? MirrorSpreadWeighting::PerLandmark
+                                   : std::atoi(e) == 2 ? MirrorSpreadWeighting::PerImage
+                                                       : MirrorSpreadWeighting::Off;
 }
 
 /// The outline matches at the fit's end (the fit's own region): vertex (yellow) to photo edge (magenta).

@@ -297,6 +297,17 @@ Eigen::MatrixX3d readShape(const std::string& path, const FaceModel& m) {
 
 }  // namespace
 
+/// The FaceFitOptions defaults, or with FIT_SPREAD=1|2 the mirror spread's landmark weights
+/// (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage), as in face_fit_bench.
+static FaceFitOptions benchFitOptions() {
+    FaceFitOptions fo;
+    if (const char* e = std::getenv("FIT_SPREAD"))
+        fo.mirrorSpreadWeighting = std::atoi(e) == 1   ? MirrorSpreadWeighting::PerLandmark
+                                   : std::atoi(e) == 2 ? MirrorSpreadWeighting::PerImage
+                                                       : MirrorSpreadWeighting::Off;
+    return fo;
+}
+
 int main(int argc, char** argv) {
     std::vector<double> yaws{-20, 0, 20};
     std::vector<unsigned> seeds;
@@ -371,7 +382,7 @@ int main(int argc, char** argv) {
         in.name = name;
         in.image = r.rgb;
         try {
-            fitFaceToPhoto(in, model, FaceFitOptions{}, dlibOptions);
+            fitFaceToPhoto(in, model, benchFitOptions(), dlibOptions);
         } catch (const InvalidInputError& e) {
             std::printf("%-9s %5.1f  miss (%s)\n", name, yaw, e.what());
             continue;
@@ -430,7 +441,7 @@ int main(int argc, char** argv) {
             in.name = name;
             in.image = rgb;
             try {
-                fitFaceToPhoto(in, model, FaceFitOptions{}, dlibOptions);
+                fitFaceToPhoto(in, model, benchFitOptions(), dlibOptions);
             } catch (const InvalidInputError& e) {
                 std::printf("%-12s miss (%s)\n", name, e.what());
                 continue;

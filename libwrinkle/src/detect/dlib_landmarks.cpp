@@ -405,8 +405,11 @@ struct DlibLandmarkDetector::Impl {
     }
     /// The 68 points (pixels of `grey`) in `box`, with the options' test-time augmentation:
     /// the points of the box and its jittered copies (boxJitter), each also on the mirrored
-    /// image (mirrorAverage), mapped back and averaged.
-    std::vector<cv::Point2f> points(const cv::Mat& grey, const dlib::rectangle& box) const {
+    /// image (mirrorAverage), mapped back and averaged. With mirrorAverage, `spread` (when not
+    /// null) gets each landmark's distance between the direct and the mirrored runs' points
+    /// (of each box, averaged over the boxes: FaceLandmarks::mirrorSpread); else it is cleared.
+    std::vector<cv::Point2f> points(const cv::Mat& grey, const dlib::rectangle& box,
+                                    std::vector<float>* spread = nullptr) const {
         std::vector<dlib::rectangle> boxes{box};
         // a fixed pattern: shifts right/left/down/up, then larger/smaller, then the diagonals
         static const double kPattern[][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},   {0, -1, 0}, {0, 0, 1},
@@ -434,14 +437,26 @@ struct DlibLandmarkDetector::Impl {
                 p.emplace_back(static_cast<float>(shape.part(i).x()), static_cast<float>(shape.part(i).y()));
             return p;
         };
-        for (const auto& b : boxes) add(run(grey, b));
+        std::vector<std::vector<cv::Point2f>> direct;
+        for (const auto& b : boxes) {
+            direct.push_back(run(grey, b));
+            add(direct.back());
+        }
+        if (spread) spread->clear();
         if (options.mirrorAverage) {
             cv::Mat flipped;
             cv::flip(grey, flipped, 1);
             const long w1 = grey.cols - 1;
-            for (const auto& b : boxes)
-                add(mirrorLandmarks(run(flipped, dlib::rectangle(w1 - b.right(), b.top(), w1 - b.left(), b.bottom())),
-                                    grey.cols));
+            if (spread) spread->assign(size_t(kNumFaceLandmarks), 0.0f);
+            for (size_t k = 0; k < boxes.size(); ++k) {
+                const auto& b = boxes[k];
+                const std::vector<cv::Point2f> m = mirrorLandmarks(
+                    run(flipped, dlib::rectangle(w1 - b.right(), b.top(), w1 - b.left(), b.bottom())), grey.cols);
+                add(m);
+                if (spread)
+                    for (size_t i = 0; i < m.size(); ++i)
+                        (*spread)[i] += float(cv::norm(m[i] - direct[k][i]) / double(boxes.size()));
+            }
         }
         for (auto& p : sum) p *= 1.0f / float(runs);
         return sum;
@@ -563,7 +578,7 @@ FaceLandmarks DlibLandmarkDetector::detect(const cv::Mat& image) {
                                   std::lround(best.right() / used), std::lround(best.bottom() / used));
         lm.faceBox = cv::Rect2f(static_cast<float>(box.left()), static_cast<float>(box.top()), static_cast<float>(box.width()),
                                 static_cast<float>(box.height()));
-        lm.points = impl_->points(grey, box);
+        lm.points = impl_->points(grey, box, &lm.mirrorSpread);
     } catch (const Error&) {
         throw;
     } catch (const std::exception& e) {
@@ -595,7 +610,7 @@ FaceLandmarks DlibLandmarkDetector::detectInBox(const cv::Mat& image, const cv::
         // dlib boxes are inclusive: width = right - left + 1 (FaceLandmarks::faceBox holds that width).
         const long left = std::lround(faceBox.x - crop.x), top = std::lround(faceBox.y - crop.y);
         const dlib::rectangle box(left, top, left + std::lround(faceBox.width) - 1, top + std::lround(faceBox.height) - 1);
-        for (const cv::Point2f& p : impl_->points(grey, box))  // grey: the crop (a view, not a copy)
+        for (const cv::Point2f& p : impl_->points(grey, box, &lm.mirrorSpread))  // grey: the crop (a view, not a copy)
             lm.points.emplace_back(p.x + float(crop.x), p.y + float(crop.y));
         lm.facesFound = 1;
     } catch (const Error&) {

@@ -149,6 +149,7 @@ nlohmann::json toJson(const FaceLandmarks& lm) {
     for (const auto& p : lm.points) pts.push_back({p.x, p.y});
     j["points"] = pts;
     j["face_box"] = {lm.faceBox.x, lm.faceBox.y, lm.faceBox.width, lm.faceBox.height};
+    if (lm.mirrorSpread.size() == static_cast<size_t>(kNumFaceLandmarks)) j["mirror_spread"] = lm.mirrorSpread;
     return j;
 }
 
@@ -196,6 +197,16 @@ FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what
     if (j.is_object() && j.contains("face_box") && j["face_box"].is_array() && j["face_box"].size() == 4) {
         const auto& b = j["face_box"];
         lm.faceBox = cv::Rect2f(b[0].get<float>(), b[1].get<float>(), b[2].get<float>(), b[3].get<float>());
+    }
+    if (j.is_object() && j.contains("mirror_spread")) {
+        const auto& sp = j["mirror_spread"];
+        if (!sp.is_array() || sp.size() != static_cast<size_t>(kNumFaceLandmarks))
+            throw InvalidInputError(what + ": 'mirror_spread' must be 68 numbers");
+        for (const auto& v : sp) {
+            if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
+                throw InvalidInputError(what + ": 'mirror_spread' must be finite numbers >= 0");
+            lm.mirrorSpread.push_back(v.get<float>());
+        }
     }
     lm.facesFound = 1;
     return lm;

@@ -402,6 +402,23 @@ double rms(const std::vector<Eigen::Vector2d>& a, const std::vector<cv::Point2f>
 
 }  // namespace
 
+std::vector<double> mirrorSpreadWeights(const std::vector<float>& spread, double sigmaPx, MirrorSpreadWeighting how) {
+    if (spread.size() != size_t(kNumFaceLandmarks) ||
+        !std::all_of(spread.begin(), spread.end(), [](float d) { return std::isfinite(d) && d >= 0; }))
+        throw InvalidInputError("mirrorSpreadWeights: need 68 finite spreads >= 0, got " + std::to_string(spread.size()));
+    if (!(sigmaPx > 0)) throw InvalidInputError("mirrorSpreadWeights: sigmaPx must be > 0");
+    std::vector<double> w(spread.size(), 1.0);
+    if (how == MirrorSpreadWeighting::Off) return w;
+    double meanSq = 0;
+    for (float d : spread) meanSq += double(d) * d / double(spread.size());
+    const double s2 = sigmaPx * sigmaPx;
+    for (size_t i = 0; i < w.size(); ++i) {
+        const double d2 = how == MirrorSpreadWeighting::PerImage ? meanSq : double(spread[i]) * spread[i];
+        w[i] = sigmaPx / std::sqrt(s2 + d2 / 8.0);
+    }
+    return w;
+}
+
 std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected,
                                           const std::vector<cv::Point2f>& points, double sigmaPx, double c) {
     if (projected.size() != size_t(kNumFaceLandmarks) || points.size() != size_t(kNumFaceLandmarks))
@@ -514,6 +531,10 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
     const double sigmaPx = std::max(0.5, o.landmarkSigma * std::max(1.0, lm.faceWidth()));
     std::vector<int> vertices = base;
     std::vector<double> robust(size_t(kNumFaceLandmarks), 1.0);  // IRLS weights (landmarkRobust)
+    const std::vector<double> spreadW =  // mirrorSpreadWeighting (all 1 without a spread)
+        lm.mirrorSpread.size() == size_t(kNumFaceLandmarks)
+            ? mirrorSpreadWeights(lm.mirrorSpread, sigmaPx, o.mirrorSpreadWeighting)
+            : std::vector<double>(size_t(kNumFaceLandmarks), 1.0);
     auto targets = [&](const std::vector<int>& vs) {
         std::vector<Target> t;
         for (int i = 0; i < kNumFaceLandmarks; ++i)
@@ -521,7 +542,7 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
                          (i < 17   ? o.jawWeight
                           : i < 27 ? o.browWeight
                                    : 1.0) *
-                             (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) *
+                             (o.landmarkWeights.empty() ? 1.0 : o.landmarkWeights[size_t(i)]) * spreadW[size_t(i)] *
                              std::sqrt(robust[size_t(i)]) / sigmaPx});
         return t;
     };

@@ -32,6 +32,14 @@ struct FaceLandmarks {
     std::string source;               ///< "dlib", "mesh", "json" or "" (none)
     std::string reason;               ///< why `points` is empty (e.g. "no face found")
     double seconds = 0.0;             ///< wall time of detect()
+    /// A per-landmark noise measure (pixels, 68, or empty): with DlibLandmarkOptions::mirrorAverage,
+    /// the distance between landmark i of the direct run and of the mirrored run (mapped back),
+    /// averaged over the boxes of boxJitter; `points` holds their mean. Where dlib's two readings
+    /// of one face disagree, neither is to be trusted much: if the two runs' errors were
+    /// independent and alike, the mean's error would have the spread's size (per coordinate,
+    /// E|mean error|^2 = E spread^2 / 4 in all). Empty from every other source and without
+    /// mirrorAverage. face_fit.hpp (FaceFitOptions::mirrorSpreadWeights) weights the fit by it.
+    std::vector<float> mirrorSpread;
 
     bool found() const { return static_cast<int>(points.size()) == kNumFaceLandmarks; }
     /// Width of the landmarks' bounding box in pixels (0 when not found): the face
@@ -178,10 +186,12 @@ private:
 std::vector<int> landmarkVerticesFromJson(const nlohmann::json& j, const std::string& what = "landmark vertices",
                                           int numVertices = 0);
 
-/// JSON: {"points": [[x,y] x 68], "face_box": [x,y,w,h], "source": ...}.
+/// JSON: {"points": [[x,y] x 68], "face_box": [x,y,w,h], "source": ..., "mirror_spread": [68]
+/// (only when FaceLandmarks::mirrorSpread is set)}.
 nlohmann::json toJson(const FaceLandmarks& landmarks);
 /// Accepts the form above or a bare array of 68 [x,y] pairs; throws
-/// InvalidInputError naming `what` when it is not 68 finite points.
+/// InvalidInputError naming `what` when it is not 68 finite points, or when a "mirror_spread"
+/// is there but not 68 finite numbers >= 0.
 FaceLandmarks landmarksFromJson(const nlohmann::json& j, const std::string& what = "landmarks");
 
 }  // namespace wrinkle

@@ -45,6 +45,14 @@ enum class OutlineRegion {
     FaceAndNeck,
 };
 
+/// How the fit uses the landmarks' mirror spread (FaceLandmarks::mirrorSpread, dlib's direct
+/// against its mirrored run) as their noise: see mirrorSpreadWeights().
+enum class MirrorSpreadWeighting {
+    Off,          ///< every landmark at the nominal noise (landmarkSigma)
+    PerLandmark,  ///< each landmark at its own measured noise
+    PerImage,     ///< every landmark at the image's pooled noise (the mean of the squared spreads)
+};
+
 /// Options of fitFaceModel().
 struct FaceFitOptions {
     int identityModes = -1;          ///< identity modes fitted (-1 = all of the model's)
@@ -83,6 +91,9 @@ struct FaceFitOptions {
     /// how far the detector wanders at each landmark; multiplied with jawWeight on the jaw and
     /// browWeight on the brows.
     std::vector<double> landmarkWeights;
+    /// Landmark weights from their mirror spread (FaceLandmarks::mirrorSpread; ignored when the
+    /// landmarks have none), multiplied with landmarkWeights: see mirrorSpreadWeights(). Opt-in.
+    MirrorSpreadWeighting mirrorSpreadWeighting = MirrorSpreadWeighting::Off;
     double jawWeight = 0.3;          ///< weight of the 17 jaw landmarks (outline, less certain) vs the inner ones
     /// Weight of the 10 brow landmarks (17-26) vs the other inner ones (multiplies
     /// landmarkWeights): a detector follows the brows' hair, which sits differently on the
@@ -217,6 +228,17 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& landmarks, cv:
 /// median inner r / 1.1774). Throws InvalidInputError unless both have 68 points and c, sigmaPx > 0.
 std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& projected,
                                           const std::vector<cv::Point2f>& points, double sigmaPx, double c);
+
+/// Landmark weights (68, relative to 1, as FaceFitOptions::landmarkWeights) from dlib's mirror
+/// spread d_i (FaceLandmarks::mirrorSpread, pixels) as a noise estimate: the spread sees the part of
+/// the detector's error that differs between the direct and the mirrored run (independent and
+/// alike, it makes the averaged point's error E d^2 / 8 per coordinate), not the part the two
+/// runs share, which stays at the nominal sigmaPx. The two add in variance: landmark i's noise
+/// is sigma_i^2 = sigmaPx^2 + d_i^2 / 8 and its weight sigmaPx / sigma_i (1 where the runs agree).
+/// PerImage pools the 68 d_i^2 into their mean first (one weight for all, the image's noise),
+/// PerLandmark keeps each; Off gives all 1. Throws InvalidInputError unless `spread` has 68
+/// finite values >= 0 and sigmaPx > 0.
+std::vector<double> mirrorSpreadWeights(const std::vector<float>& spread, double sigmaPx, MirrorSpreadWeighting how);
 
 /// Mean vertex distance (model units) between `a` and `b` after the similarity
 /// transform (rotation, translation, scale) that best maps a onto b, over `vertices`
