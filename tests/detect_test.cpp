@@ -321,6 +321,19 @@ TEST(Landmarks, MeshProjectionAndJson) {
     ASSERT_TRUE(back.found());
     for (int i = 0; i < 68; ++i) EXPECT_NEAR(cv::norm(back.points[i] - lm.points[i]), 0.0, 1e-3);
     EXPECT_THROW(landmarksFromJson(nlohmann::json::array()), InvalidInputError);
+    // the mirror spread travels with the points when set, and a bad one is refused
+    EXPECT_TRUE(back.mirrorSpread.empty());
+    EXPECT_FALSE(toJson(lm).contains("mirror_spread"));
+    FaceLandmarks spread = lm;
+    for (int i = 0; i < 68; ++i) spread.mirrorSpread.push_back(0.25f * float(i));
+    const FaceLandmarks backSpread = landmarksFromJson(toJson(spread));
+    ASSERT_EQ(backSpread.mirrorSpread.size(), 68u);
+    for (int i = 0; i < 68; ++i) EXPECT_FLOAT_EQ(backSpread.mirrorSpread[size_t(i)], 0.25f * float(i));
+    nlohmann::json bad = toJson(spread);
+    bad["mirror_spread"][3] = -1.0;
+    EXPECT_THROW(landmarksFromJson(bad), InvalidInputError);
+    bad["mirror_spread"] = nlohmann::json::array({1.0, 2.0});
+    EXPECT_THROW(landmarksFromJson(bad), InvalidInputError);
 }
 
 TEST(Landmarks, DlibMissingModelIsAnIoError) {
@@ -425,6 +438,24 @@ TEST_F(DlibDetect, MirrorAveragedLandmarksAreMirrorEquivariant) {
         tta.detectInBox(flipped, cv::Rect2f(float(fr.rgb.cols) - box.x - box.width, box.y, box.width, box.height));
     ASSERT_TRUE(a.found() && b.found());
     const std::vector<cv::Point2f> back = mirrorLandmarks(b.points, fr.rgb.cols);
+    // the direct-vs-mirrored spread: 68 distances >= 0, the same landmark's in the mirror image,
+    // not all 0 (the predictor is not mirror-symmetric), none without mirrorAverage
+    EXPECT_TRUE(plain.mirrorSpread.empty());
+    ASSERT_EQ(a.mirrorSpread.size(), 68u);
+    ASSERT_EQ(b.mirrorSpread.size(), 68u);
+    double maxSpread = 0;
+    for (int i = 0; i < kNumFaceLandmarks; ++i) {
+        EXPECT_GE(a.mirrorSpread[size_t(i)], 0.0f) << i;
+        EXPECT_NEAR(a.mirrorSpread[size_t(i)], b.mirrorSpread[size_t(mirroredLandmark(i))], 1e-3) << i;
+        maxSpread = std::max(maxSpread, double(a.mirrorSpread[size_t(i)]));
+    }
+    // the mean lies halfway between the two runs: the direct run is spread / 2 from it
+    const FaceLandmarks direct = detector->detectInBox(fr.rgb, box);
+    ASSERT_TRUE(direct.found());
+    for (int i = 0; i < kNumFaceLandmarks; ++i)
+        EXPECT_NEAR(cv::norm(direct.points[size_t(i)] - a.points[size_t(i)]), 0.5 * a.mirrorSpread[size_t(i)], 1e-3) << i;
+    EXPECT_GT(maxSpread, 0.0);
+    EXPECT_LT(maxSpread, 0.2 * plain.faceWidth());
     double moved = 0;
     for (int i = 0; i < kNumFaceLandmarks; ++i) {
         EXPECT_LT(cv::norm(back[size_t(i)] - a.points[size_t(i)]), 1e-3) << i;

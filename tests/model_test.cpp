@@ -295,6 +295,41 @@ TEST(FaceFit, JawLandmarksKeepTheirVerticesWhereNoContourIsNearer) {
     const FaceFit freed = fitFaceModel(model, moved, cv::Size(720, 900), o);
     EXPECT_LT(freed.rmsInnerPx, 60.0 / std::sqrt(51.0) + 2.0) << freed.report();
     EXPECT_LT(mm * alignedMeanVertexError(freed.mesh.vertices, fit.mesh.vertices), 0.5);
+    // the mirror spread as that landmark's noise: where dlib's two runs disagree by 60 px the
+    // moved landmark pulls the face less than at the nominal noise (PerLandmark), and the
+    // landmarks' spread is ignored unless asked for
+    o.landmarkWeights.clear();
+    const FaceFit pulled = fitFaceModel(model, moved, cv::Size(720, 900), o);
+    moved.mirrorSpread.assign(68, 0.0f);
+    moved.mirrorSpread[30] = 60.0f;
+    const FaceFit ignored = fitFaceModel(model, moved, cv::Size(720, 900), o);
+    EXPECT_LT(mm * alignedMeanVertexError(ignored.mesh.vertices, pulled.mesh.vertices), 1e-9);
+    o.mirrorSpreadWeighting = MirrorSpreadWeighting::PerLandmark;
+    const FaceFit weighted = fitFaceModel(model, moved, cv::Size(720, 900), o);
+    EXPECT_LT(alignedMeanVertexError(weighted.mesh.vertices, fit.mesh.vertices),
+              0.7 * alignedMeanVertexError(pulled.mesh.vertices, fit.mesh.vertices));
+}
+
+TEST(FaceFit, MirrorSpreadWeightsAddTheSpreadToTheNominalNoise) {
+    // sigma_i^2 = sigma^2 + d_i^2 / 8, weight sigma / sigma_i
+    std::vector<float> d(68, 0.0f);
+    d[10] = float(std::sqrt(8.0) * 2.0);  // sigma_i^2 = 2 sigma^2 at sigma 2 px
+    d[40] = float(std::sqrt(8.0 * 3.0) * 2.0);  // 4 sigma^2
+    const std::vector<double> w = mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::PerLandmark);
+    ASSERT_EQ(w.size(), 68u);
+    EXPECT_NEAR(w[10], 1.0 / std::sqrt(2.0), 1e-6);
+    EXPECT_NEAR(w[40], 0.5, 1e-6);
+    EXPECT_DOUBLE_EQ(w[0], 1.0);
+    // pooled: one weight from the mean of the squared spreads, (8 + 24) * 4 / 68 / 8 sigma^2 extra
+    const std::vector<double> p = mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::PerImage);
+    const double expected = 1.0 / std::sqrt(1.0 + (1.0 + 3.0) / 68.0);
+    for (double v : p) EXPECT_NEAR(v, expected, 1e-6);
+    for (double v : mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::Off)) EXPECT_DOUBLE_EQ(v, 1.0);
+    EXPECT_THROW(mirrorSpreadWeights(std::vector<float>(67, 0.0f), 2.0, MirrorSpreadWeighting::PerLandmark), InvalidInputError);
+    d[3] = -1.0f;
+    EXPECT_THROW(mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::PerLandmark), InvalidInputError);
+    d[3] = 0.0f;
+    EXPECT_THROW(mirrorSpreadWeights(d, 0.0, MirrorSpreadWeighting::PerLandmark), InvalidInputError);
 }
 
 /// The height-from-shading tests' scene: a fronto-parallel plane 0.5 m away at f = 2000 px
