@@ -34,6 +34,7 @@ struct RunFlags {
     std::string meshFormat = "obj", light = "per-region", engine = "patchmatch", weights = "uniform",
                 smoothTarget = "displacement";
     std::string jobs;
+    std::string fitMirrorSpread = "off";
     bool uv = false, preview = false, noRefine = false, noResume = false, landmarksMirror = true;
     int landmarksBoxJitter = 0;
     double focalPx = 0;
@@ -63,6 +64,12 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
                "--mesh fit: after the first solve, weigh the identity prior by the landmarks' noise measured from "
                "their residuals (the model's prior std 1 over that noise in units of the nominal one) instead of "
                "--fit-identity-sigma throughout");
+    a.add_option("--fit-mirror-spread", f.fitMirrorSpread,
+                 "--mesh fit: weigh the landmarks by their noise measured as the distance between dlib's direct and "
+                 "mirrored runs (noise^2 = nominal^2 + spread^2 / 8): 'landmark' each its own, 'image' one for all "
+                 "(the mean of the squared spreads), 'off'; needs the mirrored run (not with --no-landmarks-mirror)")
+        ->check(CLI::IsMember({"off", "landmark", "image"}))
+        ->capture_default_str();
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
     a.add_option("--fit-landmark-robust", f.fit.landmarkRobust,
@@ -271,7 +278,11 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
     }
     if (!f.landmarks.empty()) in.landmarks = landmarksFromJson(readJson(f.landmarks), f.landmarks);
     if (fitMesh) {
-        fitFaceToPhoto(in, model, f.fit, landmarkOptions);
+        FaceFitOptions fitOptions = f.fit;
+        fitOptions.mirrorSpreadWeighting = f.fitMirrorSpread == "landmark" ? MirrorSpreadWeighting::PerLandmark
+                                           : f.fitMirrorSpread == "image"  ? MirrorSpreadWeighting::PerImage
+                                                                           : MirrorSpreadWeighting::Off;
+        fitFaceToPhoto(in, model, fitOptions, landmarkOptions);
         std::cout << in.faceFit->report() << "\n";
     } else if (f.mesh == "builtin") {
         in.mesh = model.rig.neutral;
