@@ -308,6 +308,17 @@ TEST(FaceFit, JawLandmarksKeepTheirVerticesWhereNoContourIsNearer) {
     const FaceFit weighted = fitFaceModel(model, moved, cv::Size(720, 900), o);
     EXPECT_LT(alignedMeanVertexError(weighted.mesh.vertices, fit.mesh.vertices),
               0.7 * alignedMeanVertexError(pulled.mesh.vertices, fit.mesh.vertices));
+    // PerImageAllTerms: the pooled spread scales the landmark sigma itself, the same fit as a
+    // landmarkSigma larger by sqrt(1 + mean d^2 / (8 sigma^2))
+    FaceLandmarks uniform = lm;
+    const double sigmaPx = o.landmarkSigma * lm.faceWidth();
+    uniform.mirrorSpread.assign(68, float(std::sqrt(8.0 * 3.0) * sigmaPx));  // noise 2 sigma
+    o.mirrorSpreadWeighting = MirrorSpreadWeighting::PerImageAllTerms;
+    const FaceFit pooled = fitFaceModel(model, uniform, cv::Size(720, 900), o);
+    o.mirrorSpreadWeighting = MirrorSpreadWeighting::Off;
+    o.landmarkSigma *= 2.0;
+    const FaceFit wider = fitFaceModel(model, uniform, cv::Size(720, 900), o);
+    EXPECT_LT(mm * alignedMeanVertexError(pooled.mesh.vertices, wider.mesh.vertices), 1e-3);
 }
 
 TEST(FaceFit, MirrorSpreadWeightsAddTheSpreadToTheNominalNoise) {
@@ -325,6 +336,7 @@ TEST(FaceFit, MirrorSpreadWeightsAddTheSpreadToTheNominalNoise) {
     const double expected = 1.0 / std::sqrt(1.0 + (1.0 + 3.0) / 68.0);
     for (double v : p) EXPECT_NEAR(v, expected, 1e-6);
     for (double v : mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::Off)) EXPECT_DOUBLE_EQ(v, 1.0);
+    for (double v : mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::PerImageAllTerms)) EXPECT_DOUBLE_EQ(v, 1.0);
     EXPECT_THROW(mirrorSpreadWeights(std::vector<float>(67, 0.0f), 2.0, MirrorSpreadWeighting::PerLandmark), InvalidInputError);
     d[3] = -1.0f;
     EXPECT_THROW(mirrorSpreadWeights(d, 2.0, MirrorSpreadWeighting::PerLandmark), InvalidInputError);

@@ -29,7 +29,7 @@
 // FIT_SHADING_W, FIT_SHADING_SMOOTH, FIT_SHADING_N, FIT_SHADING_ALBEDO, FIT_SHADING_TRIM, FIT_SHADING_CHANNEL,
 // FIT_MIRROR=0 (DlibLandmarkOptions::mirrorAverage off; on by default, as in wrinkle-synth run), FIT_JITTER=N, FIT_JITTER_SCALE (boxJitter,
 // boxJitterScale), FIT_ROBUST=c, FIT_ROBUST_ROUNDS=n (FaceFitOptions::landmarkRobust, robustRounds),
-// FIT_SPREAD=1|2 (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage).
+// FIT_SPREAD=1|2|3 (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage | PerImageAllTerms).
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -89,6 +89,7 @@ void applyFitEnv(FaceFitOptions& fo) {
     if (const char* e = std::getenv("FIT_SPREAD"))  // 1 per landmark, 2 per image (FaceFitOptions::mirrorSpreadWeighting)
         fo.mirrorSpreadWeighting = std::atoi(e) == 1   ? MirrorSpreadWeighting::PerLandmark
                                    : std::atoi(e) == 2 ? MirrorSpreadWeighting::PerImage
+                                   : std::atoi(e) == 3 ? MirrorSpreadWeighting::PerImageAllTerms
                                                        : MirrorSpreadWeighting::Off;
 }
 
@@ -167,6 +168,13 @@ int main(int argc, char** argv) {
         cv::flip(img, mirrored, 1);
         cv::resize(img, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
         const FaceLandmarks lmMirrored = dlib.detect(mirrored), lmHalf = dlib.detect(half);
+        for (const FaceLandmarks* l : {&lm, &lmHalf, &lmMirrored}) {  // the mirror spread (FIT_SPREAD's noise measure)
+            if (l->mirrorSpread.size() != 68) continue;
+            double sq = 0, jawSq = 0;
+            for (int i = 0; i < 68; ++i) (i < 17 ? jawSq : sq) += double(l->mirrorSpread[size_t(i)]) * l->mirrorSpread[size_t(i)];
+            std::printf("mirror spread (direct vs mirrored dlib run): RMS inner %.2f px, jaw %.2f px; face width %.0f px\n",
+                        std::sqrt(sq / 51), std::sqrt(jawSq / 17), l->faceWidth());
+        }
         for (const int mode : {1, 2}) {
             if (!lmMirrored.found() || !lmHalf.found()) break;
             auto run = [&](const cv::Mat& im, const FaceLandmarks& l) {

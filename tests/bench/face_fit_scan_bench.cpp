@@ -297,13 +297,14 @@ Eigen::MatrixX3d readShape(const std::string& path, const FaceModel& m) {
 
 }  // namespace
 
-/// The FaceFitOptions defaults, or with FIT_SPREAD=1|2 the mirror spread's landmark weights
-/// (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage), as in face_fit_bench.
+/// The FaceFitOptions defaults, or with FIT_SPREAD=1|2|3 the mirror spread's landmark weights
+/// (FaceFitOptions::mirrorSpreadWeighting PerLandmark | PerImage | PerImageAllTerms), as in face_fit_bench.
 static FaceFitOptions benchFitOptions() {
     FaceFitOptions fo;
     if (const char* e = std::getenv("FIT_SPREAD"))
         fo.mirrorSpreadWeighting = std::atoi(e) == 1   ? MirrorSpreadWeighting::PerLandmark
                                    : std::atoi(e) == 2 ? MirrorSpreadWeighting::PerImage
+                                   : std::atoi(e) == 3 ? MirrorSpreadWeighting::PerImageAllTerms
                                                        : MirrorSpreadWeighting::Off;
     return fo;
 }

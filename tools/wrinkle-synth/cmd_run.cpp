@@ -67,8 +67,9 @@ void addRunOptions(CLI::App& a, RunFlags& f) {
     a.add_option("--fit-mirror-spread", f.fitMirrorSpread,
                  "--mesh fit: weigh the landmarks by their noise measured as the distance between dlib's direct and "
                  "mirrored runs (noise^2 = nominal^2 + spread^2 / 8): 'landmark' each its own, 'image' one for all "
-                 "(the mean of the squared spreads), 'off'; needs the mirrored run (not with --no-landmarks-mirror)")
-        ->check(CLI::IsMember({"off", "landmark", "image"}))
+                 "(the mean of the squared spreads), 'image-all' that noise as the landmark sigma (the outline "
+                 "scales with it), 'off'; needs the mirrored run (not with --no-landmarks-mirror)")
+        ->check(CLI::IsMember({"off", "landmark", "image", "image-all"}))
         ->capture_default_str();
     a.add_option("--fit-expression-sigma", f.fit.expressionSigma, "--mesh fit: prior std of each expression weight")
         ->capture_default_str();
@@ -281,7 +282,8 @@ void runOne(const RunFlags& f, ExemplarCache& cache) {
         FaceFitOptions fitOptions = f.fit;
         fitOptions.mirrorSpreadWeighting = f.fitMirrorSpread == "landmark" ? MirrorSpreadWeighting::PerLandmark
                                            : f.fitMirrorSpread == "image"  ? MirrorSpreadWeighting::PerImage
-                                                                           : MirrorSpreadWeighting::Off;
+                                           : f.fitMirrorSpread == "image-all" ? MirrorSpreadWeighting::PerImageAllTerms
+                                                                              : MirrorSpreadWeighting::Off;
         fitFaceToPhoto(in, model, fitOptions, landmarkOptions);
         std::cout << in.faceFit->report() << "\n";
     } else if (f.mesh == "builtin") {

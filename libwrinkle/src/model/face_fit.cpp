@@ -408,7 +408,7 @@ std::vector<double> mirrorSpreadWeights(const std::vector<float>& spread, double
         throw InvalidInputError("mirrorSpreadWeights: need 68 finite spreads >= 0, got " + std::to_string(spread.size()));
     if (!(sigmaPx > 0)) throw InvalidInputError("mirrorSpreadWeights: sigmaPx must be > 0");
     std::vector<double> w(spread.size(), 1.0);
-    if (how == MirrorSpreadWeighting::Off) return w;
+    if (how == MirrorSpreadWeighting::Off || how == MirrorSpreadWeighting::PerImageAllTerms) return w;
     double meanSq = 0;
     for (float d : spread) meanSq += double(d) * d / double(spread.size());
     const double s2 = sigmaPx * sigmaPx;
@@ -528,11 +528,16 @@ FaceFit fitFaceModel(const FaceModel& model, const FaceLandmarks& lm, cv::Size s
         if (!(s.t.z() > 0)) throw SolverError("fitFaceModel: the start pose puts the face behind the camera");
     }
 
-    const double sigmaPx = std::max(0.5, o.landmarkSigma * std::max(1.0, lm.faceWidth()));
+    const bool haveSpread = lm.mirrorSpread.size() == size_t(kNumFaceLandmarks);
+    const double sigmaPx = [&] {
+        const double s = std::max(0.5, o.landmarkSigma * std::max(1.0, lm.faceWidth()));
+        if (!haveSpread || o.mirrorSpreadWeighting != MirrorSpreadWeighting::PerImageAllTerms) return s;
+        return s / mirrorSpreadWeights(lm.mirrorSpread, s, MirrorSpreadWeighting::PerImage)[0];
+    }();
     std::vector<int> vertices = base;
     std::vector<double> robust(size_t(kNumFaceLandmarks), 1.0);  // IRLS weights (landmarkRobust)
     const std::vector<double> spreadW =  // mirrorSpreadWeighting (all 1 without a spread)
-        lm.mirrorSpread.size() == size_t(kNumFaceLandmarks)
+        haveSpread
             ? mirrorSpreadWeights(lm.mirrorSpread, sigmaPx, o.mirrorSpreadWeighting)
             : std::vector<double>(size_t(kNumFaceLandmarks), 1.0);
     auto targets = [&](const std::vector<int>& vs) {

@@ -51,6 +51,10 @@ enum class MirrorSpreadWeighting {
     Off,          ///< every landmark at the nominal noise (landmarkSigma)
     PerLandmark,  ///< each landmark at its own measured noise
     PerImage,     ///< every landmark at the image's pooled noise (the mean of the squared spreads)
+    /// The image's pooled noise (as PerImage) as the landmark sigma itself: the landmarks and the
+    /// outline (weighed in the landmarks' sigma) lose weight together against the priors
+    /// (identity, expression, focal); the shading keeps its own scale (its residuals' robust sigma).
+    PerImageAllTerms,
 };
 
 /// Options of fitFaceModel().
@@ -92,7 +96,15 @@ struct FaceFitOptions {
     /// browWeight on the brows.
     std::vector<double> landmarkWeights;
     /// Landmark weights from their mirror spread (FaceLandmarks::mirrorSpread; ignored when the
-    /// landmarks have none), multiplied with landmarkWeights: see mirrorSpreadWeights(). Opt-in.
+    /// landmarks have none), multiplied with landmarkWeights: see mirrorSpreadWeights(). Opt-in:
+    /// on face_fit_bench --photo-look (13 seeds 21/5/33/44/77/8/91/12/60/3/50/66/99, mean 2.00 mm
+    /// off) PerLandmark / PerImage / PerImageAllTerms give 1.98 / 1.97 / 1.98 mm (better on 9 of 13),
+    /// plain renders (seeds 21/5/33, 1.02/1.17/1.00 off) 0.98/1.17/1.01, 1.00/1.15/0.97; but the
+    /// Lee Perry-Smith scan (face_fit_scan_bench, 1.48 mm off) goes to 1.51 / 1.50 / 1.50 mm and
+    /// Biden's half-size / mirrored fits (0.44 / 0.41 mm apart off) 1.37 / 0.63, 0.67 / 0.50,
+    /// 0.80 / 0.45: the spread has a floor in pixels, not in face widths (Biden: RMS inner / jaw
+    /// spread 2.11 / 3.53 px at a face 281 px wide, 1.38 / 3.60 px at half size), so the weights
+    /// change with the photo's resolution.
     MirrorSpreadWeighting mirrorSpreadWeighting = MirrorSpreadWeighting::Off;
     double jawWeight = 0.3;          ///< weight of the 17 jaw landmarks (outline, less certain) vs the inner ones
     /// Weight of the 10 brow landmarks (17-26) vs the other inner ones (multiplies
@@ -236,7 +248,8 @@ std::vector<double> robustLandmarkWeights(const std::vector<Eigen::Vector2d>& pr
 /// runs share, which stays at the nominal sigmaPx. The two add in variance: landmark i's noise
 /// is sigma_i^2 = sigmaPx^2 + d_i^2 / 8 and its weight sigmaPx / sigma_i (1 where the runs agree).
 /// PerImage pools the 68 d_i^2 into their mean first (one weight for all, the image's noise),
-/// PerLandmark keeps each; Off gives all 1. Throws InvalidInputError unless `spread` has 68
+/// PerLandmark keeps each; Off and PerImageAllTerms (which fitFaceModel() applies to its sigma
+/// instead: sigmaPx times 1 / the PerImage weight) give all 1. Throws InvalidInputError unless `spread` has 68
 /// finite values >= 0 and sigmaPx > 0.
 std::vector<double> mirrorSpreadWeights(const std::vector<float>& spread, double sigmaPx, MirrorSpreadWeighting how);
 
