@@ -40,6 +40,20 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
+/// A random person's identity coefficients: N(0, 1) per mode, drawn from `rng` (which the
+/// caller keeps drawing its landmark noise from).
+Eigen::VectorXd randomIdentity(const FaceModel& model, std::mt19937& rng) {
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd id(model.numIdentityModes());
+    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    return id;
+}
+
+/// The vertices the photo's 68 landmarks stand for (the detector's, else the rig's).
+const std::vector<int>& detectorVertices(const FaceModel& model) {
+    return model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
+}
+
 cv::Rect faceBoxOf(const std::vector<Eigen::Vector2d>& points) {
     std::vector<cv::Point2f> p;
     for (const auto& q : points) p.emplace_back(float(q.x()), float(q.y()));
@@ -152,14 +166,12 @@ TEST(FaceFitOutline, ThePhotosOutlineImprovesALandmarkFitOfATurnedHead) {
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     std::mt19937 rng(11);
     std::normal_distribution<double> n01;
-    Eigen::VectorXd id(model.numIdentityModes());
-    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Eigen::VectorXd id = randomIdentity(model, rng);
     const Rig person = model.person(id);
     const CaptureOptions co = photoCamera();
     const Pose pose = frontalHeadPose(person, 0.6, -25.0, 3.0);
     const CaptureFrame f = renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), pose, co, 5);
-    const std::vector<int>& lmv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
-                                                                              : model.rig.landmarkVertices;
+    const std::vector<int>& lmv = detectorVertices(model);
     FaceLandmarks lm;
     for (int i = 0; i < 68; ++i) {
         const Eigen::Vector2d p = co.intrinsics.project(f.cameraVertices.row(lmv[size_t(i)]).transpose());
@@ -320,14 +332,12 @@ struct TurnedHead {
 TurnedHead turnedHead(const FaceModel& model) {
     std::mt19937 rng(11);
     std::normal_distribution<double> n01;
-    Eigen::VectorXd id(model.numIdentityModes());
-    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Eigen::VectorXd id = randomIdentity(model, rng);
     TurnedHead c{model.person(id), {}, {}};
     const CaptureOptions co = photoCamera();
     c.frame = renderCapture(c.person, Eigen::VectorXd::Zero(c.person.numShapes()), frontalHeadPose(c.person, 0.6, -25.0, 3.0),
                             co, 5);
-    const std::vector<int>& lmv = model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices
-                                                                              : model.rig.landmarkVertices;
+    const std::vector<int>& lmv = detectorVertices(model);
     for (int i = 0; i < 68; ++i) {
         const Eigen::Vector2d p = co.intrinsics.project(c.frame.cameraVertices.row(lmv[size_t(i)]).transpose());
         c.lm.points.emplace_back(float(p.x() + 2 * n01(rng)), float(p.y() + 2 * n01(rng)));
@@ -468,14 +478,12 @@ TEST(FaceFit, TheIdentityPriorFollowsTheLandmarksMeasuredNoise) {
     const double mm = millimetresPerUnit(model.rig.neutral.units);
     std::mt19937 rng(17);
     std::normal_distribution<double> n01;
-    Eigen::VectorXd id(model.numIdentityModes());
-    for (int k = 0; k < id.size(); ++k) id[k] = n01(rng);
+    const Eigen::VectorXd id = randomIdentity(model, rng);
     const Rig person = model.person(id);
     const CaptureOptions co = photoCamera();
     const CaptureFrame frame =
         renderCapture(person, Eigen::VectorXd::Zero(person.numShapes()), frontalHeadPose(person, 0.6, 12.0, 3.0), co, 5);
-    const std::vector<int>& lmv =
-        model.detectorLandmarkVertices.size() == 68 ? model.detectorLandmarkVertices : model.rig.landmarkVertices;
+    const std::vector<int>& lmv = detectorVertices(model);
     FaceFitOptions o;
     o.contour = false;  // the jaw on its fixed vertices: the model is exact, only the noise differs
     o.identityFromNoise = true;
