@@ -10,6 +10,7 @@
 #include <random>
 
 #include "capture/detail_depth_normal.hpp"
+#include "detail/projective_match.hpp"
 #include "track/depth_noise_weight.hpp"
 #include "track/gram.hpp"
 #include "track/tracker_impl.hpp"
@@ -433,6 +434,56 @@ TEST(Tracker, WindowDepthPointAveragesPixelNoiseOnThePlane) {
     EXPECT_FALSE(track_detail::windowDepthPoint(holed, k, 320, 240, 1, 0.006f, q));
     EXPECT_FALSE(track_detail::windowDepthPoint(exact, k, 320, 240, 0, 0.006f, q));
     EXPECT_EQ(q, before);
+}
+
+TEST(Tracker, WeightFitLookupsWithTheCallersIntrinsicsAreTheSameBits) {
+    // The weight fit takes each sample's pixel from projectiveMatch and passes its float
+    // intrinsics to the window lookups (issue 19: no second projection, no two divisions per
+    // call). Against the old path (the pixel projected again, the lookups from Intrinsics):
+    // the same pixel, the same flags, the same floats, on a noisy plane with holes.
+    const Intrinsics k;
+    const Eigen::Vector3f nTrue = Eigen::Vector3f(std::sin(0.5236f), 0.f, -std::cos(0.5236f)).normalized();
+    const Eigen::Vector3f c(0.f, 0.f, 0.7f);
+    cv::Mat d = tiltedPlaneDepth(k, nTrue, c, 0.0014, 19);
+    for (int v = 0; v < d.rows; v += 7) d.row(v).colRange(0, d.cols / 2).setTo(0.f);  // holes in half the rows
+    const detail::FastIntrinsics fk(k);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> uu(-2.f, k.width + 2.f), vv(-2.f, k.height + 2.f), dz(-0.004f, 0.004f);
+    int matched = 0, normals = 0, points = 0;
+    for (int i = 0; i < 3000; ++i) {
+        // A point within 4 mm of the plane along the ray of a random (sub)pixel, some off the image.
+        const Eigen::Vector3f ray((uu(rng) - fk.cx) / fk.fx, (vv(rng) - fk.cy) / fk.fy, 1.f);
+        const Eigen::Vector3f p = ray * (nTrue.dot(c) / nTrue.dot(ray) + dz(rng));
+        Eigen::Vector3f q, m, q2, m2;
+        Eigen::Vector2i px(-1, -1);
+        const bool ok = detail::projectiveMatch(d, fk, p, 1e-4f, 0.02f, q, m, &px);
+        ASSERT_EQ(ok, detail::projectiveMatch(d, fk, p, 1e-4f, 0.02f, q2, m2));
+        if (!ok) continue;
+        ++matched;
+        ASSERT_EQ(q, q2);
+        ASSERT_EQ(m, m2);
+        const float iz = 1.f / p.z();
+        ASSERT_EQ(px.x(), static_cast<int>(std::floor(fk.fx * p.x() * iz + fk.cx + 0.5f)));
+        ASSERT_EQ(px.y(), static_cast<int>(std::floor(fk.fy * p.y() * iz + fk.cy + 0.5f)));
+        for (int radius : {2, 3}) {
+            Eigen::Vector3f a = m, b = m;
+            const bool okA = track_detail::windowNormal(d, fk, px.x(), px.y(), radius, 0.02f, a);
+            ASSERT_EQ(okA, track_detail::windowNormal(d, k, px.x(), px.y(), radius, 0.02f, b));
+            ASSERT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * 3), 0);
+            normals += okA;
+        }
+        for (int radius : {1, 2}) {
+            Eigen::Vector3f a = q, b = q;
+            const bool okA = track_detail::windowDepthPoint(d, fk, px.x(), px.y(), radius, 0.006f, a);
+            ASSERT_EQ(okA, track_detail::windowDepthPoint(d, k, px.x(), px.y(), radius, 0.006f, b));
+            ASSERT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * 3), 0);
+            points += okA;
+        }
+    }
+    // Enough of each outcome to mean something: matches, and window lookups that held.
+    EXPECT_GT(matched, 500);
+    EXPECT_GT(normals, 500);
+    EXPECT_GT(points, 500);
 }
 
 TEST(Tracker, WindowDepthPointsTrackNoisyDepthCloser) {

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "capture/detail_depth_normal.hpp"
 #include "wrinkle/track/tracker.hpp"
 
 namespace wrinkle {
@@ -123,6 +124,10 @@ bool lidHoleRun(const cv::Mat& depth, int x, int y0, int y1, double z, double ma
 /// when (u, v) or any of them is invalid, outside the image, or farther than
 /// radius * jump (m) in depth from (u, v): the caller keeps its 1-pixel normal there.
 bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float jump, Eigen::Vector3f& n);
+/// The same with the float intrinsics made once by the caller (the weight fit's loop over
+/// its samples: the same bits, without two divisions per call).
+bool windowNormal(const cv::Mat& depth, const detail::FastIntrinsics& fk, int u, int v, int radius, float jump,
+                  Eigen::Vector3f& n);
 
 /// The centroid of the back-projected valid pixels of the (2 radius + 1)^2 window around
 /// (u, v) whose depth is within `gate` (m) of (u, v)'s (window_normal.cpp): a depth point
@@ -130,6 +135,9 @@ bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int r
 /// curvature times the window's spread (a plane's points average onto the plane). False
 /// when radius < 1 or (u, v) is outside the image or invalid; q is then unchanged.
 bool windowDepthPoint(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float gate, Eigen::Vector3f& q);
+/// The same with the caller's float intrinsics (see windowNormal).
+bool windowDepthPoint(const cv::Mat& depth, const detail::FastIntrinsics& fk, int u, int v, int radius, float gate,
+                      Eigen::Vector3f& q);
 
 }  // namespace track_detail
 
@@ -146,6 +154,8 @@ struct Tracker::Impl {
     Eigen::MatrixXf fullDeltas;   // 3V x n, rig units
     track_detail::ColumnRuns fullDeltaRuns;  // fullDeltas' nonzero stretches (the reconstruction)
     Eigen::VectorXf recon;        // 3V: the reconstruction's float sums (kept: no allocation per frame)
+    track_detail::RowMatrixXf fitJ;  // S x (P + n): the weight fit's rows (kept: no allocation per call)
+    Eigen::VectorXf fitR0;           // S: their residuals
     // State.
     TemporalDepthFilter smoother;
     PoseFilter poseFilter;

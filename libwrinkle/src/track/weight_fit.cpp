@@ -38,12 +38,16 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
     const float gate2 = static_cast<float>(opt.maxCorrespondenceDistance * opt.maxCorrespondenceDistance);
     const int S = static_cast<int>(fit.index.size());
     const int P = solvePose ? 6 : 0, D = P + n;
-    RowMatrixXf J(S, D);  // [pose | weights], mm per (rad, m | unit weight)
-    Eigen::VectorXf r0(S);
+    // [pose | weights], mm per (rad, m | unit weight): the Impl's buffers, only rows [0, C) are read.
+    RowMatrixXf& J = fitJ;
+    if (J.rows() != S || J.cols() != D) J.resize(S, D);
+    Eigen::VectorXf& r0 = fitR0;
+    if (r0.size() != S) r0.resize(S);
     std::vector<float> absr;
     std::vector<float> sigma(opt.fitNoiseWeighting > 0 ? S : 0);  // per row, mm
     NnlsOptions no;
     no.upperBound = opt.upperBound;
+    const float depthGate = static_cast<float>(opt.fitDepthGateMm * 1e-3);
     for (int it = 0; it < iterations; ++it) {
         auto t0 = Clock::now();
         const Eigen::Matrix3f R = pose.linear().cast<float>();
@@ -54,26 +58,27 @@ void Tracker::Impl::fitWeights(const cv::Mat& depth, const Intrinsics& k, Pose& 
         for (int j = 0; j < S; ++j) {
             const Eigen::Vector3f p = R * fit.positions[j] + t;
             Eigen::Vector3f q, m;
-            if (!detail::projectiveMatch(depth, fk, p, gate2, 0.02f, q, m)) continue;
+            Eigen::Vector2i px;  // p's pixel (projectiveMatch's projection, not made again)
+            if (!detail::projectiveMatch(depth, fk, p, gate2, 0.02f, q, m, &px)) continue;
             if ((R * fit.normals[j]).dot(m) < 0.5f) continue;
-            if (opt.fitNormalRadiusPx >= 2 || opt.fitDepthRadiusPx > 0) {
-                const float iz = 1.f / p.z();
-                const int u = static_cast<int>(std::floor(fk.fx * p.x() * iz + fk.cx + 0.5f));
-                const int v = static_cast<int>(std::floor(fk.fy * p.y() * iz + fk.cy + 0.5f));
-                // The wider window's normal where it is defined.
-                if (opt.fitNormalRadiusPx >= 2) track_detail::windowNormal(depth, k, u, v, opt.fitNormalRadiusPx, 0.02f, m);
-                // The window's mean depth point: the pixel noise averaged.
-                if (opt.fitDepthRadiusPx > 0)
-                    track_detail::windowDepthPoint(depth, k, u, v, opt.fitDepthRadiusPx,
-                                                   static_cast<float>(opt.fitDepthGateMm * 1e-3), q);
-            }
+            // The wider window's normal where it is defined.
+            if (opt.fitNormalRadiusPx >= 2)
+                track_detail::windowNormal(depth, fk, px.x(), px.y(), opt.fitNormalRadiusPx, 0.02f, m);
+            // The window's mean depth point: the pixel noise averaged.
+            if (opt.fitDepthRadiusPx > 0) track_detail::windowDepthPoint(depth, fk, px.x(), px.y(), opt.fitDepthRadiusPx, depthGate, q);
             const Eigen::Vector3f mr = Rt * m * 1000.0f;  // mm per metre of model displacement
             if (P) {
                 J.row(C).head<3>() = 1000.0f * p.cross(m).transpose();
                 J.row(C).segment<3>(3) = 1000.0f * m.transpose();
             }
-            J.row(C).tail(n) = mr.x() * fit.deltas.row(3 * j) + mr.y() * fit.deltas.row(3 * j + 1) +
-                               mr.z() * fit.deltas.row(3 * j + 2);
+            // mr . (the sample's 3 x n deltas), element by element in the order x, y, z (as
+            // Eigen's expression of the three rows did: the same products and sums).
+            {
+                float* out = J.row(C).data() + P;
+                const float *dx = fit.deltas.row(3 * j).data(), *dy = dx + n, *dz = dy + n;
+                const float ax = mr.x(), ay = mr.y(), az = mr.z();
+                for (int i = 0; i < n; ++i) out[i] = ax * dx[i] + ay * dy[i] + az * dz[i];
+            }
             r0[C] = 1000.0f * m.dot(p - q);
             if (opt.fitNoiseWeighting > 0)
                 sigma[C] = track_detail::depthRowSigmaMm(q.z(), -m.dot(q) / q.norm(), opt.fitNoiseWeighting);

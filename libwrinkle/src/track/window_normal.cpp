@@ -8,11 +8,15 @@
 namespace wrinkle::track_detail {
 
 bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float jump, Eigen::Vector3f& n) {
+    return windowNormal(depth, detail::FastIntrinsics(k), u, v, radius, jump, n);
+}
+
+bool windowNormal(const cv::Mat& depth, const detail::FastIntrinsics& fk, int u, int v, int radius, float jump,
+                  Eigen::Vector3f& n) {
     const int r = radius;
     if (r < 1 || u < r || v < r || u + r >= depth.cols || v + r >= depth.rows) return false;
     const float z = depth.ptr<float>(v)[u];
     if (!(z > 0)) return false;
-    const detail::FastIntrinsics fk(k);
     const float gate = jump * static_cast<float>(r);
     auto ok = [&](float zz) { return zz > 0 && std::abs(zz - z) < gate; };
     // Sobel-like: the x difference on rows v - r, v, v + r and the y difference on
@@ -35,10 +39,14 @@ bool windowNormal(const cv::Mat& depth, const Intrinsics& k, int u, int v, int r
 }
 
 bool windowDepthPoint(const cv::Mat& depth, const Intrinsics& k, int u, int v, int radius, float gate, Eigen::Vector3f& q) {
+    return windowDepthPoint(depth, detail::FastIntrinsics(k), u, v, radius, gate, q);
+}
+
+bool windowDepthPoint(const cv::Mat& depth, const detail::FastIntrinsics& fk, int u, int v, int radius, float gate,
+                      Eigen::Vector3f& q) {
     if (radius < 1 || u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return false;
     const float z = depth.ptr<float>(v)[u];
     if (!(z > 0)) return false;
-    const detail::FastIntrinsics fk(k);
     // Sum of the back-projected points: unproject is linear in z for a fixed pixel, so
     // sum z * ray(u, v) = (sum z (u - cx) / fx, sum z (v - cy) / fy, sum z).
     double sz = 0, szu = 0, szv = 0;
